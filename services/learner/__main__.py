@@ -1,0 +1,16 @@
+"""python -m roboinfant.learner"""
+
+import sys
+
+from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.node import setup
+from roboinfant.service import run_service
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the learner service."""
+    return run_service("learner", LearnerConfig, setup, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+"""Babyhood's random wandering (§3.1): a random action of the 25, held for a few frames."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+N_ACTIONS = 25
+
+
+@dataclass
+class Babbler:
+    """Draws a uniformly random action and holds it for ``hold`` frames; seeded."""
+
+    hold: int = 15
+    seed: int = 0
+    rng: np.random.Generator = field(init=False)
+    action: int = field(init=False, default=-1)
+    left: int = field(init=False, default=0)
+
+    def __post_init__(self) -> None:
+        if self.hold < 1:
+            raise ValueError("hold must be >= 1 frame")
+        self.rng = np.random.default_rng(self.seed)
+
+    def next_action(self) -> int:
+        """The action for the next frame (a new random one every ``hold`` frames)."""
+        if self.left == 0:
+            self.action = int(self.rng.integers(N_ACTIONS))
+            self.left = self.hold
+        self.left -= 1
+        return self.action

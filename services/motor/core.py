@@ -1,0 +1,55 @@
+"""Actions to wheel angular velocities, and the realtime watchdog. Nothing else knows this map."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from roboinfant.config import doc
+
+LEVEL_NAMES = ("quick forward", "slow forward", "stop", "slow backward", "quick backward")
+N_LEVELS = 5
+N_ACTIONS = N_LEVELS * N_LEVELS
+STOP_ACTION = 2 * N_LEVELS + 2
+
+
+@dataclass
+class MotorConfig:
+    """Motor service settings."""
+
+    quick: float = doc("quick wheel angular velocity, rad/s", 4.0)
+    slow: float = doc("slow wheel angular velocity, rad/s", 2.0)
+    watchdog: float = doc("realtime: stop the wheels after this many seconds without an action",
+                          0.25)
+    clock: str = doc("lockstep or realtime (the watchdog runs only in realtime)", "lockstep")
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if not 0 < self.slow < self.quick <= 50:
+            raise ValueError("motor speeds need 0 < slow < quick <= 50 rad/s")
+        if self.watchdog <= 0:
+            raise ValueError("--watchdog must be positive")
+        if self.clock not in ("lockstep", "realtime"):
+            raise ValueError(f"--clock must be lockstep or realtime, not {self.clock!r}")
+
+
+def split_action(action: int) -> tuple[int, int]:
+    """Action index i = 5*r + l -> (right level, left level)."""
+    if not 0 <= action < N_ACTIONS:
+        raise ValueError(f"action {action} outside 0..{N_ACTIONS - 1}")
+    return divmod(action, N_LEVELS)
+
+
+def level_velocity(cfg: MotorConfig, level: int) -> float:
+    """Wheel angular velocity of a level: qf, sf, st, sb, qb."""
+    return (cfg.quick, cfg.slow, 0.0, -cfg.slow, -cfg.quick)[level]
+
+
+def wheel_velocities(cfg: MotorConfig, action: int) -> tuple[float, float]:
+    """(omega_r, omega_l) for an action index."""
+    r, l = split_action(action)
+    return level_velocity(cfg, r), level_velocity(cfg, l)
+
+
+def watchdog_expired(last_action_time: float | None, now: float, timeout: float) -> bool:
+    """True when no action came for ``timeout`` seconds (or none ever came)."""
+    return last_action_time is None or now - last_action_time > timeout

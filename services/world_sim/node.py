@@ -1,0 +1,134 @@
+"""world_sim adapter: motor/wheels in; camera/frame, sim/truth, sim/event out; sim/reset."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+
+import numpy as np
+from roboinfant import bus, msgs
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.core import World
+from roboinfant.world_sim.settings import WorldSimConfig
+
+EMPTY_F8 = np.zeros(0, np.float64)
+EMPTY_F4 = np.zeros(0, np.float32)
+
+
+class SimNode:
+    """Steps the world in lockstep with the wheel commands, or at a fixed rate."""
+
+    def __init__(self, node: bus.Node, cfg: WorldSimConfig) -> None:
+        self.node, self.cfg = node, cfg
+        self.world = World(envs.load(cfg.env), seed=cfg.seed, dt=1.0 / cfg.rate)
+        self.frames = node.publisher("camera/frame")
+        self.truth = node.publisher("sim/truth")
+        self.events = node.publisher("sim/event")
+        self.command = (0.0, 0.0)
+        self.episode = 0
+        self.frame_seq = -1
+        self.sent_at = 0.0
+        self.started = False
+        self.held = 0  # lockstep steps taken without the frame's own command
+        node.subscribe("motor/wheels", self.on_wheels)
+        node.queryable("sim/reset", self.on_reset)
+
+    def start(self) -> None:
+        """Announce the episode and publish the first frame."""
+        self.started = True
+        self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
+                                      kind="episode_start", episode=self.episode,
+                                      detail=self.world.env.name))
+        self.publish_frame()
+
+    def publish_frame(self) -> None:
+        """Render and publish the current frame and its ground truth."""
+        if self.cfg.max_frames and self.frames.seq >= self.cfg.max_frames:
+            self.frame_seq = -2  # done: accept no more commands
+            return
+        st = self.world.state
+        self.frame_seq = self.frames.seq
+        self.truth.put(msgs.SimTruth(
+            t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
+            pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
+            wheels=st.wheels.copy(), env=self.world.env.name, target=EMPTY_F8,
+            target_box=EMPTY_F4))
+        self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
+                                   episode=self.episode, image=self.world.render()))
+        self.sent_at = time.monotonic()
+
+    def step(self) -> None:
+        """Advance the world one step with the held command and publish the next frame."""
+        self.world.step(*self.command)
+        self.publish_frame()
+
+    def on_wheels(self, cmd: msgs.WheelCommand) -> None:
+        """Store the command; in lockstep, the command for the current frame steps the world."""
+        self.command = (cmd.omega_r, cmd.omega_l)
+        if self.cfg.clock == "lockstep" and self.started and cmd.frame_seq == self.frame_seq:
+            self.step()
+
+    def on_reset(self, payload: bytes) -> bytes:
+        """sim/reset: JSON {"env": NAME, "seed": N, "pose": [x, y, theta]} (all optional)."""
+        try:
+            req = json.loads(payload or b"{}")
+            if not isinstance(req, dict):
+                raise ValueError("request is not a JSON object")
+            env = envs.load(str(req["env"])) if "env" in req else self.world.env
+            seed = int(req.get("seed", self.cfg.seed))
+            pose = req.get("pose")
+            if pose is not None and (len(pose) != 3 or not all(np.isfinite(pose))):
+                raise ValueError("pose needs three finite numbers")
+        except (ValueError, TypeError, KeyError) as exc:
+            return json.dumps({"ok": False, "error": f"bad reset request: {exc}"}).encode()
+        self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
+                                      kind="episode_end", episode=self.episode, detail="reset"))
+        t = self.world.state.t
+        self.world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
+        self.world.reset(tuple(pose) if pose is not None else None)
+        self.world.state.t = t  # sim time runs on across episodes
+        self.episode += 1
+        self.command = (0.0, 0.0)
+        self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
+                                      episode=self.episode, detail=env.name))
+        self.start()
+        return json.dumps({"ok": True, "episode": self.episode, "env": env.name}).encode()
+
+    def tick(self) -> None:
+        """Lockstep: hold the last command when none came in time. Realtime: step on time."""
+        now = time.monotonic()
+        if not self.started or self.frame_seq == -2:
+            return
+        if self.cfg.clock == "lockstep":
+            if now - self.sent_at > self.cfg.lockstep_timeout:
+                self.held += 1
+                self.node.bad_log.warning("lockstep", f"no wheel command for frame "
+                                          f"{self.frame_seq} in {self.cfg.lockstep_timeout} s; "
+                                          "holding the last one")
+                self.step()
+        elif now - self.sent_at >= self.world.dt:
+            self.step()
+
+
+def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
+    """Build the sim; it starts once the services it waits for are alive."""
+    sim = SimNode(node, cfg)
+    assert node.session is not None
+    live = bus.Liveliness(node.session, node.robot)
+    node.on_close(live.close)
+    state = {"waiting": True, "since": time.monotonic()}
+
+    def tick() -> None:
+        if state["waiting"]:
+            missing = live.missing(cfg.wait_for) if cfg.clock == "lockstep" else set()
+            if missing and time.monotonic() - state["since"] < 60.0:
+                return
+            if missing:
+                node.log.warning("starting without %s", ", ".join(sorted(missing)))
+            state["waiting"] = False
+            sim.start()
+            return
+        sim.tick()
+
+    return tick

@@ -1,0 +1,34 @@
+"""world_sim's settings (its CLI flags)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from roboinfant.config import doc
+from roboinfant.topics import SERVICES
+
+
+@dataclass
+class WorldSimConfig:
+    """world_sim service settings."""
+
+    env: str = doc("environment preset or file", "empty")
+    seed: int = doc("random seed (sensor noise, start choices)", 0)
+    clock: str = doc("lockstep (wait for each frame's wheel command) or realtime", "lockstep")
+    rate: float = doc("frames per second (the sim step is 1/rate)", 30.0)
+    lockstep_timeout: float = doc("lockstep: seconds to wait for a wheel command before holding "
+                                  "the last one and stepping", 0.5)
+    wait_for: tuple[str, ...] = doc("lockstep: services whose liveliness to await before frame 0",
+                                    tuple(s for s in SERVICES if s != "world_sim"))
+    max_frames: int = doc("stop stepping after this many frames (0: never)", 0)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if self.clock not in ("lockstep", "realtime"):
+            raise ValueError(f"--clock must be lockstep or realtime, not {self.clock!r}")
+        if not 1 <= self.rate <= 1000:
+            raise ValueError("--rate must be in 1..1000 frames per second")
+        if self.lockstep_timeout <= 0:
+            raise ValueError("--lockstep-timeout must be positive")
+        if self.max_frames < 0:
+            raise ValueError("--max-frames must be >= 0")

@@ -1,0 +1,358 @@
+"""The Zenoh bus: session configuration, typed publish/subscribe/queryable, liveliness, health.
+
+A ``Node`` owns one zenoh session. Zenoh delivers samples on its own threads; the node only queues
+their bytes there and decodes and handles them on the thread that calls ``spin`` (so a service's
+core is never entered concurrently). A bad message is counted on the health stream, logged at most
+once every few seconds per stream, and dropped: it never stops the service.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import os
+import queue
+import signal
+import threading
+import time
+import traceback
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+from roboinfant import msgs, topics
+
+log = logging.getLogger("roboinfant.bus")
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
+
+@dataclasses.dataclass
+class BusConfig:
+    """How a process joins the bus (flags spelled as zenoh's own tools spell them)."""
+
+    robot: str = topics.DEFAULT_ROBOT
+    mode: str = "client"
+    connect: tuple[str, ...] = ()
+    listen: tuple[str, ...] = ()
+    zenoh_config: str | None = None
+    multicast: bool = False
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if self.mode not in ("client", "peer", "router"):
+            raise ValueError(f"--zenoh-mode must be client, peer or router, not {self.mode!r}")
+        for ep in (*self.connect, *self.listen):
+            if "/" not in ep:
+                raise ValueError(f"endpoint {ep!r} is not of the form tcp/HOST:PORT")
+        if self.zenoh_config and not os.path.isfile(self.zenoh_config):
+            raise ValueError(f"zenoh config file {self.zenoh_config!r} does not exist")
+
+
+def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add --robot, --zenoh-mode, --connect, --listen, --zenoh-config, --multicast."""
+    g = parser.add_argument_group("bus")
+    g.add_argument("--robot", default=topics.DEFAULT_ROBOT, help="robot name in key expressions")
+    g.add_argument("--zenoh-mode", dest="zenoh_mode", default=None,
+                   choices=("client", "peer", "router"),
+                   help="zenoh mode (default: client if --connect is given or no --listen)")
+    g.add_argument("-e", "--connect", action="append", default=[],
+                   help=f"endpoint to connect to (default {DEFAULT_ENDPOINT})")
+    g.add_argument("-l", "--listen", action="append", default=[], help="endpoint to listen on")
+    g.add_argument("-c", "--zenoh-config", default=None,
+                   help="zenoh JSON5 config file (default: $ZENOH_CONFIG if set)")
+    g.add_argument("--multicast", action="store_true", help="enable multicast scouting")
+
+
+def bus_config_from_args(args: argparse.Namespace) -> BusConfig:
+    """BusConfig from parsed flags and the ZENOH_CONFIG variable."""
+    mode = args.zenoh_mode or ("peer" if args.listen and not args.connect else "client")
+    connect = tuple(args.connect)
+    zconf = args.zenoh_config or os.environ.get("ZENOH_CONFIG") or None
+    if mode == "client" and not connect and not zconf:
+        connect = (DEFAULT_ENDPOINT,)
+    cfg = BusConfig(robot=args.robot, mode=mode, connect=connect, listen=tuple(args.listen),
+                    zenoh_config=zconf, multicast=args.multicast)
+    cfg.validate()
+    return cfg
+
+
+def zenoh_config(cfg: BusConfig) -> zenoh.Config:
+    """A zenoh.Config for a BusConfig; flags override the file's settings."""
+    conf = zenoh.Config.from_file(cfg.zenoh_config) if cfg.zenoh_config else zenoh.Config()
+    conf.insert_json5("mode", json.dumps(cfg.mode))
+    if cfg.connect:
+        conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
+    if cfg.listen:
+        conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
+    elif cfg.mode == "peer" and not cfg.zenoh_config:
+        conf.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
+    if not cfg.multicast:
+        conf.insert_json5("scouting/multicast/enabled", "false")
+    return conf
+
+
+def open_session(cfg: BusConfig) -> zenoh.Session:
+    """Open a zenoh session; raise ConnectionError with the endpoints on failure."""
+    try:
+        return zenoh.open(zenoh_config(cfg))
+    except zenoh.ZError as exc:
+        where = ", ".join(cfg.connect or cfg.listen) or "(config file)"
+        raise ConnectionError(f"cannot open zenoh session ({cfg.mode}, {where}): {exc}") from None
+
+
+class RateLimitedLog:
+    """Logs a key at most once per ``period`` seconds, saying how many were suppressed."""
+
+    def __init__(self, logger: logging.Logger, period: float = 5.0) -> None:
+        self.logger, self.period = logger, period
+        self._last: dict[str, float] = {}
+        self._suppressed: Counter[str] = Counter()
+
+    def warning(self, key: str, text: str) -> None:
+        """Log ``text`` unless ``key`` was logged less than ``period`` ago."""
+        now = time.monotonic()
+        if now - self._last.get(key, -1e9) < self.period:
+            self._suppressed[key] += 1
+            return
+        n = self._suppressed.pop(key, 0)
+        self._last[key] = now
+        self.logger.warning("%s%s", text, f" (+{n} similar suppressed)" if n else "")
+
+
+class Publisher:
+    """Typed publisher of one stream; stamps ``seq`` and counts what it sends."""
+
+    def __init__(self, node: Node, stream: topics.Stream) -> None:
+        self.node, self.stream = node, stream
+        cc = (zenoh.CongestionControl.BLOCK if stream.kind == "data"
+              else zenoh.CongestionControl.DROP)
+        self._pub = node.session.declare_publisher(topics.key(stream.name, node.robot),
+                                                   congestion_control=cc)
+        self.seq = 0
+
+    def put(self, msg: msgs.Message) -> msgs.Message:
+        """Publish a message (its ``seq`` replaced by this publisher's counter)."""
+        if not isinstance(msg, self.stream.msg):
+            raise TypeError(f"{self.stream.name} carries {self.stream.msg.TYPE}, not {msg.TYPE}")
+        msg = dataclasses.replace(msg, seq=self.seq)
+        self._pub.put(msgs.encode(msg))
+        self.seq += 1
+        self.node.published[self.stream.name] += 1
+        return msg
+
+
+Handler = Callable[[Any], None]
+
+
+class Node:
+    """One service on the bus: session, subscriptions handled on one thread, token, health."""
+
+    def __init__(self, service: str, cfg: BusConfig, health_period: float = 1.0) -> None:
+        self.service, self.cfg, self.robot = service, cfg, cfg.robot
+        self.health_period = health_period
+        self.log = logging.getLogger(f"roboinfant.{service}")
+        self.bad_log = RateLimitedLog(self.log)
+        self.received: Counter[str] = Counter()
+        self.published: Counter[str] = Counter()
+        self.rejected: Counter[str] = Counter()
+        self.sim_time = 0.0
+        self.stop_event = threading.Event()
+        self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._handlers: dict[str, tuple[type[msgs.Message], Handler]] = {}
+        self._entities: list[Any] = []
+        self._started = time.monotonic()
+        self.session: zenoh.Session | None = None
+        self._health_thread: threading.Thread | None = None
+        self._on_close: list[Callable[[], None]] = []
+
+    def on_close(self, fn: Callable[[], None]) -> None:
+        """Run ``fn`` when the node closes, before its session does."""
+        self._on_close.append(fn)
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def __enter__(self) -> Node:
+        self.session = open_session(self.cfg)
+        self._health_pub = Publisher(self, topics.lookup(f"{self.service}/health"))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop health, undeclare everything, close the session (idempotent)."""
+        self.stop_event.set()
+        if self._health_thread is not None:
+            self._health_thread.join(timeout=2.0)
+            self._health_thread = None
+        for fn in self._on_close:
+            fn()
+        self._on_close.clear()
+        if self.session is not None:
+            for ent in reversed(self._entities):
+                try:
+                    ent.undeclare()
+                except Exception:  # already gone with the session
+                    pass
+            self._entities.clear()
+            self.session.close()
+            self.session = None
+
+    def install_signal_handlers(self) -> None:
+        """SIGINT/SIGTERM stop ``spin`` so the session is closed on the way out."""
+        def _stop(signum: int, _frame: object) -> None:
+            self.log.info("signal %d: stopping", signum)
+            self.stop_event.set()
+        signal.signal(signal.SIGINT, _stop)
+        signal.signal(signal.SIGTERM, _stop)
+
+    def announce(self) -> None:
+        """Declare the liveliness token and start health; call after all declarations."""
+        assert self.session is not None
+        self._entities.append(self.session.liveliness().declare_token(
+            topics.liveliness_key(self.service, self.robot)))
+        self._health_thread = threading.Thread(target=self._health_loop, daemon=True,
+                                               name=f"{self.service}-health")
+        self._health_thread.start()
+
+    # -- declarations ----------------------------------------------------------------------
+    def publisher(self, stream: str) -> Publisher:
+        """A typed publisher for a stream of the table."""
+        return Publisher(self, topics.lookup(stream))
+
+    def subscribe(self, stream: str, handler: Handler) -> None:
+        """Call ``handler(msg)`` on the spin thread for each valid message of ``stream``."""
+        assert self.session is not None
+        row = topics.lookup(stream)
+        self._handlers[stream] = (row.msg, handler)
+
+        def _on_sample(sample: zenoh.Sample, _s: str = stream) -> None:
+            self._inbox.put((_s, sample.payload.to_bytes()))
+
+        self._entities.append(self.session.declare_subscriber(
+            topics.key(stream, self.robot), _on_sample))
+
+    def queryable(self, name: str, handler: Callable[[bytes], bytes]) -> None:
+        """Answer queries on ``name`` with ``handler(payload) -> reply bytes`` (spin thread)."""
+        assert self.session is not None
+        def _on_query(query: zenoh.Query) -> None:
+            payload = query.payload.to_bytes() if query.payload is not None else b""
+            done = threading.Event()
+            box: list[bytes] = []
+            self._inbox.put(("?" + name, (payload, box, done)))  # type: ignore[arg-type]
+            if done.wait(timeout=10.0) and box:
+                query.reply(query.key_expr, box[0])
+            else:
+                query.reply_err(b"timeout")
+        self._handlers["?" + name] = (None, handler)  # type: ignore[assignment]
+        self._entities.append(self.session.declare_queryable(topics.key(name, self.robot),
+                                                             _on_query))
+
+    # -- running ---------------------------------------------------------------------------
+    def _dispatch(self, stream: str, data: Any) -> None:
+        cls, handler = self._handlers[stream]
+        if stream.startswith("?"):
+            payload, box, done = data
+            try:
+                box.append(handler(payload))
+            except Exception as exc:
+                self.bad_log.warning(stream, f"query {stream[1:]} failed: {exc}")
+                box.append(json.dumps({"ok": False, "error": str(exc)}).encode())
+            finally:
+                done.set()
+            return
+        self.received[stream] += 1
+        try:
+            msg = msgs.decode(data, cls)
+        except msgs.MessageError as exc:
+            self.rejected[stream] += 1
+            self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
+            return
+        self.sim_time = max(self.sim_time, msg.t)
+        try:
+            handler(msg)
+        except Exception:
+            self.rejected[stream] += 1
+            self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
+                                 + traceback.format_exc(limit=4))
+
+    def spin(self, tick: Callable[[], None] | None = None, tick_period: float = 0.05,
+             until: Callable[[], bool] | None = None) -> None:
+        """Handle messages until stopped; call ``tick()`` about every ``tick_period`` seconds."""
+        next_tick = time.monotonic() + tick_period
+        while not self.stop_event.is_set() and not (until is not None and until()):
+            timeout = max(0.0, next_tick - time.monotonic()) if tick else 0.1
+            try:
+                stream, data = self._inbox.get(timeout=timeout)
+            except queue.Empty:
+                pass
+            else:
+                self._dispatch(stream, data)
+            if tick is not None and time.monotonic() >= next_tick:
+                next_tick = time.monotonic() + tick_period
+                tick()
+
+    def health(self) -> msgs.Health:
+        """The current health message (counters so far)."""
+        return msgs.Health(t=self.sim_time, seq=0, frame_seq=-1, service=self.service,
+                           pid=os.getpid(), uptime=time.monotonic() - self._started,
+                           received=dict(self.received), published=dict(self.published),
+                           rejected=dict(self.rejected))
+
+    def _health_loop(self) -> None:
+        while not self.stop_event.wait(self.health_period):
+            try:
+                self._health_pub.put(self.health())
+            except Exception as exc:  # session closing under us
+                self.log.debug("health publish failed: %s", exc)
+                return
+
+
+class Liveliness:
+    """Tracks which services' liveliness tokens are alive (history included)."""
+
+    def __init__(self, session: zenoh.Session, robot: str) -> None:
+        self.alive: set[str] = set()
+        self._cond = threading.Condition()
+        self._prefix = topics.liveliness_key("", robot)
+        self._sub = session.liveliness().declare_subscriber(self._prefix + "*", self._on,
+                                                            history=True)
+
+    def _on(self, sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr)[len(self._prefix):]
+        with self._cond:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.alive.add(name)
+            else:
+                self.alive.discard(name)
+            self._cond.notify_all()
+
+    def missing(self, services: list[str] | tuple[str, ...]) -> set[str]:
+        """The services whose tokens are not alive now."""
+        with self._cond:
+            return set(services) - self.alive
+
+    def wait(self, services: list[str] | tuple[str, ...], timeout: float,
+             stop: threading.Event | None = None) -> set[str]:
+        """Wait until every service is alive; return the ones still missing at the timeout."""
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            while not set(services) <= self.alive:
+                left = deadline - time.monotonic()
+                if left <= 0 or (stop is not None and stop.is_set()):
+                    break
+                self._cond.wait(timeout=min(left, 0.1))
+            return set(services) - self.alive
+
+    def close(self) -> None:
+        """Undeclare the subscriber."""
+        self._sub.undeclare()
+
+
+def setup_logging(service: str, level: str = "INFO") -> None:
+    """One log format for every process: time, level, service, message."""
+    logging.basicConfig(level=getattr(logging, level.upper(), logging.INFO),
+                        format=f"%(asctime)s %(levelname).1s {service}: %(message)s",
+                        datefmt="%H:%M:%S")

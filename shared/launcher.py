@@ -1,0 +1,206 @@
+"""`roboinfant up`: an embedded zenoh router and one OS process per service.
+
+The launcher waits for every service's liveliness token, prefixes each child's log lines with its
+name, restarts a crashed child (bounded, with backoff), and on Ctrl-C, SIGTERM or the end of
+``--duration`` stops every child within 3 s (SIGTERM, then SIGKILL) and waits for all of them.
+Children run in their own sessions (a terminal's Ctrl-C reaches only the launcher) and get SIGTERM
+if the launcher dies (PR_SET_PDEATHSIG).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import IO
+
+from roboinfant import bus
+from roboinfant.graph import Graph, ServiceSpec
+
+SEEDED = {"world_sim", "learner"}
+CLOCKED = {"world_sim", "motor"}
+STOP_GRACE = 2.5  # seconds between SIGTERM and SIGKILL (the whole stop stays under 3 s)
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+@dataclass
+class Child:
+    """One running service process."""
+
+    spec: ServiceSpec
+    argv: list[str]
+    proc: subprocess.Popen | None = None
+    restarts: int = 0
+    next_start: float = 0.0
+    reader: threading.Thread | None = None
+    exits: list[int] = field(default_factory=list)
+
+
+class Launcher:
+    """Starts, watches, restarts and stops the processes of one graph."""
+
+    def __init__(self, graph: Graph, endpoint: str, robot: str = "r0", seed: int = 0,
+                 max_restarts: int = 5, ready_timeout: float = 60.0,
+                 out: IO[str] | None = None, extra: dict[str, list[str]] | None = None) -> None:
+        self.graph, self.endpoint, self.robot = graph, endpoint, robot
+        self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
+        self.out = out or sys.stdout
+        self.stop_event = threading.Event()
+        self._lock = threading.Lock()
+        self.children = [Child(s, self._argv(s, seed, (extra or {}).get(s.name, [])))
+                         for s in graph.services]
+        self.session = None
+        self.failed: str | None = None
+
+    def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
+        argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
+                "--connect", self.endpoint, "--robot", self.robot]
+        if spec.name in SEEDED:
+            argv += ["--seed", str(seed)]
+        if spec.name in CLOCKED:
+            argv += ["--clock", self.graph.clock]
+        return argv + list(spec.args) + extra
+
+    def say(self, text: str) -> None:
+        """One launcher line on the output."""
+        with self._lock:
+            print(f"[launcher] {text}", file=self.out, flush=True)
+
+    # -- children ----------------------------------------------------------------------------
+    def _start(self, child: Child) -> None:
+        child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      preexec_fn=_die_with_parent, text=True, bufsize=1)
+        self.say(f"started {child.spec.name} pid={child.proc.pid}")
+        child.reader = threading.Thread(target=self._pump, args=(child, child.proc), daemon=True)
+        child.reader.start()
+
+    def _pump(self, child: Child, proc: subprocess.Popen) -> None:
+        assert proc.stdout is not None
+        width = max(len(c.spec.name) for c in self.children)
+        for line in proc.stdout:
+            with self._lock:
+                print(f"[{child.spec.name:<{width}}] {line.rstrip()}", file=self.out, flush=True)
+
+    def _watch(self) -> None:
+        """Restart children that died while we were not stopping."""
+        for child in self.children:
+            proc = child.proc
+            if proc is None:
+                if time.monotonic() >= child.next_start and not self.stop_event.is_set():
+                    self._start(child)
+                continue
+            code = proc.poll()
+            if code is None or self.stop_event.is_set():
+                continue
+            proc.wait()
+            if child.reader is not None:
+                child.reader.join(timeout=1.0)
+            child.exits.append(code)
+            child.proc = None
+            if child.restarts >= self.max_restarts:
+                self.failed = (f"{child.spec.name} exited with code {code} and was restarted "
+                               f"{child.restarts} times already; giving up")
+                self.say(self.failed)
+                self.stop_event.set()
+                return
+            child.restarts += 1
+            delay = min(0.25 * 2 ** (child.restarts - 1), 4.0)
+            child.next_start = time.monotonic() + delay
+            self.say(f"{child.spec.name} exited with code {code}; restart "
+                     f"{child.restarts}/{self.max_restarts} in {delay:.2f} s")
+
+    def stop_children(self) -> None:
+        """SIGTERM every child's process group, SIGKILL what is left after the grace period."""
+        procs = [c.proc for c in self.children if c.proc is not None]
+        for p in procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + STOP_GRACE
+        for p in procs:
+            try:
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                self.say(f"pid {p.pid} did not stop in {STOP_GRACE} s; killing it")
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait()
+        for c in self.children:
+            if c.reader is not None:
+                c.reader.join(timeout=1.0)
+            c.proc = None
+
+    # -- the run -------------------------------------------------------------------------------
+    def run(self, duration: float | None = None,
+            on_ready: Callable[[object], None] | None = None) -> int:
+        """Run the graph until stopped or ``duration`` seconds after ready; the exit code."""
+        def _stop(signum: int, _frame: object) -> None:
+            self.say(f"signal {signum}: stopping")
+            self.stop_event.set()
+        old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,))
+        try:
+            try:
+                self.session = bus.open_session(cfg)
+            except ConnectionError as exc:
+                self.say(f"cannot start the embedded router on {self.endpoint}: {exc}")
+                return 1
+            self.say(f"router listening on {self.endpoint}; graph {self.graph.name} "
+                     f"({self.graph.clock})")
+            return self._run(duration, on_ready)
+        finally:
+            self.stop_event.set()
+            self.stop_children()
+            if self.session is not None:
+                self.session.close()
+            for s, h in old.items():
+                signal.signal(s, h)
+
+    def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
+        live = bus.Liveliness(self.session, self.robot)
+        try:
+            names = [c.spec.name for c in self.children]
+            for c in self.children:
+                self._start(c)
+            deadline = time.monotonic() + self.ready_timeout
+            while not self.stop_event.is_set():
+                missing = live.wait(names, timeout=0.1)
+                if not missing:
+                    break
+                self._watch()
+                if time.monotonic() > deadline:
+                    self.say(f"not alive after {self.ready_timeout:.0f} s: "
+                             f"{', '.join(sorted(missing))}")
+                    return 1
+            else:
+                return 0 if self.failed is None else 1
+            self.say(f"ready: {len(names)} services alive ({', '.join(names)})")
+            if on_ready is not None:
+                on_ready(self.session)
+            end = time.monotonic() + duration if duration else None
+            while not self.stop_event.wait(0.05):
+                self._watch()
+                if end is not None and time.monotonic() >= end:
+                    self.say(f"duration of {duration:g} s reached: stopping")
+                    break
+            return 0 if self.failed is None else 1
+        finally:
+            live.close()

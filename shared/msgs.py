@@ -1,0 +1,361 @@
+"""Every message on the bus: frozen dataclasses, msgpack maps with a schema version, validated.
+
+Wire format: a msgpack map ``{"_type": NAME, "_v": VERSION, field: value, ...}``. Arrays travel as
+maps ``{"dtype": "<u1", "shape": [..], "data": <raw little-endian bytes>}``. ``decode`` checks the
+type name, version, every field's type, shape, range and finiteness, and raises ``MessageError``
+(never anything else) when something is wrong.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, ClassVar
+
+import msgpack
+import numpy as np
+
+SCHEMA_VERSION = 1
+N_ACTIONS = 25
+MAX_INT = 2**62
+
+
+class MessageError(ValueError):
+    """A message could not be decoded or failed validation."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """How one field is checked: kind, allowed range, choices, array dtype and shape."""
+
+    kind: str  # int | float | bool | str | array | counts | strlist
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple[str, ...] | None = None
+    dtype: str | None = None
+    shape: tuple[int | None, ...] | None = None  # None entries: any length
+    doc: str = ""
+
+
+def _f(kind: str, doc: str = "", **kw: Any) -> Any:
+    return field(metadata={"spec": Spec(kind, doc=doc, **kw)})
+
+
+@dataclass(frozen=True)
+class Message:
+    """Base of every message: sim time ``t``, publisher ``seq``, causing ``frame_seq``."""
+
+    TYPE: ClassVar[str] = "Message"
+    t: float = _f("float", "sim time in seconds", lo=0.0)
+    seq: int = _f("int", "per-publisher sequence number", lo=0, hi=MAX_INT)
+    frame_seq: int = _f("int", "frame that caused this message, -1 if none", lo=-1, hi=MAX_INT)
+
+
+@dataclass(frozen=True)
+class Frame(Message):
+    """One grayscale camera image (camera/frame)."""
+
+    TYPE: ClassVar[str] = "Frame"
+    episode: int = _f("int", "episode number; a change breaks the flow chain", lo=0, hi=MAX_INT)
+    image: np.ndarray = _f("array", "grayscale image", dtype="|u1", shape=(None, None))
+
+
+@dataclass(frozen=True)
+class FlowField(Message):
+    """The tracker's grid of block-matching vectors (tracker/flow), pmvf samples (§3.1)."""
+
+    TYPE: ClassVar[str] = "FlowField"
+    vectors: np.ndarray = _f("array", "(rows, cols, 2) dx, dy in pixels", dtype="<f4",
+                             shape=(None, None, 2))
+    sad: np.ndarray = _f("array", "(rows, cols) minimum SAD D[i,j]", dtype="<i4",
+                         shape=(None, None))
+    valid: np.ndarray = _f("array", "(rows, cols) texture and uniqueness passed", dtype="|b1",
+                           shape=(None, None))
+    centers: np.ndarray = _f("array", "(rows, cols, 2) block centres x, y in pixels",
+                             dtype="<f4", shape=(None, None, 2))
+
+
+@dataclass(frozen=True)
+class TargetObservation(Message):
+    """What the target tracking routine sees (tracker/target), §4.2.1."""
+
+    TYPE: ClassVar[str] = "TargetObservation"
+    found: bool = _f("bool", "target found in this frame")
+    lost_side: str = _f("str", "side it was lost on", choices=("none", "left", "right"))
+    x: float = _f("float", "image x of the target centre, px")
+    y: float = _f("float", "image y of the target centre, px")
+    size: float = _f("float", "apparent size (box side), px", lo=0.0)
+    size_level: int = _f("int", "0 small (far), 1 medium, 2 large (near)", lo=0, hi=2)
+    score: float = _f("float", "normalised match error, 0 best", lo=0.0)
+
+
+@dataclass(frozen=True)
+class ObstacleCandidates(Message):
+    """Image regions whose flow differs from the expected field (tracker/obstacles), §4.3(a)."""
+
+    TYPE: ClassVar[str] = "ObstacleCandidates"
+    boxes: np.ndarray = _f("array", "(n, 4) x, y, w, h in pixels", dtype="<f4", shape=(None, 4))
+    scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=(None,))
+
+
+@dataclass(frozen=True)
+class BehaviorProposal(Message):
+    """A behaviour's proposal (behavior/<name>): the action it wants and its action values."""
+
+    TYPE: ClassVar[str] = "BehaviorProposal"
+    behavior: str = _f("str", "behaviour name")
+    action: int = _f("int", "proposed action index 5*r + l", lo=0, hi=N_ACTIONS - 1)
+    values: np.ndarray = _f("array", "(25,) action values", dtype="<f4", shape=(N_ACTIONS,))
+    active: bool = _f("bool", "whether the behaviour wants control")
+
+
+@dataclass(frozen=True)
+class Action(Message):
+    """The arbiter's chosen action (arbiter/action)."""
+
+    TYPE: ClassVar[str] = "Action"
+    action: int = _f("int", "action index 5*r + l", lo=0, hi=N_ACTIONS - 1)
+    source: str = _f("str", "behaviour whose proposal won")
+
+
+@dataclass(frozen=True)
+class WheelCommand(Message):
+    """Wheel angular velocities (motor/wheels), the inputs of eq. (1)."""
+
+    TYPE: ClassVar[str] = "WheelCommand"
+    action: int = _f("int", "action index, -1 for a watchdog stop", lo=-1, hi=N_ACTIONS - 1)
+    omega_r: float = _f("float", "right wheel angular velocity, rad/s", lo=-100.0, hi=100.0)
+    omega_l: float = _f("float", "left wheel angular velocity, rad/s", lo=-100.0, hi=100.0)
+    reason: str = _f("str", "why it was sent", choices=("action", "watchdog"))
+
+
+@dataclass(frozen=True)
+class SimEvent(Message):
+    """Something that happened in the world (sim/event)."""
+
+    TYPE: ClassVar[str] = "SimEvent"
+    kind: str = _f("str", "event kind",
+                   choices=("episode_start", "episode_end", "contact", "collision", "reset"))
+    episode: int = _f("int", "episode number", lo=0, hi=MAX_INT)
+    detail: str = _f("str", "free text")
+
+
+@dataclass(frozen=True)
+class SimTruth(Message):
+    """Ground truth for evaluation only (sim/truth); no behaviour may read it."""
+
+    TYPE: ClassVar[str] = "SimTruth"
+    episode: int = _f("int", "episode number", lo=0, hi=MAX_INT)
+    pose: np.ndarray = _f("array", "x, y (m), theta (rad)", dtype="<f8", shape=(3,))
+    velocity: np.ndarray = _f("array", "true v (m/s), omega (rad/s), eq. (1)", dtype="<f8",
+                              shape=(2,))
+    wheels: np.ndarray = _f("array", "actual omega_r, omega_l after motor lag", dtype="<f8",
+                            shape=(2,))
+    env: str = _f("str", "environment name")
+    target: np.ndarray = _f("array", "target x, y, radius (m); empty if none", dtype="<f8",
+                            shape=(None,))
+    target_box: np.ndarray = _f("array", "target image box x, y, w, h (px); empty if not seen",
+                                dtype="<f4", shape=(None,))
+
+
+@dataclass(frozen=True)
+class Health(Message):
+    """A service's heartbeat (<service>/health) with per-stream counters."""
+
+    TYPE: ClassVar[str] = "Health"
+    service: str = _f("str", "service name")
+    pid: int = _f("int", "process id", lo=0, hi=MAX_INT)
+    uptime: float = _f("float", "seconds since start", lo=0.0)
+    received: dict = _f("counts", "messages received per stream")
+    published: dict = _f("counts", "messages published per stream")
+    rejected: dict = _f("counts", "bad messages rejected per stream")
+
+
+MESSAGE_TYPES: dict[str, type[Message]] = {
+    cls.TYPE: cls
+    for cls in (Frame, FlowField, TargetObservation, ObstacleCandidates, BehaviorProposal,
+                Action, WheelCommand, SimEvent, SimTruth, Health)
+}
+
+
+def specs(cls: type[Message]) -> dict[str, Spec]:
+    """Field name -> Spec for a message type."""
+    return {f.name: f.metadata["spec"] for f in fields(cls)}
+
+
+def _encode_value(spec: Spec, value: Any) -> Any:
+    if spec.kind == "array":
+        arr = np.ascontiguousarray(value, dtype=np.dtype(spec.dtype))
+        return {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
+    if spec.kind == "float":
+        return float(value)
+    if spec.kind == "int":
+        return int(value)
+    if spec.kind == "bool":
+        return bool(value)
+    if spec.kind == "counts":
+        return {str(k): int(v) for k, v in value.items()}
+    return value
+
+
+def encode(msg: Message) -> bytes:
+    """Serialise a message to msgpack wire bytes."""
+    out: dict[str, Any] = {"_type": msg.TYPE, "_v": SCHEMA_VERSION}
+    for name, spec in specs(type(msg)).items():
+        out[name] = _encode_value(spec, getattr(msg, name))
+    return msgpack.packb(out, use_bin_type=True)
+
+
+def _check_number(name: str, spec: Spec, value: float) -> None:
+    if not math.isfinite(value):
+        raise MessageError(f"field {name!r} is not finite")
+    if spec.lo is not None and value < spec.lo:
+        raise MessageError(f"field {name!r}={value} below {spec.lo}")
+    if spec.hi is not None and value > spec.hi:
+        raise MessageError(f"field {name!r}={value} above {spec.hi}")
+
+
+def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
+    if not isinstance(raw, dict) or set(raw) != {"dtype", "shape", "data"}:
+        raise MessageError(f"field {name!r} is not an array map")
+    if raw["dtype"] != spec.dtype:
+        raise MessageError(f"field {name!r} has dtype {raw['dtype']!r}, wants {spec.dtype!r}")
+    shape = raw["shape"]
+    if (not isinstance(shape, list) or len(shape) != len(spec.shape or ())
+            or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s <= 1 << 24
+                       for s in shape)):
+        raise MessageError(f"field {name!r} has a bad shape {shape!r}")
+    for got, want in zip(shape, spec.shape or (), strict=True):
+        if want is not None and got != want:
+            raise MessageError(f"field {name!r} has shape {shape}, wants {spec.shape}")
+    data = raw["data"]
+    dtype = np.dtype(spec.dtype)
+    if not isinstance(data, bytes) or len(data) != int(np.prod(shape)) * dtype.itemsize:
+        raise MessageError(f"field {name!r} data length does not match shape {shape}")
+    arr = np.frombuffer(data, dtype=dtype).reshape(shape)
+    if dtype.kind == "f" and not np.isfinite(arr).all():
+        raise MessageError(f"field {name!r} holds non-finite values")
+    return arr
+
+
+def _decode_value(name: str, spec: Spec, raw: Any) -> Any:
+    kind = spec.kind
+    if kind == "array":
+        return _decode_array(name, spec, raw)
+    if kind == "bool":
+        if not isinstance(raw, bool):
+            raise MessageError(f"field {name!r} is not a bool")
+        return raw
+    if kind == "int":
+        if not isinstance(raw, int) or isinstance(raw, bool):
+            raise MessageError(f"field {name!r} is not an int")
+        _check_number(name, spec, raw)
+        return raw
+    if kind == "float":
+        if not isinstance(raw, (int, float)) or isinstance(raw, bool):
+            raise MessageError(f"field {name!r} is not a number")
+        _check_number(name, spec, float(raw))
+        return float(raw)
+    if kind == "str":
+        if not isinstance(raw, str) or len(raw) > 4096:
+            raise MessageError(f"field {name!r} is not a short string")
+        if spec.choices is not None and raw not in spec.choices:
+            raise MessageError(f"field {name!r}={raw!r} not one of {spec.choices}")
+        return raw
+    if kind == "counts":
+        if not isinstance(raw, dict) or not all(
+                isinstance(k, str) and isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                for k, v in raw.items()):
+            raise MessageError(f"field {name!r} is not a map of counts")
+        return dict(raw)
+    raise MessageError(f"field {name!r} has unknown kind {kind!r}")  # pragma: no cover
+
+
+def decode(data: bytes, expected: type[Message] | None = None) -> Message:
+    """Parse and validate wire bytes; raise MessageError on anything wrong."""
+    try:
+        raw = msgpack.unpackb(data, raw=False, strict_map_key=True, max_bin_len=1 << 26,
+                              max_str_len=1 << 20, max_array_len=1 << 16, max_map_len=1 << 12)
+    except Exception as exc:  # msgpack raises many types: ExtraData, ValueError, TypeError...
+        raise MessageError(f"not msgpack: {type(exc).__name__}") from None
+    if not isinstance(raw, dict):
+        raise MessageError("message is not a map")
+    name = raw.get("_type")
+    cls = MESSAGE_TYPES.get(name) if isinstance(name, str) else None
+    if cls is None:
+        raise MessageError(f"unknown message type {name!r}")
+    if expected is not None and cls is not expected:
+        raise MessageError(f"got {name}, wants {expected.TYPE}")
+    if raw.get("_v") != SCHEMA_VERSION:
+        raise MessageError(f"{name}: schema version {raw.get('_v')!r}, wants {SCHEMA_VERSION}")
+    fspecs = specs(cls)
+    extra = set(raw) - set(fspecs) - {"_type", "_v"}
+    if extra:
+        raise MessageError(f"{name}: unknown fields {sorted(map(str, extra))}")
+    values = {}
+    for fname, spec in fspecs.items():
+        if fname not in raw:
+            raise MessageError(f"{name}: missing field {fname!r}")
+        values[fname] = _decode_value(fname, spec, raw[fname])
+    return cls(**values)
+
+
+def peek_type(data: bytes) -> str | None:
+    """The ``_type`` of wire bytes without full validation, or None."""
+    try:
+        raw = msgpack.unpackb(data, raw=False)
+    except Exception:
+        return None
+    return raw.get("_type") if isinstance(raw, dict) else None
+
+
+def json_schema(cls: type[Message]) -> dict[str, Any]:
+    """JSON Schema of a message type (used for MCAP channels and docs)."""
+    props: dict[str, Any] = {"_type": {"const": cls.TYPE}, "_v": {"const": SCHEMA_VERSION}}
+    for name, spec in specs(cls).items():
+        if spec.kind == "array":
+            prop: dict[str, Any] = {
+                "type": "object",
+                "description": f"{spec.doc}; raw little-endian bytes",
+                "properties": {"dtype": {"const": spec.dtype},
+                               "shape": {"type": "array", "items": {"type": "integer"},
+                                         "minItems": len(spec.shape or ()),
+                                         "maxItems": len(spec.shape or ())},
+                               "data": {"type": "string", "contentEncoding": "binary"}},
+                "required": ["dtype", "shape", "data"],
+            }
+        elif spec.kind == "counts":
+            prop = {"type": "object", "additionalProperties": {"type": "integer", "minimum": 0},
+                    "description": spec.doc}
+        else:
+            prop = {"type": {"int": "integer", "float": "number", "bool": "boolean",
+                             "str": "string"}[spec.kind], "description": spec.doc}
+            if spec.lo is not None:
+                prop["minimum"] = spec.lo
+            if spec.hi is not None:
+                prop["maximum"] = spec.hi
+            if spec.choices is not None:
+                prop["enum"] = list(spec.choices)
+        props[name] = prop
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": cls.TYPE,
+            "description": (cls.__doc__ or "").strip(), "type": "object",
+            "properties": props, "required": list(props), "additionalProperties": False}
+
+
+def summarize(msg: Message) -> dict[str, Any]:
+    """A printable dict of a message, arrays summarised by shape and range."""
+    out: dict[str, Any] = {"type": msg.TYPE}
+    for name, spec in specs(type(msg)).items():
+        value = getattr(msg, name)
+        if spec.kind == "array":
+            arr = np.asarray(value)
+            if arr.size and arr.dtype.kind in "fiu":
+                out[name] = (f"{arr.dtype}{list(arr.shape)} min={arr.min():.3g} "
+                             f"max={arr.max():.3g} mean={arr.mean():.3g}")
+            elif arr.size and arr.dtype.kind == "b":
+                out[name] = f"bool{list(arr.shape)} true={int(arr.sum())}"
+            else:
+                out[name] = f"{arr.dtype}{list(arr.shape)}"
+        else:
+            out[name] = value
+    return out

@@ -1,0 +1,48 @@
+"""The common main of every service: flags from its config dataclass, logging, the node's life."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from roboinfant import bus, config
+
+Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
+
+
+def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
+    """An argument parser with the service's config flags and the bus flags."""
+    p = argparse.ArgumentParser(prog=f"roboinfant run {service}",
+                                description=(cfg_cls.__doc__ or "").strip())
+    config.add_arguments(p, cfg_cls)
+    bus.add_bus_arguments(p)
+    p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING or ERROR")
+    return p
+
+
+def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | None = None,
+                tick_period: float = 0.05) -> int:
+    """Parse flags, open the node, let ``setup`` declare everything, then spin until stopped."""
+    args = parser_for(service, cfg_cls).parse_args(argv)
+    bus.setup_logging(service, args.log_level)
+    try:
+        cfg = config.from_args(cfg_cls, args)
+        bus_cfg = bus.bus_config_from_args(args)
+    except (ValueError, TypeError) as exc:
+        print(f"roboinfant {service}: {exc}", file=sys.stderr)
+        return 2
+    node = bus.Node(service, bus_cfg)
+    node.install_signal_handlers()
+    node.log.info("config %s", config.describe(cfg))
+    try:
+        with node:
+            tick = setup(node, cfg)
+            node.announce()
+            node.spin(tick=tick, tick_period=tick_period)
+    except ConnectionError as exc:
+        print(f"roboinfant {service}: {exc}", file=sys.stderr)
+        return 1
+    node.log.info("stopped")
+    return 0

@@ -1,0 +1,78 @@
+"""The table of streams: key expression, message type, publisher, subscribers, delivery kind.
+
+``data`` streams are recorded and learned from: every message matters, so publishers block rather
+than drop under congestion. ``control`` streams only need the latest value: publishers drop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from roboinfant import msgs
+
+ROOT = "infant"
+DEFAULT_ROBOT = "r0"
+SERVICES = ("world_sim", "tracker", "learner", "arbiter", "motor")
+
+
+@dataclass(frozen=True)
+class Stream:
+    """One row of the stream table."""
+
+    name: str
+    msg: type[msgs.Message]
+    publisher: str
+    subscribers: tuple[str, ...]
+    kind: str  # "data" or "control"
+    doc: str
+
+
+STREAMS: tuple[Stream, ...] = (
+    Stream("camera/frame", msgs.Frame, "world_sim", ("tracker",), "data",
+           "grayscale camera image, one per sim step"),
+    Stream("tracker/flow", msgs.FlowField, "tracker", ("learner",), "data",
+           "7x7 block-matching flow field of the floor (pmvf sample)"),
+    Stream("behavior/babble", msgs.BehaviorProposal, "learner", ("arbiter",), "data",
+           "random wandering proposal (babyhood)"),
+    Stream("arbiter/action", msgs.Action, "arbiter", ("motor",), "data",
+           "the action chosen by subsumption"),
+    Stream("motor/wheels", msgs.WheelCommand, "motor", ("world_sim",), "data",
+           "wheel angular velocities, eq. (1) inputs"),
+    Stream("sim/event", msgs.SimEvent, "world_sim", (), "data",
+           "episode start/end, contact, collision, reset"),
+    Stream("sim/truth", msgs.SimTruth, "world_sim", (), "data",
+           "ground truth for evaluation only; no behaviour reads it"),
+) + tuple(
+    Stream(f"{svc}/health", msgs.Health, svc, (), "control", "1 Hz heartbeat with counters")
+    for svc in SERVICES
+)
+
+QUERYABLES: dict[str, str] = {
+    "sim/reset": "world_sim",
+}
+
+BY_NAME: dict[str, Stream] = {s.name: s for s in STREAMS}
+
+
+def key(stream: str, robot: str = DEFAULT_ROBOT) -> str:
+    """The key expression of a stream: ``infant/<robot>/<stream>``."""
+    return f"{ROOT}/{robot}/{stream}"
+
+
+def liveliness_key(service: str, robot: str = DEFAULT_ROBOT) -> str:
+    """The liveliness token key of a service."""
+    return f"{ROOT}/{robot}/alive/{service}"
+
+
+def stream_of(key_expr: str, robot: str = DEFAULT_ROBOT) -> str | None:
+    """The stream name of a concrete key expression, or None if it is not this robot's."""
+    prefix = f"{ROOT}/{robot}/"
+    return key_expr[len(prefix):] if key_expr.startswith(prefix) else None
+
+
+def lookup(stream: str) -> Stream:
+    """The table row of a stream; KeyError with the known names if absent."""
+    try:
+        return BY_NAME[stream]
+    except KeyError:
+        raise KeyError(f"unknown stream {stream!r}; known: {', '.join(BY_NAME)}") from None
