@@ -250,6 +250,13 @@ class Node:
         self._entities.append(self.session.declare_queryable(topics.key(name, self.robot),
                                                              _on_query))
 
+    def watch_liveliness(self) -> Liveliness:
+        """A liveliness watcher on this robot's services, closed with the node."""
+        assert self.session is not None
+        live = Liveliness(self.session, self.robot)
+        self.on_close(live.close)
+        return live
+
     # -- running ---------------------------------------------------------------------------
     def _dispatch(self, stream: str, data: Any) -> None:
         cls, handler = self._handlers[stream]

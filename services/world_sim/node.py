@@ -114,9 +114,7 @@ class SimNode:
 def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
     """Build the sim; it starts once the services it waits for are alive."""
     sim = SimNode(node, cfg)
-    assert node.session is not None
-    live = bus.Liveliness(node.session, node.robot)
-    node.on_close(live.close)
+    live = node.watch_liveliness()
     state = {"waiting": True, "since": time.monotonic()}
 
     def tick() -> None:

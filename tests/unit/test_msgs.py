@@ -1,0 +1,104 @@
+import dataclasses
+
+import msgpack
+import numpy as np
+import pytest
+
+from roboinfant import msgs
+from tests.unit.samples import samples
+
+
+def test_every_type_has_a_sample():
+    assert {type(m) for m in samples()} == set(msgs.MESSAGE_TYPES.values())
+
+
+@pytest.mark.parametrize("msg", samples(), ids=lambda m: m.TYPE)
+def test_round_trip(msg):
+    data = msgs.encode(msg)
+    back = msgs.decode(data, type(msg))
+    assert msgs.encode(back) == data
+    for f in dataclasses.fields(msg):
+        a, b = getattr(msg, f.name), getattr(back, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+        else:
+            assert a == b
+
+
+def test_wrong_type_is_rejected():
+    frame, flow = samples()[:2]
+    with pytest.raises(msgs.MessageError, match="wants FlowField"):
+        msgs.decode(msgs.encode(frame), msgs.FlowField)
+
+
+@pytest.mark.parametrize("change,match", [
+    (lambda m: m.update(_v=99), "schema version"),
+    (lambda m: m.update(action=25), "above"),
+    (lambda m: m.update(action=True), "not an int"),
+    (lambda m: m.update(t=float("nan")), "not finite"),
+    (lambda m: m.update(extra=1), "unknown fields"),
+    (lambda m: m.pop("source"), "missing field"),
+    (lambda m: m.update(_type="Nope"), "unknown message type"),
+])
+def test_invalid_fields(change, match):
+    raw = msgpack.unpackb(msgs.encode(samples()[5]))
+    change(raw)
+    with pytest.raises(msgs.MessageError, match=match):
+        msgs.decode(msgpack.packb(raw))
+
+
+def test_array_checks():
+    raw = msgpack.unpackb(msgs.encode(samples()[1]))
+    bad_shape = dict(raw, vectors={**raw["vectors"], "shape": [7, 7, 3]})
+    with pytest.raises(msgs.MessageError, match="shape"):
+        msgs.decode(msgpack.packb(bad_shape))
+    short = dict(raw, vectors={**raw["vectors"], "data": raw["vectors"]["data"][:-4]})
+    with pytest.raises(msgs.MessageError, match="length"):
+        msgs.decode(msgpack.packb(short))
+    nan = np.full((7, 7, 2), np.nan, np.float32).tobytes()
+    with pytest.raises(msgs.MessageError, match="non-finite"):
+        msgs.decode(msgpack.packb(dict(raw, vectors={**raw["vectors"], "data": nan})))
+
+
+def _mutations(rng, good: bytes, n: int):
+    for k in range(n):
+        kind = k % 5
+        b = bytearray(good)
+        if kind == 0:
+            yield rng.bytes(int(rng.integers(0, 64)))
+        elif kind == 1:
+            for _ in range(int(rng.integers(1, 8))):
+                b[int(rng.integers(len(b)))] = int(rng.integers(256))
+            yield bytes(b)
+        elif kind == 2:
+            yield bytes(b[: int(rng.integers(len(b)))])
+        elif kind == 3:
+            i = int(rng.integers(len(b)))
+            yield bytes(b[:i] + rng.bytes(int(rng.integers(1, 16))) + b[i:])
+        else:
+            obj = [None, 1, -1, 2.5, "x", b"y", [1], {"a": 1}, True][int(rng.integers(9))]
+            raw = msgpack.unpackb(good)
+            key = list(raw)[int(rng.integers(len(raw)))]
+            raw[key] = obj
+            yield msgpack.packb(raw)
+
+
+@pytest.mark.parametrize("msg", samples(), ids=lambda m: m.TYPE)
+def test_fuzzed_decoding_only_raises_message_error(msg):
+    rng = np.random.default_rng(hash(msg.TYPE) % 2**32)
+    good = msgs.encode(msg)
+    ok = 0
+    for data in _mutations(rng, good, 10_000):
+        try:
+            msgs.decode(data, type(msg))
+            ok += 1
+        except msgs.MessageError:
+            pass
+    assert ok < 10_000  # the mutations do break messages
+
+
+def test_json_schema_lists_every_field():
+    for cls in msgs.MESSAGE_TYPES.values():
+        schema = msgs.json_schema(cls)
+        assert set(schema["required"]) == {f.name for f in dataclasses.fields(cls)} | {
+            "_type", "_v"}

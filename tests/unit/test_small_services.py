@@ -1,0 +1,96 @@
+import json
+
+import numpy as np
+import pytest
+
+from roboinfant import msgs
+from roboinfant.arbiter import node as arbiter_node
+from roboinfant.arbiter.core import STOP_ACTION, ArbiterConfig, Subsumption
+from roboinfant.learner import node as learner_node
+from roboinfant.learner.babble import Babbler
+from roboinfant.learner.core import LearnerConfig
+from roboinfant.motor import node as motor_node
+from roboinfant.motor.core import MotorConfig, split_action, watchdog_expired, wheel_velocities
+from roboinfant.testing import FakeNode
+from roboinfant.world_sim import node as sim_node
+from roboinfant.world_sim.settings import WorldSimConfig
+
+Z = np.zeros(25, np.float32)
+
+
+def test_action_index_is_5r_plus_l():
+    assert split_action(0) == (0, 0) and split_action(24) == (4, 4)
+    assert split_action(5 * 1 + 3) == (1, 3)
+    mc = MotorConfig(quick=4, slow=2)
+    assert wheel_velocities(mc, 5 * 0 + 4) == (4, -4)  # right quick forward, left quick back
+    assert wheel_velocities(mc, STOP_ACTION) == (0, 0)
+    with pytest.raises(ValueError):
+        split_action(25)
+
+
+def test_watchdog():
+    assert watchdog_expired(None, 1.0, 0.25)
+    assert not watchdog_expired(1.0, 1.2, 0.25)
+    assert watchdog_expired(1.0, 1.3, 0.25)
+
+
+def test_babbler_holds_and_is_seeded():
+    a = [Babbler(hold=3, seed=1).next_action() for _ in range(1)]
+    b1 = Babbler(hold=3, seed=1)
+    seq = [b1.next_action() for _ in range(30)]
+    assert seq[:3] == [seq[0]] * 3 and a[0] == seq[0]
+    assert len(set(seq)) > 3
+    b2 = Babbler(hold=3, seed=1)
+    assert [b2.next_action() for _ in range(30)] == seq
+
+
+def test_subsumption_priority():
+    s = Subsumption(("avoid", "pursuit"))
+    assert s.propose("pursuit", 0, 3, True, 0.0) is None  # waits for avoid
+    d = s.propose("avoid", 0, 7, False, 0.0)
+    assert (d.action, d.source) == (3, "pursuit")
+    d = s.propose("avoid", 1, 9, True, 0.0)
+    assert (d.action, d.source) == (9, "avoid")
+    assert s.propose("pursuit", 1, 3, True, 0.0) is None  # already decided
+    s.propose("avoid", 2, 1, False, 0.0)
+    d = s.propose("pursuit", 2, 1, False, 0.0)
+    assert (d.action, d.source) == (STOP_ACTION, "none")
+
+
+def test_chain_through_fake_nodes():
+    """learner -> arbiter -> motor, each through its real node code, frame_seq kept."""
+    learner, arbiter, motor = FakeNode("learner"), FakeNode("arbiter"), FakeNode("motor")
+    learner_node.setup(learner, LearnerConfig(hold=2, seed=0))
+    arbiter_node.setup(arbiter, ArbiterConfig())
+    motor_node.setup(motor, MotorConfig())
+    flow = msgs.FlowField(t=0.1, seq=0, frame_seq=41, vectors=np.zeros((7, 7, 2), np.float32),
+                          sad=np.zeros((7, 7), np.int32), valid=np.zeros((7, 7), bool),
+                          centers=np.zeros((7, 7, 2), np.float32))
+    learner.feed("tracker/flow", flow)
+    arbiter.feed("behavior/babble", learner.sent["behavior/babble"][-1])
+    motor.feed("arbiter/action", arbiter.sent["arbiter/action"][-1])
+    cmd = motor.sent["motor/wheels"][-1]
+    assert cmd.frame_seq == 41
+    assert (cmd.omega_r, cmd.omega_l) == wheel_velocities(MotorConfig(),
+                                                          learner.sent["behavior/babble"][0].action)
+
+
+def test_sim_node_lockstep_and_reset():
+    node = FakeNode("world_sim")
+    tick = sim_node.setup(node, WorldSimConfig())
+    tick()  # everything alive: frame 0 goes out
+    frames = node.sent["camera/frame"]
+    assert [f.frame_seq for f in frames] == [0]
+    cmd = msgs.WheelCommand(t=0, seq=0, frame_seq=0, action=0, omega_r=4.0, omega_l=4.0,
+                            reason="action")
+    node.feed("motor/wheels", cmd)
+    node.feed("motor/wheels", cmd)  # stale: frame 0 was already answered
+    assert [f.frame_seq for f in frames] == [0, 1]
+    assert node.sent["sim/truth"][-1].pose[0] > 0
+    reply = json.loads(node.query("sim/reset", b'{"env": "empty", "pose": [1, 2, 0]}'))
+    assert reply == {"ok": True, "episode": 1, "env": "empty"}
+    assert frames[-1].episode == 1
+    assert node.sent["sim/truth"][-1].pose.tolist() == [1, 2, 0]
+    bad = json.loads(node.query("sim/reset", b'{"env": "mars"}'))
+    assert not bad["ok"] and "mars" in bad["error"]
+    assert json.loads(node.query("sim/reset", b"\xff"))["ok"] is False

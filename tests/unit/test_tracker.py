@@ -1,0 +1,105 @@
+import cv2
+import numpy as np
+import pytest
+
+from roboinfant import msgs
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.testing import FakeNode
+from roboinfant.tracker import node as tracker_node
+from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, grid
+from roboinfant.tracker.sad import match_blocks
+from roboinfant.world_sim.core import World
+from roboinfant.world_sim.envs import PRESETS
+
+
+def _texture(seed=0, shape=(240, 320)):
+    rng = np.random.default_rng(seed)
+    return cv2.GaussianBlur((rng.random(shape) * 255).astype(np.uint8), (5, 5), 1.2)
+
+
+@pytest.mark.parametrize("dy,dx", [(0, 0), (3, -2), (-8, 7), (7, -8), (-5, 5), (1, 6)])
+def test_integer_shift_is_exact(dy, dx):
+    prev = _texture()
+    cur = np.roll(prev, (dy, dx), axis=(0, 1))
+    ys, xs = grid(TrackerConfig(), *prev.shape)
+    gdy, gdx, best, _ = match_blocks(prev, cur, ys, xs)
+    assert (gdy == dy).all() and (gdx == dx).all()
+    assert (best == 0).all()
+
+
+def test_sad_matches_brute_force():
+    rng = np.random.default_rng(1)
+    prev = rng.integers(0, 256, (60, 60), dtype=np.uint8)
+    cur = rng.integers(0, 256, (60, 60), dtype=np.uint8)
+    ys, xs = np.array([10, 20, 30]), np.array([12, 25, 30])
+    dy, dx, best, second = match_blocks(prev, cur, ys, xs)
+    for w in range(3):
+        ref = prev[ys[w]:ys[w] + 8, xs[w]:xs[w] + 8].astype(int)
+        d = np.array([[np.abs(ref - cur[ys[w] - 8 + i:ys[w] - 8 + i + 8,
+                                         xs[w] - 8 + j:xs[w] - 8 + j + 8].astype(int)).sum()
+                       for j in range(16)] for i in range(16)])
+        i, j = np.unravel_index(d.argmin(), d.shape)
+        assert (dy[w], dx[w], best[w]) == (i - 8, j - 8, d.min())
+        mask = np.ones_like(d, bool)
+        mask[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2] = False
+        assert second[w] == d[mask].min()
+
+
+def test_search_area_must_fit():
+    img = np.zeros((40, 40), np.uint8)
+    with pytest.raises(ValueError, match="leaves the image"):
+        match_blocks(img, img, np.array([2]), np.array([10]))
+
+
+def test_flat_blocks_are_invalid():
+    prev = np.full((240, 320), 100, np.uint8)
+    flow = compute_flow(TrackerConfig(), prev, prev)
+    assert not flow.valid.any()
+
+
+def _flow_of(action, frames=8):
+    world = World(PRESETS["empty"], seed=3)
+    tr = FlowTracker(TrackerConfig())
+    tr.update(world.render(), 0)
+    mc = MotorConfig()
+    for _ in range(frames):
+        world.step(*wheel_velocities(mc, action))
+        flow = tr.update(world.render(), 0)
+    return flow
+
+
+def test_forward_motion_field_shape():
+    flow = _flow_of(0)  # both wheels quick forward
+    v, ok = flow.vectors, flow.valid
+    assert ok.mean() > 0.8
+    dy = np.where(ok, v[..., 1], np.nan)
+    dx = np.where(ok, v[..., 0], np.nan)
+    assert np.nanmean(dy) > 1.0  # the floor streams down the image
+    assert np.nanmean(dy[-1]) > np.nanmean(dy[0])  # faster near the bottom (closer floor)
+    assert np.nanmean(dx[:, 0]) < 0 < np.nanmean(dx[:, -1])  # expansion from the centre
+
+
+def test_rotation_field_shape():
+    left = _flow_of(4)  # right wheel forward, left backward: turn left (counter-clockwise)
+    right = _flow_of(20)
+    for flow, sign in ((left, 1), (right, -1)):
+        v, ok = flow.vectors, flow.valid
+        dx = v[..., 0][ok]
+        assert ok.mean() > 0.8
+        assert sign * np.mean(dx) > 2.0
+        assert np.mean(np.abs(v[..., 1][ok])) < np.mean(np.abs(dx)) / 2
+
+
+def test_node_publishes_one_flow_per_frame_and_survives_bad_input():
+    node = FakeNode("tracker")
+    tracker_node.setup(node, TrackerConfig())
+    img = _texture()
+    for k in range(3):
+        node.feed("camera/frame", msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
+                                             image=np.roll(img, k, axis=0)))
+    node.feed("camera/frame", b"\x00garbage")
+    flows = node.sent["tracker/flow"]
+    assert [f.frame_seq for f in flows] == [0, 1, 2]
+    assert not flows[0].valid.any()
+    assert (flows[2].vectors[..., 1][flows[2].valid] == 1).all()
+    assert node.rejected["camera/frame"] == 1

@@ -1,0 +1,93 @@
+import math
+
+import numpy as np
+import pytest
+
+from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
+from roboinfant.tracker.core import TrackerConfig, grid
+from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.core import (Camera, TrueParams, World, integrate_pose,
+                                       pws_velocity)
+
+
+def test_eq1():
+    p = TrueParams(radius_r=0.03, radius_l=0.02, wheel_base=0.5)
+    v, w = pws_velocity(p, 2.0, 3.0)
+    assert v == pytest.approx(0.03 + 0.03)
+    assert w == pytest.approx((0.06 - 0.06) / 0.5)
+    v, w = pws_velocity(p, 1.0, -1.0)
+    assert v == pytest.approx(0.005) and w == pytest.approx(0.1)
+
+
+def test_integrate_straight_and_turn():
+    pose = integrate_pose(np.array([0.0, 0.0, math.pi / 2]), 1.0, 0.0, 0.5)
+    assert pose == pytest.approx([0.0, 0.5, math.pi / 2], abs=1e-12)
+    pose = integrate_pose(np.zeros(3), 0.0, 1.0, 0.5)
+    assert pose == pytest.approx([0, 0, 0.5])
+
+
+def _run(seed, actions):
+    w = World(envs.load("empty"), seed=seed)
+    mc = MotorConfig()
+    frames = [w.render().tobytes()]
+    for a in actions:
+        w.step(*wheel_velocities(mc, a))
+        frames.append(w.render().tobytes())
+    return frames, w.state.pose
+
+
+def test_same_seed_same_frames():
+    actions = [0, 0, 4, 4, 13, 24, 7, 7]
+    a, pa = _run(5, actions)
+    b, pb = _run(5, actions)
+    assert a == b and np.array_equal(pa, pb)
+    c, _ = _run(6, actions)
+    assert a[0] != c[0]  # a different seed gives different sensor noise
+
+
+def test_floor_is_textured_and_seamless():
+    w = World(envs.load("empty-clean"))
+    img = w.render()
+    assert img.std() > 15
+    period = w.texture.shape[0] * 0.004
+    w.state.pose = np.array([period * 3, -period * 2, 0.0])
+    assert np.array_equal(w.render(), img)  # the endless floor repeats exactly
+
+
+def test_motor_lag_is_first_order():
+    w = World(envs.load("empty-clean"))
+    w.step(4.0, 4.0)
+    assert 0 < w.state.wheels[0] < 4.0
+    for _ in range(60):
+        w.step(4.0, 4.0)
+    assert w.state.wheels[0] == pytest.approx(4.0, rel=1e-6)
+
+
+def test_largest_image_motion_fits_the_search_range():
+    """Every action's steady-state image motion at every window stays inside +-7 px."""
+    cam, params, mc = Camera(), TrueParams(), MotorConfig()
+    ys, xs = grid(TrackerConfig(), cam.height, cam.width)
+    pts = np.c_[xs + BLOCK / 2, ys + BLOCK / 2]
+    h_inv = np.linalg.inv(cam.floor_homography(np.zeros(3)))
+    q = np.c_[pts, np.ones(len(pts))] @ h_inv.T
+    floor = np.c_[q[:, :2] / q[:, 2:], np.zeros(len(pts))]
+    largest = 0.0
+    for a in range(N_ACTIONS):
+        v, w = pws_velocity(params, *wheel_velocities(mc, a))
+        uv, _ = cam.project(integrate_pose(np.zeros(3), v, w, 1 / 30), floor)
+        largest = max(largest, np.abs(uv - pts).max())
+    assert largest < SEARCH - HALF - 1.5  # strictly inside the +7 px edge, with margin
+    assert largest > 3.0  # and the motion is visible
+
+
+def test_environment_files(tmp_path):
+    p = tmp_path / "room.toml"
+    p.write_text('sensor_noise = 1.0\nstart_pose = [1, 2, 0.5]\n')
+    env = envs.load(str(p))
+    assert env.name == "room" and env.start_pose == (1.0, 2.0, 0.5)
+    p.write_text("bogus = 1\n")
+    with pytest.raises(ValueError, match="unknown environment fields: bogus"):
+        envs.load(str(p))
+    with pytest.raises(ValueError, match="no environment preset or file"):
+        envs.load("nowhere")
