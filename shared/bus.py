@@ -23,6 +23,7 @@ from collections.abc import Callable
 from typing import Any
 
 import zenoh
+
 from roboinfant import msgs, topics
 
 log = logging.getLogger("roboinfant.bus")

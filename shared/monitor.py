@@ -9,6 +9,7 @@ from typing import IO
 
 import numpy as np
 import zenoh
+
 from roboinfant import msgs, topics
 
 ARROWS = "→↗↑↖←↙↓↘"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from roboinfant import bus, msgs
 from roboinfant.learner.babble import Babbler
 from roboinfant.learner.core import LearnerConfig

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from roboinfant.config import doc
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH, match_blocks
 
@@ -86,11 +87,16 @@ class FlowTracker:
     cfg: TrackerConfig
     prev: np.ndarray | None = None
     episode: int = -1
+    frame_seq: int = -2
 
-    def update(self, image: np.ndarray, episode: int) -> Flow:
-        """Flow from the previous frame of the same episode to ``image``."""
+    def update(self, image: np.ndarray, episode: int, frame_seq: int | None = None) -> Flow:
+        """Flow from the previous frame to ``image`` if it is the frame just before it (same
+        episode, consecutive ``frame_seq``); otherwise an all-invalid field."""
         h, w = image.shape
-        same = self.prev is not None and self.prev.shape == image.shape and episode == self.episode
+        same = (self.prev is not None and self.prev.shape == image.shape
+                and episode == self.episode
+                and (frame_seq is None or frame_seq == self.frame_seq + 1))
         flow = compute_flow(self.cfg, self.prev, image) if same else empty_flow(self.cfg, h, w)
         self.prev, self.episode = image, episode
+        self.frame_seq = frame_seq if frame_seq is not None else self.frame_seq + 1
         return flow

@@ -16,7 +16,7 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     pub = node.publisher("tracker/flow")
 
     def on_frame(frame: msgs.Frame) -> None:
-        flow = tracker.update(frame.image, frame.episode)
+        flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
         pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
                                vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
                                centers=flow.centers))

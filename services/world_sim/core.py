@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+
 from roboinfant.world_sim.envs import Environment
 
 

@@ -7,6 +7,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+
 from roboinfant import bus, msgs
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World

@@ -7,8 +7,7 @@ from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
 from roboinfant.world_sim import envs
-from roboinfant.world_sim.core import (Camera, TrueParams, World, integrate_pose,
-                                       pws_velocity)
+from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
 def test_eq1():

@@ -1,0 +1,179 @@
+"""Run `roboinfant up` as a real process tree and watch it through a real zenoh session."""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections import defaultdict
+
+import zenoh
+
+from roboinfant import bus, msgs, topics
+
+
+def free_endpoint() -> str:
+    """A loopback TCP endpoint with a port nobody listens on right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+
+
+def alive(pid: int) -> bool:
+    """True while a process exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+class Up:
+    """`roboinfant up` in a subprocess: its output lines, the pids it started, a client session."""
+
+    def __init__(self, *args: str, ready_timeout: float = 120.0) -> None:
+        self.endpoint = free_endpoint()
+        self.argv = [sys.executable, "-u", "-m", "roboinfant.cli", "up", *args,
+                     "--listen", self.endpoint, "--no-monitor"]
+        self.ready_timeout = ready_timeout
+        self.lines: list[str] = []
+        self.cond = threading.Condition()
+        self.proc: subprocess.Popen | None = None
+        self.sessions: list[zenoh.Session] = []
+
+    def __enter__(self) -> Up:
+        self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True, bufsize=1, stdin=subprocess.DEVNULL)
+        threading.Thread(target=self._pump, daemon=True).start()
+        try:
+            self.wait_line(r"\[launcher\] ready:", self.ready_timeout)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _pump(self) -> None:
+        assert self.proc is not None and self.proc.stdout is not None
+        for line in self.proc.stdout:
+            with self.cond:
+                self.lines.append(line.rstrip("\n"))
+                self.cond.notify_all()
+
+    def wait_line(self, pattern: str, timeout: float, start: int = 0) -> re.Match:
+        """Wait for an output line matching ``pattern`` (from line index ``start``)."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            i = start
+            while True:
+                while i < len(self.lines):
+                    m = rx.search(self.lines[i])
+                    if m:
+                        return m
+                    i += 1
+                left = deadline - time.monotonic()
+                if left <= 0 or (self.proc is not None and self.proc.poll() is not None
+                                 and i >= len(self.lines)):
+                    tail = "\n".join(self.lines[-30:])
+                    raise AssertionError(f"no line matching {pattern!r}; last lines:\n{tail}")
+                self.cond.wait(timeout=min(left, 0.2))
+
+    def pids(self) -> dict[str, list[int]]:
+        """Every pid the launcher started, per service, in order."""
+        out: dict[str, list[int]] = defaultdict(list)
+        with self.cond:
+            for line in self.lines:
+                m = re.search(r"\[launcher\] started (\w+) pid=(\d+)", line)
+                if m:
+                    out[m.group(1)].append(int(m.group(2)))
+        return out
+
+    def session(self) -> zenoh.Session:
+        """A client session on the launcher's router (closed at exit)."""
+        s = bus.open_session(bus.BusConfig(connect=(self.endpoint,)))
+        self.sessions.append(s)
+        return s
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Signal the launcher and wait for it; its exit code."""
+        assert self.proc is not None
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        return self.proc.wait(timeout=timeout)
+
+    def __exit__(self, *exc: object) -> None:
+        for s in self.sessions:
+            s.close()
+        self.sessions.clear()
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for pids in self.pids().values():  # never leave a child behind, even on failure
+            for pid in pids:
+                if alive(pid):
+                    os.kill(pid, signal.SIGKILL)
+
+
+class Collector:
+    """Decoded messages of some streams, collected by a real subscriber."""
+
+    def __init__(self, session: zenoh.Session, streams: list[str], robot: str = "r0") -> None:
+        self.msgs: dict[str, list[msgs.Message]] = defaultdict(list)
+        self.inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self.cond = threading.Condition()
+        self.subs = []
+        for st in streams:
+            cls = topics.lookup(st).msg
+
+            def cb(sample: zenoh.Sample, _st: str = st, _cls=cls) -> None:
+                try:
+                    m = msgs.decode(sample.payload.to_bytes(), _cls)
+                except msgs.MessageError:
+                    return
+                with self.cond:
+                    self.msgs[_st].append(m)
+                    self.cond.notify_all()
+            self.subs.append(session.declare_subscriber(topics.key(st, robot), cb))
+
+    def wait(self, pred, timeout: float = 30.0) -> None:
+        """Wait until ``pred(msgs)`` is true."""
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while not pred(self.msgs):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    counts = {k: len(v) for k, v in self.msgs.items()}
+                    raise AssertionError(f"condition not met in {timeout} s; have {counts}")
+                self.cond.wait(timeout=min(left, 0.2))
+
+    def snapshot(self, stream: str) -> list[msgs.Message]:
+        with self.cond:
+            return list(self.msgs[stream])
+
+    def close(self) -> None:
+        for s in self.subs:
+            s.undeclare()
+
+
+def health_of(up: Up, service: str, pred, timeout: float = 15.0) -> msgs.Health:
+    """Wait for a health message of ``service`` satisfying ``pred``."""
+    col = Collector(up.session(), [f"{service}/health"])
+    try:
+        col.wait(lambda m: any(pred(h) for h in m[f"{service}/health"]), timeout)
+        return next(h for h in col.snapshot(f"{service}/health") if pred(h))
+    finally:
+        col.close()
+
+
+__all__ = ["Up", "Collector", "health_of", "alive", "free_endpoint", "json"]

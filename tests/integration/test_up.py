@@ -1,0 +1,126 @@
+"""`roboinfant up` through real processes on a real bus."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import msgpack
+import pytest
+
+from roboinfant import msgs, topics
+from tests.integration.harness import Collector, Up, alive, health_of
+
+SERVICES = topics.SERVICES
+
+
+def _chain_ok(col: Collector, n: int) -> None:
+    col.wait(lambda m: len(m["motor/wheels"]) >= n, timeout=60)
+    frames = {f.frame_seq for f in col.snapshot("camera/frame")}
+    flows = {f.frame_seq for f in col.snapshot("tracker/flow")}
+    wheels = [w.frame_seq for w in col.snapshot("motor/wheels") if w.reason == "action"]
+    assert wheels == sorted(wheels)
+    for k in wheels[:-1]:
+        assert k in frames and k in flows, f"frame {k}: wheel command without frame/flow"
+
+
+def test_lockstep_chain_kill_restart_and_clean_stop():
+    with Up("--duration", "600", "--seed", "3") as up:
+        col = Collector(up.session(), ["camera/frame", "tracker/flow", "motor/wheels"])
+        _chain_ok(col, 60)
+        frames = col.snapshot("camera/frame")
+        seqs = [f.seq for f in frames]
+        assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))  # none lost, in order
+        wheels = col.snapshot("motor/wheels")
+        # lockstep: every frame's wheel command came back before the next frame went out
+        assert [w.frame_seq for w in wheels] == list(range(wheels[0].frame_seq,
+                                                           wheels[0].frame_seq + len(wheels)))
+
+        # kill -9 each service in turn: it is restarted and the loop goes on
+        for svc in SERVICES:
+            old = up.pids()[svc][-1]
+            start = len(up.lines)
+            subprocess.run(["kill", "-9", str(old)], check=True)
+            up.wait_line(rf"\[launcher\] started {svc} pid=(\d+)", 30, start)
+            assert up.pids()[svc][-1] != old and not alive(old)
+            n = len(col.snapshot("motor/wheels"))
+            col.wait(lambda m, n=n: len(m["motor/wheels"]) >= n + 30, timeout=60)
+        col.close()
+
+        pids = [p for ps in up.pids().values() for p in ps]
+        t0 = time.monotonic()
+        assert up.stop(signal.SIGINT) == 0
+        assert time.monotonic() - t0 < 4.0
+        assert not [p for p in pids if alive(p)]
+        assert "stopped all services; exit code 0" in up.lines[-1]
+
+
+def test_malformed_messages_are_counted_never_fatal():
+    with Up("--duration", "600") as up:
+        s = up.session()
+        col = Collector(s, ["motor/wheels"])
+        col.wait(lambda m: len(m["motor/wheels"]) >= 10)
+        subscribed = {st.name: st.subscribers for st in topics.STREAMS if st.subscribers}
+        wrong_type = msgs.encode(msgs.Action(t=0, seq=0, frame_seq=0, action=1, source="x"))
+        bad = [b"\x00\xff garbage", msgpack.packb({"_type": "Frame", "_v": 1}), wrong_type,
+               msgpack.packb([1, 2, 3])]
+        for stream in subscribed:
+            for data in bad:
+                if stream == "arbiter/action" and data is wrong_type:
+                    continue  # that one is valid there
+                s.put(topics.key(stream), data)
+        for stream, subs in subscribed.items():
+            for svc in subs:
+                h = health_of(up, svc, lambda h, st=stream: h.rejected.get(st, 0) >= 3)
+                assert h.rejected[stream] >= 3
+        n = len(col.snapshot("motor/wheels"))
+        col.wait(lambda m: len(m["motor/wheels"]) >= n + 30)
+        assert not [line for line in up.lines if "exited with code" in line]
+        assert all(len(p) == 1 for p in up.pids().values())
+        col.close()
+        assert up.stop() == 0
+
+
+def test_introspection_commands():
+    with Up("--duration", "600") as up:
+        base = [sys.executable, "-m", "roboinfant.cli"]
+        ep = ["--connect", up.endpoint]
+        echo = subprocess.run(base + ["echo", "tracker/flow", "-n", "3", *ep],
+                              capture_output=True, text=True, timeout=60)
+        assert echo.returncode == 0, echo.stderr
+        lines = echo.stdout.strip().splitlines()
+        assert len(lines) == 3 and all('"type": "FlowField"' in x for x in lines)
+        assert "float32[7, 7, 2]" in lines[0]
+        hz = subprocess.run(base + ["hz", "camera/frame", "--seconds", "2", *ep],
+                            capture_output=True, text=True, timeout=60)
+        assert hz.returncode == 0, hz.stderr
+        rate = float(hz.stdout.strip().splitlines()[-1].split("average ")[1].split(" Hz")[0])
+        assert rate > 20
+        tp = subprocess.run(base + ["topics", "--seconds", "2", *ep],
+                            capture_output=True, text=True, timeout=60)
+        assert tp.returncode == 0, tp.stderr
+        for st in ("camera/frame", "tracker/flow", "motor/wheels", "world_sim/health"):
+            assert st in tp.stdout
+        bad = subprocess.run(base + ["echo", "no/such", *ep], capture_output=True, text=True,
+                             timeout=60)
+        assert bad.returncode == 1 and "unknown stream 'no/such'" in bad.stderr
+        assert up.stop() == 0
+
+
+def test_a_service_that_keeps_crashing_is_named_and_everything_stops():
+    up = Up("--max-restarts", "1", "--motor-args", "--quick -1", ready_timeout=60)
+    with pytest.raises(AssertionError):
+        up.__enter__()
+    assert up.proc.wait(timeout=30) == 1
+    text = "\n".join(up.lines)
+    assert "motor" in text and ("giving up" in text or "not alive" in text)
+    assert not [p for ps in up.pids().values() for p in ps if alive(p)]
+
+
+def test_bad_graph_is_one_line_error(tmp_path):
+    p = tmp_path / "g.toml"
+    p.write_text("[services.wheelie]\n")
+    r = subprocess.run([sys.executable, "-m", "roboinfant.cli", "up", str(p)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1
+    assert r.stderr.strip().count("\n") == 0 and "unknown service 'wheelie'" in r.stderr
