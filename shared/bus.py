@@ -1,9 +1,10 @@
 """The Zenoh bus: session configuration, typed publish/subscribe/queryable, liveliness, health.
 
-A ``Node`` owns one zenoh session. Zenoh delivers samples on its own threads; the node only queues
-their bytes there and decodes and handles them on the thread that calls ``spin`` (so a service's
-core is never entered concurrently). A bad message is counted on the health stream, logged at most
-once every few seconds per stream, and dropped: it never stops the service.
+A ``Node`` owns one zenoh session. Zenoh delivers samples on its own threads; the node decodes
+and handles each one right there, under one lock shared with ``spin``'s ticks and with queries,
+so a service's core is never entered concurrently and no thread hand-off is paid per message.
+A bad message is counted on the health stream, logged at most once every few seconds per
+stream, and dropped: it never stops the service.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import dataclasses
 import json
 import logging
 import os
-import queue
 import signal
 import threading
 import time
@@ -135,11 +135,10 @@ class Publisher:
         self.seq = 0
 
     def put(self, msg: msgs.Message) -> msgs.Message:
-        """Publish a message (its ``seq`` replaced by this publisher's counter)."""
+        """Publish a message, its ``seq`` on the wire replaced by this publisher's counter."""
         if not isinstance(msg, self.stream.msg):
             raise TypeError(f"{self.stream.name} carries {self.stream.msg.TYPE}, not {msg.TYPE}")
-        msg = dataclasses.replace(msg, seq=self.seq)
-        self._pub.put(msgs.encode(msg))
+        self._pub.put(msgs.encode(msg, seq=self.seq))
         self.seq += 1
         self.node.published[self.stream.name] += 1
         return msg
@@ -161,7 +160,7 @@ class Node:
         self.rejected: Counter[str] = Counter()
         self.sim_time = 0.0
         self.stop_event = threading.Event()
-        self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._lock = threading.RLock()
         self._handlers: dict[str, tuple[type[msgs.Message], Handler]] = {}
         self._entities: list[Any] = []
         self._started = time.monotonic()
@@ -230,24 +229,26 @@ class Node:
         self._handlers[stream] = (row.msg, handler)
 
         def _on_sample(sample: zenoh.Sample, _s: str = stream) -> None:
-            self._inbox.put((_s, sample.payload.to_bytes()))
+            if not self.stop_event.is_set():
+                self._dispatch(_s, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
 
     def queryable(self, name: str, handler: Callable[[bytes], bytes]) -> None:
-        """Answer queries on ``name`` with ``handler(payload) -> reply bytes`` (spin thread)."""
+        """Answer queries on ``name`` with ``handler(payload) -> reply bytes``."""
         assert self.session is not None
+
         def _on_query(query: zenoh.Query) -> None:
             payload = query.payload.to_bytes() if query.payload is not None else b""
-            done = threading.Event()
-            box: list[bytes] = []
-            self._inbox.put(("?" + name, (payload, box, done)))  # type: ignore[arg-type]
-            if done.wait(timeout=10.0) and box:
-                query.reply(query.key_expr, box[0])
-            else:
-                query.reply_err(b"timeout")
-        self._handlers["?" + name] = (None, handler)  # type: ignore[assignment]
+            with self._lock:
+                try:
+                    reply = handler(payload)
+                except Exception as exc:
+                    self.bad_log.warning("query:" + name, f"query {name} failed: {exc}")
+                    reply = json.dumps({"ok": False, "error": str(exc)}).encode()
+            query.reply(query.key_expr, reply)
+
         self._entities.append(self.session.declare_queryable(topics.key(name, self.robot),
                                                              _on_query))
 
@@ -259,48 +260,30 @@ class Node:
         return live
 
     # -- running ---------------------------------------------------------------------------
-    def _dispatch(self, stream: str, data: Any) -> None:
+    def _dispatch(self, stream: str, data: bytes) -> None:
         cls, handler = self._handlers[stream]
-        if stream.startswith("?"):
-            payload, box, done = data
+        with self._lock:
+            self.received[stream] += 1
             try:
-                box.append(handler(payload))
-            except Exception as exc:
-                self.bad_log.warning(stream, f"query {stream[1:]} failed: {exc}")
-                box.append(json.dumps({"ok": False, "error": str(exc)}).encode())
-            finally:
-                done.set()
-            return
-        self.received[stream] += 1
-        try:
-            msg = msgs.decode(data, cls)
-        except msgs.MessageError as exc:
-            self.rejected[stream] += 1
-            self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
-            return
-        self.sim_time = max(self.sim_time, msg.t)
-        try:
-            handler(msg)
-        except Exception:
-            self.rejected[stream] += 1
-            self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
-                                 + traceback.format_exc(limit=4))
+                msg = msgs.decode(data, cls)
+            except msgs.MessageError as exc:
+                self.rejected[stream] += 1
+                self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
+                return
+            self.sim_time = max(self.sim_time, msg.t)
+            try:
+                handler(msg)
+            except Exception:
+                self.rejected[stream] += 1
+                self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
+                                     + traceback.format_exc(limit=4))
 
-    def spin(self, tick: Callable[[], None] | None = None, tick_period: float = 0.05,
-             until: Callable[[], bool] | None = None) -> None:
-        """Handle messages until stopped; call ``tick()`` about every ``tick_period`` seconds."""
-        next_tick = time.monotonic() + tick_period
-        while not self.stop_event.is_set() and not (until is not None and until()):
-            timeout = max(0.0, next_tick - time.monotonic()) if tick else 0.1
-            try:
-                stream, data = self._inbox.get(timeout=timeout)
-            except queue.Empty:
-                pass
-            else:
-                self._dispatch(stream, data)
-            if tick is not None and time.monotonic() >= next_tick:
-                next_tick = time.monotonic() + tick_period
-                tick()
+    def spin(self, tick: Callable[[], None] | None = None, tick_period: float = 0.05) -> None:
+        """Serve until stopped; call ``tick()`` (under the handler lock) every ``tick_period``."""
+        while not self.stop_event.wait(tick_period if tick is not None else 0.2):
+            if tick is not None:
+                with self._lock:
+                    tick()
 
     def health(self) -> msgs.Health:
         """The current health message (counters so far)."""

@@ -178,14 +178,30 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
 }
 
 
+_SPECS: dict[type, dict[str, Spec]] = {}
+
+
 def specs(cls: type[Message]) -> dict[str, Spec]:
-    """Field name -> Spec for a message type."""
-    return {f.name: f.metadata["spec"] for f in fields(cls)}
+    """Field name -> Spec for a message type (computed once per type)."""
+    found = _SPECS.get(cls)
+    if found is None:
+        found = _SPECS[cls] = {f.name: f.metadata["spec"] for f in fields(cls)}
+    return found
+
+
+_DTYPES: dict[str, np.dtype] = {}
+
+
+def _dtype(name: str) -> np.dtype:
+    dt = _DTYPES.get(name)
+    if dt is None:
+        dt = _DTYPES[name] = np.dtype(name)
+    return dt
 
 
 def _encode_value(spec: Spec, value: Any) -> Any:
     if spec.kind == "array":
-        arr = np.ascontiguousarray(value, dtype=np.dtype(spec.dtype))
+        arr = np.ascontiguousarray(value, dtype=_dtype(spec.dtype))
         return {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
     if spec.kind == "float":
         return float(value)
@@ -198,11 +214,13 @@ def _encode_value(spec: Spec, value: Any) -> Any:
     return value
 
 
-def encode(msg: Message) -> bytes:
-    """Serialise a message to msgpack wire bytes."""
+def encode(msg: Message, seq: int | None = None) -> bytes:
+    """Serialise a message to msgpack wire bytes (``seq``, if given, replaces ``msg.seq``)."""
     out: dict[str, Any] = {"_type": msg.TYPE, "_v": SCHEMA_VERSION}
     for name, spec in specs(type(msg)).items():
         out[name] = _encode_value(spec, getattr(msg, name))
+    if seq is not None:
+        out["seq"] = int(seq)
     return msgpack.packb(out, use_bin_type=True)
 
 
@@ -229,8 +247,8 @@ def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
         if want is not None and got != want:
             raise MessageError(f"field {name!r} has shape {shape}, wants {spec.shape}")
     data = raw["data"]
-    dtype = np.dtype(spec.dtype)
-    if not isinstance(data, bytes) or len(data) != int(np.prod(shape)) * dtype.itemsize:
+    dtype = _dtype(spec.dtype)
+    if not isinstance(data, bytes) or len(data) != math.prod(shape) * dtype.itemsize:
         raise MessageError(f"field {name!r} data length does not match shape {shape}")
     arr = np.frombuffer(data, dtype=dtype).reshape(shape)
     if dtype.kind == "f" and not np.isfinite(arr).all():
@@ -289,9 +307,10 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
     if raw.get("_v") != SCHEMA_VERSION:
         raise MessageError(f"{name}: schema version {raw.get('_v')!r}, wants {SCHEMA_VERSION}")
     fspecs = specs(cls)
-    extra = set(raw) - set(fspecs) - {"_type", "_v"}
-    if extra:
-        raise MessageError(f"{name}: unknown fields {sorted(map(str, extra))}")
+    if len(raw) != len(fspecs) + 2:
+        extra = set(raw) - set(fspecs) - {"_type", "_v"}
+        if extra:
+            raise MessageError(f"{name}: unknown fields {sorted(map(str, extra))}")
     values = {}
     for fname, spec in fspecs.items():
         if fname not in raw:

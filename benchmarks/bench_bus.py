@@ -1,0 +1,61 @@
+"""bus-hop: our typed publish-to-handler time for a frame against raw zenoh put/subscribe.
+
+One router, two client sessions, all in this process; ping-pong one message at a time and take
+the median over many hops, ours and raw interleaved round by round.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import threading
+import time
+
+import numpy as np
+
+from benchmarks.common import report
+from roboinfant import bus, msgs, topics
+from tests.integration.harness import free_endpoint
+
+
+def main(rounds: int = 5, hops: int = 200) -> int:
+    ep = free_endpoint()
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    client = bus.BusConfig(connect=(ep,))
+    image = np.random.default_rng(0).integers(0, 256, (240, 320), dtype=np.uint8)
+    frame = msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0, image=image)
+    raw_bytes = msgs.encode(frame)
+    got = threading.Event()
+    try:
+        with bus.Node("world_sim", client) as a, bus.Node("tracker", client) as b:
+            pub = a.publisher("camera/frame")
+            b.subscribe("camera/frame", lambda m: got.set())
+            raw_pub = a.session.declare_publisher(topics.key("bench/raw"))
+            raw_sub = b.session.declare_subscriber(
+                topics.key("bench/raw"), lambda s: (s.payload.to_bytes(), got.set()))
+            time.sleep(0.5)  # declarations settle through the router (no readiness signal)
+
+            def hop(send) -> float:
+                got.clear()
+                t0 = time.perf_counter()
+                send()
+                if not got.wait(5.0):
+                    raise RuntimeError("message lost")
+                return time.perf_counter() - t0
+
+            ours: list[float] = []
+            raw: list[float] = []
+            for _ in range(rounds):
+                ours += [hop(lambda: pub.put(frame)) for _ in range(hops)]
+                raw += [hop(lambda: raw_pub.put(raw_bytes)) for _ in range(hops)]
+            raw_sub.undeclare()
+            raw_pub.undeclare()
+    finally:
+        router.close()
+    report("bus-hop", statistics.median(ours) * 1e6, statistics.median(raw) * 1e6, "us",
+           higher_is_better=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""loop-lockstep: closed-loop steps per second, five services as processes on the bus, against
+the same five cores composed in one process without the bus (the bus's whole cost on the loop)."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from benchmarks.common import report
+from roboinfant.arbiter.core import Subsumption
+from roboinfant.learner.babble import Babbler
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.tracker.core import FlowTracker, TrackerConfig
+from roboinfant.world_sim.core import World
+from roboinfant.world_sim.envs import PRESETS
+from tests.integration.harness import Collector, Up
+
+
+def in_process(seconds: float) -> float:
+    """Steps per second of world -> tracker -> babble -> subsumption -> motor in one loop."""
+    world, tracker = World(PRESETS["empty"], seed=0), FlowTracker(TrackerConfig())
+    babbler, arb, mc = Babbler(seed=0), Subsumption(("babble",)), MotorConfig()
+    k, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        tracker.update(world.render(), 0, k)
+        d = arb.propose("babble", k, babbler.next_action(), True, world.state.t)
+        world.step(*wheel_velocities(mc, d.action))
+        k += 1
+    return k / (time.perf_counter() - t0)
+
+
+def over_bus(seconds: float) -> float:
+    """Steps per second of `roboinfant up` (babyhood, lockstep), counted from motor/wheels."""
+    with Up("--duration", "600") as up:
+        col = Collector(up.session(), ["motor/wheels"])
+        col.wait(lambda m: len(m["motor/wheels"]) >= 100)  # warmed up
+        n0, t0 = len(col.snapshot("motor/wheels")), time.perf_counter()
+        time.sleep(seconds)  # the measurement window itself
+        n1, t1 = len(col.snapshot("motor/wheels")), time.perf_counter()
+        col.close()
+        up.stop()
+    return (n1 - n0) / (t1 - t0)
+
+
+def main(seconds: float = 5.0) -> int:
+    bus_rate = over_bus(seconds)
+    base = in_process(seconds)
+    report("loop-lockstep", bus_rate, base, "steps/s", higher_is_better=True)
+    print(f"loop-lockstep: {bus_rate:.0f} steps/s over the bus (target >= 250), "
+          f"{base:.0f} steps/s in one process", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
