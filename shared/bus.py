@@ -235,6 +235,17 @@ class Node:
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
 
+    def subscribe_raw(self, key_expr: str, handler: Callable[[str, bytes], None]) -> None:
+        """Call ``handler(key, bytes)`` (under the node lock) for every sample on ``key_expr``."""
+        assert self.session is not None
+
+        def _on_sample(sample: zenoh.Sample) -> None:
+            if not self.stop_event.is_set():
+                with self._lock:
+                    handler(str(sample.key_expr), sample.payload.to_bytes())
+
+        self._entities.append(self.session.declare_subscriber(key_expr, _on_sample))
+
     def queryable(self, name: str, handler: Callable[[bytes], bytes]) -> None:
         """Answer queries on ``name`` with ``handler(payload) -> reply bytes``."""
         assert self.session is not None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import queue
 import signal
 import sys
@@ -40,6 +41,10 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"endpoint of the embedded router (default {bus.DEFAULT_ENDPOINT})")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
+    p.add_argument("--record", default=None, metavar="FILE.mcap",
+                   help="record every stream to this MCAP file")
+    p.add_argument("--frames", type=int, default=None,
+                   help="stop after world_sim has published this many frames")
     p.add_argument("--max-restarts", type=int, default=5, help="restarts per service")
     p.add_argument("--ready-timeout", type=float, default=60.0,
                    help="seconds to wait for every service's liveliness token")
@@ -59,17 +64,38 @@ def cmd_up(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration <= 0:
         raise CliError("--duration must be positive")
     extra = {s: getattr(args, f"{s}_args").split() for s in SERVICES}
+    if args.frames is not None:
+        if args.frames < 1:
+            raise CliError("--frames must be >= 1")
+        extra["world_sim"] += ["--max-frames", str(args.frames)]
+    if args.record:
+        parent = os.path.dirname(os.path.abspath(args.record))
+        if not os.path.isdir(parent):
+            raise CliError(f"cannot record to {args.record}: no directory {parent}")
     launcher = Launcher(g, args.listen, robot=args.robot, seed=args.seed,
                         max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
-                        extra=extra)
+                        extra=extra, record=args.record)
     monitors: list[Monitor] = []
+    subs: list[object] = []
 
-    def on_ready(session: object) -> None:
+    def on_ready(session) -> None:
         if args.monitor:
             monitors.append(Monitor(session, args.robot, launcher.out, launcher._lock))
+        if args.frames is not None:
+            def on_event(sample) -> None:
+                try:
+                    ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
+                except msgs.MessageError:
+                    return
+                if ev.kind == "episode_end" and ev.detail == "max_frames":
+                    launcher.say(f"world_sim published its {args.frames} frames: stopping")
+                    launcher.stop_event.set()
+            subs.append(session.declare_subscriber(topics.key("sim/event", args.robot),
+                                                   on_event))
 
     try:
-        code = launcher.run(args.duration, on_ready=on_ready)
+        code = launcher.run(args.duration, on_ready=on_ready, before_stop=lambda: [
+            sub.undeclare() for sub in subs])
     finally:
         for m in monitors:
             m.close()
@@ -78,12 +104,24 @@ def cmd_up(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on the embedded defaults: babyhood wandering for a while."""
-    ns = argparse.Namespace(graph="babyhood", duration=args.duration, seed=args.seed,
+    """The main job on the embedded defaults: wander with recording, then fit babyhood."""
+    os.makedirs(args.out, exist_ok=True)
+    mcap_path = os.path.join(args.out, "babyhood.mcap")
+    ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
                             robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
-                            max_restarts=5, ready_timeout=120.0,
-                            **{f"{s}_args": "" for s in SERVICES})
-    return cmd_up(ns)
+                            max_restarts=5, ready_timeout=120.0, record=mcap_path,
+                            frames=args.frames, **{f"{s}_args": "" for s in SERVICES})
+    code = cmd_up(ns)
+    if code != 0:
+        return code
+    print(f"\n[demo] babyhood fit {mcap_path}", flush=True)
+    code = cmd_babyhood_fit(argparse.Namespace(
+        file=mcap_path, output=os.path.join(args.out, "sensorimotor.npz"),
+        figures=os.path.join(args.out, "figures"), robot=topics.DEFAULT_ROBOT))
+    if code == 0:
+        print(f"[demo] figures: {os.path.join(args.out, 'figures')}/ (fig5, fig6, fig7 PNG); "
+              f"model: {os.path.join(args.out, 'sensorimotor.npz')}", flush=True)
+    return code
 
 
 # -- run ---------------------------------------------------------------------------------------
@@ -196,6 +234,143 @@ def cmd_hz(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- recordings -------------------------------------------------------------------------------
+def _file(path: str) -> str:
+    if not os.path.isfile(path):
+        raise CliError(f"{path}: no such file")
+    return path
+
+
+def cmd_record(args: argparse.Namespace, rest: list[str]) -> int:
+    """Run the recorder process in this process."""
+    from roboinfant import recorder
+    return recorder.main(rest)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """Streams, types, counts, rates, duration, sequence gaps and metadata of a recording."""
+    from roboinfant import record
+    try:
+        rec, stats = record.info(_file(args.file))
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    total = sum(s.count for s in stats.values())
+    first = min((s.first_ns for s in stats.values()), default=0)
+    last = max((s.last_ns for s in stats.values()), default=0)
+    print(f"file: {args.file}  ({os.path.getsize(args.file)} bytes, "
+          f"{'indexed' if record._summary(args.file) is not None else 'no index'})")
+    print(f"messages: {total}  streams: {len(stats)}  duration: {(last - first) / 1e9:.2f} s")
+    print(f"{'STREAM':<34} {'TYPE':<18} {'COUNT':>7} {'RATE/s':>8} {'LOST':>5} {'RESTARTS':>8}")
+    for key, s in sorted(stats.items()):
+        print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} "
+              f"{sum(s.seqs.lost.values()):>5} {sum(s.seqs.restarts.values()):>8}")
+    for name, meta in sorted(rec.metadata.items()):
+        print(f"metadata {name}:")
+        for k, v in sorted(meta.items()):
+            print(f"  {k}: {v}")
+    if rec.problem:
+        print(f"roboinfant info: {rec.problem}; the {total} messages before it are listed",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    """Write every readable message of a damaged recording into a whole file."""
+    from roboinfant import record
+    try:
+        n, problem = record.recover(_file(args.file), args.output)
+    except (record.RecordingError, OSError) as exc:
+        raise CliError(str(exc)) from None
+    print(f"recovered {n} messages into {args.output}"
+          + (f" ({problem})" if problem else " (the file was whole)"))
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Republish a recording's bytes on the bus."""
+    from roboinfant import record, replay
+    if args.rate <= 0:
+        raise CliError("--rate must be positive")
+    for svc in args.replace:
+        if svc not in SERVICES:
+            raise CliError(f"--replace {svc!r}: unknown service; known: {', '.join(SERVICES)}")
+    plan = replay.ReplayPlan(
+        path=_file(args.file), rate=args.rate, fast=args.fast, start=args.start, end=args.end,
+        streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
+        if args.streams else None, replace=tuple(args.replace), robot=args.robot)
+    stop = threading.Event()
+    _interruptible(stop)
+    session = _open_client(args)
+    total = 0
+    try:
+        while True:
+            try:
+                sent, problem = replay.replay(session, plan, stop)
+            except record.RecordingError as exc:
+                raise CliError(str(exc)) from None
+            total += sent
+            if problem:
+                print(f"roboinfant replay: {problem}; replayed what came before it",
+                      file=sys.stderr)
+            if not args.loop or stop.is_set() or sent == 0:
+                break
+    finally:
+        session.close()
+    print(f"replayed {total} messages from {args.file}")
+    return 0
+
+
+def cmd_diff(args: argparse.Namespace) -> int:
+    """Compare two recordings message by message (exit 0 when equal)."""
+    from roboinfant import record
+    keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
+    try:
+        ra, a = record.by_stream(_file(args.a), keys)
+        rb, b = record.by_stream(_file(args.b), keys)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    differ = 0
+    for key in sorted(set(a) | set(b) | set(keys or [])):
+        ma, mb = a.get(key, []), b.get(key, [])
+        first = next((i for i, (x, y) in enumerate(zip(ma, mb, strict=False)) if x != y), None)
+        same = sum(x == y for x, y in zip(ma, mb, strict=False))
+        if first is None and len(ma) == len(mb):
+            print(f"{key}: equal ({len(ma)} messages)")
+            continue
+        differ += 1
+        where = f"first difference at message {first}" if first is not None else "lengths differ"
+        print(f"{key}: DIFFERENT: {len(ma)} vs {len(mb)} messages, {same} equal, {where}")
+    for rec in (ra, rb):
+        if rec.problem:
+            print(f"roboinfant diff: {rec.problem}", file=sys.stderr)
+    return 1 if differ or ra.problem or rb.problem else 0
+
+
+def cmd_babyhood_fit(args: argparse.Namespace) -> int:
+    """§3 off-line: averaged pmvfs (LMedS), SVD, principal motions, coefficients, figures."""
+    from roboinfant import record
+    from roboinfant.learner import babyhood, offline
+    try:
+        res = offline.fit_file(_file(args.file), args.robot)
+    except (record.RecordingError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    if res.problem:
+        print(f"roboinfant babyhood fit: {res.problem}; fitted what was readable",
+              file=sys.stderr)
+    babyhood.save(res.model, args.output, res.centers, res.grid_shape)
+    print(f"paired {res.pairs} settled flow fields with actions; samples per action "
+          f"min {res.model.counts.min()} max {res.model.counts.max()}")
+    print("singular values: " + " ".join(f"{v:.2f}" for v in res.model.S[:6]) + " ...")
+    print(f"model written to {args.output}")
+    if args.figures:
+        for p in offline.figures(res, args.figures):
+            print(f"figure: {p}")
+    print(f"BABYHOOD top2_energy={res.top2_energy:.4f} r2_forward={res.r2_forward:.4f} "
+          f"r2_turn={res.r2_turn:.4f}")
+    return 0
+
+
 # -- entry point -------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The whole command line."""
@@ -203,13 +378,45 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     up = sub.add_parser("up", help="run a process graph with an embedded router")
     add_up_arguments(up)
-    demo = sub.add_parser("demo", help="the main job: babyhood on the embedded defaults")
-    demo.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
+    demo = sub.add_parser("demo", help="the main job: babyhood wandering, recorded, then fit")
+    demo.add_argument("--frames", type=int, default=4000, help="frames to wander (default 4000)")
+    demo.add_argument("--out", default="runs/demo", help="where the recording, model and "
+                      "figures go (default runs/demo)")
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("-l", "--listen", default=bus.DEFAULT_ENDPOINT)
     run = sub.add_parser("run", help="run one service against a router (its own flags follow)",
                          add_help=False)
     run.add_argument("service", help=", ".join(SERVICES))
+    sub.add_parser("record", help="record streams to MCAP (see roboinfant record --help)",
+                   add_help=False)
+    inf = sub.add_parser("info", help="what a recording holds")
+    inf.add_argument("file")
+    rcv = sub.add_parser("recover", help="rewrite a damaged recording as a whole file")
+    rcv.add_argument("file")
+    rcv.add_argument("-o", "--output", required=True)
+    rp = sub.add_parser("replay", help="republish a recording on the bus")
+    rp.add_argument("file")
+    rp.add_argument("--rate", type=float, default=1.0, help="speed factor of recorded timing")
+    rp.add_argument("--fast", action="store_true", help="as fast as possible")
+    rp.add_argument("--streams", nargs="+", default=None, help="only these streams")
+    rp.add_argument("--start", type=float, default=0.0, help="seconds into the recording")
+    rp.add_argument("--end", type=float, default=None, help="seconds into the recording")
+    rp.add_argument("--loop", action="store_true", help="start again at the end")
+    rp.add_argument("--replace", action="append", default=[], metavar="SERVICE",
+                    help="leave out what SERVICE published (a live one recomputes it)")
+    bus.add_bus_arguments(rp)
+    df = sub.add_parser("diff", help="compare two recordings message by message")
+    df.add_argument("a")
+    df.add_argument("b")
+    df.add_argument("--streams", nargs="+", default=None)
+    df.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    bh = sub.add_parser("babyhood", help="babyhood off-line: fit FILE.mcap")
+    bh_sub = bh.add_subparsers(dest="babyhood_command", required=True)
+    bf = bh_sub.add_parser("fit", help="fit the sensorimotor apparatus from a recording")
+    bf.add_argument("file")
+    bf.add_argument("-o", "--output", default="sensorimotor.npz")
+    bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
+    bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     for name, fn_help in (("topics", "live streams, types and rates"),
                           ("echo", "print a stream's messages"), ("hz", "a stream's rate")):
         sp = sub.add_parser(name, help=fn_help)
@@ -234,14 +441,21 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["run"]:
         args, rest = parser.parse_known_args(argv[:2])
         rest = argv[2:]
+    elif argv[:1] == ["record"]:
+        args, rest = parser.parse_known_args(argv[:1])
+        rest = argv[1:]
     else:
         args, rest = parser.parse_args(argv), []
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "echo": cmd_echo, "hz": cmd_hz,
+        "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
+        "babyhood": cmd_babyhood_fit,
     }
     try:
         if args.command == "run":
             return cmd_run(args, rest)
+        if args.command == "record":
+            return cmd_record(args, rest)
         return handlers[args.command](args)
     except CliError as exc:
         print(f"roboinfant {args.command}: {exc}", file=sys.stderr)

@@ -54,14 +54,21 @@ class Launcher:
 
     def __init__(self, graph: Graph, endpoint: str, robot: str = "r0", seed: int = 0,
                  max_restarts: int = 5, ready_timeout: float = 60.0,
-                 out: IO[str] | None = None, extra: dict[str, list[str]] | None = None) -> None:
+                 out: IO[str] | None = None, extra: dict[str, list[str]] | None = None,
+                 record: str | None = None) -> None:
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.out = out or sys.stdout
         self.stop_event = threading.Event()
         self._lock = threading.Lock()
-        self.children = [Child(s, self._argv(s, seed, (extra or {}).get(s.name, [])))
-                         for s in graph.services]
+        extra = {k: list(v) for k, v in (extra or {}).items()}
+        specs = list(graph.services)
+        if record:
+            specs.insert(0, ServiceSpec("recorder", ("-o", record, "--graph", graph.name,
+                                                     "--seed", str(seed))))
+            names = [s.name for s in specs if s.name != "world_sim"]
+            extra.setdefault("world_sim", []).extend(["--wait-for", *names])
+        self.children = [Child(s, self._argv(s, seed, extra.get(s.name, []))) for s in specs]
         self.session = None
         self.failed: str | None = None
 
@@ -150,7 +157,8 @@ class Launcher:
 
     # -- the run -------------------------------------------------------------------------------
     def run(self, duration: float | None = None,
-            on_ready: Callable[[object], None] | None = None) -> int:
+            on_ready: Callable[[object], None] | None = None,
+            before_stop: Callable[[], object] | None = None) -> int:
         """Run the graph until stopped or ``duration`` seconds after ready; the exit code."""
         def _stop(signum: int, _frame: object) -> None:
             self.say(f"signal {signum}: stopping")
@@ -168,6 +176,8 @@ class Launcher:
             return self._run(duration, on_ready)
         finally:
             self.stop_event.set()
+            if before_stop is not None:
+                before_stop()
             self.stop_children()
             if self.session is not None:
                 self.session.close()

@@ -13,6 +13,7 @@ from roboinfant import msgs
 ROOT = "infant"
 DEFAULT_ROBOT = "r0"
 SERVICES = ("world_sim", "tracker", "learner", "arbiter", "motor")
+TOOLS = ("recorder",)  # processes that join the bus but are not part of the robot
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ STREAMS: tuple[Stream, ...] = (
            "ground truth for evaluation only; no behaviour reads it"),
 ) + tuple(
     Stream(f"{svc}/health", msgs.Health, svc, (), "control", "1 Hz heartbeat with counters")
-    for svc in SERVICES
+    for svc in SERVICES + TOOLS
 )
 
 QUERYABLES: dict[str, str] = {

@@ -1,4 +1,8 @@
-"""Babyhood's random wandering (§3.1): a random action of the 25, held for a few frames."""
+"""Babyhood's random wandering (§3.1): a random action of the 25, held for a few frames.
+
+Actions are dealt from shuffled decks of all 25, so a short run still visits every action about
+equally often (the averaged pmvf needs samples of each box).
+"""
 
 from __future__ import annotations
 
@@ -11,13 +15,14 @@ N_ACTIONS = 25
 
 @dataclass
 class Babbler:
-    """Draws a uniformly random action and holds it for ``hold`` frames; seeded."""
+    """Deals random actions from shuffled decks, each held for ``hold`` frames; seeded."""
 
     hold: int = 15
     seed: int = 0
     rng: np.random.Generator = field(init=False)
     action: int = field(init=False, default=-1)
     left: int = field(init=False, default=0)
+    deck: list[int] = field(init=False, default_factory=list)
 
     def __post_init__(self) -> None:
         if self.hold < 1:
@@ -27,7 +32,9 @@ class Babbler:
     def next_action(self) -> int:
         """The action for the next frame (a new random one every ``hold`` frames)."""
         if self.left == 0:
-            self.action = int(self.rng.integers(N_ACTIONS))
+            if not self.deck:
+                self.deck = self.rng.permutation(N_ACTIONS).tolist()
+            self.action = int(self.deck.pop())
             self.left = self.hold
         self.left -= 1
         return self.action

@@ -47,6 +47,9 @@ class SimNode:
         """Render and publish the current frame and its ground truth."""
         if self.cfg.max_frames and self.frames.seq >= self.cfg.max_frames:
             self.frame_seq = -2  # done: accept no more commands
+            self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
+                                          kind="episode_end", episode=self.episode,
+                                          detail="max_frames"))
             return
         st = self.world.state
         self.frame_seq = self.frames.seq

@@ -29,7 +29,7 @@ def _setup(service):
 
 def test_every_subscription_has_a_publisher_of_the_same_type():
     for s in topics.STREAMS:
-        assert s.publisher in topics.SERVICES
+        assert s.publisher in topics.SERVICES + topics.TOOLS
         assert s.kind in ("data", "control")
     for svc in topics.SERVICES:
         node = _setup(svc)

@@ -1,0 +1,118 @@
+"""`roboinfant babyhood fit`: read flow and wheel streams from MCAP through the index, fit."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from roboinfant import msgs, record, topics
+from roboinfant.learner import babyhood
+
+
+@dataclass
+class FitResult:
+    """The model and the numbers `fit` prints."""
+
+    model: babyhood.Sensorimotor
+    top2_energy: float
+    r2_forward: float
+    r2_turn: float
+    pairs: int
+    centers: np.ndarray
+    grid_shape: tuple[int, int]
+    problem: str | None
+
+
+def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
+               ) -> tuple[babyhood.Pairs, np.ndarray, tuple[int, int], str | None]:
+    """Flow fields paired with actions (and true speeds when sim/truth was recorded)."""
+    keys = {s: topics.key(s, robot) for s in ("tracker/flow", "motor/wheels", "sim/truth")}
+    rec = record.Recording(path)
+    flow_seq, flows, valid = [], [], []
+    wheel_seq, wheel_act, truth_seq, truth_vel = [], [], [], []
+    centers, shape = None, None
+    bad = 0
+    for ch, m in record.messages(path, list(keys.values()), rec):
+        try:
+            msg = msgs.decode(m.data)
+        except msgs.MessageError:
+            bad += 1
+            continue
+        if ch.topic == keys["tracker/flow"] and isinstance(msg, msgs.FlowField):
+            shape = msg.vectors.shape[:2]
+            centers = msg.centers
+            flow_seq.append(msg.frame_seq)
+            flows.append(msg.vectors.reshape(-1, 2))
+            valid.append(msg.valid.reshape(-1))
+        elif ch.topic == keys["motor/wheels"] and isinstance(msg, msgs.WheelCommand):
+            if msg.reason == "action":
+                wheel_seq.append(msg.frame_seq)
+                wheel_act.append(msg.action)
+        elif ch.topic == keys["sim/truth"] and isinstance(msg, msgs.SimTruth):
+            truth_seq.append(msg.frame_seq)
+            truth_vel.append(msg.velocity)
+    if not flows or not wheel_seq:
+        raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages")
+    pairs = babyhood.pair_flows(
+        np.array(flow_seq), np.array(flows), np.array(valid), np.array(wheel_seq),
+        np.array(wheel_act), np.array(truth_seq) if truth_seq else None,
+        np.array(truth_vel) if truth_vel else None, settle=settle)
+    problem = rec.problem
+    if bad:
+        problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"
+    return pairs, centers, shape, problem
+
+
+def fit_file(path: str, robot: str = topics.DEFAULT_ROBOT) -> FitResult:
+    """Read, pair, average (LMedS), SVD; R^2 of true speeds on (a1, a2) when truth exists."""
+    pairs, centers, shape, problem = read_pairs(path, robot)
+    model = babyhood.fit(pairs)
+    speeds = babyhood.true_speeds(pairs)
+    r2f = babyhood.r2_linear(model.coeffs, speeds[:, 0])
+    r2t = babyhood.r2_linear(model.coeffs, speeds[:, 1])
+    return FitResult(model, model.top_energy(2), r2f, r2t, len(pairs.actions), centers,
+                     tuple(shape), problem)
+
+
+def figures(res: FitResult, outdir: str) -> list[str]:
+    """The paper's Fig. 5 (singular values), Fig. 6 (first two principal motions) and Fig. 7
+    (the 25 actions in the (a1, a2) plane) as PNG files."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(outdir, exist_ok=True)
+    m = res.model
+    paths = []
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.bar(np.arange(1, len(m.S) + 1), m.S)
+    ax.set(xlabel="principal component", ylabel="singular value",
+           title=f"Singular values of P (top-2 energy {res.top2_energy:.3f})")
+    paths.append(os.path.join(outdir, "fig5_singular_values.png"))
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+
+    c = res.centers.reshape(-1, 2)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    for k, ax in enumerate(axes):
+        e = m.Vt[k].reshape(-1, 2)
+        ax.quiver(c[:, 0], c[:, 1], e[:, 0], -e[:, 1], angles="xy")
+        ax.set(title=f"principal motion e{k + 1}", xlim=(0, 320), ylim=(240, 0), aspect="equal")
+    paths.append(os.path.join(outdir, "fig6_principal_motions.png"))
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.scatter(m.coeffs[:, 0], m.coeffs[:, 1], s=12)
+    for i, (a1, a2) in enumerate(m.coeffs[:, :2]):
+        ax.annotate(str(i + 1), (a1, a2), fontsize=8)
+    ax.set(xlabel="a1", ylabel="a2", title="The 25 actions in the (a1, a2) plane")
+    paths.append(os.path.join(outdir, "fig7_actions.png"))
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,301 @@
+"""MCAP recordings: writing with small chunks, reading through the index or by a tolerant scan,
+inspecting, recovering and comparing. No bus here; the recorder process lives in ``recorder``.
+
+One channel per key expression, message encoding ``msgpack`` with the wire bytes verbatim, one
+JSON Schema per message type, log time = receive time, publish time = the sender's sim time ``t``,
+sequence = the sender's ``seq``. Run metadata goes into a ``roboinfant.run`` metadata record.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+
+import msgpack
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from roboinfant import msgs, topics
+
+PROFILE = "roboinfant"
+CHUNK_BYTES = 4 << 20
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class RecordingError(Exception):
+    """A recording could not be read (the message says which file and what is wrong)."""
+
+
+class NotMcap(RecordingError):
+    """The file is not MCAP at all."""
+
+
+class Damaged(RecordingError):
+    """The file is MCAP but truncated or corrupt; ``saved`` messages were still readable."""
+
+    def __init__(self, text: str, saved: int = 0) -> None:
+        super().__init__(text)
+        self.saved = saved
+
+
+def header_fields(data: bytes) -> tuple[str | None, int, float]:
+    """(type, seq, t) of wire bytes without validation; (None, -1, 0.0) if unreadable."""
+    try:
+        raw = msgpack.unpackb(data, raw=False)
+        seq, t = raw.get("seq", -1), raw.get("t", 0.0)
+        return (raw.get("_type"), seq if isinstance(seq, int) else -1,
+                float(t) if isinstance(t, (int, float)) else 0.0)
+    except Exception:
+        return None, -1, 0.0
+
+
+@dataclass
+class SeqCheck:
+    """Per-stream sequence bookkeeping: lost messages (gaps) and publisher restarts."""
+
+    last: dict[str, int] = field(default_factory=dict)
+    lost: dict[str, int] = field(default_factory=dict)
+    restarts: dict[str, int] = field(default_factory=dict)
+
+    def see(self, stream: str, seq: int) -> None:
+        """Account one received sequence number."""
+        prev = self.last.get(stream)
+        if prev is not None and seq >= 0:
+            if seq > prev + 1:
+                self.lost[stream] = self.lost.get(stream, 0) + seq - prev - 1
+            elif seq <= prev:
+                self.restarts[stream] = self.restarts.get(stream, 0) + 1
+        if seq >= 0:
+            self.last[stream] = seq
+
+
+class RecordingWriter:
+    """Writes bus messages to an MCAP file; ``flush`` closes the current chunk."""
+
+    def __init__(self, path: str, metadata: dict[str, str] | None = None) -> None:
+        self.path = path
+        self._fh = open(path, "wb")
+        self._w = Writer(self._fh, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self._w.start(profile=PROFILE, library="roboinfant")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self.count = 0
+        self.seqs = SeqCheck()
+        if metadata:
+            self._w.add_metadata("roboinfant.run", metadata)
+        self._w.flush()
+
+    def _channel(self, key: str, type_name: str | None) -> int:
+        cid = self._channels.get(key)
+        if cid is not None:
+            return cid
+        schema_id = 0
+        cls = msgs.MESSAGE_TYPES.get(type_name or "")
+        if cls is not None:
+            schema_id = self._schemas.get(cls.TYPE, 0)
+            if not schema_id:
+                schema_id = self._w.register_schema(
+                    cls.TYPE, "jsonschema", json.dumps(msgs.json_schema(cls)).encode())
+                self._schemas[cls.TYPE] = schema_id
+        cid = self._w.register_channel(key, "msgpack", schema_id,
+                                       {"type": type_name or "unknown"})
+        self._channels[key] = cid
+        return cid
+
+    def write(self, key: str, data: bytes, log_time_ns: int) -> None:
+        """Store one message's wire bytes verbatim."""
+        type_name, seq, t = header_fields(data)
+        self.seqs.see(key, seq)
+        self._w.add_message(self._channel(key, type_name), log_time=log_time_ns, data=data,
+                            publish_time=max(0, int(t * 1e9)), sequence=max(0, seq))
+        self.count += 1
+
+    def flush(self) -> None:
+        """Finish the chunk in progress and push it to the file."""
+        self._w.flush()
+
+    def close(self, summary: dict[str, str] | None = None) -> None:
+        """Write the summary and index, and close the file."""
+        if summary:
+            self._w.add_metadata("roboinfant.summary", summary)
+        self._w.finish()
+        self._fh.close()
+
+
+# -- reading ---------------------------------------------------------------------------------
+@dataclass
+class Recording:
+    """What a file holds: channels, schemas, metadata, and whether it was read whole."""
+
+    path: str
+    channels: dict[int, Channel] = field(default_factory=dict)
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    indexed: bool = False
+    problem: str | None = None
+
+
+def _check_magic(path: str) -> None:
+    if not os.path.isfile(path):
+        raise RecordingError(f"{path}: no such file")
+    with open(path, "rb") as fh:
+        head = fh.read(len(MAGIC))
+    if head != MAGIC:
+        raise NotMcap(f"{path}: not an MCAP file (bad magic)")
+
+
+def _summary(path: str):
+    try:
+        with open(path, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+    except Exception:  # a damaged footer/summary: fall back to the scan
+        return None
+    return summary
+
+
+def scan(path: str, streams: Iterable[str] | None = None,
+         rec: Recording | None = None) -> Iterator[tuple[Channel, Message]]:
+    """Every complete message in file order, tolerating a truncated or corrupt tail.
+
+    On damage, iteration ends and ``rec.problem`` says where (the messages before are kept).
+    """
+    _check_magic(path)
+    rec = rec if rec is not None else Recording(path)
+    wanted = set(streams) if streams is not None else None
+    pos = 0
+    with open(path, "rb") as fh:
+        reader = StreamReader(fh, validate_crcs=True, record_size_limit=1 << 30)
+        try:
+            for record in reader.records:
+                pos = fh.tell()
+                if isinstance(record, Schema):
+                    rec.schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    rec.channels[record.id] = record
+                elif isinstance(record, Metadata):
+                    rec.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Message):
+                    ch = rec.channels.get(record.channel_id)
+                    if ch is None:
+                        continue
+                    if wanted is None or ch.topic in wanted:
+                        yield ch, record
+        except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
+                UnicodeDecodeError, struct_error(), zstd_error()) as exc:
+            rec.problem = (f"{path}: damaged after byte {pos} "
+                           f"({type(exc).__name__}: {str(exc)[:120] or 'truncated'})")
+
+
+def struct_error() -> type[Exception]:
+    """struct.error (the mcap parser raises it on short records)."""
+    import struct
+    return struct.error
+
+
+def zstd_error() -> type[Exception]:
+    """zstandard.ZstdError (a corrupt chunk)."""
+    import zstandard
+    return zstandard.ZstdError
+
+
+def messages(path: str, streams: Iterable[str] | None = None,
+             rec: Recording | None = None) -> Iterator[tuple[Channel, Message]]:
+    """Messages of some streams (key expressions) in log-time order, through the index when
+    the file has one, else by a tolerant scan. Damage sets ``rec.problem``."""
+    _check_magic(path)
+    rec = rec if rec is not None else Recording(path)
+    summary = _summary(path)
+    if summary is None or not summary.chunk_indexes:
+        yield from scan(path, streams, rec)
+        return
+    rec.indexed = True
+    rec.channels.update(summary.channels)
+    rec.schemas.update(summary.schemas)
+    topic_list = list(streams) if streams is not None else None
+    try:
+        with open(path, "rb") as fh:
+            reader = make_reader(fh, validate_crcs=True)
+            for _schema, ch, msg in reader.iter_messages(topics=topic_list):
+                yield ch, msg
+            for m in reader.iter_metadata():
+                rec.metadata[m.name] = dict(m.metadata)
+    except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
+            struct_error(), zstd_error()) as exc:
+        rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
+
+
+def stream_key(stream: str, robot: str = topics.DEFAULT_ROBOT) -> str:
+    """A stream name or a full key expression -> the key expression."""
+    return stream if stream.startswith(topics.ROOT + "/") else topics.key(stream, robot)
+
+
+# -- info, recover, diff -----------------------------------------------------------------------
+@dataclass
+class StreamInfo:
+    """Per-channel statistics of a recording."""
+
+    key: str
+    type: str
+    count: int = 0
+    first_ns: int = 0
+    last_ns: int = 0
+    seqs: SeqCheck = field(default_factory=SeqCheck)
+
+    @property
+    def rate(self) -> float:
+        """Messages per second of receive time."""
+        span = (self.last_ns - self.first_ns) / 1e9
+        return (self.count - 1) / span if span > 0 and self.count > 1 else 0.0
+
+
+def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
+    """Statistics of every stream of a file (a tolerant full scan)."""
+    rec = Recording(path)
+    stats: dict[str, StreamInfo] = {}
+    for ch, m in scan(path, None, rec):
+        s = stats.get(ch.topic)
+        if s is None:
+            s = stats[ch.topic] = StreamInfo(ch.topic, ch.metadata.get("type", "?"),
+                                             first_ns=m.log_time)
+        s.count += 1
+        s.first_ns = min(s.first_ns, m.log_time)
+        s.last_ns = max(s.last_ns, m.log_time)
+        s.seqs.see(ch.topic, m.sequence)
+    return rec, stats
+
+
+def recover(src: str, dst: str) -> tuple[int, str | None]:
+    """Copy every readable message of ``src`` into a whole, indexed file ``dst``."""
+    rec = Recording(src)
+    n = 0
+    out: RecordingWriter | None = None
+    tmp = dst + ".part"
+    try:
+        for ch, m in scan(src, None, rec):
+            if out is None:
+                out = RecordingWriter(tmp, rec.metadata.get("roboinfant.run"))
+            out.write(ch.topic, m.data, m.log_time)
+            n += 1
+        if out is None:
+            out = RecordingWriter(tmp, rec.metadata.get("roboinfant.run"))
+        out.close({"recovered_from": os.path.abspath(src), "messages": str(n),
+                   "problem": rec.problem or "none"})
+        os.replace(tmp, dst)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return n, rec.problem
+
+
+def by_stream(path: str, streams: Iterable[str] | None) -> tuple[Recording, dict[str, list[bytes]]]:
+    """Every message's bytes per stream, in file order."""
+    rec = Recording(path)
+    out: dict[str, list[bytes]] = {}
+    for ch, m in messages(path, streams, rec):
+        out.setdefault(ch.topic, []).append(bytes(m.data))
+    return rec, out

@@ -1,0 +1,106 @@
+"""The recorder process: subscribes to the robot's streams and writes them to MCAP.
+
+`roboinfant record` and `roboinfant up --record FILE` run it. It flushes a chunk every
+``flush_every`` seconds, so a recorder killed with SIGKILL loses at most about that much.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import socket
+import sys
+import time
+from dataclasses import dataclass
+
+from roboinfant import bus, config, topics
+from roboinfant.config import doc
+from roboinfant.record import RecordingWriter, stream_key
+
+
+@dataclass
+class RecorderConfig:
+    """Recorder settings."""
+
+    output: str = doc("MCAP file to write", "run.mcap")
+    streams: tuple[str, ...] = doc("streams or key expressions to record", ("**",))
+    flush_every: float = doc("seconds between chunk flushes (the most a crash can lose)", 0.5)
+    graph: str = doc("graph name for the run metadata", "")
+    seed: int = doc("seed for the run metadata", -1)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if not 0.01 <= self.flush_every <= 10:
+            raise ValueError("--flush-every must be in 0.01..10 s")
+        parent = os.path.dirname(os.path.abspath(self.output))
+        if not os.path.isdir(parent):
+            raise ValueError(f"cannot write {self.output}: no directory {parent}")
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages a run depends on."""
+    from importlib.metadata import PackageNotFoundError, version
+    out = {"python": platform.python_version()}
+    for pkg in ("roboinfant", "eclipse-zenoh", "numpy", "opencv-python-headless", "mcap",
+                "msgpack", "numba"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
+
+
+def run_metadata(cfg: RecorderConfig, robot: str) -> dict[str, str]:
+    """The run metadata record: graph, seed, versions, environment."""
+    return {"graph": cfg.graph, "seed": str(cfg.seed), "robot": robot,
+            "streams": json.dumps(list(cfg.streams)), "versions": json.dumps(versions()),
+            "host": socket.gethostname(), "platform": platform.platform(),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "argv": json.dumps(sys.argv)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT/SIGTERM; finish the file; print the loss summary."""
+    p = argparse.ArgumentParser(prog="roboinfant record", description=RecorderConfig.__doc__)
+    config.add_arguments(p, RecorderConfig)
+    p.add_argument("-o", dest="output", default=None, help="MCAP file to write")
+    bus.add_bus_arguments(p)
+    args = p.parse_args(argv)
+    bus.setup_logging("recorder")
+    try:
+        cfg = config.from_args(RecorderConfig, args)
+        bus_cfg = bus.bus_config_from_args(args)
+    except ValueError as exc:
+        print(f"roboinfant record: {exc}", file=sys.stderr)
+        return 2
+    node = bus.Node("recorder", bus_cfg)
+    node.install_signal_handlers()
+    node.log.info("config %s", config.describe(cfg))
+    writer = RecordingWriter(cfg.output, run_metadata(cfg, bus_cfg.robot))
+    try:
+        with node:
+            def on_sample(key: str, data: bytes) -> None:
+                writer.write(key, data, time.time_ns())
+                node.received[topics.stream_of(key, node.robot) or key] += 1
+
+            for pattern in cfg.streams:
+                node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
+            node.announce()
+            node.spin(tick=writer.flush, tick_period=cfg.flush_every)
+    except ConnectionError as exc:
+        print(f"roboinfant record: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        lost = sum(writer.seqs.lost.values())
+        restarts = sum(writer.seqs.restarts.values())
+        writer.close({"messages": str(writer.count), "lost": str(lost),
+                      "restarts": str(restarts), "lost_by_stream": json.dumps(writer.seqs.lost)})
+    print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
+          f"{cfg.output}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
