@@ -107,6 +107,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on the embedded defaults: wander with recording, then fit babyhood."""
     os.makedirs(args.out, exist_ok=True)
     mcap_path = os.path.join(args.out, "babyhood.mcap")
+    if os.path.exists(mcap_path):
+        os.replace(mcap_path, mcap_path + ".previous")  # keep the last run, record afresh
     ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
                             robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
                             max_restarts=5, ready_timeout=120.0, record=mcap_path,
@@ -368,7 +370,7 @@ def cmd_babyhood_fit(args: argparse.Namespace) -> int:
             print(f"figure: {p}")
     print(f"BABYHOOD top2_energy={res.top2_energy:.4f} r2_forward={res.r2_forward:.4f} "
           f"r2_turn={res.r2_turn:.4f}")
-    return 0
+    return 1 if res.problem else 0
 
 
 # -- entry point -------------------------------------------------------------------------------

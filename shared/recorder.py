@@ -27,6 +27,8 @@ class RecorderConfig:
     output: str = doc("MCAP file to write", "run.mcap")
     streams: tuple[str, ...] = doc("streams or key expressions to record", ("**",))
     flush_every: float = doc("seconds between chunk flushes (the most a crash can lose)", 0.5)
+    overwrite: bool = doc("replace an existing output file (default: write NAME.1.mcap, ...)",
+                          False)
     graph: str = doc("graph name for the run metadata", "")
     seed: int = doc("seed for the run metadata", -1)
 
@@ -37,6 +39,17 @@ class RecorderConfig:
         parent = os.path.dirname(os.path.abspath(self.output))
         if not os.path.isdir(parent):
             raise ValueError(f"cannot write {self.output}: no directory {parent}")
+
+
+def free_path(path: str) -> str:
+    """``path`` if it does not exist, else the first free ``stem.N.ext`` (nothing is clobbered)."""
+    if not os.path.exists(path):
+        return path
+    stem, ext = os.path.splitext(path)
+    n = 1
+    while os.path.exists(f"{stem}.{n}{ext}"):
+        n += 1
+    return f"{stem}.{n}{ext}"
 
 
 def versions() -> dict[str, str]:
@@ -78,7 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     node = bus.Node("recorder", bus_cfg)
     node.install_signal_handlers()
     node.log.info("config %s", config.describe(cfg))
-    writer = RecordingWriter(cfg.output, run_metadata(cfg, bus_cfg.robot))
+    out = cfg.output if cfg.overwrite else free_path(cfg.output)
+    if out != cfg.output:
+        node.log.warning("%s exists; recording to %s", cfg.output, out)
+    writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot))
     try:
         with node:
             def on_sample(key: str, data: bytes) -> None:
@@ -98,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         writer.close({"messages": str(writer.count), "lost": str(lost),
                       "restarts": str(restarts), "lost_by_stream": json.dumps(writer.seqs.lost)})
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
-          f"{cfg.output}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
+          f"{out}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
     return 0
 
 

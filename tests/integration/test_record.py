@@ -1,0 +1,148 @@
+"""Record, inspect, replay, diff, recover and fit through real processes and real files."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from roboinfant import cli, record
+from tests.integration.harness import Collector, Up, alive, health_of
+
+FRAMES = 1500
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = str(tmp_path_factory.mktemp("rec") / "run.mcap")
+    with Up("--record", path, "--frames", str(FRAMES), "--seed", "2",
+            "--learner-args", "--hold 8") as up:
+        assert up.proc.wait(timeout=180) == 0  # stops by itself after its frames
+    assert any("lost 0 (sequence gaps)" in line for line in up.lines)
+    return path
+
+
+def test_info_counts_match_what_was_published(recording, capsys):
+    assert cli.main(["info", recording]) == 0
+    out = capsys.readouterr().out
+    rec, stats = record.info(recording)
+    for stream in ("camera/frame", "tracker/flow", "behavior/babble", "arbiter/action",
+                   "motor/wheels", "sim/truth"):
+        s = stats[f"infant/r0/{stream}"]
+        assert s.count == FRAMES, stream
+        assert not s.seqs.lost
+    assert "indexed" in out and "metadata roboinfant.run" in out and "graph: babyhood" in out
+    assert rec.problem is None
+
+
+def test_babyhood_fit_numbers(recording, tmp_path, capsys):
+    model = tmp_path / "m.npz"
+    figs = tmp_path / "figs"
+    assert cli.main(["babyhood", "fit", recording, "-o", str(model), "--figures",
+                     str(figs)]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    vals = dict(kv.split("=") for kv in last.split()[1:])
+    assert float(vals["top2_energy"]) >= 0.95
+    assert float(vals["r2_forward"]) >= 0.97 and float(vals["r2_turn"]) >= 0.97
+    assert sorted(os.listdir(figs)) == ["fig5_singular_values.png", "fig6_principal_motions.png",
+                                        "fig7_actions.png"]
+    with np.load(model) as z:
+        assert z["pmvf"].shape == (25, 49, 2) and z["coeffs"].shape == (25, 2)
+
+
+def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_path):
+    again = str(tmp_path / "again.mcap")
+    graph = tmp_path / "tracker.toml"
+    graph.write_text("name = 'tracker-only'\n[services.tracker]\n")
+    with Up(str(graph), "--record", again, "--duration", "600") as up:
+        r = subprocess.run(CLI + ["replay", recording, "--replace", "tracker",
+                                  "--streams", "camera/frame", "--connect", up.endpoint],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert f"replayed {FRAMES} messages" in r.stdout
+        health_of(up, "recorder", lambda h: h.received.get("tracker/flow", 0) >= FRAMES,
+                  timeout=60)
+        assert up.stop() == 0
+    d = subprocess.run(CLI + ["diff", recording, again, "--streams", "tracker/flow"],
+                       capture_output=True, text=True, timeout=120)
+    assert d.returncode == 0, d.stdout + d.stderr
+    assert f"equal ({FRAMES} messages)" in d.stdout
+    d2 = subprocess.run(CLI + ["diff", recording, again, "--streams", "motor/wheels"],
+                        capture_output=True, text=True, timeout=120)
+    assert d2.returncode == 1 and "DIFFERENT" in d2.stdout
+
+
+def test_killed_recorder_loses_at_most_a_second(tmp_path):
+    path = str(tmp_path / "killed.mcap")
+    with Up("--duration", "600") as up:
+        rec = subprocess.Popen(CLI + ["record", "-o", path, "--connect", up.endpoint],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            health_of(up, "recorder", lambda h: h.received.get("camera/frame", 0) > 300)
+            col = Collector(up.session(), ["camera/frame"])
+            col.wait(lambda m: len(m["camera/frame"]) >= 200)
+            rec.send_signal(signal.SIGKILL)
+            rec.wait(timeout=10)
+            last_seen = col.snapshot("camera/frame")[-1].seq
+            rate = health_of(up, "world_sim", lambda h: h.uptime > 0).published["camera/frame"]
+            col.close()
+        finally:
+            if rec.poll() is None:
+                rec.kill()
+            rec.wait()
+        assert up.stop() == 0
+    assert not alive(rec.pid) and rate > 0
+    bad = subprocess.run(CLI + ["info", path], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "Traceback" not in bad.stderr
+    assert bad.stderr.strip().count("\n") == 0 and "damaged" in bad.stderr
+    good = str(tmp_path / "good.mcap")
+    r = subprocess.run(CLI + ["recover", path, "-o", good], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    rec_info, stats = record.info(good)
+    assert rec_info.problem is None
+    frames = stats["infant/r0/camera/frame"]
+    # what the recorder had flushed reaches to within about a second of the kill
+    per_second = frames.rate
+    got_last = max(m.sequence for _, m in record.messages(good, ["infant/r0/camera/frame"]))
+    assert last_seen - got_last <= 1.2 * per_second + 50
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "garbage", "empty"])
+def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys):
+    path = str(tmp_path / f"{damage}.mcap")
+    rng = np.random.default_rng(7)
+    size = os.path.getsize(recording)
+    if damage == "garbage":
+        with open(path, "wb") as fh:
+            fh.write(rng.bytes(5000))
+    elif damage == "empty":
+        open(path, "wb").close()
+    else:
+        shutil.copy(recording, path)
+        with open(path, "r+b") as fh:
+            if damage == "truncate":
+                fh.truncate(int(rng.integers(size // 4, size - 100)))
+            else:
+                for off in rng.integers(1000, size - 1000, 20):
+                    fh.seek(int(off))
+                    fh.write(bytes([int(rng.integers(256))]))
+    cmds = [["info", path], ["babyhood", "fit", path, "-o", str(tmp_path / "m.npz")],
+            ["diff", path, recording, "--streams", "tracker/flow"],
+            ["replay", path, "--fast", "--connect", "tcp/127.0.0.1:1"]]
+    for argv in cmds[:3]:
+        code = cli.main(argv)
+        err = capsys.readouterr().err.strip()
+        assert code == 1, (argv, err)
+        assert err and "Traceback" not in err and len(err.splitlines()) == 1, err
+    if damage in ("garbage", "empty"):
+        assert "not an MCAP file" in err
+        assert cli.main(["recover", path, "-o", str(tmp_path / "r.mcap")]) == 1
+    else:
+        out = str(tmp_path / "r.mcap")
+        assert cli.main(["recover", path, "-o", out]) == 0
+        assert record.info(out)[0].problem is None
