@@ -20,7 +20,11 @@ def _chain_ok(col: Collector, n: int) -> None:
     flows = {f.frame_seq for f in col.snapshot("tracker/flow")}
     wheels = [w.frame_seq for w in col.snapshot("motor/wheels") if w.reason == "action"]
     assert wheels == sorted(wheels)
-    for k in wheels[:-1]:
+    # our subscriptions start at slightly different moments: check from the first frame and
+    # flow both of them saw on
+    start = max(min(frames), min(flows))
+    assert len([k for k in wheels if k >= start]) >= n // 2
+    for k in [k for k in wheels[:-1] if k >= start]:
         assert k in frames and k in flows, f"frame {k}: wheel command without frame/flow"
 
 
