@@ -46,30 +46,33 @@ def _sad_surfaces(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndar
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _best(out: np.ndarray, best: np.ndarray, second: np.ndarray, arg: np.ndarray) -> None:
-    """Per window: minimum SAD, its index, and the minimum outside its 3x3 neighbourhood."""
+    """Per window: minimum SAD, its index, and the minimum outside its 3x3 neighbourhood.
+
+    Loops run displacement-outer, window-inner so the compiler vectorises over windows.
+    """
     n = out.shape[1]
     for w in range(n):
-        b = 1 << 30
-        bi = 0
-        for q in range(SEARCH * SEARCH):
-            v = np.int64(out[q, w])
-            if v < b:
-                b = v
-                bi = q
-        bi_i = bi // SEARCH
-        bi_j = bi % SEARCH
-        s2 = 1 << 30
-        for q in range(SEARCH * SEARCH):
-            qi = q // SEARCH
-            qj = q % SEARCH
-            if abs(qi - bi_i) <= 1 and abs(qj - bi_j) <= 1:
-                continue
-            v = np.int64(out[q, w])
-            if v < s2:
-                s2 = v
-        best[w] = b
-        second[w] = s2
-        arg[w] = bi
+        best[w] = 1 << 30
+        second[w] = 1 << 30
+        arg[w] = 0
+    for q in range(SEARCH * SEARCH):
+        row = out[q]
+        for w in range(n):
+            v = np.int64(row[w])
+            if v < best[w]:
+                best[w] = v
+                arg[w] = q
+    for q in range(SEARCH * SEARCH):
+        qi = q // SEARCH
+        qj = q % SEARCH
+        row = out[q]
+        for w in range(n):
+            bi = arg[w] // SEARCH
+            bj = arg[w] % SEARCH
+            near = abs(qi - bi) <= 1 and abs(qj - bj) <= 1
+            v = np.int64(row[w])
+            if not near and v < second[w]:
+                second[w] = v
 
 
 def match_blocks(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarray
