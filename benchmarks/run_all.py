@@ -6,7 +6,8 @@ import os
 import subprocess
 import sys
 
-BENCHES = ["benchmarks.bench_tracker", "benchmarks.bench_bus", "benchmarks.bench_loop"]
+BENCHES = ["benchmarks.bench_tracker", "benchmarks.bench_bus", "benchmarks.bench_loop",
+           "benchmarks.bench_record"]
 
 
 def main() -> int:

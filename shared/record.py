@@ -74,8 +74,16 @@ class SeqCheck:
             self.last[stream] = seq
 
 
+BULK_STREAMS = ("camera/frame",)  # big streams written to chunks of their own
+
+
 class RecordingWriter:
-    """Writes bus messages to an MCAP file; ``flush`` closes the current chunk."""
+    """Writes bus messages to an MCAP file, buffered until ``flush``.
+
+    On each flush the bulky streams (camera frames) go into chunks of their own and everything
+    else into other chunks, so a reader of the small streams skips the frame chunks through the
+    index. A crash loses at most what came since the last flush.
+    """
 
     def __init__(self, path: str, metadata: dict[str, str] | None = None) -> None:
         self.path = path
@@ -86,6 +94,7 @@ class RecordingWriter:
         self._channels: dict[str, int] = {}
         self.count = 0
         self.seqs = SeqCheck()
+        self._pending: tuple[list, list] = ([], [])  # (bulk, rest) of (channel, time, ...)
         if metadata:
             self._w.add_metadata("roboinfant.run", metadata)
         self._w.flush()
@@ -108,19 +117,29 @@ class RecordingWriter:
         return cid
 
     def write(self, key: str, data: bytes, log_time_ns: int) -> None:
-        """Store one message's wire bytes verbatim."""
+        """Queue one message's wire bytes (verbatim) for the next flush."""
         type_name, seq, t = header_fields(data)
         self.seqs.see(key, seq)
-        self._w.add_message(self._channel(key, type_name), log_time=log_time_ns, data=data,
-                            publish_time=max(0, int(t * 1e9)), sequence=max(0, seq))
+        cid = self._channel(key, type_name)
+        bulk = key.split("/", 2)[-1] in BULK_STREAMS  # infant/<robot>/<stream>
+        self._pending[0 if bulk else 1].append((cid, log_time_ns, data,
+                                                max(0, int(t * 1e9)), max(0, seq)))
         self.count += 1
 
     def flush(self) -> None:
-        """Finish the chunk in progress and push it to the file."""
-        self._w.flush()
+        """Write what is queued, bulky streams and the rest in separate chunks."""
+        for group in self._pending:
+            if not group:
+                continue
+            for cid, log_time, data, pub_time, seq in group:
+                self._w.add_message(cid, log_time=log_time, data=data, publish_time=pub_time,
+                                    sequence=seq)
+            group.clear()
+            self._w.flush()
 
     def close(self, summary: dict[str, str] | None = None) -> None:
-        """Write the summary and index, and close the file."""
+        """Write what is queued, the summary and the index, and close the file."""
+        self.flush()
         if summary:
             self._w.add_metadata("roboinfant.summary", summary)
         self._w.finish()
@@ -281,6 +300,8 @@ def recover(src: str, dst: str) -> tuple[int, str | None]:
                 out = RecordingWriter(tmp, rec.metadata.get("roboinfant.run"))
             out.write(ch.topic, m.data, m.log_time)
             n += 1
+            if n % 2000 == 0:
+                out.flush()
         if out is None:
             out = RecordingWriter(tmp, rec.metadata.get("roboinfant.run"))
         out.close({"recovered_from": os.path.abspath(src), "messages": str(n),

@@ -128,7 +128,7 @@ def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys)
             if damage == "truncate":
                 fh.truncate(int(rng.integers(size // 4, size - 100)))
             else:
-                for off in rng.integers(1000, size - 1000, 20):
+                for off in rng.integers(1000, size - 1000, 400):  # some hit the small chunks too
                     fh.seek(int(off))
                     fh.write(bytes([int(rng.integers(256))]))
     cmds = [["info", path], ["babyhood", "fit", path, "-o", str(tmp_path / "m.npz")],

@@ -1,0 +1,154 @@
+"""record-rate and fit-indexed.
+
+record-rate: the highest message rate (frames included, the babyhood mix of six messages per
+step) at which the recorder process keeps every message, against the rate the lockstep loop
+produces (ratio >= 1: the recorder keeps up).
+
+fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against a full scan
+of the same file (>= 100,000 messages), same run.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import zenoh
+
+from benchmarks.bench_loop import over_bus
+from benchmarks.common import report
+from roboinfant import bus, msgs, record, topics
+from roboinfant.learner import offline
+from tests.integration.harness import free_endpoint
+
+
+def step_messages(k: int, image: np.ndarray) -> list[tuple[str, bytes]]:
+    """The six messages of one babyhood step, frame k."""
+    z7 = np.zeros((7, 7), np.int32)
+    return [
+        ("camera/frame", msgs.encode(msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
+                                                image=image))),
+        ("sim/truth", msgs.encode(msgs.SimTruth(
+            t=k / 30, seq=k, frame_seq=k, episode=0, pose=np.zeros(3),
+            velocity=np.array([0.1, 0.2]) * ((k // 8) % 5), wheels=np.zeros(2), env="empty",
+            target=np.zeros(0), target_box=np.zeros(0, np.float32)))),
+        ("tracker/flow", msgs.encode(msgs.FlowField(
+            t=k / 30, seq=k, frame_seq=k, vectors=np.full((7, 7, 2), (k // 8) % 5, np.float32),
+            sad=z7, valid=np.ones((7, 7), bool), centers=np.zeros((7, 7, 2), np.float32)))),
+        ("behavior/babble", msgs.encode(msgs.BehaviorProposal(
+            t=k / 30, seq=k, frame_seq=k, behavior="babble", action=(k // 8) % 25,
+            values=np.zeros(25, np.float32), active=True))),
+        ("arbiter/action", msgs.encode(msgs.Action(t=k / 30, seq=k, frame_seq=k,
+                                                   action=(k // 8) % 25, source="babble"))),
+        ("motor/wheels", msgs.encode(msgs.WheelCommand(
+            t=k / 30, seq=k, frame_seq=k, action=(k // 8) % 25, omega_r=1.0, omega_l=1.0,
+            reason="action"))),
+    ]
+
+
+def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]:
+    """Publish the mix at a rate to a recorder process; (no loss, messages per second)."""
+    ep = free_endpoint()
+    path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    rec = subprocess.Popen([sys.executable, "-m", "roboinfant.recorder", "-o", path,
+                            "--overwrite", "--connect", ep], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    try:
+        live = bus.Liveliness(router, topics.DEFAULT_ROBOT)
+        missing = live.wait(["recorder"], 60)
+        live.close()
+        if missing:
+            raise RuntimeError("recorder did not come up")
+        image = np.random.default_rng(0).integers(0, 256, (240, 320), dtype=np.uint8)
+        block = zenoh.CongestionControl.BLOCK  # as the services publish data streams
+        pubs = {s: router.declare_publisher(topics.key(s), congestion_control=block) for s in
+                ("camera/frame", "sim/truth", "tracker/flow", "behavior/babble",
+                 "arbiter/action", "motor/wheels")}
+        n_steps = int(steps_per_s * seconds)
+        t0 = time.perf_counter()
+        for k in range(n_steps):
+            delay = t0 + k / steps_per_s - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)  # pacing the offered rate (not waiting for readiness)
+            for stream, data in step_messages(k, image):
+                pubs[stream].put(data)
+        elapsed = time.perf_counter() - t0
+        time.sleep(1.0)  # let the last messages arrive before stopping the recorder
+        rec.send_signal(signal.SIGTERM)
+        rec.wait(timeout=30)
+        for p in pubs.values():
+            p.undeclare()
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+        router.close()
+    _, stats = record.info(path)
+    got = sum(stats[topics.key(s)].count for s in pubs if topics.key(s) in stats)
+    os.unlink(path)
+    return got == 6 * n_steps, 6 * n_steps / elapsed
+
+
+def record_rate() -> None:
+    loop = over_bus(4.0) * 6  # messages per second the lockstep loop produces
+    best = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        for steps in (100, 150, 200, 250, 300, 400, 600):
+            ok, rate = keeps_up(steps, 3.0, tmp)
+            print(f"record-rate: {rate:.0f} msg/s offered -> {'no loss' if ok else 'LOSS'}",
+                  flush=True)
+            if not ok:
+                break
+            best = rate
+    report("record-rate", best, loop, "msg/s", higher_is_better=True)
+
+
+def full_scan_pairs(path: str):
+    """The comparison: read every message of the file and keep the two streams."""
+    keys = {topics.key("tracker/flow"), topics.key("motor/wheels"), topics.key("sim/truth")}
+    n = 0
+    for ch, m in record.scan(path):
+        if ch.topic in keys:
+            msgs.decode(m.data)
+            n += 1
+    return n
+
+
+def fit_indexed(n_messages: int = 102_000) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "big.mcap")
+        w = record.RecordingWriter(path)
+        rng = np.random.default_rng(1)
+        steps = n_messages // 6
+        for k in range(steps):
+            image = rng.integers(0, 256, (240, 320), dtype=np.uint8)  # camera-size, incompressible
+            for stream, data in step_messages(k, image):
+                w.write(topics.key(stream), data, k * 33_333_333)
+            if k % 15 == 14:
+                w.flush()
+        w.close()
+        t0 = time.perf_counter()
+        pairs, *_ = offline.read_pairs(path)
+        t_index = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        full_scan_pairs(path)
+        t_scan = time.perf_counter() - t0
+        print(f"fit-indexed: {6 * steps} messages, {os.path.getsize(path) / 1e6:.0f} MB, "
+              f"{len(pairs.actions)} pairs", flush=True)
+    report("fit-indexed", t_index, t_scan, "s", higher_is_better=False)
+
+
+def main() -> int:
+    fit_indexed()
+    record_rate()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
