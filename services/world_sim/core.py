@@ -12,7 +12,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from roboinfant.world_sim import target as tgt
+from roboinfant.world_sim.camera import Camera
 from roboinfant.world_sim.envs import Environment
+
+__all__ = ["Camera", "TrueParams", "World", "pws_velocity", "integrate_pose"]
 
 
 @dataclass(frozen=True)
@@ -23,53 +27,6 @@ class TrueParams:
     radius_l: float = 0.0290  # left wheel radius, m (unequal on purpose)
     wheel_base: float = 0.40  # distance between the wheels, m
     motor_lag: float = 0.06  # first-order motor time constant, s
-
-
-@dataclass(frozen=True)
-class Camera:
-    """A pinhole camera on the robot's axle centre, tilted down at the floor."""
-
-    width: int = 320
-    height: int = 240
-    focal: float = 200.0  # px
-    height_m: float = 0.25  # camera height above the floor, m
-    tilt: float = math.radians(50.0)  # pitch below the horizon, rad
-    forward: float = 0.0  # camera offset ahead of the axle, m
-
-    def intrinsics(self) -> np.ndarray:
-        """The 3x3 intrinsic matrix K."""
-        return np.array([[self.focal, 0.0, (self.width - 1) / 2],
-                         [0.0, self.focal, (self.height - 1) / 2],
-                         [0.0, 0.0, 1.0]])
-
-    def extrinsics(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World-to-camera rotation R and camera centre C for robot pose (x, y, theta)."""
-        x, y, th = pose
-        f = np.array([math.cos(th), math.sin(th), 0.0])
-        up = np.array([0.0, 0.0, 1.0])
-        right = np.array([math.sin(th), -math.cos(th), 0.0])
-        s, c = math.sin(self.tilt), math.cos(self.tilt)
-        zc = c * f - s * up
-        yc = -(s * f + c * up)
-        rot = np.stack([right, yc, zc])
-        centre = np.array([x, y, self.height_m]) + self.forward * f
-        return rot, centre
-
-    def floor_homography(self, pose: np.ndarray) -> np.ndarray:
-        """Homography from floor (x, y, 1) to image pixels."""
-        rot, centre = self.extrinsics(pose)
-        h = np.column_stack([rot[:, 0], rot[:, 1], -rot @ centre])
-        return self.intrinsics() @ h
-
-    def project(self, pose: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pixel coordinates (n, 2) and depths (n,) of world points (n, 3)."""
-        rot, centre = self.extrinsics(pose)
-        pc = (np.asarray(points, float) - centre) @ rot.T
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = (pc[:, :2] / z[:, None]) * self.focal + [(self.width - 1) / 2,
-                                                          (self.height - 1) / 2]
-        return uv, z
 
 
 def pws_velocity(params: TrueParams, omega_r: float, omega_l: float) -> tuple[float, float]:
@@ -114,6 +71,9 @@ class WorldState:
     wheels: np.ndarray  # actual omega_r, omega_l after motor lag
     t: float = 0.0
     step: int = 0
+    target_start: np.ndarray | None = None  # ball start (x, y); None: no target
+    target: np.ndarray | None = None  # ball now (x, y)
+    touched: bool = False
 
 
 @dataclass
@@ -130,11 +90,18 @@ class World:
         self.texture = make_floor_texture(self.env.floor_seed)
         self.reset()
 
-    def reset(self, pose: tuple[float, float, float] | None = None) -> None:
-        """Start again at ``pose`` (default: the environment's start), wheels at rest."""
+    def reset(self, pose: tuple[float, float, float] | None = None,
+              target: tuple[float, float] | None = None) -> None:
+        """Start again at ``pose`` (default: the environment's start), wheels at rest, the ball
+        (if the environment has one) at ``target`` (default: the environment's)."""
         self.rng = np.random.default_rng(self.seed)
         start = np.array(pose if pose is not None else self.env.start_pose, dtype=float)
         self.state = WorldState(pose=start, wheels=np.zeros(2))
+        self.target_spec = self.env.target_spec()
+        if self.target_spec is not None:
+            ts = np.array(target if target is not None else self.env.target_start, float)
+            self.state.target_start, self.state.target = ts, ts.copy()
+            self._ball = tgt.ball_texture()
         self._noise_bank = None
         if self.env.sensor_noise > 0:
             shape = (8, self.camera.height, self.camera.width)
@@ -150,6 +117,16 @@ class World:
         st.pose = integrate_pose(st.pose, v, w, self.dt)
         st.t += self.dt
         st.step += 1
+        if self.target_spec is not None and st.target_start is not None:
+            st.target = tgt.target_position(self.target_spec, st.target_start, st.t)
+            st.touched = tgt.touching(st.pose, st.target)
+
+    def target_image(self) -> tuple[float, float, float, bool] | None:
+        """(u, v, diameter, visible) of the ball in the image now, or None without a ball."""
+        if self.target_spec is None or self.state.target is None:
+            return None
+        return tgt.image_of(self.camera, self.state.pose, self.state.target,
+                            self.target_spec.radius)
 
     def velocity(self) -> tuple[float, float]:
         """True (v, omega) now, eq. (1) of the lagged wheels."""
@@ -166,6 +143,12 @@ class World:
         img = cv2.warpPerspective(self.texture, m, (self.camera.width, self.camera.height),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_WRAP)
+        ball = self.target_image()
+        if ball is not None and ball[2] > 0:
+            u, v, d, _ = ball
+            if -d < u < self.camera.width + d and -d < v < self.camera.height + d:
+                img = img.copy() if not img.flags.writeable else img
+                tgt.draw_ball(img, self._ball, u, v, d)
         gain = 1.0 + self.env.lighting_drift * math.sin(2 * math.pi * self.state.t / 20.0)
         if self._noise_bank is None and gain == 1.0:
             return img

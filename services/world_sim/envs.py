@@ -19,6 +19,18 @@ class Environment:
     sensor_noise: float = 2.0  # grey-level standard deviation of per-pixel noise
     lighting_drift: float = 0.0  # relative amplitude of a slow (20 s) gain oscillation
     start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    target: str = "none"  # none | still | circle
+    target_start: tuple[float, float] = (0.45, 0.0)
+    target_radius: float = 0.06
+    target_speed: float = 0.03
+
+    def target_spec(self):
+        """The ball of this environment, or None."""
+        if self.target == "none":
+            return None
+        from roboinfant.world_sim.target import TargetSpec
+        return TargetSpec(radius=self.target_radius, motion=self.target,
+                          speed=self.target_speed)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -29,12 +41,18 @@ class Environment:
             raise ValueError(f"environment {self.name}: lighting_drift outside [0, 1)")
         if len(self.start_pose) != 3:
             raise ValueError(f"environment {self.name}: start_pose needs x, y, theta")
+        if self.target not in ("none", "still", "circle"):
+            raise ValueError(f"environment {self.name}: target must be none, still or circle")
+        if not 0.01 <= self.target_radius <= 0.5:
+            raise ValueError(f"environment {self.name}: target_radius outside [0.01, 0.5] m")
 
 
 PRESETS: dict[str, Environment] = {
     "empty": Environment(name="empty"),
     "empty-clean": Environment(name="empty-clean", sensor_noise=0.0),
     "empty-drift": Environment(name="empty-drift", lighting_drift=0.1),
+    "target": Environment(name="target", target="still"),
+    "moving-target": Environment(name="moving-target", target="circle"),
 }
 
 
@@ -44,8 +62,9 @@ def from_dict(data: dict[str, Any]) -> Environment:
     unknown = set(data) - known
     if unknown:
         raise ValueError(f"unknown environment fields: {', '.join(sorted(unknown))}")
-    if "start_pose" in data:
-        data = {**data, "start_pose": tuple(float(v) for v in data["start_pose"])}
+    for key in ("start_pose", "target_start"):
+        if key in data:
+            data = {**data, key: tuple(float(v) for v in data[key])}
     env = Environment(**data)
     env.validate()
     return env

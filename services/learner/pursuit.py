@@ -1,0 +1,330 @@
+"""Childhood (§4): Q-learned target pursuit with Learning from Easy Missions, top to bottom.
+
+State (§4.2.2): 9 target situations (3 positions x 3 sizes) x (9 changes + "just appeared"),
+plus 2 lost situations = 92, times the 25 previous actions = 2300 states. Actions: the 25.
+Q-learning, eq. (6), gamma = 0.9, reward 1 on touching the target, 0 otherwise.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roboinfant.config import doc
+
+N_ACTIONS = 25
+N_SITUATIONS = 92
+N_STATES = N_SITUATIONS * N_ACTIONS  # 2300
+LOST_LEFT, LOST_RIGHT = 90, 91
+
+
+@dataclass
+class PursuitConfig:
+    """Settings of pursuit learning (every one a flag of `roboinfant train pursuit`)."""
+
+    gamma: float = doc("discount factor of eq. (6)", 0.9)
+    alpha: float = doc("learning rate at the start", 0.5)
+    alpha_min: float = doc("learning rate floor", 0.1)
+    alpha_decay_steps: int = doc("steps over which alpha falls linearly to its floor", 200_000)
+    epsilon: float = doc("exploration rate at the start (epsilon-greedy)", 0.3)
+    epsilon_min: float = doc("exploration floor", 0.05)
+    epsilon_decay_steps: int = doc("steps over which epsilon falls linearly", 200_000)
+    max_steps: int = doc("frames before an episode ends without contact", 300)
+    frames_per_action: int = doc("frames each chosen action is held (one decision each)", 4)
+    envs: int = doc("geometric worlds stepped together", 64)
+    total_steps: int = doc("environment steps to train for", 600_000)
+    lem: bool = doc("Learning from Easy Missions (else uniform random starts)", True)
+    lem_levels: int = doc("LEM: number of start difficulty levels", 5)
+    lem_advance: float = doc("LEM: success rate over the window that moves to the next level",
+                             0.8)
+    lem_window: int = doc("LEM: episodes in the success window", 100)
+    eval_every: int = doc("steps between greedy evaluations on hard starts", 20_000)
+    eval_episodes: int = doc("episodes per greedy evaluation", 200)
+    target_motion: str = doc("still or circle", "still")
+    seed: int = doc("random seed", 0)
+    width: int = doc("image width, px (for the position thirds)", 320)
+    size_small: float = doc("apparent diameter below which the target is small (far), px", 40.0)
+    size_large: float = doc("apparent diameter above which the target is large (near), px", 55.0)
+    move_px: float = doc("image x change counted as moving left/right, px", 2.0)
+    grow_px: float = doc("size change counted as enlarging/shrinking, px", 0.6)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if not 0 < self.gamma < 1:
+            raise ValueError("--gamma must be in (0, 1)")
+        if not 0 < self.alpha_min <= self.alpha <= 1:
+            raise ValueError("need 0 < --alpha-min <= --alpha <= 1")
+        if not 0 <= self.epsilon_min <= self.epsilon <= 1:
+            raise ValueError("need 0 <= --epsilon-min <= --epsilon <= 1")
+        if self.frames_per_action < 1:
+            raise ValueError("--frames-per-action must be >= 1")
+        if self.envs < 1 or self.total_steps < 1 or self.max_steps < 1:
+            raise ValueError("--envs, --total-steps and --max-steps must be >= 1")
+        if self.target_motion not in ("still", "circle"):
+            raise ValueError("--target-motion must be still or circle")
+
+
+# -- the state (§4.2.2) ------------------------------------------------------------------------
+def situation(cfg: PursuitConfig, found: np.ndarray, x: np.ndarray, size: np.ndarray,
+              prev_found: np.ndarray, prev_x: np.ndarray, prev_size: np.ndarray,
+              last_x: np.ndarray) -> np.ndarray:
+    """The 92 visual situations: (position, size) x (change or just appeared), or lost L/R."""
+    pos = np.clip((x * 3 // cfg.width).astype(int), 0, 2)
+    sz = np.where(size < cfg.size_small, 0, np.where(size > cfg.size_large, 2, 1))
+    dx = x - prev_x
+    ds = size - prev_size
+    move = np.where(dx < -cfg.move_px, 0, np.where(dx > cfg.move_px, 2, 1))
+    grow = np.where(ds > cfg.grow_px, 0, np.where(ds < -cfg.grow_px, 2, 1))
+    change = np.where(prev_found, move * 3 + grow, 9)
+    seen = (pos * 3 + sz) * 10 + change
+    lost = np.where(last_x < cfg.width / 2, LOST_LEFT, LOST_RIGHT)
+    return np.where(found, seen, lost)
+
+
+def state_index(sit: np.ndarray, prev_action: np.ndarray) -> np.ndarray:
+    """State = situation x previous action (0 .. 2299)."""
+    return sit * N_ACTIONS + prev_action
+
+
+@dataclass
+class Tracker:
+    """Per-robot memory the state needs: the previous observation and where it was last seen."""
+
+    n: int
+    width: int = 320
+    prev_found: np.ndarray = field(init=False)
+    prev_x: np.ndarray = field(init=False)
+    prev_size: np.ndarray = field(init=False)
+    last_x: np.ndarray = field(init=False)
+    prev_action: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.prev_found = np.zeros(self.n, bool)
+        self.prev_x = np.zeros(self.n)
+        self.prev_size = np.zeros(self.n)
+        self.last_x = np.full(self.n, self.width / 2)
+        self.prev_action = np.full(self.n, 12, int)
+
+    def reset(self, idx: np.ndarray) -> None:
+        """Forget robots ``idx`` (new episode)."""
+        self.prev_found[idx] = False
+        self.last_x[idx] = self.width / 2
+        self.prev_action[idx] = 12
+
+    def state(self, cfg: PursuitConfig, found, x, size,
+              only: np.ndarray | None = None) -> np.ndarray:
+        """State indices for this observation; then remember it (for robots ``only``, if
+        given: the others' memory is left as it was)."""
+        sit = situation(cfg, found, x, size, self.prev_found, self.prev_x, self.prev_size,
+                        self.last_x)
+        s = state_index(sit, self.prev_action)
+        sel = slice(None) if only is None else only
+        self.prev_found[sel], self.prev_x[sel], self.prev_size[sel] = found[sel], x[sel], size[sel]
+        self.last_x[sel] = np.where(found, x, self.last_x)[sel]
+        return s
+
+
+# -- Q-learning (eq. (6)) ------------------------------------------------------------------------
+def greedy(q: np.ndarray, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """argmax_a Q(s, a), ties broken at random."""
+    rows = q[states]
+    best = rows.max(axis=1, keepdims=True)
+    noise = rng.random(rows.shape) * (rows == best)
+    return noise.argmax(axis=1)
+
+
+def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray,
+             terminal: np.ndarray, alpha: float, gamma: float) -> None:
+    """Eq. (6): Q(s,a) <- (1 - alpha) Q(s,a) + alpha (r + gamma max_a' Q(s',a'))."""
+    target = r + gamma * np.where(terminal, 0.0, q[s2].max(axis=1))
+    for i in range(len(s)):  # sequential, as in one-step Q-learning
+        q[s[i], a[i]] = (1 - alpha) * q[s[i], a[i]] + alpha * target[i]
+
+
+def linear(start: float, end: float, steps: int, t: int) -> float:
+    """Linear schedule from ``start`` to ``end`` over ``steps``."""
+    return end + (start - end) * max(0.0, 1.0 - t / max(steps, 1))
+
+
+# -- Learning from Easy Missions ---------------------------------------------------------------
+HARD_DISTANCE = (0.32, 0.8)  # the task: the ball anywhere in view, m
+HARD_BEARING = 0.5  # rad either side
+
+
+def start_ranges(level: int, levels: int) -> tuple[tuple[float, float], float]:
+    """(distance range, bearing half-range) of a LEM level: level 0 is near and centred (the
+    target seen large), the last level is the whole task."""
+    f = level / max(levels - 1, 1)
+    d_hi = 0.36 + f * (HARD_DISTANCE[1] - 0.36)
+    return (HARD_DISTANCE[0], d_hi), 0.05 + f * (HARD_BEARING - 0.05)
+
+
+def draw_starts(rng: np.random.Generator, n: int, level: int, levels: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """n start (distance, bearing) pairs of a level."""
+    (lo, hi), b = start_ranges(level, levels)
+    return rng.uniform(lo, hi, n), rng.uniform(-b, b, n)
+
+
+@dataclass
+class LemSchedule:
+    """Moves to a harder start level when the success over the window reaches ``advance``."""
+
+    levels: int
+    advance: float
+    window: int
+    level: int = 0
+    recent: deque = field(default_factory=deque)
+
+    def record(self, success: bool) -> None:
+        """Account one finished episode of the current level."""
+        self.recent.append(success)
+        if len(self.recent) > self.window:
+            self.recent.popleft()
+        if (self.level < self.levels - 1 and len(self.recent) == self.window
+                and np.mean(self.recent) >= self.advance):
+            self.level += 1
+            self.recent.clear()
+
+
+# -- training and evaluation ---------------------------------------------------------------------
+@dataclass
+class Curve:
+    """A learning curve: environment steps and greedy success on hard starts."""
+
+    steps: list[int] = field(default_factory=list)
+    success: list[float] = field(default_factory=list)
+    levels: list[int] = field(default_factory=list)
+
+    def steps_to(self, rate: float) -> int | None:
+        """The first step count at which success reached ``rate``."""
+        return next((s for s, v in zip(self.steps, self.success, strict=True) if v >= rate),
+                    None)
+
+
+def hold(world, actions: np.ndarray, frames: int, active: np.ndarray) -> tuple[np.ndarray,
+                                                                            np.ndarray]:
+    """Step every world ``frames`` times with ``actions`` (stopped once touching); (touched,
+    frames taken) per robot."""
+    touched = np.zeros(len(actions), bool)
+    taken = np.zeros(len(actions), int)
+    for _ in range(frames):
+        world.step(np.where(touched | ~active, 12, actions))
+        taken += ~touched & active
+        touched |= world.touching() & active
+    return touched, taken
+
+
+def in_view_starts(cfg: PursuitConfig, make_world: Callable[[int], object],
+                   rng: np.random.Generator, n: int, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start (distance, bearing) pairs of a level where the target is wholly in view."""
+    d = np.zeros(n)
+    b = np.zeros(n)
+    todo = np.arange(n)
+    probe = make_world(n)
+    while len(todo):
+        dd, bb = draw_starts(rng, len(todo), level, cfg.lem_levels)
+        probe.reset(todo, dd, bb)
+        ok = probe.observe().found[todo]
+        d[todo[ok]], b[todo[ok]] = dd[ok], bb[ok]
+        todo = todo[~ok]
+    return d, b
+
+
+def run_episodes(cfg: PursuitConfig, make_world: Callable[[int], object],
+                 policy: Callable[[np.ndarray, np.random.Generator], np.ndarray],
+                 distances: np.ndarray, bearings: np.ndarray, seed: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Run one episode per start in parallel; (success, frames to contact) per start."""
+    n = len(distances)
+    world = make_world(n)
+    world.reset(np.arange(n), distances, bearings)
+    trk = Tracker(n, cfg.width)
+    rng = np.random.default_rng(seed)
+    success = np.zeros(n, bool)
+    steps = np.zeros(n, int)
+    done = np.zeros(n, bool)
+    while not done.all():
+        obs = world.observe()
+        a = policy(trk.state(cfg, obs.found, obs.x, obs.size), rng)
+        hit, taken = hold(world, a, cfg.frames_per_action, ~done)
+        trk.prev_action = a
+        steps += taken
+        success |= hit & (steps <= cfg.max_steps)
+        done |= hit | (steps >= cfg.max_steps)
+    return success, steps
+
+
+def train(cfg: PursuitConfig, make_world: Callable[[int], object],
+          progress: Callable[[int, float, int], None] | None = None) -> tuple[np.ndarray, Curve]:
+    """Tabular Q-learning over ``cfg.envs`` geometric worlds (one decision per
+    ``frames_per_action`` frames); the Q table and the learning curve (greedy success on a
+    fixed set of hard, in-view starts against environment frames)."""
+    rng = np.random.default_rng(cfg.seed)
+    q = np.zeros((N_STATES, N_ACTIONS))
+    n = cfg.envs
+    world = make_world(n)
+    trk = Tracker(n, cfg.width)
+    sched = LemSchedule(cfg.lem_levels, cfg.lem_advance, cfg.lem_window,
+                        level=0 if cfg.lem else cfg.lem_levels - 1)
+    ev_d, ev_b = in_view_starts(cfg, make_world, np.random.default_rng(cfg.seed + 1),
+                                cfg.eval_episodes, cfg.lem_levels - 1)
+    curve = Curve()
+
+    def evaluate(step: int) -> None:
+        succ, _ = run_episodes(cfg, make_world, lambda st, r: greedy(q, st, r), ev_d, ev_b,
+                               cfg.seed + 2)
+        curve.steps.append(step)
+        curve.success.append(float(succ.mean()))
+        curve.levels.append(sched.level)
+        if progress is not None:
+            progress(step, curve.success[-1], sched.level)
+
+    def reset(idx: np.ndarray) -> None:
+        d, b = in_view_starts(cfg, make_world, rng, len(idx), sched.level)
+        world.reset(idx, d, b)
+        trk.reset(idx)
+
+    everyone = np.ones(n, bool)
+    reset(np.arange(n))
+    ep_len = np.zeros(n, int)
+    obs = world.observe()
+    s = trk.state(cfg, obs.found, obs.x, obs.size)
+    step, next_eval = 0, 0
+    while step < cfg.total_steps:
+        if step >= next_eval:
+            evaluate(step)
+            next_eval += cfg.eval_every
+        eps = linear(cfg.epsilon, cfg.epsilon_min, cfg.epsilon_decay_steps, step)
+        alpha = linear(cfg.alpha, cfg.alpha_min, cfg.alpha_decay_steps, step)
+        a = np.where(rng.random(n) < eps, rng.integers(0, N_ACTIONS, n), greedy(q, s, rng))
+        hit, taken = hold(world, a, cfg.frames_per_action, everyone)
+        trk.prev_action = a
+        ep_len += taken
+        timeout = ep_len >= cfg.max_steps
+        obs = world.observe()
+        s2 = trk.state(cfg, obs.found, obs.x, obs.size)
+        q_update(q, s, a, hit.astype(float), s2, hit, alpha, cfg.gamma)
+        s = s2
+        ended = np.flatnonzero(hit | timeout)
+        for i in ended:
+            sched.record(bool(hit[i]))
+        if len(ended):
+            reset(ended)
+            ep_len[ended] = 0
+            obs = world.observe()
+            s[ended] = trk.state(cfg, obs.found, obs.x, obs.size, only=ended)[ended]
+        step += int(taken.sum())
+    evaluate(step)
+    return q, curve
+
+
+def timed_train(cfg: PursuitConfig, make_world, progress=None) -> tuple[np.ndarray, Curve, float]:
+    """``train`` and the seconds it took."""
+    t0 = time.perf_counter()
+    q, curve = train(cfg, make_world, progress)
+    return q, curve, time.perf_counter() - t0
