@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import json
 import os
@@ -373,6 +374,65 @@ def cmd_babyhood_fit(args: argparse.Namespace) -> int:
     return 1 if res.problem else 0
 
 
+# -- childhood -------------------------------------------------------------------------------
+def cmd_train(args: argparse.Namespace) -> int:
+    """Q-learn pursuit in the geometric world; learning curve; TRAIN line."""
+    from roboinfant import config as cfgmod
+    from roboinfant.learner import childhood
+    from roboinfant.learner.pursuit import PursuitConfig, timed_train
+    try:
+        cfg = cfgmod.from_args(PursuitConfig, args)
+        make = childhood.geometric_maker(cfg, args.env, seed=cfg.seed)
+    except (ValueError, TypeError) as exc:
+        raise CliError(str(exc)) from None
+    print(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
+          f"steps in {cfg.envs} geometric worlds ({args.env})", flush=True)
+    q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
+    childhood.save_policy(args.output, q, cfg, curve)
+    curves = {"LEM" if cfg.lem else "uniform": curve}
+    extra = ""
+    if args.compare_uniform:
+        other = dataclasses.replace(cfg, lem=not cfg.lem)
+        print(f"training the comparison ({'LEM' if other.lem else 'uniform starts'})",
+              flush=True)
+        _, c2, _ = timed_train(other, make, childhood.progress_bar(other.total_steps))
+        curves["LEM" if other.lem else "uniform"] = c2
+        lem_c, uni_c = (curve, c2) if cfg.lem else (c2, curve)
+        a, b = uni_c.steps_to(0.8), lem_c.steps_to(0.8)
+        speedup = (a / b) if a and b else float("nan")
+        extra = f" lem_speedup={speedup:.2f}"
+        print(f"steps to 80 %: LEM {b}, uniform {a}", flush=True)
+    figure = args.figure or os.path.splitext(args.output)[0] + "_curve.png"
+    childhood.curve_figure(figure, curves)
+    print(f"policy written to {args.output}; learning curve {figure}")
+    reached = curve.steps_to(0.9)
+    print(f"reached 90 % greedy success after {reached} steps" if reached else
+          "did not reach 90 % greedy success", flush=True)
+    final = max(curve.success) if cfg.keep_best else curve.success[-1]
+    print(f"TRAIN steps={curve.steps[-1]} seconds={secs:.2f} success={final:.3f}" + extra)
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    """Success rate and mean steps of a policy beside a random policy's; EVAL line."""
+    from roboinfant.learner import childhood
+    if args.episodes < 1:
+        raise CliError("--episodes must be >= 1")
+    try:
+        q, cfg = childhood.load_policy(args.policy)
+        ours = childhood.evaluate(q, cfg, args.episodes, args.pixels, args.env, args.seed)
+        rnd = childhood.evaluate(None, cfg, args.episodes, args.pixels, args.env, args.seed)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    world = "pixels" if args.pixels else "geometric"
+    print(f"policy {args.policy}: success {ours[0]:.3f}, mean steps to contact {ours[1]:.1f}; "
+          f"random policy: success {rnd[0]:.3f} ({args.episodes} seeded in-view starts, "
+          f"{args.env}, {world})")
+    print(f"EVAL success={ours[0]:.3f} random_success={rnd[0]:.3f} mean_steps={ours[1]:.1f} "
+          f"episodes={args.episodes} world={world}")
+    return 0
+
+
 # -- entry point -------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The whole command line."""
@@ -412,6 +472,23 @@ def build_parser() -> argparse.ArgumentParser:
     df.add_argument("b")
     df.add_argument("--streams", nargs="+", default=None)
     df.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    from roboinfant import config as cfgmod
+    from roboinfant.learner.pursuit import PursuitConfig
+    tr = sub.add_parser("train", help="childhood: train pursuit in the geometric world")
+    tr.add_argument("task", choices=["pursuit"])
+    tr.add_argument("-o", "--output", default="pursuit.npz")
+    tr.add_argument("--figure", default=None, help="learning-curve PNG (default: beside -o)")
+    tr.add_argument("--env", default="target", help="target or moving-target")
+    tr.add_argument("--compare-uniform", action="store_true",
+                    help="also train from uniform starts and print lem_speedup")
+    cfgmod.add_arguments(tr, PursuitConfig)
+    ev = sub.add_parser("eval", help="childhood: evaluate a pursuit policy")
+    ev.add_argument("task", choices=["pursuit"])
+    ev.add_argument("--policy", required=True)
+    ev.add_argument("--episodes", type=int, default=100)
+    ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
+    ev.add_argument("--env", default="target", help="target or moving-target")
+    ev.add_argument("--seed", type=int, default=100)
     bh = sub.add_parser("babyhood", help="babyhood off-line: fit FILE.mcap")
     bh_sub = bh.add_subparsers(dest="babyhood_command", required=True)
     bf = bh_sub.add_parser("fit", help="fit the sensorimotor apparatus from a recording")
@@ -451,7 +528,7 @@ def main(argv: list[str] | None = None) -> int:
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "echo": cmd_echo, "hz": cmd_hz,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
-        "babyhood": cmd_babyhood_fit,
+        "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,
     }
     try:
         if args.command == "run":

@@ -29,20 +29,23 @@ class PursuitConfig:
     gamma: float = doc("discount factor of eq. (6)", 0.9)
     alpha: float = doc("learning rate at the start", 0.5)
     alpha_min: float = doc("learning rate floor", 0.1)
-    alpha_decay_steps: int = doc("steps over which alpha falls linearly to its floor", 200_000)
+    alpha_decay_steps: int = doc("steps over which alpha falls linearly to its floor",
+                                 1_000_000)
     epsilon: float = doc("exploration rate at the start (epsilon-greedy)", 0.3)
     epsilon_min: float = doc("exploration floor", 0.05)
-    epsilon_decay_steps: int = doc("steps over which epsilon falls linearly", 200_000)
+    epsilon_decay_steps: int = doc("steps over which epsilon falls linearly", 1_000_000)
     max_steps: int = doc("frames before an episode ends without contact", 300)
     frames_per_action: int = doc("frames each chosen action is held (one decision each)", 4)
     envs: int = doc("geometric worlds stepped together", 64)
-    total_steps: int = doc("environment steps to train for", 600_000)
+    total_steps: int = doc("environment steps (frames) to train for", 2_000_000)
     lem: bool = doc("Learning from Easy Missions (else uniform random starts)", True)
     lem_levels: int = doc("LEM: number of start difficulty levels", 5)
     lem_advance: float = doc("LEM: success rate over the window that moves to the next level",
                              0.8)
     lem_window: int = doc("LEM: episodes in the success window", 100)
-    eval_every: int = doc("steps between greedy evaluations on hard starts", 20_000)
+    eval_every: int = doc("steps between greedy evaluations on hard starts", 50_000)
+    keep_best: bool = doc("return the Q table of the best greedy evaluation (else the last)",
+                          True)
     eval_episodes: int = doc("episodes per greedy evaluation", 200)
     target_motion: str = doc("still or circle", "still")
     seed: int = doc("random seed", 0)
@@ -50,7 +53,9 @@ class PursuitConfig:
     size_small: float = doc("apparent diameter below which the target is small (far), px", 40.0)
     size_large: float = doc("apparent diameter above which the target is large (near), px", 55.0)
     move_px: float = doc("image x change counted as moving left/right, px", 2.0)
-    grow_px: float = doc("size change counted as enlarging/shrinking, px", 0.6)
+    grow_px: float = doc("size change counted as enlarging/shrinking, px", 3.0)
+    noise_px: float = doc("training: tracker-like noise added to the geometric x and size, px",
+                          1.0)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -274,6 +279,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
     ev_d, ev_b = in_view_starts(cfg, make_world, np.random.default_rng(cfg.seed + 1),
                                 cfg.eval_episodes, cfg.lem_levels - 1)
     curve = Curve()
+    best = {"success": -1.0, "q": q.copy()}
 
     def evaluate(step: int) -> None:
         succ, _ = run_episodes(cfg, make_world, lambda st, r: greedy(q, st, r), ev_d, ev_b,
@@ -281,6 +287,8 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         curve.steps.append(step)
         curve.success.append(float(succ.mean()))
         curve.levels.append(sched.level)
+        if curve.success[-1] >= best["success"]:
+            best.update(success=curve.success[-1], q=q.copy())
         if progress is not None:
             progress(step, curve.success[-1], sched.level)
 
@@ -320,7 +328,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
             s[ended] = trk.state(cfg, obs.found, obs.x, obs.size, only=ended)[ended]
         step += int(taken.sum())
     evaluate(step)
-    return q, curve
+    return (best["q"] if cfg.keep_best else q), curve
 
 
 def timed_train(cfg: PursuitConfig, make_world, progress=None) -> tuple[np.ndarray, Curve, float]:

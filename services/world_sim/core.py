@@ -6,6 +6,7 @@ motor lag live in ``TrueParams``; no other service is told them.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -45,8 +46,10 @@ def integrate_pose(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarra
                      math.atan2(math.sin(th + w * dt), math.cos(th + w * dt))])
 
 
+@functools.lru_cache(maxsize=8)
 def make_floor_texture(seed: int, size: int = 1024) -> np.ndarray:
-    """A periodic band-passed noise texture (uint8), seamless under BORDER_WRAP."""
+    """A periodic band-passed noise texture (uint8), seamless under BORDER_WRAP (cached and
+    read-only: worlds of one floor share it)."""
     rng = np.random.default_rng(seed)
     noise = rng.standard_normal((size, size))
     fy = np.fft.fftfreq(size)[:, None]
@@ -57,7 +60,9 @@ def make_floor_texture(seed: int, size: int = 1024) -> np.ndarray:
     amp = np.where(band, 1.0 / np.maximum(r, 1e-6) ** 0.5, 0.0)
     tex = np.real(np.fft.ifft2(np.fft.fft2(noise) * amp))
     tex = (tex - tex.mean()) / (tex.std() + 1e-9)
-    return np.clip(128 + 40 * tex, 0, 255).astype(np.uint8)
+    out = np.clip(128 + 40 * tex, 0, 255).astype(np.uint8)
+    out.flags.writeable = False
+    return out
 
 
 FLOOR_RES = 0.004  # metres per texture pixel

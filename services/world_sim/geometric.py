@@ -55,8 +55,11 @@ class GeometricWorld:
     params: TrueParams = field(default_factory=TrueParams)
     camera: Camera = field(default_factory=Camera)
     dt: float = 1.0 / 30.0
+    noise_px: float = 0.0  # std of the tracker-like error added to x and size
+    seed: int = 0
 
     def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
         self.pose = np.zeros((self.n, 3))
         self.wheels = np.zeros((self.n, 2))
         self.target_start = np.zeros((self.n, 2))
@@ -90,8 +93,12 @@ class GeometricWorld:
         found = ((z > self.target.radius) & (uv[:, 0] >= r)
                  & (uv[:, 0] <= self.camera.width - 1 - r)
                  & (uv[:, 1] >= r) & (uv[:, 1] <= self.camera.height - 1 - r))
-        return Observation(found=found, x=np.where(found, uv[:, 0], 0.0),
-                           size=np.where(found, d, 0.0))
+        x, size = uv[:, 0], d
+        if self.noise_px > 0:
+            x = x + self.rng.normal(0, self.noise_px, self.n)
+            size = size + self.rng.normal(0, self.noise_px, self.n)
+        return Observation(found=found, x=np.where(found, x, 0.0),
+                           size=np.where(found, size, 0.0))
 
     def touching(self) -> np.ndarray:
         """Contact per robot (the ball within reach, in front)."""

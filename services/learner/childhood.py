@@ -1,0 +1,109 @@
+"""`roboinfant train pursuit` and `roboinfant eval pursuit`: the glue around ``pursuit``.
+
+Training runs in the geometric world (the paper's computer simulation); evaluation runs there or
+through the pixel pipeline (world_sim rendering + the tracker's target routine, in one process).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+from collections.abc import Callable
+
+import numpy as np
+
+from roboinfant.learner import pursuit
+from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.geometric import GeometricWorld
+
+
+def wheel_table(motor: MotorConfig | None = None) -> np.ndarray:
+    """(25, 2) wheel velocities per action: the motor core's map."""
+    m = motor or MotorConfig()
+    return np.array([wheel_velocities(m, a) for a in range(pursuit.N_ACTIONS)])
+
+
+def geometric_maker(cfg: PursuitConfig, env: str = "target", noise: float | None = None,
+                    seed: int = 0) -> Callable[[int], GeometricWorld]:
+    """A factory of geometric worlds with the environment's ball."""
+    spec = envs.load(env).target_spec()
+    if spec is None:
+        raise ValueError(f"environment {env!r} has no target")
+    table = wheel_table()
+    return lambda n: GeometricWorld(n, table, target=spec,
+                                    noise_px=cfg.noise_px if noise is None else noise,
+                                    seed=seed)
+
+
+def pixel_maker(env: str, seed: int) -> Callable[[int], object]:
+    """A factory of in-process pixel pipelines (render + target tracker)."""
+    from roboinfant.inprocess import PixelPursuit
+    table = wheel_table()
+    return lambda n: PixelPursuit(n, table, env=env, seed=seed)
+
+
+def save_policy(path: str, q: np.ndarray, cfg: PursuitConfig, curve: pursuit.Curve) -> None:
+    """Write the Q table, its settings and its learning curve."""
+    np.savez(path, q=q, config=json.dumps(dataclasses.asdict(cfg)),
+             curve_steps=np.array(curve.steps), curve_success=np.array(curve.success))
+
+
+def load_policy(path: str) -> tuple[np.ndarray, PursuitConfig]:
+    """Read a policy file; ValueError naming the file on anything wrong."""
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such policy file")
+    try:
+        with np.load(path) as z:
+            q = z["q"]
+            cfg = PursuitConfig(**json.loads(str(z["config"])))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a pursuit policy ({type(exc).__name__})") from None
+    if q.shape != (pursuit.N_STATES, pursuit.N_ACTIONS) or not np.isfinite(q).all():
+        raise ValueError(f"{path}: Q table of shape {q.shape}, wants (2300, 25)")
+    return q, cfg
+
+
+def progress_bar(total: int, out=sys.stdout) -> Callable[[int, float, int], None]:
+    """A one-line-per-evaluation progress bar."""
+    def show(step: int, success: float, level: int) -> None:
+        filled = int(30 * min(step / total, 1.0))
+        print(f"[{'#' * filled}{' ' * (30 - filled)}] {100 * step / total:5.1f}%  "
+              f"steps={step:>8}  greedy success={success:.3f}  LEM level={level}",
+              file=out, flush=True)
+    return show
+
+
+def curve_figure(path: str, curves: dict[str, pursuit.Curve]) -> None:
+    """Learning curves (greedy success on hard starts against environment steps), one figure."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, c in curves.items():
+        ax.plot(c.steps, c.success, label=name)
+    ax.axhline(0.8, color="gray", lw=0.8, ls="--")
+    ax.set(xlabel="environment steps (frames)", ylabel="greedy success on hard starts",
+           ylim=(0, 1.02), title="Target pursuit: learning curves")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def evaluate(q: np.ndarray | None, cfg: PursuitConfig, episodes: int, pixels: bool, env: str,
+             seed: int) -> tuple[float, float]:
+    """(success rate, mean frames to contact) on seeded in-view hard starts; q None: random."""
+    starts_world = geometric_maker(cfg, env, noise=0.0)
+    d, b = pursuit.in_view_starts(cfg, starts_world, np.random.default_rng(seed), episodes,
+                                  cfg.lem_levels - 1)
+    make = pixel_maker(env, seed) if pixels else geometric_maker(cfg, env, noise=0.0)
+    if q is None:
+        policy = lambda s, r: r.integers(0, pursuit.N_ACTIONS, len(s))  # noqa: E731
+    else:
+        policy = lambda s, r: pursuit.greedy(q, s, r)  # noqa: E731
+    succ, steps = pursuit.run_episodes(cfg, make, policy, d, b, seed)
+    return float(succ.mean()), float(steps[succ].mean()) if succ.any() else float("nan")

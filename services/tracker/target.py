@@ -1,0 +1,188 @@
+"""The target tracking routine (§4.2.1): reference block images at 3 scales and 11 rotations
+made from the first view, matched in a window around the last position, and a whole-image
+search when the target is lost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from roboinfant.config import doc
+
+
+@dataclass
+class TargetConfig:
+    """Target routine settings."""
+
+    scales: tuple[float, ...] = doc("scales around the current size", (0.94, 1.0, 1.06))
+    rotations: int = doc("rotations of the reference, spread over +-max_rotation", 11)
+    max_rotation: float = doc("largest rotation of the reference, degrees", 25.0)
+    min_corr: float = doc("normalised correlation needed to call the target found", 0.85)
+    margin: float = doc("search window margin around the last box, in target sizes", 0.4)
+    min_size: float = doc("smallest target diameter searched when lost, px", 20.0)
+    max_size: float = doc("largest target diameter searched when lost, px", 90.0)
+    small: float = doc("diameter below which the size level is small (far), px", 40.0)
+    large: float = doc("diameter above which the size level is large (near), px", 55.0)
+
+
+@dataclass
+class Seen:
+    """One frame's result of the routine."""
+
+    found: bool
+    lost_side: str
+    x: float
+    y: float
+    size: float
+    size_level: int
+    score: float
+
+
+def size_level(cfg: TargetConfig, size: float) -> int:
+    """0 small (far), 1 medium, 2 large (near)."""
+    return 0 if size < cfg.small else (2 if size > cfg.large else 1)
+
+
+@dataclass
+class TargetTracker:
+    """Tracks the target selected once by the operator's box."""
+
+    cfg: TargetConfig
+    reference: np.ndarray | None = None
+    x: float = 0.0
+    y: float = 0.0
+    size: float = 0.0
+    found: bool = False
+    _cache: dict = field(default_factory=dict)
+
+    def select(self, image: np.ndarray, box: tuple[float, float, float, float]) -> None:
+        """Take the reference from the operator's box (x, y, w, h) of ``image`` (§4.2.1)."""
+        bx, by, bw, bh = box
+        side = int(round(max(bw, bh)))
+        x0, y0 = int(round(bx + bw / 2 - side / 2)), int(round(by + bh / 2 - side / 2))
+        h, w = image.shape
+        if side < 8 or x0 < 0 or y0 < 0 or x0 + side > w or y0 + side > h:
+            raise ValueError(f"target box {box} is not wholly inside the image")
+        self.reference = image[y0:y0 + side, x0:x0 + side].copy()
+        self.x, self.y, self.size, self.found = bx + bw / 2, by + bh / 2, float(side), True
+        self._cache.clear()
+
+    def templates(self, size: float, rotations: bool = True
+                  ) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """(diameter, template, disc mask) triples: the reference resized to ``size`` x scales
+        and rotated; the mask keeps the target's disc only (no background)."""
+        assert self.reference is not None
+        key = (int(round(size)), rotations)
+        if key in self._cache:
+            return self._cache[key]
+        out = []
+        angles = (np.linspace(-self.cfg.max_rotation, self.cfg.max_rotation, self.cfg.rotations)
+                  if rotations else [0.0])
+        for sc in (self.cfg.scales if rotations else (1.0,)):
+            d = max(int(round(size * sc)), 8)
+            img = cv2.resize(self.reference, (d, d), interpolation=cv2.INTER_AREA)
+            mask = np.zeros((d, d), np.uint8)
+            cv2.circle(mask, (d // 2, d // 2), max(d // 2 - 1, 2), 255, -1)
+            for a in angles:
+                m = cv2.getRotationMatrix2D(((d - 1) / 2, (d - 1) / 2), float(a), 1.0)
+                rot = cv2.warpAffine(img, m, (d, d), flags=cv2.INTER_LINEAR,
+                                     borderMode=cv2.BORDER_REPLICATE)
+                out.append((float(d), rot, mask))
+        self._cache[key] = out
+        if len(self._cache) > 64:
+            self._cache.pop(next(iter(self._cache)))
+        return out
+
+    def _match(self, image: np.ndarray, region: tuple[int, int, int, int],
+               cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True
+               ) -> tuple[float, float, float, float]:
+        x0, y0, x1, y1 = region
+        sub = image[y0:y1, x0:x1]
+        best = (-2.0, 0.0, 0.0, 0.0)
+        for d, tpl, mask in cands:
+            th, tw = tpl.shape
+            if th > sub.shape[0] or tw > sub.shape[1]:
+                continue
+            res = (cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask) if masked
+                   else cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED))
+            res[~np.isfinite(res)] = -1.0
+            _, mx, _, loc = cv2.minMaxLoc(res)
+            if mx > best[0]:
+                best = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2, d)
+        return best
+
+    def _inner(self, cands: list[tuple[float, np.ndarray, np.ndarray]]
+               ) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """The square inscribed in each template's disc (only target pixels; fast to match)."""
+        out = []
+        for d, tpl, mask in cands:
+            n = tpl.shape[0]
+            k = max(int(n / 1.4142) - 1, 5)
+            o = (n - k) // 2
+            out.append((d, np.ascontiguousarray(tpl[o:o + k, o:o + k]), mask))
+        return out
+
+    def _track(self, image: np.ndarray, x: float, y: float, size: float, margin: float
+               ) -> tuple[float, float, float, float]:
+        """Position and rotation by the inner squares at this size, then the size by the
+        masked discs at 3 scales around that position."""
+        h, w = image.shape
+        r = size * (0.5 + margin)
+        region = (max(int(x - r), 0), max(int(y - r), 0), min(int(x + r) + 1, w),
+                  min(int(y + r) + 1, h))
+        n_rot = self.cfg.rotations
+        full = self.templates(size)
+        mid = len(self.cfg.scales) // 2
+        at_size = full[mid * n_rot:(mid + 1) * n_rot]
+        corr, x1, y1, _ = self._match(image, region, self._inner(at_size), masked=False)
+        if corr < self.cfg.min_corr:
+            return corr, x1, y1, size
+        best_rot = int(np.argmax([self._match(image, (max(int(x1 - size / 2) - 1, 0),
+                                                      max(int(y1 - size / 2) - 1, 0),
+                                                      min(int(x1 + size / 2) + 2, w),
+                                                      min(int(y1 + size / 2) + 2, h)),
+                                               [c], masked=False)[0]
+                                  for c in self._inner(at_size)]))
+        scaled = [full[k * n_rot + best_rot] for k in range(len(self.cfg.scales))]
+        rr = size * 0.5 * max(self.cfg.scales) + 3
+        local = (max(int(x1 - rr), 0), max(int(y1 - rr), 0), min(int(x1 + rr) + 1, w),
+                 min(int(y1 + rr) + 1, h))
+        fits = [self._match(image, local, [c]) for c in scaled]
+        k = int(np.argmax([f[0] for f in fits]))
+        c2, x2, y2, d2 = fits[k]
+        if c2 < self.cfg.min_corr:
+            return corr, x1, y1, size
+        if 0 < k < len(fits) - 1:  # a parabola through the three scores: a continuous size
+            a, b, c = fits[k - 1][0], fits[k][0], fits[k + 1][0]
+            den = a - 2 * b + c
+            off = 0.5 * (a - c) / den if den < 0 else 0.0
+            lo, hi = fits[k - 1][3], fits[k + 1][3]
+            d2 = d2 + float(np.clip(off, -1, 1)) * (hi - lo) / 2
+        return c2, x2, y2, d2
+
+    def update(self, image: np.ndarray) -> Seen:
+        """Find the target in a new frame: near the last position, else in the whole image."""
+        if self.reference is None:
+            return Seen(False, "none", 0.0, 0.0, 0.0, 0, 1.0)
+        h, w = image.shape
+        corr = -1.0
+        if self.found:
+            corr, x, y, d = self._track(image, self.x, self.y, self.size, self.cfg.margin)
+        if corr < self.cfg.min_corr:  # lost: search the whole (half-size) image, then refine
+            small = cv2.pyrDown(image)
+            sizes = np.geomspace(self.cfg.min_size, self.cfg.max_size, 8) / 2
+            cands = [c for s in sizes for c in self.templates(float(s), rotations=False)]
+            _, x, y, d = self._match(small, (0, 0, small.shape[1], small.shape[0]), cands,
+                                     masked=False)
+            corr, x, y, d = self._track(image, 2 * x + 0.5, 2 * y + 0.5, 2 * d, 0.15)
+        inside = d / 2 - 1 <= x <= w - d / 2 and d / 2 - 1 <= y <= h - d / 2
+        if corr >= self.cfg.min_corr and inside:
+            self.x, self.y, self.size, self.found = x, y, d, True
+            return Seen(True, "none", x, y, d, size_level(self.cfg, d), max(0.0, 1.0 - corr))
+        self.found = False
+        side = "left" if self.x < w / 2 else "right"
+        return Seen(False, side, self.x, self.y, self.size, size_level(self.cfg, self.size),
+                    max(0.0, 1.0 - corr))
