@@ -42,6 +42,8 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"endpoint of the embedded router (default {bus.DEFAULT_ENDPOINT})")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
+    p.add_argument("--policy", default=None, metavar="FILE.npz",
+                   help="pursuit policy for the learner (childhood graphs)")
     p.add_argument("--record", default=None, metavar="FILE.mcap",
                    help="record every stream to this MCAP file")
     p.add_argument("--frames", type=int, default=None,
@@ -65,6 +67,10 @@ def cmd_up(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration <= 0:
         raise CliError("--duration must be positive")
     extra = {s: getattr(args, f"{s}_args").split() for s in SERVICES}
+    if getattr(args, "policy", None):
+        if not os.path.isfile(args.policy):
+            raise CliError(f"--policy {args.policy}: no such file")
+        extra["learner"] += ["--policy", os.path.abspath(args.policy)]
     if args.frames is not None:
         if args.frames < 1:
             raise CliError("--frames must be >= 1")

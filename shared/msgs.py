@@ -135,7 +135,8 @@ class SimEvent(Message):
 
     TYPE: ClassVar[str] = "SimEvent"
     kind: str = _f("str", "event kind",
-                   choices=("episode_start", "episode_end", "contact", "collision", "reset"))
+                   choices=("episode_start", "episode_end", "contact", "collision", "reset",
+                            "operator"))
     episode: int = _f("int", "episode number", lo=0, hi=MAX_INT)
     detail: str = _f("str", "free text")
 

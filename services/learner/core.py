@@ -6,16 +6,25 @@ from dataclasses import dataclass
 
 from roboinfant.config import doc
 
-MODES = ("babble",)
+MODES = ("babble", "pursuit")
 
 
 @dataclass
 class LearnerConfig:
     """Learner service settings."""
 
-    mode: str = doc("what the learner does: babble (random wandering)", "babble")
+    mode: str = doc("babble (random wandering) or pursuit (Q-learned target pursuit)",
+                    "babble")
     hold: int = doc("babble: frames each random action is held", 15)
     seed: int = doc("random seed", 0)
+    policy: str = doc("pursuit: a trained Q table (roboinfant train pursuit); empty: learn "
+                      "from scratch online", "")
+    learn: bool = doc("pursuit: update Q online by eq. (6) (default: only without --policy)",
+                      False)
+    epsilon: float = doc("pursuit: exploration rate when learning online", 0.1)
+    lem: bool = doc("pursuit: easy starts first (LEM), else the whole task", False)
+    env: str = doc("pursuit: environment asked for at each reset", "target")
+    save: str = doc("pursuit: write the Q table here when stopping", "")
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -23,3 +32,5 @@ class LearnerConfig:
             raise ValueError(f"--mode must be one of {', '.join(MODES)}, not {self.mode!r}")
         if self.hold < 1:
             raise ValueError("--hold must be >= 1")
+        if not 0 <= self.epsilon <= 1:
+            raise ValueError("--epsilon must be in [0, 1]")

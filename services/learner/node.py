@@ -1,10 +1,15 @@
-"""Learner adapter: tracker/flow in, behavior/<mode> proposals out."""
+"""Learner adapter. babble: tracker/flow in, behavior/babble out. pursuit: tracker/target and
+sim/event in, behavior/pursuit out, sim/reset asked at each episode's end."""
 
 from __future__ import annotations
 
+import json
+import queue
+import threading
+
 import numpy as np
 
-from roboinfant import bus, msgs
+from roboinfant import bus, msgs, topics
 from roboinfant.learner.babble import Babbler
 from roboinfant.learner.core import LearnerConfig
 
@@ -12,7 +17,10 @@ ZERO_VALUES = np.zeros(25, np.float32)
 
 
 def setup(node: bus.Node, cfg: LearnerConfig) -> None:
-    """Babble: one random-wandering proposal per flow field."""
+    """Declare the mode's streams."""
+    if cfg.mode == "pursuit":
+        setup_pursuit(node, cfg)
+        return
     babbler = Babbler(hold=cfg.hold, seed=cfg.seed)
     pub = node.publisher("behavior/babble")
 
@@ -22,3 +30,73 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
                                       values=ZERO_VALUES, active=True))
 
     node.subscribe("tracker/flow", on_flow)
+
+
+def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
+    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
+    from roboinfant.learner import childhood, pursuit
+    from roboinfant.learner.online import PursuitAgent
+
+    if cfg.policy:
+        q, pcfg = childhood.load_policy(cfg.policy)
+    else:
+        pcfg, q = pursuit.PursuitConfig(), np.zeros((pursuit.N_STATES, pursuit.N_ACTIONS))
+    agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
+                         epsilon=cfg.epsilon, seed=cfg.seed)
+    sched = pursuit.LemSchedule(pcfg.lem_levels, pcfg.lem_advance, 20,
+                                level=0 if cfg.lem else pcfg.lem_levels - 1)
+    make = childhood.geometric_maker(pcfg, cfg.env, noise=0.0)
+    rng = np.random.default_rng(cfg.seed)
+    pub = node.publisher("behavior/pursuit")
+    resets: queue.SimpleQueue = queue.SimpleQueue()
+
+    def reset_worker() -> None:
+        while not node.stop_event.is_set():
+            try:
+                req = resets.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            try:
+                replies = node.session.get(topics.key("sim/reset", node.robot),
+                                           payload=json.dumps(req).encode(), timeout=5.0)
+                for r in replies:
+                    if r.ok is None or not json.loads(r.ok.payload.to_bytes()).get("ok"):
+                        node.log.warning("sim/reset refused: %s", req)
+            except Exception as exc:  # the session closing under us at shutdown
+                if not node.stop_event.is_set():
+                    node.log.warning("sim/reset failed: %s", exc)
+
+    worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
+    worker.start()
+    node.on_close(lambda: worker.join(timeout=2.0))
+
+    def on_event(ev: msgs.SimEvent) -> None:
+        if ev.kind == "operator":
+            agent.begin(ev.frame_seq)
+        elif ev.kind == "contact":
+            agent.contact(ev.frame_seq)
+
+    def on_target(obs: msgs.TargetObservation) -> None:
+        action, end = agent.observe(obs.frame_seq, obs.found, obs.x, obs.size)
+        pub.put(msgs.BehaviorProposal(t=obs.t, seq=0, frame_seq=obs.frame_seq,
+                                      behavior="pursuit", action=action,
+                                      values=agent.values, active=True))
+        if end is not None:
+            sched.record(end.success)
+            done = agent.results
+            rate = np.mean([r.success for r in done[-20:]])
+            node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
+                          len(done), "contact" if end.success else "timeout", end.frames,
+                          min(len(done), 20), rate)
+            d, b = pursuit.in_view_starts(pcfg, make, rng, 1, sched.level)
+            resets.put({"env": cfg.env, "start": {"distance": float(d[0]),
+                                                  "bearing": float(b[0])}})
+
+    def save() -> None:
+        if cfg.save:
+            childhood.save_policy(cfg.save, agent.q, pcfg, pursuit.Curve())
+            node.log.info("Q table written to %s", cfg.save)
+
+    node.on_close(save)
+    node.subscribe("sim/event", on_event)
+    node.subscribe("tracker/target", on_target)

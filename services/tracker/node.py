@@ -1,24 +1,60 @@
-"""Tracker adapter: camera/frame in, tracker/flow out."""
+"""Tracker adapter: camera/frame and the operator's sim/event in; tracker/flow and
+tracker/target out."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow
+from roboinfant.tracker.target import TargetConfig, TargetTracker
 
 
 def setup(node: bus.Node, cfg: TrackerConfig) -> None:
-    """Subscribe to frames; publish one flow field per frame."""
+    """One flow field and one target observation per frame."""
     tracker = FlowTracker(cfg)
+    target = TargetTracker(TargetConfig())
     warm = np.zeros((240, 320), np.uint8)
     compute_flow(cfg, warm, warm)  # load the compiled kernel before the first frame arrives
-    pub = node.publisher("tracker/flow")
+    flow_pub = node.publisher("tracker/flow")
+    target_pub = node.publisher("tracker/target")
+    state: dict = {"pending": None, "episode": -1}
+
+    def on_event(ev: msgs.SimEvent) -> None:
+        if ev.kind != "operator":
+            return
+        try:
+            box = json.loads(ev.detail)["target_box"]
+            if len(box) != 4 or not all(np.isfinite(box)):
+                raise ValueError
+        except (ValueError, KeyError, TypeError):
+            node.bad_log.warning("operator", f"operator event without a target box: "
+                                 f"{ev.detail[:80]!r}")
+            return
+        state["pending"] = (ev.frame_seq, ev.episode, tuple(float(v) for v in box))
 
     def on_frame(frame: msgs.Frame) -> None:
         flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
-        pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
-                               vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
-                               centers=flow.centers))
+        flow_pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
+                                    vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
+                                    centers=flow.centers))
+        if frame.episode != state["episode"]:
+            state["episode"] = frame.episode
+            target.reference = None  # a new episode: wait for the operator
+        pending = state["pending"]
+        if pending is not None and pending[0] == frame.frame_seq:
+            state["pending"] = None
+            try:
+                target.select(frame.image, pending[2])
+            except ValueError as exc:
+                node.bad_log.warning("select", f"cannot select the target: {exc}")
+        seen = target.update(frame.image)
+        target_pub.put(msgs.TargetObservation(
+            t=frame.t, seq=0, frame_seq=frame.frame_seq, found=seen.found,
+            lost_side=seen.lost_side, x=seen.x, y=seen.y, size=max(seen.size, 0.0),
+            size_level=seen.size_level, score=seen.score))
 
+    node.subscribe("sim/event", on_event)
     node.subscribe("camera/frame", on_frame)

@@ -32,6 +32,8 @@ class SimNode:
         self.sent_at = 0.0
         self.started = False
         self.held = 0  # lockstep steps taken without the frame's own command
+        self.touched = False
+        self.select_target = self.world.target_spec is not None
         node.subscribe("motor/wheels", self.on_wheels)
         node.queryable("sim/reset", self.on_reset)
 
@@ -44,7 +46,7 @@ class SimNode:
         self.publish_frame()
 
     def publish_frame(self) -> None:
-        """Render and publish the current frame and its ground truth."""
+        """Render and publish the current frame, its ground truth and any contact."""
         if self.cfg.max_frames and self.frames.seq >= self.cfg.max_frames:
             self.frame_seq = -2  # done: accept no more commands
             self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
@@ -53,11 +55,27 @@ class SimNode:
             return
         st = self.world.state
         self.frame_seq = self.frames.seq
+        ball = self.world.target_image()
+        target = EMPTY_F8 if st.target is None else np.array(
+            [st.target[0], st.target[1], self.world.target_spec.radius])
+        box = EMPTY_F4
+        if ball is not None and ball[3]:
+            u, v, d, _ = ball
+            box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
         self.truth.put(msgs.SimTruth(
             t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
             pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
-            wheels=st.wheels.copy(), env=self.world.env.name, target=EMPTY_F8,
-            target_box=EMPTY_F4))
+            wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box))
+        if st.touched and not self.touched:
+            self.touched = True
+            self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
+                                          kind="contact", episode=self.episode,
+                                          detail="target"))
+        if self.select_target and box.size:
+            self.select_target = False  # the operator points at the target once per episode
+            self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
+                                          kind="operator", episode=self.episode,
+                                          detail=json.dumps({"target_box": box.tolist()})))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
                                    episode=self.episode, image=self.world.render()))
         self.sent_at = time.monotonic()
@@ -74,23 +92,33 @@ class SimNode:
             self.step()
 
     def on_reset(self, payload: bytes) -> bytes:
-        """sim/reset: JSON {"env": NAME, "seed": N, "pose": [x, y, theta]} (all optional)."""
+        """sim/reset: JSON {"env": NAME, "seed": N, "pose": [x, y, theta], "target": [x, y],
+        "start": {"distance": D, "bearing": B}} (all optional; "start" puts the robot at the
+        origin facing +x and the ball at distance D, bearing B)."""
         try:
             req = json.loads(payload or b"{}")
             if not isinstance(req, dict):
                 raise ValueError("request is not a JSON object")
             env = envs.load(str(req["env"])) if "env" in req else self.world.env
             seed = int(req.get("seed", self.cfg.seed))
-            pose = req.get("pose")
+            pose, target = req.get("pose"), req.get("target")
+            if "start" in req:
+                d, b = float(req["start"]["distance"]), float(req["start"]["bearing"])
+                pose, target = [0.0, 0.0, 0.0], [d * np.cos(b), d * np.sin(b)]
             if pose is not None and (len(pose) != 3 or not all(np.isfinite(pose))):
                 raise ValueError("pose needs three finite numbers")
+            if target is not None and (len(target) != 2 or not all(np.isfinite(target))):
+                raise ValueError("target needs two finite numbers")
         except (ValueError, TypeError, KeyError) as exc:
             return json.dumps({"ok": False, "error": f"bad reset request: {exc}"}).encode()
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
                                       kind="episode_end", episode=self.episode, detail="reset"))
         t = self.world.state.t
         self.world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
-        self.world.reset(tuple(pose) if pose is not None else None)
+        self.world.reset(tuple(pose) if pose is not None else None,
+                         tuple(target) if target is not None else None)
+        self.touched = False
+        self.select_target = self.world.target_spec is not None
         self.world.state.t = t  # sim time runs on across episodes
         self.episode += 1
         self.command = (0.0, 0.0)

@@ -8,6 +8,21 @@ from roboinfant.testing import FakeNode
 
 
 def _setup(service):
+    """The service's node after setup; the learner's in every mode at once."""
+    if service == "learner":
+        from roboinfant.learner import node as learner_node
+        from roboinfant.learner.core import MODES, LearnerConfig
+        node = FakeNode("learner")
+        for mode in MODES:
+            learner_node.setup(node, LearnerConfig(mode=mode))
+        node.close()
+        return node
+    if service == "arbiter":
+        from roboinfant.arbiter import node as arbiter_node
+        from roboinfant.arbiter.core import ArbiterConfig
+        node = FakeNode("arbiter")
+        arbiter_node.setup(node, ArbiterConfig(priority=("pursuit", "babble")))
+        return node
     import importlib
 
     node_mod = importlib.import_module(f"roboinfant.{service}.node")
