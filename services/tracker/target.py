@@ -21,8 +21,9 @@ class TargetConfig:
     rotations: int = doc("rotations of the reference, spread over +-max_rotation", 11)
     max_rotation: float = doc("largest rotation of the reference, degrees", 25.0)
     min_corr: float = doc("normalised correlation needed to call the target found", 0.85)
+    reacquire_corr: float = doc("correlation needed to re-find a lost target anywhere", 0.92)
     margin: float = doc("search window margin around the last box, in target sizes", 0.4)
-    min_size: float = doc("smallest target diameter searched when lost, px", 20.0)
+    min_size: float = doc("smallest target diameter searched when lost, px", 26.0)
     max_size: float = doc("largest target diameter searched when lost, px", 90.0)
     small: float = doc("diameter below which the size level is small (far), px", 40.0)
     large: float = doc("diameter above which the size level is large (near), px", 55.0)
@@ -178,6 +179,8 @@ class TargetTracker:
             _, x, y, d = self._match(small, (0, 0, small.shape[1], small.shape[0]), cands,
                                      masked=False)
             corr, x, y, d = self._track(image, 2 * x + 0.5, 2 * y + 0.5, 2 * d, 0.15)
+            if corr < self.cfg.reacquire_corr:
+                corr = min(corr, self.cfg.min_corr - 1e-6)  # not sure enough: stay lost
         inside = d / 2 - 1 <= x <= w - d / 2 and d / 2 - 1 <= y <= h - d / 2
         if corr >= self.cfg.min_corr and inside:
             self.x, self.y, self.size, self.found = x, y, d, True

@@ -64,7 +64,11 @@ def test_malformed_messages_are_counted_never_fatal():
         s = up.session()
         col = Collector(s, ["motor/wheels"])
         col.wait(lambda m: len(m["motor/wheels"]) >= 10)
-        subscribed = {st.name: st.subscribers for st in topics.STREAMS if st.subscribers}
+        # what the babyhood graph's services subscribe to (pursuit streams have no reader here)
+        subscribed = {"camera/frame": ("tracker",), "sim/event": ("tracker",),
+                      "tracker/flow": ("learner",), "behavior/babble": ("arbiter",),
+                      "arbiter/action": ("motor",), "motor/wheels": ("world_sim",)}
+        assert all(set(v) <= set(topics.lookup(k).subscribers) for k, v in subscribed.items())
         wrong_type = msgs.encode(msgs.Action(t=0, seq=0, frame_seq=0, action=1, source="x"))
         bad = [b"\x00\xff garbage", msgpack.packb({"_type": "Frame", "_v": 1}), wrong_type,
                msgpack.packb([1, 2, 3])]

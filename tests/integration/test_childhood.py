@@ -1,0 +1,51 @@
+"""Childhood through the real commands: train, eval, and pursuit deployed on the bus."""
+
+import subprocess
+import sys
+
+import pytest
+
+from tests.integration.harness import Collector, Up
+
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+
+
+@pytest.fixture(scope="module")
+def policy(tmp_path_factory):
+    path = str(tmp_path_factory.mktemp("pol") / "pursuit.npz")
+    r = subprocess.run(CLI + ["train", "pursuit", "-o", path], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("TRAIN steps=")
+    vals = dict(kv.split("=") for kv in last.split()[1:])
+    assert float(vals["success"]) >= 0.9 and float(vals["seconds"]) < 120
+    return path
+
+
+def test_eval_line(policy):
+    r = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "50"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    vals = dict(kv.split("=") for kv in r.stdout.strip().splitlines()[-1].split()[1:])
+    assert vals["world"] == "geometric" and vals["episodes"] == "50"
+    assert float(vals["success"]) >= 0.9 > float(vals["random_success"])
+    bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", "/nonexistent.npz"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "no such policy file" in bad.stderr
+
+
+def test_pursuit_deployed_on_the_bus(policy):
+    with Up("childhood", "--policy", policy, "--duration", "600") as up:
+        col = Collector(up.session(), ["sim/event", "tracker/target", "behavior/pursuit"])
+        col.wait(lambda m: sum(e.kind == "contact" for e in m["sim/event"]) >= 4, timeout=120)
+        events = col.snapshot("sim/event")
+        targets = col.snapshot("tracker/target")
+        col.close()
+        assert up.stop() == 0
+    contacts = sum(e.kind == "contact" for e in events)
+    resets = sum(e.kind == "reset" for e in events)
+    assert contacts >= 4 and resets >= contacts - 1
+    assert sum(t.found for t in targets) > 0.5 * len(targets)
+    ends = [line for line in up.lines if "learner: episode" in line]
+    assert sum("contact" in line for line in ends) >= 0.6 * len(ends)

@@ -1,0 +1,127 @@
+import numpy as np
+import pytest
+
+from roboinfant.learner import childhood, pursuit
+from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.world_sim.camera import Camera
+from roboinfant.world_sim.geometric import GeometricWorld, project_many
+
+CFG = PursuitConfig()
+
+
+def test_2300_states():
+    assert pursuit.N_STATES == 2300 == 92 * 25
+    rng = np.random.default_rng(0)
+    n = 20000
+    found, prev = rng.random(n) < 0.8, rng.random(n) < 0.8
+    x, px = rng.uniform(0, 320, n), rng.uniform(0, 320, n)
+    size, ps = rng.uniform(25, 80, n), rng.uniform(25, 80, n)
+    sit = pursuit.situation(CFG, found, x, size, prev, px, ps, rng.uniform(0, 320, n))
+    assert sit.min() >= 0 and sit.max() == 91 and len(np.unique(sit)) == 92
+    s = pursuit.state_index(sit, rng.integers(0, 25, n))
+    assert s.max() < 2300
+
+
+def test_situations_by_hand():
+    one = lambda v: np.array([v])  # noqa: E731
+    # centre, large, approaching (enlarging), no sideways move
+    sit = pursuit.situation(CFG, one(True), one(160.0), one(60.0), one(True), one(160.5),
+                            one(55.0), one(160.0))
+    assert sit[0] == (1 * 3 + 2) * 10 + (1 * 3 + 0)
+    # just appeared on the left, small
+    sit = pursuit.situation(CFG, one(True), one(20.0), one(30.0), one(False), one(0.0),
+                            one(0.0), one(160.0))
+    assert sit[0] == (0 * 3 + 0) * 10 + 9
+    # lost, last seen on the right
+    sit = pursuit.situation(CFG, one(False), one(0.0), one(0.0), one(True), one(300.0),
+                            one(40.0), one(300.0))
+    assert sit[0] == pursuit.LOST_RIGHT
+
+
+def test_eq6_update():
+    q = np.zeros((pursuit.N_STATES, 25))
+    q[7] = [0.0] * 24 + [0.5]
+    pursuit.q_update(q, np.array([3]), np.array([2]), np.array([0.0]), np.array([7]),
+                     np.array([False]), alpha=0.5, gamma=0.9)
+    assert q[3, 2] == pytest.approx(0.5 * 0.9 * 0.5)
+    pursuit.q_update(q, np.array([3]), np.array([2]), np.array([1.0]), np.array([7]),
+                     np.array([True]), alpha=0.5, gamma=0.9)
+    assert q[3, 2] == pytest.approx(0.5 * 0.225 + 0.5 * 1.0)  # terminal: no bootstrap
+
+
+def test_geometric_projection_is_the_cameras():
+    cam = Camera()
+    rng = np.random.default_rng(1)
+    poses = np.c_[rng.normal(size=(50, 2)), rng.uniform(-3, 3, 50)]
+    pts = np.c_[rng.normal(size=(50, 2)), np.full(50, 0.06)]
+    uv, z = project_many(cam, poses, pts)
+    for i in range(50):
+        uv1, z1 = cam.project(poses[i], pts[i:i + 1])
+        assert np.allclose(uv[i], uv1[0]) and np.isclose(z[i], z1[0])
+
+
+def test_lem_moves_on_when_success_is_high():
+    s = pursuit.LemSchedule(levels=3, advance=0.8, window=10)
+    for _ in range(10):
+        s.record(True)
+    assert s.level == 1
+    for _ in range(10):
+        s.record(False)
+    assert s.level == 1
+    (lo, hi), b = pursuit.start_ranges(0, 5)
+    assert hi - lo < 0.1 and b < 0.1  # easy: near and centred
+    assert pursuit.start_ranges(4, 5) == (pursuit.HARD_DISTANCE, pursuit.HARD_BEARING)
+
+
+@pytest.fixture(scope="module")
+def trained():
+    cfg = PursuitConfig(seed=0)
+    q, curve, secs = pursuit.timed_train(cfg, childhood.geometric_maker(cfg))
+    return q, cfg, curve, secs
+
+
+def test_training_reaches_90_percent_quickly(trained):
+    q, cfg, curve, secs = trained
+    assert curve.steps_to(0.9) is not None and secs < 120
+    ours = childhood.evaluate(q, cfg, 100, pixels=False, env="target", seed=100)
+    rnd = childhood.evaluate(None, cfg, 100, pixels=False, env="target", seed=100)
+    assert ours[0] >= 0.9 and rnd[0] < 0.2
+    assert ours[1] <= cfg.max_steps
+
+
+def test_pixels_pipeline_pursuit(trained):
+    q, cfg, _, _ = trained
+    success, _steps = childhood.evaluate(q, cfg, 24, pixels=True, env="target", seed=100)
+    assert success >= 0.9
+
+
+def test_policy_file_round_trip_and_errors(trained, tmp_path):
+    q, cfg, curve, _ = trained
+    p = tmp_path / "p.npz"
+    childhood.save_policy(str(p), q, cfg, curve)
+    q2, cfg2 = childhood.load_policy(str(p))
+    assert np.array_equal(q, q2) and cfg2 == cfg
+    (tmp_path / "bad.npz").write_bytes(b"nope")
+    with pytest.raises(ValueError, match="not a pursuit policy"):
+        childhood.load_policy(str(tmp_path / "bad.npz"))
+    with pytest.raises(ValueError, match="no such policy file"):
+        childhood.load_policy(str(tmp_path / "none.npz"))
+
+
+def test_geometric_world_contact_and_view():
+    gw = GeometricWorld(2, childhood.wheel_table())
+    gw.reset(np.arange(2), np.array([0.5, 0.5]), np.array([0.0, 2.0]))
+    obs = gw.observe()
+    assert obs.found.tolist() == [True, False]  # ahead is in view, behind-left is not
+    for _ in range(200):
+        gw.step(np.array([0, 0]))  # both wheels quick forward
+        if gw.touching()[0]:
+            break
+    assert gw.touching()[0]
+
+
+def test_moving_target():
+    cfg = PursuitConfig(seed=1, target_motion="circle")
+    q, _curve = pursuit.train(cfg, childhood.geometric_maker(cfg, env="moving-target"))
+    success, _ = childhood.evaluate(q, cfg, 100, pixels=False, env="moving-target", seed=100)
+    assert success >= 0.8

@@ -1,0 +1,36 @@
+"""The target routine on rendered sequences, checked against the simulator's truth."""
+
+import numpy as np
+
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.tracker.target import TargetConfig, TargetTracker
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.core import World
+
+
+def test_found_accurate_lost_on_the_right_side_and_found_again():
+    w = World(envs.load("target"), seed=0)
+    w.reset((0, 0, 0), (0.6, 0.15))
+    tr = TargetTracker(TargetConfig())
+    u, v, d, _ = w.target_image()
+    tr.select(w.render(), (u - d / 2, v - d / 2, d, d))
+    mc = MotorConfig()
+    errs, lost_sides, refound = [], [], False
+    was_lost = False
+    # forward, then turn left (the ball leaves on the right), then turn back right
+    for a in [0] * 30 + [4] * 60 + [20] * 60:
+        w.step(*wheel_velocities(mc, a))
+        seen = tr.update(w.render())
+        u, v, d, vis = w.target_image()
+        if vis:
+            assert seen.found, "target in view but not found"
+            errs.append((abs(seen.x - u), abs(seen.y - v), abs(seen.size - d)))
+            refound |= was_lost
+        elif u > 320 + d / 2:  # wholly out on the right
+            assert not seen.found
+            lost_sides.append(seen.lost_side)
+            was_lost = True
+    e = np.array(errs)
+    assert e[:, :2].max() <= 3.0 and e[:, 2].max() <= 4.0  # within a few pixels
+    assert lost_sides and set(lost_sides) == {"right"}
+    assert refound  # the whole-image search found it again when it came back
