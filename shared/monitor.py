@@ -48,10 +48,14 @@ class Monitor:
         self.health: dict[str, msgs.Health] = {}
         self.prev: dict[str, tuple[float, dict[str, int]]] = {}
         self.flow: msgs.FlowField | None = None
+        self.target: msgs.TargetObservation | None = None
+        self.contacts = 0
         self.stop = threading.Event()
         self._subs = [
             session.declare_subscriber(topics.key("*/health", robot), self._on_health),
             session.declare_subscriber(topics.key("tracker/flow", robot), self._on_flow),
+            session.declare_subscriber(topics.key("tracker/target", robot), self._on_target),
+            session.declare_subscriber(topics.key("sim/event", robot), self._on_event),
         ]
         self.thread = threading.Thread(target=self._loop, daemon=True, name="monitor")
         self.thread.start()
@@ -68,6 +72,19 @@ class Monitor:
             self.flow = msgs.decode(sample.payload.to_bytes(), msgs.FlowField)
         except msgs.MessageError:
             return
+
+    def _on_target(self, sample: zenoh.Sample) -> None:
+        try:
+            self.target = msgs.decode(sample.payload.to_bytes(), msgs.TargetObservation)
+        except msgs.MessageError:
+            return
+
+    def _on_event(self, sample: zenoh.Sample) -> None:
+        try:
+            ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
+        except msgs.MessageError:
+            return
+        self.contacts += ev.kind == "contact"
 
     def lines(self) -> list[str]:
         """The status block as lines."""
@@ -89,6 +106,12 @@ class Monitor:
                + f"  rejected={rejected}"]
         if self.flow is not None:
             out += ["   " + row for row in render_flow(self.flow)]
+        tg = self.target
+        if tg is not None and (tg.found or tg.lost_side != "none" or self.contacts):
+            what = (f"found at x={tg.x:.0f} y={tg.y:.0f}, size {tg.size:.0f} px "
+                    f"({('small', 'medium', 'large')[tg.size_level]})" if tg.found
+                    else f"lost to the {tg.lost_side}")
+            out.append(f"   target: {what}; contacts so far: {self.contacts}")
         return out
 
     def _loop(self) -> None:

@@ -20,7 +20,7 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     compute_flow(cfg, warm, warm)  # load the compiled kernel before the first frame arrives
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")
-    state: dict = {"pending": None, "episode": -1}
+    state: dict = {"pending": None, "episode": -1, "pointed": False}
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind != "operator":
@@ -43,13 +43,17 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
         if frame.episode != state["episode"]:
             state["episode"] = frame.episode
             target.reference = None  # a new episode: wait for the operator
+            state["pointed"] = False
         pending = state["pending"]
         if pending is not None and pending[0] == frame.frame_seq:
             state["pending"] = None
+            state["pointed"] = True
             try:
                 target.select(frame.image, pending[2])
             except ValueError as exc:
                 node.bad_log.warning("select", f"cannot select the target: {exc}")
+        if not state["pointed"]:
+            return  # no target pointed out in this episode: nothing to report
         seen = target.update(frame.image)
         target_pub.put(msgs.TargetObservation(
             t=frame.t, seq=0, frame_seq=frame.frame_seq, found=seen.found,
