@@ -240,10 +240,11 @@ def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
     if raw["dtype"] != spec.dtype:
         raise MessageError(f"field {name!r} has dtype {raw['dtype']!r}, wants {spec.dtype!r}")
     shape = raw["shape"]
-    if (not isinstance(shape, list) or len(shape) != len(spec.shape or ())
-            or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s <= 1 << 24
-                       for s in shape)):
+    if type(shape) is not list or len(shape) != len(spec.shape or ()):
         raise MessageError(f"field {name!r} has a bad shape {shape!r}")
+    for s in shape:
+        if type(s) is not int or not 0 <= s <= 1 << 24:
+            raise MessageError(f"field {name!r} has a bad shape {shape!r}")
     for got, want in zip(shape, spec.shape or (), strict=True):
         if want is not None and got != want:
             raise MessageError(f"field {name!r} has shape {shape}, wants {spec.shape}")
@@ -318,6 +319,27 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
     return cls(**values)
+
+
+def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...]) -> dict[str, Any]:
+    """Validate and return only some fields of a message of type ``cls`` (a fast path for
+    readers of many messages); MessageError as ``decode``."""
+    try:
+        raw = msgpack.unpackb(data, raw=False, strict_map_key=True, max_bin_len=1 << 26,
+                              max_str_len=1 << 20, max_array_len=1 << 16, max_map_len=1 << 12)
+    except Exception as exc:
+        raise MessageError(f"not msgpack: {type(exc).__name__}") from None
+    if not isinstance(raw, dict) or raw.get("_type") != cls.TYPE:
+        raise MessageError(f"not a {cls.TYPE}")
+    if raw.get("_v") != SCHEMA_VERSION:
+        raise MessageError(f"{cls.TYPE}: schema version {raw.get('_v')!r}")
+    fspecs = specs(cls)
+    out = {}
+    for name in names:
+        if name not in raw:
+            raise MessageError(f"{cls.TYPE}: missing field {name!r}")
+        out[name] = _decode_value(name, fspecs[name], raw[name])
+    return out
 
 
 def peek_type(data: bytes) -> str | None:

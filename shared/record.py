@@ -74,15 +74,12 @@ class SeqCheck:
             self.last[stream] = seq
 
 
-BULK_STREAMS = ("camera/frame",)  # big streams written to chunks of their own
-
-
 class RecordingWriter:
     """Writes bus messages to an MCAP file, buffered until ``flush``.
 
-    On each flush the bulky streams (camera frames) go into chunks of their own and everything
-    else into other chunks, so a reader of the small streams skips the frame chunks through the
-    index. A crash loses at most what came since the last flush.
+    On each flush every stream goes into chunks of its own, so a reader of a few streams
+    (babyhood fit: flow, wheels, truth) decompresses and parses only theirs through the index,
+    never the camera frames. A crash loses at most what came since the last flush.
     """
 
     def __init__(self, path: str, metadata: dict[str, str] | None = None) -> None:
@@ -94,7 +91,7 @@ class RecordingWriter:
         self._channels: dict[str, int] = {}
         self.count = 0
         self.seqs = SeqCheck()
-        self._pending: tuple[list, list] = ([], [])  # (bulk, rest) of (channel, time, ...)
+        self._pending: dict[int, list] = {}  # channel -> [(time, data, pub time, seq)]
         if metadata:
             self._w.add_metadata("roboinfant.run", metadata)
         self._w.flush()
@@ -121,17 +118,16 @@ class RecordingWriter:
         type_name, seq, t = header_fields(data)
         self.seqs.see(key, seq)
         cid = self._channel(key, type_name)
-        bulk = key.split("/", 2)[-1] in BULK_STREAMS  # infant/<robot>/<stream>
-        self._pending[0 if bulk else 1].append((cid, log_time_ns, data,
-                                                max(0, int(t * 1e9)), max(0, seq)))
+        self._pending.setdefault(cid, []).append((log_time_ns, data, max(0, int(t * 1e9)),
+                                                  max(0, seq)))
         self.count += 1
 
     def flush(self) -> None:
-        """Write what is queued, bulky streams and the rest in separate chunks."""
-        for group in self._pending:
+        """Write what is queued, each stream in chunks of its own."""
+        for cid, group in self._pending.items():
             if not group:
                 continue
-            for cid, log_time, data, pub_time, seq in group:
+            for log_time, data, pub_time, seq in group:
                 self._w.add_message(cid, log_time=log_time, data=data, publish_time=pub_time,
                                     sequence=seq)
             group.clear()
@@ -223,9 +219,11 @@ def zstd_error() -> type[Exception]:
 
 
 def messages(path: str, streams: Iterable[str] | None = None,
-             rec: Recording | None = None) -> Iterator[tuple[Channel, Message]]:
-    """Messages of some streams (key expressions) in log-time order, through the index when
-    the file has one, else by a tolerant scan. Damage sets ``rec.problem``."""
+             rec: Recording | None = None, ordered: bool = True
+             ) -> Iterator[tuple[Channel, Message]]:
+    """Messages of some streams (key expressions) through the index when the file has one,
+    else by a tolerant scan; in log-time order unless ``ordered`` is False (then in file order,
+    cheaper). Damage sets ``rec.problem``."""
     _check_magic(path)
     rec = rec if rec is not None else Recording(path)
     summary = _summary(path)
@@ -239,7 +237,8 @@ def messages(path: str, streams: Iterable[str] | None = None,
     try:
         with open(path, "rb") as fh:
             reader = make_reader(fh, validate_crcs=True)
-            for _schema, ch, msg in reader.iter_messages(topics=topic_list):
+            for _schema, ch, msg in reader.iter_messages(topics=topic_list,
+                                                         log_time_order=ordered):
                 yield ch, msg
             for m in reader.iter_metadata():
                 rec.metadata[m.name] = dict(m.metadata)

@@ -34,25 +34,32 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     wheel_seq, wheel_act, truth_seq, truth_vel = [], [], [], []
     centers, shape = None, None
     bad = 0
-    for ch, m in record.messages(path, list(keys.values()), rec):
+    wanted = {
+        keys["tracker/flow"]: (msgs.FlowField, ("frame_seq", "vectors", "valid")),
+        keys["motor/wheels"]: (msgs.WheelCommand, ("frame_seq", "action", "reason")),
+        keys["sim/truth"]: (msgs.SimTruth, ("frame_seq", "velocity")),
+    }
+    for ch, m in record.messages(path, list(keys.values()), rec, ordered=False):
+        cls, names = wanted[ch.topic]  # pairing goes by frame_seq: file order will do
         try:
-            msg = msgs.decode(m.data)
+            f = msgs.decode_fields(m.data, cls, names)
         except msgs.MessageError:
             bad += 1
             continue
-        if ch.topic == keys["tracker/flow"] and isinstance(msg, msgs.FlowField):
-            shape = msg.vectors.shape[:2]
-            centers = msg.centers
-            flow_seq.append(msg.frame_seq)
-            flows.append(msg.vectors.reshape(-1, 2))
-            valid.append(msg.valid.reshape(-1))
-        elif ch.topic == keys["motor/wheels"] and isinstance(msg, msgs.WheelCommand):
-            if msg.reason == "action":
-                wheel_seq.append(msg.frame_seq)
-                wheel_act.append(msg.action)
-        elif ch.topic == keys["sim/truth"] and isinstance(msg, msgs.SimTruth):
-            truth_seq.append(msg.frame_seq)
-            truth_vel.append(msg.velocity)
+        if cls is msgs.FlowField:
+            shape = f["vectors"].shape[:2]
+            if centers is None:
+                centers = msgs.decode_fields(m.data, cls, ("centers",))["centers"]
+            flow_seq.append(f["frame_seq"])
+            flows.append(f["vectors"].reshape(-1, 2))
+            valid.append(f["valid"].reshape(-1))
+        elif cls is msgs.WheelCommand:
+            if f["reason"] == "action":
+                wheel_seq.append(f["frame_seq"])
+                wheel_act.append(f["action"])
+        else:
+            truth_seq.append(f["frame_seq"])
+            truth_vel.append(f["velocity"])
     if not flows or not wheel_seq:
         raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages")
     pairs = babyhood.pair_flows(
