@@ -131,15 +131,27 @@ class Launcher:
                      f"{child.restarts}/{self.max_restarts} in {delay:.2f} s")
 
     def stop_children(self) -> None:
-        """SIGTERM every child's process group, SIGKILL what is left after the grace period."""
-        procs = [c.proc for c in self.children if c.proc is not None]
+        """SIGTERM every child's process group (the recorder last, so it keeps what the others
+        sent), SIGKILL what is left after the grace period."""
+        deadline = time.monotonic() + STOP_GRACE
+        services = [c.proc for c in self.children if c.proc is not None
+                    and c.spec.name != "recorder"]
+        tools = [c.proc for c in self.children if c.proc is not None
+                 and c.spec.name == "recorder"]
+        self._terminate(services, deadline - 0.8 if tools else deadline)
+        self._terminate(tools, deadline)
+        for c in self.children:
+            if c.reader is not None:
+                c.reader.join(timeout=1.0)
+            c.proc = None
+
+    def _terminate(self, procs: list[subprocess.Popen], deadline: float) -> None:
         for p in procs:
             if p.poll() is None:
                 try:
                     os.killpg(p.pid, signal.SIGTERM)
                 except ProcessLookupError:
                     pass
-        deadline = time.monotonic() + STOP_GRACE
         for p in procs:
             try:
                 p.wait(timeout=max(0.0, deadline - time.monotonic()))
@@ -150,10 +162,6 @@ class Launcher:
                 except ProcessLookupError:
                     pass
                 p.wait()
-        for c in self.children:
-            if c.reader is not None:
-                c.reader.join(timeout=1.0)
-            c.proc = None
 
     # -- the run -------------------------------------------------------------------------------
     def run(self, duration: float | None = None,

@@ -10,8 +10,11 @@ import argparse
 import json
 import os
 import platform
+import queue
+import signal
 import socket
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -89,26 +92,60 @@ def main(argv: list[str] | None = None) -> int:
         print(f"roboinfant record: {exc}", file=sys.stderr)
         return 2
     node = bus.Node("recorder", bus_cfg)
-    node.install_signal_handlers()
+    stop = threading.Event()
+
+    def _on_signal(signum: int, _frame: object) -> None:
+        node.log.info("signal %d: draining and finishing the file", signum)
+        stop.set()
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
     node.log.info("config %s", config.describe(cfg))
     out = cfg.output if cfg.overwrite else free_path(cfg.output)
     if out != cfg.output:
         node.log.warning("%s exists; recording to %s", cfg.output, out)
     writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot))
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+    last_rx = [time.monotonic()]
+
+    def write_loop() -> None:
+        """The only thread touching the file: the zenoh callbacks never wait for disk or zstd."""
+        next_flush = time.monotonic() + cfg.flush_every
+        while True:
+            try:
+                item = inbox.get(timeout=max(0.0, next_flush - time.monotonic()))
+            except queue.Empty:
+                item = ()
+            if item is None:
+                break
+            if item:
+                writer.write(*item)
+            if time.monotonic() >= next_flush:
+                writer.flush()
+                next_flush = time.monotonic() + cfg.flush_every
+
+    thread = threading.Thread(target=write_loop, name="writer")
+    thread.start()
     try:
         with node:
             def on_sample(key: str, data: bytes) -> None:
-                writer.write(key, data, time.time_ns())
+                inbox.put((key, data, time.time_ns()))
+                last_rx[0] = time.monotonic()
                 node.received[topics.stream_of(key, node.robot) or key] += 1
 
             for pattern in cfg.streams:
                 node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
             node.announce()
-            node.spin(tick=writer.flush, tick_period=cfg.flush_every)
+            stop.wait()
+            # drain what is still on its way: until the bus is quiet for a moment (at most 2 s)
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline and time.monotonic() - last_rx[0] < 0.2:
+                stop.wait(0.02)
     except ConnectionError as exc:
         print(f"roboinfant record: {exc}", file=sys.stderr)
         return 1
     finally:
+        inbox.put(None)
+        thread.join()
         lost = sum(writer.seqs.lost.values())
         restarts = sum(writer.seqs.restarts.values())
         writer.close({"messages": str(writer.count), "lost": str(lost),

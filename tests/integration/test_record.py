@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from roboinfant import cli, record
 from tests.integration.harness import Collector, Up, alive, health_of
@@ -127,10 +128,17 @@ def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys)
         with open(path, "r+b") as fh:
             if damage == "truncate":
                 fh.truncate(int(rng.integers(size // 4, size - 100)))
-            else:
-                for off in rng.integers(1000, size - 1000, 400):  # some hit the small chunks too
-                    fh.seek(int(off))
-                    fh.write(bytes([int(rng.integers(256))]))
+            else:  # flip bytes inside chunks of the streams every command reads
+                with open(recording, "rb") as src:
+                    summary = make_reader(src).get_summary()
+                flow = next(c.id for c in summary.channels.values()
+                            if c.topic == "infant/r0/tracker/flow")
+                chunks = [ci for ci in summary.chunk_indexes if flow in ci.message_index_offsets]
+                for ci in chunks[:: max(1, len(chunks) // 5)]:
+                    for _ in range(3):
+                        fh.seek(ci.chunk_start_offset + 60 + int(rng.integers(
+                            ci.compressed_size - 10)))
+                        fh.write(bytes([int(rng.integers(256))]))
     cmds = [["info", path], ["babyhood", "fit", path, "-o", str(tmp_path / "m.npz")],
             ["diff", path, recording, "--streams", "tracker/flow"],
             ["replay", path, "--fast", "--connect", "tcp/127.0.0.1:1"]]
