@@ -130,7 +130,7 @@ def fit_indexed(n_messages: int = 102_000) -> None:
             image = rng.integers(0, 256, (240, 320), dtype=np.uint8)  # camera-size, incompressible
             for stream, data in step_messages(k, image):
                 w.write(topics.key(stream), data, k * 33_333_333)
-            if k % 15 == 14:
+            if k % 135 == 134:  # the recorder flushes every 0.5 s; lockstep makes ~270 steps/s
                 w.flush()
         w.close()
         t0 = time.perf_counter()

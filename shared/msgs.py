@@ -235,22 +235,26 @@ def _check_number(name: str, spec: Spec, value: float) -> None:
 
 
 def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
-    if not isinstance(raw, dict) or set(raw) != {"dtype", "shape", "data"}:
+    if type(raw) is not dict or len(raw) != 3:
         raise MessageError(f"field {name!r} is not an array map")
-    if raw["dtype"] != spec.dtype:
-        raise MessageError(f"field {name!r} has dtype {raw['dtype']!r}, wants {spec.dtype!r}")
-    shape = raw["shape"]
-    if type(shape) is not list or len(shape) != len(spec.shape or ()):
+    try:
+        dtype_name, shape, data = raw["dtype"], raw["shape"], raw["data"]
+    except KeyError:
+        raise MessageError(f"field {name!r} is not an array map") from None
+    if dtype_name != spec.dtype:
+        raise MessageError(f"field {name!r} has dtype {dtype_name!r}, wants {spec.dtype!r}")
+    want_shape = spec.shape or ()
+    if type(shape) is not list or len(shape) != len(want_shape):
         raise MessageError(f"field {name!r} has a bad shape {shape!r}")
-    for s in shape:
-        if type(s) is not int or not 0 <= s <= 1 << 24:
+    n = 1
+    for got, want in zip(shape, want_shape, strict=True):
+        if type(got) is not int or not 0 <= got <= 1 << 24:
             raise MessageError(f"field {name!r} has a bad shape {shape!r}")
-    for got, want in zip(shape, spec.shape or (), strict=True):
         if want is not None and got != want:
             raise MessageError(f"field {name!r} has shape {shape}, wants {spec.shape}")
-    data = raw["data"]
+        n *= got
     dtype = _dtype(spec.dtype)
-    if not isinstance(data, bytes) or len(data) != math.prod(shape) * dtype.itemsize:
+    if type(data) is not bytes or len(data) != n * dtype.itemsize:
         raise MessageError(f"field {name!r} data length does not match shape {shape}")
     arr = np.frombuffer(data, dtype=dtype).reshape(shape)
     if dtype.kind == "f" and not np.isfinite(arr).all():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
@@ -216,6 +217,68 @@ def zstd_error() -> type[Exception]:
     """zstandard.ZstdError (a corrupt chunk)."""
     import zstandard
     return zstandard.ZstdError
+
+
+_CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_RECORD_HEAD = struct.Struct("<BQ")
+OP_MESSAGE = 0x05
+
+
+def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
+                     ) -> Iterator[tuple[str, int, bytes]] | None:
+    """(key, log time, bytes) of some streams, file order, reading only the chunks the index
+    says hold them and walking their records with ``struct`` (CRC-checked). The mcap reader
+    does the same a field at a time in Python; this is the fast path of `babyhood fit`.
+    None when the file has no usable index."""
+    summary = _summary(path)
+    if summary is None or not summary.chunk_indexes:
+        return None
+    rec.indexed = True
+    rec.channels.update(summary.channels)
+    wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in set(streams)}
+
+    def walk() -> Iterator[tuple[str, int, bytes]]:
+        import zlib
+
+        import zstandard
+        dec = zstandard.ZstdDecompressor()
+        try:
+            with open(path, "rb") as fh:
+                for ci in summary.chunk_indexes:
+                    if not wanted.keys() & ci.message_index_offsets.keys():
+                        continue
+                    fh.seek(ci.chunk_start_offset)
+                    raw = fh.read(ci.chunk_length)
+                    _op, _n, _s, _e, usize, crc = _CHUNK_HEAD.unpack_from(raw, 0)
+                    pos = _CHUNK_HEAD.size
+                    (clen,) = struct.unpack_from("<I", raw, pos)
+                    comp = raw[pos + 4:pos + 4 + clen].decode()
+                    pos += 4 + clen
+                    (rlen,) = struct.unpack_from("<Q", raw, pos)
+                    body = raw[pos + 8:pos + 8 + rlen]
+                    if len(body) != rlen:
+                        raise ValueError("chunk shorter than its length")
+                    data = (dec.decompress(body, max_output_size=usize) if comp == "zstd"
+                            else body if comp == "" else None)
+                    if data is None:
+                        raise ValueError(f"unsupported compression {comp!r}")
+                    if crc and zlib.crc32(data) != crc:
+                        raise ValueError("chunk CRC mismatch")
+                    off, end = 0, len(data)
+                    while off < end:
+                        op, length = _RECORD_HEAD.unpack_from(data, off)
+                        off += _RECORD_HEAD.size
+                        if op == OP_MESSAGE:
+                            cid, _seq, log_time, _pub = _MESSAGE_HEAD.unpack_from(data, off)
+                            key = wanted.get(cid)
+                            if key is not None:
+                                yield key, log_time, data[off + _MESSAGE_HEAD.size:off + length]
+                        off += length
+        except (OSError, ValueError, struct.error, UnicodeDecodeError, zstd_error()) as exc:
+            rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
+
+    return walk()
 
 
 def messages(path: str, streams: Iterable[str] | None = None,

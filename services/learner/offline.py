@@ -39,17 +39,21 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
         keys["motor/wheels"]: (msgs.WheelCommand, ("frame_seq", "action", "reason")),
         keys["sim/truth"]: (msgs.SimTruth, ("frame_seq", "velocity")),
     }
-    for ch, m in record.messages(path, list(keys.values()), rec, ordered=False):
-        cls, names = wanted[ch.topic]  # pairing goes by frame_seq: file order will do
+    payloads = record.indexed_payloads(path, list(keys.values()), rec)
+    if payloads is None:  # no index (a killed recorder): the tolerant scan
+        payloads = ((ch.topic, m.log_time, m.data)
+                    for ch, m in record.messages(path, list(keys.values()), rec))
+    for topic, _log_time, data in payloads:
+        cls, names = wanted[topic]  # pairing goes by frame_seq: file order will do
         try:
-            f = msgs.decode_fields(m.data, cls, names)
+            f = msgs.decode_fields(data, cls, names)
         except msgs.MessageError:
             bad += 1
             continue
         if cls is msgs.FlowField:
             shape = f["vectors"].shape[:2]
             if centers is None:
-                centers = msgs.decode_fields(m.data, cls, ("centers",))["centers"]
+                centers = msgs.decode_fields(data, cls, ("centers",))["centers"]
             flow_seq.append(f["frame_seq"])
             flows.append(f["vectors"].reshape(-1, 2))
             valid.append(f["valid"].reshape(-1))
