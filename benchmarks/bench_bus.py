@@ -33,7 +33,11 @@ def main(rounds: int = 5, hops: int = 200) -> int:
             raw_pub = a.session.declare_publisher(topics.key("bench/raw"))
             raw_sub = b.session.declare_subscriber(
                 topics.key("bench/raw"), lambda s: (s.payload.to_bytes(), got.set()))
-            time.sleep(0.5)  # declarations settle through the router (no readiness signal)
+            for send in (lambda: pub.put(frame), lambda: raw_pub.put(raw_bytes)):
+                got.clear()  # ready when a message gets through (declarations have propagated)
+                while not got.is_set():
+                    send()
+                    got.wait(0.05)
 
             def hop(send) -> float:
                 got.clear()

@@ -79,8 +79,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]
             for stream, data in step_messages(k, image):
                 pubs[stream].put(data)
         elapsed = time.perf_counter() - t0
-        time.sleep(1.0)  # let the last messages arrive before stopping the recorder
-        rec.send_signal(signal.SIGTERM)
+        rec.send_signal(signal.SIGTERM)  # the recorder drains until the bus is quiet
         rec.wait(timeout=30)
         for p in pubs.values():
             p.undeclare()
