@@ -267,7 +267,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     first = min((s.first_ns for s in stats.values()), default=0)
     last = max((s.last_ns for s in stats.values()), default=0)
     print(f"file: {args.file}  ({os.path.getsize(args.file)} bytes, "
-          f"{'indexed' if record._summary(args.file) is not None else 'no index'})")
+          f"{'indexed' if record.has_index(args.file) else 'no index'})")
     print(f"messages: {total}  streams: {len(stats)}  duration: {(last - first) / 1e9:.2f} s")
     print(f"{'STREAM':<34} {'TYPE':<18} {'COUNT':>7} {'RATE/s':>8} {'LOST':>5} {'RESTARTS':>8}")
     for key, s in sorted(stats.items()):

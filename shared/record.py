@@ -11,10 +11,12 @@ from __future__ import annotations
 import json
 import os
 import struct
+import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import msgpack
+import zstandard
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
@@ -165,6 +167,12 @@ def _check_magic(path: str) -> None:
         raise NotMcap(f"{path}: not an MCAP file (bad magic)")
 
 
+def has_index(path: str) -> bool:
+    """Whether the file has a readable summary with chunk indexes."""
+    summary = _summary(path)
+    return summary is not None and bool(summary.chunk_indexes)
+
+
 def _summary(path: str):
     try:
         with open(path, "rb") as fh:
@@ -202,21 +210,9 @@ def scan(path: str, streams: Iterable[str] | None = None,
                     if wanted is None or ch.topic in wanted:
                         yield ch, record
         except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
-                UnicodeDecodeError, struct_error(), zstd_error()) as exc:
+                UnicodeDecodeError, struct.error, zstandard.ZstdError) as exc:
             rec.problem = (f"{path}: damaged after byte {pos} "
                            f"({type(exc).__name__}: {str(exc)[:120] or 'truncated'})")
-
-
-def struct_error() -> type[Exception]:
-    """struct.error (the mcap parser raises it on short records)."""
-    import struct
-    return struct.error
-
-
-def zstd_error() -> type[Exception]:
-    """zstandard.ZstdError (a corrupt chunk)."""
-    import zstandard
-    return zstandard.ZstdError
 
 
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
@@ -239,9 +235,6 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
     wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in set(streams)}
 
     def walk() -> Iterator[tuple[str, int, bytes]]:
-        import zlib
-
-        import zstandard
         dec = zstandard.ZstdDecompressor()
         try:
             with open(path, "rb") as fh:
@@ -275,7 +268,7 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
                             if key is not None:
                                 yield key, log_time, data[off + _MESSAGE_HEAD.size:off + length]
                         off += length
-        except (OSError, ValueError, struct.error, UnicodeDecodeError, zstd_error()) as exc:
+        except (OSError, ValueError, struct.error, UnicodeDecodeError, zstandard.ZstdError) as exc:
             rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
 
     return walk()
@@ -306,7 +299,7 @@ def messages(path: str, streams: Iterable[str] | None = None,
             for m in reader.iter_metadata():
                 rec.metadata[m.name] = dict(m.metadata)
     except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
-            struct_error(), zstd_error()) as exc:
+            struct.error, zstandard.ZstdError) as exc:
         rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import queue
 import re
@@ -176,4 +175,4 @@ def health_of(up: Up, service: str, pred, timeout: float = 15.0) -> msgs.Health:
         col.close()
 
 
-__all__ = ["Up", "Collector", "health_of", "alive", "free_endpoint", "json"]
+__all__ = ["Up", "Collector", "health_of", "alive", "free_endpoint"]
