@@ -42,6 +42,8 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"endpoint of the embedded router (default {bus.DEFAULT_ENDPOINT})")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
+    p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
+                   help="override the graph's clock: lockstep, or realtime at 30 Hz")
     p.add_argument("--policy", default=None, metavar="FILE.npz",
                    help="pursuit policy for the learner (childhood graphs)")
     p.add_argument("--record", default=None, metavar="FILE.mcap",
@@ -64,6 +66,8 @@ def cmd_up(args: argparse.Namespace) -> int:
         g = graph.load_graph(args.graph)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    if getattr(args, "clock", None):
+        g = dataclasses.replace(g, clock=args.clock)
     if args.duration is not None and args.duration <= 0:
         raise CliError("--duration must be positive")
     extra = {s: getattr(args, f"{s}_args").split() for s in SERVICES}
@@ -118,7 +122,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         os.replace(mcap_path, mcap_path + ".previous")  # keep the last run, record afresh
     ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
                             robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
-                            max_restarts=5, ready_timeout=120.0, record=mcap_path,
+                            max_restarts=5, ready_timeout=120.0, record=mcap_path, clock=None,
+                            policy=None,
                             frames=args.frames, **{f"{s}_args": "" for s in SERVICES})
     code = cmd_up(ns)
     if code != 0:

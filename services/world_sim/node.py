@@ -30,6 +30,7 @@ class SimNode:
         self.episode = 0
         self.frame_seq = -1
         self.sent_at = 0.0
+        self.next_due = 0.0  # realtime: when the next step is due
         self.started = False
         self.held = 0  # lockstep steps taken without the frame's own command
         self.touched = False
@@ -40,6 +41,7 @@ class SimNode:
     def start(self) -> None:
         """Announce the episode and publish the first frame."""
         self.started = True
+        self.next_due = time.monotonic() + self.world.dt
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
                                       kind="episode_start", episode=self.episode,
                                       detail=self.world.env.name))
@@ -139,7 +141,8 @@ class SimNode:
                                           f"{self.frame_seq} in {self.cfg.lockstep_timeout} s; "
                                           "holding the last one")
                 self.step()
-        elif now - self.sent_at >= self.world.dt:
+        elif now >= self.next_due:  # fixed rate on absolute deadlines: no drift
+            self.next_due = max(self.next_due + self.world.dt, now - self.world.dt)
             self.step()
 
 

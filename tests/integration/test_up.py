@@ -132,3 +132,22 @@ def test_bad_graph_is_one_line_error(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1
     assert r.stderr.strip().count("\n") == 0 and "unknown service 'wheelie'" in r.stderr
+
+
+def test_realtime_clock_and_motor_watchdog():
+    with Up("--clock", "realtime", "--duration", "600") as up:
+        col = Collector(up.session(), ["camera/frame", "motor/wheels"])
+        col.wait(lambda m: len(m["camera/frame"]) >= 10)
+        t0 = time.monotonic()
+        col.wait(lambda m: len(m["camera/frame"]) >= 70)
+        rate = 60 / (time.monotonic() - t0)  # wall-clock frames per second
+        assert 24 < rate < 36, rate
+        seqs = [f.seq for f in col.snapshot("camera/frame")]
+        assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+        # the arbiter dies: no more actions, so the motor's watchdog stops the wheels
+        subprocess.run(["kill", "-9", str(up.pids()["arbiter"][-1])], check=True)
+        col.wait(lambda m: any(w.reason == "watchdog" for w in m["motor/wheels"]), timeout=10)
+        stop = next(w for w in col.snapshot("motor/wheels") if w.reason == "watchdog")
+        assert (stop.omega_r, stop.omega_l, stop.action) == (0.0, 0.0, -1)
+        col.close()
+        assert up.stop() == 0
