@@ -21,19 +21,36 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")
     state: dict = {"pending": None, "episode": -1, "pointed": False}
+    recent: dict[int, msgs.Frame] = {}  # the last few frames, by frame_seq
+
+    def select(image: np.ndarray, box: tuple[float, ...] | None) -> None:
+        state["pointed"] = True
+        if box is None:  # the operator could not point at it: report it lost until seen
+            return
+        try:
+            target.select(image, box)
+        except ValueError as exc:
+            node.bad_log.warning("select", f"cannot select the target: {exc}")
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind != "operator":
             return
         try:
             box = json.loads(ev.detail)["target_box"]
-            if len(box) != 4 or not all(np.isfinite(box)):
-                raise ValueError
+            if box is not None:
+                if len(box) != 4 or not all(np.isfinite(box)):
+                    raise ValueError
+                box = tuple(float(v) for v in box)
         except (ValueError, KeyError, TypeError):
             node.bad_log.warning("operator", f"operator event without a target box: "
                                  f"{ev.detail[:80]!r}")
             return
-        state["pending"] = (ev.frame_seq, ev.episode, tuple(float(v) for v in box))
+        frame = recent.get(ev.frame_seq)
+        if frame is not None and frame.episode == ev.episode == state["episode"]:
+            select(frame.image, box)  # its frame was handled first (callbacks race): use it now
+            report(frame)
+        else:
+            state["pending"] = (ev.frame_seq, ev.episode, box)
 
     def on_frame(frame: msgs.Frame) -> None:
         flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
@@ -44,16 +61,17 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
             state["episode"] = frame.episode
             target.reference = None  # a new episode: wait for the operator
             state["pointed"] = False
+        recent[frame.frame_seq] = frame
+        for old in [k for k in recent if k < frame.frame_seq - 8]:
+            del recent[old]
         pending = state["pending"]
         if pending is not None and pending[0] == frame.frame_seq:
             state["pending"] = None
-            state["pointed"] = True
-            try:
-                target.select(frame.image, pending[2])
-            except ValueError as exc:
-                node.bad_log.warning("select", f"cannot select the target: {exc}")
-        if not state["pointed"]:
-            return  # no target pointed out in this episode: nothing to report
+            select(frame.image, pending[2])
+        if state["pointed"]:  # else no target was pointed out in this episode: nothing to say
+            report(frame)
+
+    def report(frame: msgs.Frame) -> None:
         seen = target.update(frame.image)
         target_pub.put(msgs.TargetObservation(
             t=frame.t, seq=0, frame_seq=frame.frame_seq, found=seen.found,

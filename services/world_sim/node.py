@@ -73,11 +73,11 @@ class SimNode:
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
                                           kind="contact", episode=self.episode,
                                           detail="target"))
-        if self.select_target and box.size:
+        if self.select_target:
             self.select_target = False  # the operator points at the target once per episode
-            self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
-                                          kind="operator", episode=self.episode,
-                                          detail=json.dumps({"target_box": box.tolist()})))
+            self.events.put(msgs.SimEvent(  # (a null box: the target is not in view)
+                t=st.t, seq=0, frame_seq=self.frame_seq, kind="operator", episode=self.episode,
+                detail=json.dumps({"target_box": box.tolist() if box.size else None})))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
                                    episode=self.episode, image=self.world.render()))
         self.sent_at = time.monotonic()

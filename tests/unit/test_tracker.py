@@ -103,3 +103,43 @@ def test_node_publishes_one_flow_per_frame_and_survives_bad_input():
     assert not flows[0].valid.any()
     assert (flows[2].vectors[..., 1][flows[2].valid] == 1).all()
     assert node.rejected["camera/frame"] == 1
+
+
+def test_operator_event_after_its_frame_still_selects_the_target():
+    """Zenoh may run the frame's callback before the event's: the tracker keeps recent frames."""
+    import json
+
+    from roboinfant.world_sim import envs
+    from roboinfant.world_sim.core import World as W
+
+    w = W(envs.load("target"), seed=0)
+    w.reset((0, 0, 0), (0.5, 0.0))
+    u, v, d, _ = w.target_image()
+    for late in (False, True):
+        node = FakeNode("tracker")
+        tracker_node.setup(node, TrackerConfig())
+        frame = msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0, image=w.render())
+        event = msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
+                              detail=json.dumps({"target_box": [u - d / 2, v - d / 2, d, d]}))
+        for stream, m in ([("camera/frame", frame), ("sim/event", event)] if late
+                          else [("sim/event", event), ("camera/frame", frame)]):
+            node.feed(stream, m)
+        seen = node.sent["tracker/target"]
+        assert len(seen) == 1 and seen[0].found and seen[0].frame_seq == 0
+        assert abs(seen[0].x - u) < 2 and abs(seen[0].y - v) < 2
+
+
+def test_operator_without_a_box_means_lost_reports():
+    import json
+
+    node = FakeNode("tracker")
+    tracker_node.setup(node, TrackerConfig())
+    node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
+                                         detail=json.dumps({"target_box": None})))
+    node.feed("camera/frame", msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
+                                         image=_texture()))
+    node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=1, kind="operator", episode=0,
+                                         detail="not json"))
+    (seen,) = node.sent["tracker/target"]
+    assert not seen.found
+    assert node.rejected == {}  # a bad operator detail is logged, not a rejected message
