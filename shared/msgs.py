@@ -295,8 +295,8 @@ def _decode_value(name: str, spec: Spec, raw: Any) -> Any:
     raise MessageError(f"field {name!r} has unknown kind {kind!r}")  # pragma: no cover
 
 
-def decode(data: bytes, expected: type[Message] | None = None) -> Message:
-    """Parse and validate wire bytes; raise MessageError on anything wrong."""
+def _unpack(data: bytes) -> dict:
+    """The msgpack map of wire bytes, with size limits; MessageError if it is not one."""
     try:
         raw = msgpack.unpackb(data, raw=False, strict_map_key=True, max_bin_len=1 << 26,
                               max_str_len=1 << 20, max_array_len=1 << 16, max_map_len=1 << 12)
@@ -304,6 +304,12 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
         raise MessageError(f"not msgpack: {type(exc).__name__}") from None
     if not isinstance(raw, dict):
         raise MessageError("message is not a map")
+    return raw
+
+
+def decode(data: bytes, expected: type[Message] | None = None) -> Message:
+    """Parse and validate wire bytes; raise MessageError on anything wrong."""
+    raw = _unpack(data)
     name = raw.get("_type")
     cls = MESSAGE_TYPES.get(name) if isinstance(name, str) else None
     if cls is None:
@@ -328,12 +334,8 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
 def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...]) -> dict[str, Any]:
     """Validate and return only some fields of a message of type ``cls`` (a fast path for
     readers of many messages); MessageError as ``decode``."""
-    try:
-        raw = msgpack.unpackb(data, raw=False, strict_map_key=True, max_bin_len=1 << 26,
-                              max_str_len=1 << 20, max_array_len=1 << 16, max_map_len=1 << 12)
-    except Exception as exc:
-        raise MessageError(f"not msgpack: {type(exc).__name__}") from None
-    if not isinstance(raw, dict) or raw.get("_type") != cls.TYPE:
+    raw = _unpack(data)
+    if raw.get("_type") != cls.TYPE:
         raise MessageError(f"not a {cls.TYPE}")
     if raw.get("_v") != SCHEMA_VERSION:
         raise MessageError(f"{cls.TYPE}: schema version {raw.get('_v')!r}")

@@ -30,12 +30,19 @@ class TrueParams:
     motor_lag: float = 0.06  # first-order motor time constant, s
 
 
-def pws_velocity(params: TrueParams, omega_r: float, omega_l: float) -> tuple[float, float]:
-    """Eq. (1): translation v and rotation omega from the wheels' angular velocities."""
+def pws_velocity(params: TrueParams, omega_r, omega_l):
+    """Eq. (1): translation v and rotation omega from the wheels' angular velocities (floats,
+    or numpy arrays for many robots at once)."""
     rr, rl, base = params.radius_r, params.radius_l, params.wheel_base
     v = rr / 2 * omega_r + rl / 2 * omega_l
     w = rr / base * omega_r - rl / base * omega_l
     return v, w
+
+
+def motor_lag(params: TrueParams, wheels: np.ndarray, command: np.ndarray, dt: float
+              ) -> np.ndarray:
+    """The wheels' speeds after dt of first-order lag towards the commanded ones."""
+    return wheels + (1.0 - math.exp(-dt / params.motor_lag)) * (command - wheels)
 
 
 def integrate_pose(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
@@ -116,8 +123,7 @@ class World:
     def step(self, omega_r: float, omega_l: float) -> None:
         """Advance dt: first-order motor lag towards the command, then eq. (1)."""
         st = self.state
-        alpha = 1.0 - math.exp(-self.dt / self.params.motor_lag)
-        st.wheels = st.wheels + alpha * (np.array([omega_r, omega_l]) - st.wheels)
+        st.wheels = motor_lag(self.params, st.wheels, np.array([omega_r, omega_l]), self.dt)
         v, w = pws_velocity(self.params, float(st.wheels[0]), float(st.wheels[1]))
         st.pose = integrate_pose(st.pose, v, w, self.dt)
         st.t += self.dt
@@ -152,7 +158,6 @@ class World:
         if ball is not None and ball[2] > 0:
             u, v, d, _ = ball
             if -d < u < self.camera.width + d and -d < v < self.camera.height + d:
-                img = img.copy() if not img.flags.writeable else img
                 tgt.draw_ball(img, self._ball, u, v, d)
         gain = 1.0 + self.env.lighting_drift * math.sin(2 * math.pi * self.state.t / 20.0)
         if self._noise_bank is None and gain == 1.0:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from roboinfant.world_sim.camera import Camera
-from roboinfant.world_sim.core import TrueParams
+from roboinfant.world_sim.core import TrueParams, motor_lag, pws_velocity
 from roboinfant.world_sim.target import CONTACT_DISTANCE, TargetSpec
 
 
@@ -109,12 +109,8 @@ class GeometricWorld:
 
     def step(self, actions: np.ndarray) -> None:
         """One dt for every robot: motor lag, eq. (1), midpoint integration, ball motion."""
-        cmd = self.wheel_table[actions]
-        alpha = 1.0 - math.exp(-self.dt / self.params.motor_lag)
-        self.wheels += alpha * (cmd - self.wheels)
-        p = self.params
-        v = p.radius_r / 2 * self.wheels[:, 0] + p.radius_l / 2 * self.wheels[:, 1]
-        w = (p.radius_r * self.wheels[:, 0] - p.radius_l * self.wheels[:, 1]) / p.wheel_base
+        self.wheels = motor_lag(self.params, self.wheels, self.wheel_table[actions], self.dt)
+        v, w = pws_velocity(self.params, self.wheels[:, 0], self.wheels[:, 1])
         mid = self.pose[:, 2] + w * self.dt / 2
         self.pose[:, 0] += v * self.dt * np.cos(mid)
         self.pose[:, 1] += v * self.dt * np.sin(mid)
