@@ -15,8 +15,9 @@ from typing import Any, ClassVar
 import msgpack
 import numpy as np
 
+from roboinfant.actions import N_ACTIONS
+
 SCHEMA_VERSION = 1
-N_ACTIONS = 25
 MAX_INT = 2**62
 
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from roboinfant.actions import STOP_ACTION
 from roboinfant.config import doc
 
-STOP_ACTION = 12  # both wheels "stop": 5 * 2 + 2
+__all__ = ["STOP_ACTION", "ArbiterConfig", "Decision", "Subsumption"]
+
 
 
 @dataclass

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-N_ACTIONS = 25
+from roboinfant.actions import N_ACTIONS
 
 
 @dataclass

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roboinfant import msgs, record, topics
+from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, label
 from roboinfant.learner import babyhood
 
 
@@ -111,7 +112,8 @@ def figures(res: FitResult, outdir: str) -> list[str]:
     for k, ax in enumerate(axes):
         e = m.Vt[k].reshape(-1, 2)
         ax.quiver(c[:, 0], c[:, 1], e[:, 0], -e[:, 1], angles="xy")
-        ax.set(title=f"principal motion e{k + 1}", xlim=(0, 320), ylim=(240, 0), aspect="equal")
+        ax.set(title=f"principal motion e{k + 1}", xlim=(0, CAMERA_WIDTH), ylim=(CAMERA_HEIGHT, 0),
+               aspect="equal")
     paths.append(os.path.join(outdir, "fig6_principal_motions.png"))
     fig.tight_layout()
     fig.savefig(paths[-1], dpi=100)
@@ -120,7 +122,7 @@ def figures(res: FitResult, outdir: str) -> list[str]:
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.scatter(m.coeffs[:, 0], m.coeffs[:, 1], s=12)
     for i, (a1, a2) in enumerate(m.coeffs[:, :2]):
-        ax.annotate(str(i + 1), (a1, a2), fontsize=8)
+        ax.annotate(label(i), (a1, a2), fontsize=7)
     ax.set(xlabel="a1", ylabel="a2", title="The 25 actions in the (a1, a2) plane")
     paths.append(os.path.join(outdir, "fig7_actions.png"))
     fig.tight_layout()

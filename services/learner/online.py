@@ -11,10 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
-STOP = 12
+STOP = STOP_ACTION
 
 
 @dataclass

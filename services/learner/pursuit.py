@@ -14,9 +14,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant.actions import (
+    CAMERA_WIDTH,
+    N_ACTIONS,
+    STOP_ACTION,
+    TARGET_LARGE_PX,
+    TARGET_SMALL_PX,
+)
 from roboinfant.config import doc
 
-N_ACTIONS = 25
 N_SITUATIONS = 92
 N_STATES = N_SITUATIONS * N_ACTIONS  # 2300
 LOST_LEFT, LOST_RIGHT = 90, 91
@@ -49,9 +55,11 @@ class PursuitConfig:
     eval_episodes: int = doc("episodes per greedy evaluation", 200)
     target_motion: str = doc("still or circle", "still")
     seed: int = doc("random seed", 0)
-    width: int = doc("image width, px (for the position thirds)", 320)
-    size_small: float = doc("apparent diameter below which the target is small (far), px", 40.0)
-    size_large: float = doc("apparent diameter above which the target is large (near), px", 55.0)
+    width: int = doc("image width, px (for the position thirds)", CAMERA_WIDTH)
+    size_small: float = doc("apparent diameter below which the target is small (far), px",
+                            TARGET_SMALL_PX)
+    size_large: float = doc("apparent diameter above which the target is large (near), px",
+                            TARGET_LARGE_PX)
     move_px: float = doc("image x change counted as moving left/right, px", 2.0)
     grow_px: float = doc("size change counted as enlarging/shrinking, px", 3.0)
     noise_px: float = doc("training: tracker-like noise added to the geometric x and size, px",
@@ -100,7 +108,7 @@ class Tracker:
     """Per-robot memory the state needs: the previous observation and where it was last seen."""
 
     n: int
-    width: int = 320
+    width: int = CAMERA_WIDTH
     prev_found: np.ndarray = field(init=False)
     prev_x: np.ndarray = field(init=False)
     prev_size: np.ndarray = field(init=False)
@@ -112,13 +120,13 @@ class Tracker:
         self.prev_x = np.zeros(self.n)
         self.prev_size = np.zeros(self.n)
         self.last_x = np.full(self.n, self.width / 2)
-        self.prev_action = np.full(self.n, 12, int)
+        self.prev_action = np.full(self.n, STOP_ACTION, int)
 
     def reset(self, idx: np.ndarray) -> None:
         """Forget robots ``idx`` (new episode)."""
         self.prev_found[idx] = False
         self.last_x[idx] = self.width / 2
-        self.prev_action[idx] = 12
+        self.prev_action[idx] = STOP_ACTION
 
     def state(self, cfg: PursuitConfig, found, x, size,
               only: np.ndarray | None = None) -> np.ndarray:
@@ -218,7 +226,7 @@ def hold(world, actions: np.ndarray, frames: int, active: np.ndarray) -> tuple[n
     touched = np.zeros(len(actions), bool)
     taken = np.zeros(len(actions), int)
     for _ in range(frames):
-        world.step(np.where(touched | ~active, 12, actions))
+        world.step(np.where(touched | ~active, STOP_ACTION, actions))
         taken += ~touched & active
         touched |= world.touching() & active
     return touched, taken

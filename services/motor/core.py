@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from roboinfant.actions import LEVEL_NAMES, N_ACTIONS, N_LEVELS, STOP_ACTION, split
 from roboinfant.config import doc
 
-LEVEL_NAMES = ("quick forward", "slow forward", "stop", "slow backward", "quick backward")
-N_LEVELS = 5
-N_ACTIONS = N_LEVELS * N_LEVELS
-STOP_ACTION = 2 * N_LEVELS + 2
+__all__ = ["LEVEL_NAMES", "N_ACTIONS", "N_LEVELS", "STOP_ACTION", "MotorConfig", "split_action",
+           "level_velocity", "wheel_velocities", "watchdog_expired"]
 
 
 @dataclass
@@ -34,9 +33,7 @@ class MotorConfig:
 
 def split_action(action: int) -> tuple[int, int]:
     """Action index i = 5*r + l -> (right level, left level)."""
-    if not 0 <= action < N_ACTIONS:
-        raise ValueError(f"action {action} outside 0..{N_ACTIONS - 1}")
-    return divmod(action, N_LEVELS)
+    return split(action)
 
 
 def level_velocity(cfg: MotorConfig, level: int) -> float:

@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from roboinfant import bus, msgs
+from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 
@@ -16,7 +17,7 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     """One flow field and one target observation per frame."""
     tracker = FlowTracker(cfg)
     target = TargetTracker(TargetConfig())
-    warm = np.zeros((240, 320), np.uint8)
+    warm = np.zeros((CAMERA_HEIGHT, CAMERA_WIDTH), np.uint8)
     compute_flow(cfg, warm, warm)  # load the compiled kernel before the first frame arrives
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from roboinfant.actions import TARGET_LARGE_PX, TARGET_SMALL_PX
 from roboinfant.config import doc
 
 
@@ -25,8 +26,8 @@ class TargetConfig:
     margin: float = doc("search window margin around the last box, in target sizes", 0.4)
     min_size: float = doc("smallest target diameter searched when lost, px", 26.0)
     max_size: float = doc("largest target diameter searched when lost, px", 90.0)
-    small: float = doc("diameter below which the size level is small (far), px", 40.0)
-    large: float = doc("diameter above which the size level is large (near), px", 55.0)
+    small: float = doc("diameter below which the size level is small (far), px", TARGET_SMALL_PX)
+    large: float = doc("diameter above which the size level is large (near), px", TARGET_LARGE_PX)
 
 
 @dataclass

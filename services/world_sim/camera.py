@@ -7,13 +7,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+
 
 @dataclass(frozen=True)
 class Camera:
     """A pinhole camera on the robot's axle centre, tilted down at the floor."""
 
-    width: int = 320
-    height: int = 240
+    width: int = CAMERA_WIDTH
+    height: int = CAMERA_HEIGHT
     focal: float = 200.0  # px
     height_m: float = 0.25  # camera height above the floor, m
     tilt: float = math.radians(40.0)  # pitch below the horizon, rad
@@ -43,13 +45,3 @@ class Camera:
         rot, centre = self.extrinsics(pose)
         h = np.column_stack([rot[:, 0], rot[:, 1], -rot @ centre])
         return self.intrinsics() @ h
-
-    def project(self, pose: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pixel coordinates (n, 2) and depths (n,) of world points (n, 3)."""
-        rot, centre = self.extrinsics(pose)
-        pc = (np.asarray(points, float) - centre) @ rot.T
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = (pc[:, :2] / z[:, None]) * self.focal + [(self.width - 1) / 2,
-                                                          (self.height - 1) / 2]
-        return uv, z

@@ -1,4 +1,5 @@
-"""The simulated world: PWS kinematics (eq. (1)) with hidden true parameters, and the camera.
+"""The simulated world: one robot under ``physics`` (eq. (1), motion, contact, collision), the
+floor, the ball and the obstacles rendered through the camera.
 
 Pure code: numpy and OpenCV in, numpy out; no bus. The robot's true wheel radii, wheel base and
 motor lag live in ``TrueParams``; no other service is told them.
@@ -13,44 +14,21 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from roboinfant.world_sim import layouts, physics
 from roboinfant.world_sim import target as tgt
 from roboinfant.world_sim.camera import Camera
-from roboinfant.world_sim.envs import Environment
+from roboinfant.world_sim.envs import Environment, Obstacle
+from roboinfant.world_sim.obstacles import draw_cylinder, obstacle_texture
+from roboinfant.world_sim.physics import TrueParams, motor_lag, pws_velocity
 
-__all__ = ["Camera", "TrueParams", "World", "pws_velocity", "integrate_pose"]
+__all__ = ["Camera", "TrueParams", "World", "pws_velocity", "motor_lag", "integrate_pose"]
 
-
-@dataclass(frozen=True)
-class TrueParams:
-    """The robot's true apparatus, known only to the simulator."""
-
-    radius_r: float = 0.0305  # right wheel radius, m
-    radius_l: float = 0.0290  # left wheel radius, m (unequal on purpose)
-    wheel_base: float = 0.40  # distance between the wheels, m
-    motor_lag: float = 0.06  # first-order motor time constant, s
-
-
-def pws_velocity(params: TrueParams, omega_r, omega_l):
-    """Eq. (1): translation v and rotation omega from the wheels' angular velocities (floats,
-    or numpy arrays for many robots at once)."""
-    rr, rl, base = params.radius_r, params.radius_l, params.wheel_base
-    v = rr / 2 * omega_r + rl / 2 * omega_l
-    w = rr / base * omega_r - rl / base * omega_l
-    return v, w
-
-
-def motor_lag(params: TrueParams, wheels: np.ndarray, command: np.ndarray, dt: float
-              ) -> np.ndarray:
-    """The wheels' speeds after dt of first-order lag towards the commanded ones."""
-    return wheels + (1.0 - math.exp(-dt / params.motor_lag)) * (command - wheels)
+LABEL_FLOOR, LABEL_BALL = -1, -2  # render labels; obstacles are labelled 0, 1, ...
 
 
 def integrate_pose(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
-    """Advance (x, y, theta) by v, omega for dt (midpoint rule)."""
-    x, y, th = pose
-    mid = th + w * dt / 2
-    return np.array([x + v * dt * math.cos(mid), y + v * dt * math.sin(mid),
-                     math.atan2(math.sin(th + w * dt), math.cos(th + w * dt))])
+    """Advance one pose (x, y, theta) by v, omega for dt (physics.integrate with one robot)."""
+    return physics.integrate(np.asarray(pose, float)[None], np.array([v]), np.array([w]), dt)[0]
 
 
 @functools.lru_cache(maxsize=8)
@@ -86,6 +64,9 @@ class WorldState:
     target_start: np.ndarray | None = None  # ball start (x, y); None: no target
     target: np.ndarray | None = None  # ball now (x, y)
     touched: bool = False
+    obstacles: np.ndarray | None = None  # (M, 2) obstacle centres now
+    colliding: np.ndarray | None = None  # (M,) obstacles the footprint touches now
+    collisions: int = 0  # collision onsets so far
 
 
 @dataclass
@@ -103,41 +84,82 @@ class World:
         self.reset()
 
     def reset(self, pose: tuple[float, float, float] | None = None,
-              target: tuple[float, float] | None = None) -> None:
-        """Start again at ``pose`` (default: the environment's start), wheels at rest, the ball
-        (if the environment has one) at ``target`` (default: the environment's)."""
+              target: tuple[float, float] | None = None,
+              obstacles: tuple[Obstacle, ...] | None = None) -> None:
+        """Start again, wheels at rest: the robot at ``pose``, the ball (if the environment has
+        one) at ``target``, the obstacles ``obstacles``; each defaults to the episode's layout
+        (the environment's own, or drawn from ``seed`` for the youth and clutter layouts)."""
         self.rng = np.random.default_rng(self.seed)
-        start = np.array(pose if pose is not None else self.env.start_pose, dtype=float)
+        self.layout = layouts.draw(self.env, self.seed)
+        start = np.array(pose if pose is not None else self.layout.start, dtype=float)
         self.state = WorldState(pose=start, wheels=np.zeros(2))
         self.target_spec = self.env.target_spec()
         if self.target_spec is not None:
-            ts = np.array(target if target is not None else self.env.target_start, float)
+            where = target if target is not None else (self.layout.ball or self.env.target_start)
+            ts = np.array(where, float)
             self.state.target_start, self.state.target = ts, ts.copy()
             self._ball = tgt.ball_texture()
+        self.set_obstacles(self.layout.obstacles if obstacles is None else obstacles)
         self._noise_bank = None
         if self.env.sensor_noise > 0:
             shape = (8, self.camera.height, self.camera.width)
             self._noise_bank = np.round(self.rng.normal(0.0, self.env.sensor_noise, shape)
                                         ).astype(np.int16)
 
+    def set_obstacles(self, obstacles: tuple[Obstacle, ...]) -> None:
+        """Place these obstacles (their start positions, at the current time)."""
+        self.obstacle_list = tuple(obstacles)
+        m = len(self.obstacle_list)
+        self._obs_start = np.array([[o.x, o.y] for o in obstacles], float).reshape(m, 2)
+        self._obs_r = np.array([o.radius for o in obstacles], float)
+        self._obs_h = np.array([o.height for o in obstacles], float)
+        self._obs_motion = np.array([physics.MOTIONS.index(o.motion) for o in obstacles], int)
+        self._obs_speed = np.array([o.speed for o in obstacles], float)
+        self._obs_path = np.array([o.path_radius for o in obstacles], float)
+        self._obs_tex = [obstacle_texture(self.seed * 31 + i) for i in range(m)]
+        self.state.obstacles = self._obstacles_at(self.state.t)
+        self.state.colliding = np.zeros(m, bool)
+
+    def _obstacles_at(self, t: float) -> np.ndarray:
+        return physics.path_positions(self._obs_start, self._obs_motion, self._obs_speed,
+                                      self._obs_path, np.full(len(self._obs_r), t))
+
     def step(self, omega_r: float, omega_l: float) -> None:
-        """Advance dt: first-order motor lag towards the command, then eq. (1)."""
+        """Advance dt: first-order motor lag towards the command, eq. (1), the ball and the
+        obstacles move; a footprint that runs into an obstacle is stopped at its surface."""
         st = self.state
         st.wheels = motor_lag(self.params, st.wheels, np.array([omega_r, omega_l]), self.dt)
-        v, w = pws_velocity(self.params, float(st.wheels[0]), float(st.wheels[1]))
-        st.pose = integrate_pose(st.pose, v, w, self.dt)
+        v, w = pws_velocity(self.params, st.wheels[:1], st.wheels[1:])
+        st.pose = physics.integrate(st.pose[None], v, w, self.dt)[0]
         st.t += self.dt
         st.step += 1
+        if len(self._obs_r):
+            st.obstacles = self._obstacles_at(st.t)
+            poses, touch = physics.collide(st.pose[None], st.obstacles[None], self._obs_r[None],
+                                           np.ones((1, len(self._obs_r)), bool))
+            st.pose = poses[0]
+            st.collisions += int((touch[0] & ~st.colliding).sum())
+            st.colliding = touch[0]
         if self.target_spec is not None and st.target_start is not None:
-            st.target = tgt.target_position(self.target_spec, st.target_start, st.t)
-            st.touched = tgt.touching(st.pose, st.target)
+            spec = self.target_spec
+            st.target = physics.path_positions(st.target_start, spec.motion_code, spec.speed,
+                                               spec.path_radius, st.t)
+            st.touched = bool(physics.touching(st.pose[None], st.target[None], spec.radius)[0])
 
     def target_image(self) -> tuple[float, float, float, bool] | None:
         """(u, v, diameter, visible) of the ball in the image now, or None without a ball."""
         if self.target_spec is None or self.state.target is None:
             return None
-        return tgt.image_of(self.camera, self.state.pose, self.state.target,
-                            self.target_spec.radius)
+        u, v, d, vis = physics.ball_image(self.camera, self.state.pose[None],
+                                          self.state.target[None], self.target_spec.radius)
+        return float(u[0]), float(v[0]), float(d[0]), bool(vis[0])
+
+    def obstacle_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Image boxes (M, 4) x, y, w, h of the obstacles now and whether each is in view."""
+        boxes, seen = physics.obstacle_boxes(
+            self.camera, self.state.pose[None], self.state.obstacles[None], self._obs_r[None],
+            self._obs_h[None], np.ones((1, len(self._obs_r)), bool))
+        return boxes[0], seen[0]
 
     def velocity(self) -> tuple[float, float]:
         """True (v, omega) now, eq. (1) of the lagged wheels."""
@@ -145,7 +167,9 @@ class World:
                             float(self.state.wheels[1]))
 
     def render(self) -> np.ndarray:
-        """The camera image (uint8, height x width) of the floor at the current pose."""
+        """The camera image (uint8, height x width) at the current pose: the floor, then the
+        ball and the obstacles by depth. ``self.labels`` then says what each pixel shows
+        (LABEL_FLOOR, LABEL_BALL or the obstacle's index), for evaluation only."""
         period = self.texture.shape[0] * FLOOR_RES
         x, y, th = self.state.pose
         pose = np.array([x % period, y % period, th])  # the floor repeats: stay near the origin
@@ -154,11 +178,24 @@ class World:
         img = cv2.warpPerspective(self.texture, m, (self.camera.width, self.camera.height),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_WRAP)
+        self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)
+        depth = np.full(img.shape, np.inf)
         ball = self.target_image()
         if ball is not None and ball[2] > 0:
             u, v, d, _ = ball
             if -d < u < self.camera.width + d and -d < v < self.camera.height + d:
-                tgt.draw_ball(img, self._ball, u, v, d)
+                painted = tgt.draw_ball(img, self._ball, u, v, d)
+                if painted is not None:
+                    _, z = physics.project(self.camera, self.state.pose[None], np.array(
+                        [[[*self.state.target, self.target_spec.radius]]]))
+                    depth[painted] = float(z[0, 0])
+                    self.labels[painted] = LABEL_BALL
+        if len(self._obs_r):
+            boxes, seen = self.obstacle_boxes()
+            for i in np.flatnonzero(seen):
+                draw_cylinder(img, depth, self.labels, int(i), self.camera, self.state.pose,
+                              self.state.obstacles[i], float(self._obs_r[i]),
+                              float(self._obs_h[i]), boxes[i], self._obs_tex[i])
         gain = 1.0 + self.env.lighting_drift * math.sin(2 * math.pi * self.state.t / 20.0)
         if self._noise_bank is None and gain == 1.0:
             return img

@@ -4,15 +4,52 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import tomllib
 from dataclasses import dataclass
 from typing import Any
 
+from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS
+
+LAYOUTS = ("fixed", "youth", "clutter")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An upright cylinder standing on the floor, still or moving (see physics.path_positions)."""
+
+    x: float
+    y: float
+    radius: float = 0.06  # m
+    height: float = 0.25  # m
+    motion: str = "still"  # still | circle | shuttle
+    speed: float = 0.05  # m/s along its path
+    path_radius: float = 0.12  # m
+
+    def validate(self, where: str) -> None:
+        """Raise ValueError naming the bad field."""
+        if not all(math.isfinite(v) for v in (self.x, self.y, self.radius, self.height,
+                                               self.speed, self.path_radius)):
+            raise ValueError(f"{where}: every number must be finite")
+        if not 0.02 <= self.radius <= 0.3:
+            raise ValueError(f"{where}: radius {self.radius} outside [0.02, 0.3] m")
+        if not 0.1 <= self.height <= 0.4:
+            raise ValueError(f"{where}: height {self.height} outside [0.1, 0.4] m")
+        if self.motion not in MOTIONS:
+            raise ValueError(f"{where}: motion must be one of {', '.join(MOTIONS)}")
+        if not 0 <= self.speed <= 0.5 or not 0.01 <= self.path_radius <= 1.0:
+            raise ValueError(f"{where}: speed must be in [0, 0.5] m/s and path_radius in "
+                             "[0.01, 1] m")
+
 
 @dataclass(frozen=True)
 class Environment:
-    """What the parents set up: floor, lighting, noise, start pose (target/obstacles later)."""
+    """What the parents set up: floor, lighting, noise, start pose, the ball, the obstacles.
+
+    ``layout`` ``fixed`` uses ``obstacles`` as listed; ``youth`` and ``clutter`` draw a new
+    layout of obstacles (and, for youth, the ball) from each episode's seed (world_sim.layouts).
+    """
 
     name: str = "empty"
     floor_seed: int = 1
@@ -23,6 +60,9 @@ class Environment:
     target_start: tuple[float, float] = (0.45, 0.0)
     target_radius: float = 0.06
     target_speed: float = 0.03
+    obstacles: tuple[Obstacle, ...] = ()
+    layout: str = "fixed"  # fixed | youth | clutter
+    obstacle_motion: str = "still"  # drawn layouts: how their obstacles move
 
     def target_spec(self):
         """The ball of this environment, or None."""
@@ -45,6 +85,33 @@ class Environment:
             raise ValueError(f"environment {self.name}: target must be none, still or circle")
         if not 0.01 <= self.target_radius <= 0.5:
             raise ValueError(f"environment {self.name}: target_radius outside [0.01, 0.5] m")
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"environment {self.name}: layout must be one of {', '.join(LAYOUTS)}")
+        if self.obstacle_motion not in MOTIONS:
+            raise ValueError(f"environment {self.name}: obstacle_motion must be one of "
+                             f"{', '.join(MOTIONS)}")
+        ball = self.target_start if self.target != "none" else None
+        check_layout(self.name, self.obstacles, self.start_pose[:2], ball, self.target_radius)
+
+
+def check_layout(name: str, obstacles: tuple[Obstacle, ...], start: tuple[float, ...],
+                 ball: tuple[float, ...] | None, ball_radius: float) -> None:
+    """Raise ValueError on an impossible layout: a bad obstacle, two obstacles overlapping, the
+    robot's start inside one, or the ball inside one (all at t = 0)."""
+    for i, ob in enumerate(obstacles):
+        ob.validate(f"environment {name}: obstacle {i}")
+    for i, a in enumerate(obstacles):
+        for j in range(i + 1, len(obstacles)):
+            b = obstacles[j]
+            if math.hypot(a.x - b.x, a.y - b.y) < a.radius + b.radius:
+                raise ValueError(f"environment {name}: obstacles {i} and {j} overlap")
+        if math.hypot(a.x - start[0], a.y - start[1]) < a.radius + ROBOT_RADIUS:
+            raise ValueError(f"environment {name}: the robot's start ({start[0]:g}, "
+                             f"{start[1]:g}) is inside obstacle {i} (robot radius "
+                             f"{ROBOT_RADIUS} m)")
+        if ball is not None and math.hypot(a.x - ball[0], a.y - ball[1]) < a.radius + ball_radius:
+            raise ValueError(f"environment {name}: the ball at ({ball[0]:g}, {ball[1]:g}) is "
+                             f"inside obstacle {i}")
 
 
 PRESETS: dict[str, Environment] = {
@@ -53,6 +120,13 @@ PRESETS: dict[str, Environment] = {
     "empty-drift": Environment(name="empty-drift", lighting_drift=0.1),
     "target": Environment(name="target", target="still"),
     "moving-target": Environment(name="moving-target", target="circle"),
+    "obstacles": Environment(name="obstacles", layout="clutter"),
+    "obstacles-fixed": Environment(name="obstacles-fixed", obstacles=(
+        Obstacle(0.55, 0.05, 0.06, 0.3), Obstacle(0.75, -0.35, 0.08, 0.2),
+        Obstacle(0.9, 0.4, 0.05, 0.4), Obstacle(0.3, -0.45, 0.05, 0.15))),
+    "youth": Environment(name="youth", target="still", layout="youth"),
+    "youth-moving": Environment(name="youth-moving", target="still", layout="youth",
+                                obstacle_motion="shuttle"),
 }
 
 
@@ -62,10 +136,31 @@ def from_dict(data: dict[str, Any]) -> Environment:
     unknown = set(data) - known
     if unknown:
         raise ValueError(f"unknown environment fields: {', '.join(sorted(unknown))}")
-    for key in ("start_pose", "target_start"):
-        if key in data:
-            data = {**data, key: tuple(float(v) for v in data[key])}
-    env = Environment(**data)
+    try:
+        for key in ("start_pose", "target_start"):
+            if key in data:
+                data = {**data, key: tuple(float(v) for v in data[key])}
+        if "obstacles" in data:
+            rows = data["obstacles"]
+            if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+                raise ValueError("obstacles must be a list of tables ([[obstacles]] in TOML)")
+            obs = []
+            for i, row in enumerate(rows):
+                known_o = {f.name for f in dataclasses.fields(Obstacle)}
+                if set(row) - known_o:
+                    raise ValueError(f"obstacle {i}: unknown fields "
+                                     f"{', '.join(sorted(set(row) - known_o))}")
+                if "x" not in row or "y" not in row:
+                    raise ValueError(f"obstacle {i}: needs x and y")
+                obs.append(Obstacle(**{k: (v if k == "motion" else float(v))
+                                       for k, v in row.items()}))
+            data = {**data, "obstacles": tuple(obs)}
+        env = Environment(**data)
+    except (TypeError, ValueError) as exc:
+        text = str(exc)
+        if not text.startswith("environment"):
+            text = f"environment {data.get('name', '?')}: {text}"
+        raise ValueError(text) from None
     env.validate()
     return env
 

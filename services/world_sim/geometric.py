@@ -1,44 +1,29 @@
 """The paper's computer simulation (§4.2.3): a vectorised geometric world, no pixels.
 
-E robots at once, the same kinematics (eq. (1), motor lag) and camera projection as the pixel
-world; each step gives what the target tracker would report: found, image x, apparent size.
+E robots at once under the same ``physics`` as the pixel world (eq. (1), motor lag, the ball's and
+the obstacles' motion, projection, contact, collision). Each step gives what the tracker would
+report: the ball (found, image x, apparent size, hidden behind a nearer obstacle or not) and the
+obstacles' image boxes.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant.world_sim import physics
 from roboinfant.world_sim.camera import Camera
-from roboinfant.world_sim.core import TrueParams, motor_lag, pws_velocity
-from roboinfant.world_sim.target import CONTACT_DISTANCE, TargetSpec
+from roboinfant.world_sim.envs import Obstacle
+from roboinfant.world_sim.physics import TrueParams, motor_lag, pws_velocity
+from roboinfant.world_sim.target import TargetSpec
 
-
-def project_many(cam: Camera, poses: np.ndarray, points: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel (E, 2) and depth (E,) of one world point per pose (the camera of ``Camera``)."""
-    th = poses[:, 2]
-    c, s = np.cos(th), np.sin(th)
-    st, ct = math.sin(cam.tilt), math.cos(cam.tilt)
-    rel = points - np.c_[poses[:, 0] + cam.forward * c, poses[:, 1] + cam.forward * s,
-                         np.full(len(poses), cam.height_m)]
-    fwd = rel[:, 0] * c + rel[:, 1] * s  # along the heading
-    right = rel[:, 0] * s - rel[:, 1] * c
-    up = rel[:, 2]
-    xc = right
-    yc = -(st * fwd + ct * up)
-    zc = ct * fwd - st * up
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = xc / zc * cam.focal + (cam.width - 1) / 2
-        v = yc / zc * cam.focal + (cam.height - 1) / 2
-    return np.c_[u, v], zc
+MAX_OBSTACLES = 8
 
 
 @dataclass
 class Observation:
-    """What the target routine sees per robot: found, x (px), size (px)."""
+    """What a routine sees per robot: found, x (px), size (px)."""
 
     found: np.ndarray
     x: np.ndarray
@@ -47,7 +32,7 @@ class Observation:
 
 @dataclass
 class GeometricWorld:
-    """E pursuit worlds stepping together; seeded."""
+    """E worlds stepping together; seeded."""
 
     n: int
     wheel_table: np.ndarray  # (25, 2) omega_r, omega_l per action (the motor's map)
@@ -57,6 +42,7 @@ class GeometricWorld:
     dt: float = 1.0 / 30.0
     noise_px: float = 0.0  # std of the tracker-like error added to x and size
     seed: int = 0
+    max_obstacles: int = MAX_OBSTACLES
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -64,36 +50,91 @@ class GeometricWorld:
         self.wheels = np.zeros((self.n, 2))
         self.target_start = np.zeros((self.n, 2))
         self.t = np.zeros(self.n)
+        m = self.max_obstacles
+        self.obs_start = np.zeros((self.n, m, 2))
+        self.obs_r = np.full((self.n, m), 0.05)
+        self.obs_h = np.full((self.n, m), 0.2)
+        self.obs_motion = np.zeros((self.n, m), int)
+        self.obs_speed = np.zeros((self.n, m))
+        self.obs_path = np.full((self.n, m), 0.1)
+        self.obs_active = np.zeros((self.n, m), bool)
+        self.colliding = np.zeros((self.n, m), bool)
+        self.collisions = np.zeros(self.n, int)
 
     def reset(self, idx: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
-        """Restart robots ``idx`` at the origin facing +x, the ball at (distance, bearing)."""
+        """Restart robots ``idx`` at the origin facing +x, the ball at (distance, bearing), no
+        obstacles."""
         self.pose[idx] = 0.0
         self.wheels[idx] = 0.0
         self.t[idx] = 0.0
         self.target_start[idx] = np.c_[distance * np.cos(bearing), distance * np.sin(bearing)]
+        self.obs_active[idx] = False
+        self.colliding[idx] = False
+        self.collisions[idx] = 0
+
+    def place(self, i: int, ball: tuple[float, float] | None,
+              obstacles: tuple[Obstacle, ...]) -> None:
+        """Restart robot ``i`` at the origin facing +x with this ball (None: far away, never
+        seen) and these obstacles (a drawn ``layouts.Layout``)."""
+        far = (1e3, 1e3) if ball is None else ball
+        self.reset(np.array([i]), np.array([np.hypot(*far)]),
+                   np.array([np.arctan2(far[1], far[0])]))
+        if len(obstacles) > self.max_obstacles:
+            raise ValueError(f"at most {self.max_obstacles} obstacles per geometric world")
+        for k, o in enumerate(obstacles):
+            self.obs_start[i, k] = (o.x, o.y)
+            self.obs_r[i, k], self.obs_h[i, k] = o.radius, o.height
+            self.obs_motion[i, k] = physics.MOTIONS.index(o.motion)
+            self.obs_speed[i, k], self.obs_path[i, k] = o.speed, o.path_radius
+            self.obs_active[i, k] = True
 
     def target_xy(self) -> np.ndarray:
         """Ball centres now (E, 2)."""
-        if self.target.motion == "still" or self.target.speed == 0:
-            return self.target_start
-        r = self.target.path_radius
-        w = self.target.speed / r
-        return np.c_[self.target_start[:, 0] - r + r * np.cos(w * self.t),
-                     self.target_start[:, 1] + r * np.sin(w * self.t)]
+        return physics.path_positions(self.target_start, self.target.motion_code,
+                                      self.target.speed, self.target.path_radius, self.t)
+
+    def obstacle_xy(self) -> np.ndarray:
+        """Obstacle centres now (E, M, 2)."""
+        return physics.path_positions(self.obs_start, self.obs_motion, self.obs_speed,
+                                      self.obs_path, self.t[:, None])
+
+    def obstacle_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Image boxes (E, M, 4) of the obstacles and whether each is in view (E, M)."""
+        return physics.obstacle_boxes(self.camera, self.pose, self.obstacle_xy(), self.obs_r,
+                                      self.obs_h, self.obs_active)
 
     def observe(self) -> Observation:
-        """The ball's image: found when wholly in the image, x and apparent diameter."""
+        """The ball's image: found when wholly in the image and not behind a nearer obstacle;
+        x and apparent diameter."""
         xy = self.target_xy()
-        pts = np.c_[xy, np.full(self.n, self.target.radius)]
-        uv, z = project_many(self.camera, self.pose, pts)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            d = np.where(z > self.target.radius, 2 * self.camera.focal * self.target.radius / z,
-                         0.0)
-        r = d / 2
-        found = ((z > self.target.radius) & (uv[:, 0] >= r)
-                 & (uv[:, 0] <= self.camera.width - 1 - r)
-                 & (uv[:, 1] >= r) & (uv[:, 1] <= self.camera.height - 1 - r))
-        x, size = uv[:, 0], d
+        u, v, d, found = physics.ball_image(self.camera, self.pose, xy, self.target.radius)
+        if self.obs_active.any():
+            boxes, seen = self.obstacle_boxes()
+            ball_range = np.hypot(xy[:, 0] - self.pose[:, 0], xy[:, 1] - self.pose[:, 1])
+            oxy = self.obstacle_xy()
+            obs_range = np.hypot(oxy[..., 0] - self.pose[:, 0:1], oxy[..., 1] - self.pose[:, 1:2])
+            nearer = seen & (obs_range < ball_range[:, None])
+            over = ((u[:, None] > boxes[..., 0] - d[:, None] / 4)
+                    & (u[:, None] < boxes[..., 0] + boxes[..., 2] + d[:, None] / 4)
+                    & (v[:, None] > boxes[..., 1]))
+            found &= ~(nearer & over).any(axis=1)
+        x, size = u, d
+        if self.noise_px > 0:
+            x = x + self.rng.normal(0, self.noise_px, self.n)
+            size = size + self.rng.normal(0, self.noise_px, self.n)
+        return Observation(found=found, x=np.where(found, x, 0.0),
+                           size=np.where(found, size, 0.0))
+
+    def observe_obstacle(self) -> Observation:
+        """The nearest obstacle in view, as the obstacle routine reports its candidate: found,
+        box centre x, box width (px)."""
+        boxes, seen = self.obstacle_boxes()
+        width = np.where(seen, boxes[..., 2], -1.0)
+        k = width.argmax(axis=1)
+        rows = np.arange(self.n)
+        found = seen[rows, k]
+        b = boxes[rows, k]
+        x, size = b[:, 0] + b[:, 2] / 2, b[:, 2]
         if self.noise_px > 0:
             x = x + self.rng.normal(0, self.noise_px, self.n)
             size = size + self.rng.normal(0, self.noise_px, self.n)
@@ -101,19 +142,21 @@ class GeometricWorld:
                            size=np.where(found, size, 0.0))
 
     def touching(self) -> np.ndarray:
-        """Contact per robot (the ball within reach, in front)."""
-        xy = self.target_xy()
-        dx, dy = xy[:, 0] - self.pose[:, 0], xy[:, 1] - self.pose[:, 1]
-        ahead = dx * np.cos(self.pose[:, 2]) + dy * np.sin(self.pose[:, 2])
-        return (np.hypot(dx, dy) <= CONTACT_DISTANCE) & (ahead > 0)
+        """Contact with the ball per robot (within reach, in front)."""
+        return physics.touching(self.pose, self.target_xy(), self.target.radius)
 
-    def step(self, actions: np.ndarray) -> None:
-        """One dt for every robot: motor lag, eq. (1), midpoint integration, ball motion."""
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """One dt for every robot: motor lag, eq. (1), midpoint integration, the ball and the
+        obstacles move, footprints stopped at obstacles; which robots began a collision."""
         self.wheels = motor_lag(self.params, self.wheels, self.wheel_table[actions], self.dt)
         v, w = pws_velocity(self.params, self.wheels[:, 0], self.wheels[:, 1])
-        mid = self.pose[:, 2] + w * self.dt / 2
-        self.pose[:, 0] += v * self.dt * np.cos(mid)
-        self.pose[:, 1] += v * self.dt * np.sin(mid)
-        th = self.pose[:, 2] + w * self.dt
-        self.pose[:, 2] = np.arctan2(np.sin(th), np.cos(th))
+        self.pose = physics.integrate(self.pose, v, w, self.dt)
         self.t += self.dt
+        if not self.obs_active.any():
+            return np.zeros(self.n, bool)
+        self.pose, touch = physics.collide(self.pose, self.obstacle_xy(), self.obs_r,
+                                           self.obs_active)
+        onset = (touch & ~self.colliding).any(axis=1)
+        self.collisions += (touch & ~self.colliding).sum(axis=1)
+        self.colliding = touch
+        return onset

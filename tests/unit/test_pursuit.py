@@ -3,8 +3,7 @@ import pytest
 
 from roboinfant.learner import childhood, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
-from roboinfant.world_sim.camera import Camera
-from roboinfant.world_sim.geometric import GeometricWorld, project_many
+from roboinfant.world_sim.geometric import GeometricWorld
 
 CFG = PursuitConfig()
 
@@ -47,17 +46,6 @@ def test_eq6_update():
     pursuit.q_update(q, np.array([3]), np.array([2]), np.array([1.0]), np.array([7]),
                      np.array([True]), alpha=0.5, gamma=0.9)
     assert q[3, 2] == pytest.approx(0.5 * 0.225 + 0.5 * 1.0)  # terminal: no bootstrap
-
-
-def test_geometric_projection_is_the_cameras():
-    cam = Camera()
-    rng = np.random.default_rng(1)
-    poses = np.c_[rng.normal(size=(50, 2)), rng.uniform(-3, 3, 50)]
-    pts = np.c_[rng.normal(size=(50, 2)), np.full(50, 0.06)]
-    uv, z = project_many(cam, poses, pts)
-    for i in range(50):
-        uv1, z1 = cam.project(poses[i], pts[i:i + 1])
-        assert np.allclose(uv[i], uv1[0]) and np.isclose(z[i], z1[0])
 
 
 def test_lem_moves_on_when_success_is_high():

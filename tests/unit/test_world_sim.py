@@ -6,7 +6,7 @@ import pytest
 from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
-from roboinfant.world_sim import envs
+from roboinfant.world_sim import envs, physics
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -74,7 +74,9 @@ def test_largest_image_motion_fits_the_search_range():
     largest = 0.0
     for a in range(N_ACTIONS):
         v, w = pws_velocity(params, *wheel_velocities(mc, a))
-        uv, _ = cam.project(integrate_pose(np.zeros(3), v, w, 1 / 30), floor)
+        uv, _ = physics.project(cam, integrate_pose(np.zeros(3), v, w, 1 / 30)[None],
+                                floor[None])
+        uv = uv[0]
         largest = max(largest, np.abs(uv - pts).max())
     assert largest < SEARCH - HALF - 1.5  # strictly inside the +7 px edge, with margin
     assert largest > 3.0  # and the motion is visible

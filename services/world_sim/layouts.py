@@ -1,0 +1,96 @@
+"""The parents arrange the room: each episode's ball and obstacles, drawn from its seed.
+
+``youth`` (§5): the ball ahead, 0.6–0.8 m away, with one obstacle standing in the straight path
+to it (offset sideways so the ball stays in view at the start, but not far enough for the robot's
+footprint to pass) and one or two more beside or behind the ball. ``clutter`` (§4.3): four to six
+obstacles around the robot and no ball. ``fixed``: the environment's own list. Every drawn layout
+passes ``envs.check_layout``. Pure: a seed in, a layout out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from roboinfant.world_sim.envs import Environment, Obstacle, check_layout
+from roboinfant.world_sim.physics import ROBOT_RADIUS
+
+BALL_DISTANCE = (0.6, 0.8)  # youth: robot to ball, m
+BALL_BEARING = 0.3  # youth: rad either side of straight ahead
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One episode's room: the robot's start, the ball (None: no ball) and the obstacles."""
+
+    start: tuple[float, float, float]
+    ball: tuple[float, float] | None
+    obstacles: tuple[Obstacle, ...]
+
+
+def _clear(obs: list[Obstacle], cand: Obstacle, gap: float = 0.05) -> bool:
+    return all(math.hypot(o.x - cand.x, o.y - cand.y) >= o.radius + cand.radius + gap
+               for o in obs)
+
+
+def _moving(env: Environment, rng: np.random.Generator, ob: Obstacle) -> Obstacle:
+    if env.obstacle_motion == "still":
+        return ob
+    return replace(ob, motion=env.obstacle_motion, speed=float(rng.uniform(0.03, 0.06)),
+                   path_radius=float(rng.uniform(0.06, 0.12)))
+
+
+def _youth(env: Environment, rng: np.random.Generator) -> Layout:
+    while True:
+        d = float(rng.uniform(*BALL_DISTANCE))
+        b = float(rng.uniform(-BALL_BEARING, BALL_BEARING))
+        ball = (d * math.cos(b), d * math.sin(b))
+        # the blocker: part way along the line, offset sideways less than the footprint clears
+        r = float(rng.uniform(0.04, 0.07))
+        f = float(rng.uniform(0.5, 0.62))
+        off = float(rng.choice([-1, 1]) * rng.uniform(0.09, 0.17))
+        px, py = f * ball[0] - off * math.sin(b), f * ball[1] + off * math.cos(b)
+        obs = [_moving(env, rng, Obstacle(px, py, r, float(rng.uniform(0.1, 0.4))))]
+        for _ in range(int(rng.integers(1, 3))):  # beside or behind the ball
+            for _try in range(20):
+                dd = d + float(rng.uniform(-0.1, 0.35))
+                bb = b + float(rng.uniform(-0.9, 0.9))
+                cand = Obstacle(dd * math.cos(bb), dd * math.sin(bb),
+                                float(rng.uniform(0.04, 0.08)), float(rng.uniform(0.1, 0.4)))
+                far_from_ball = math.hypot(cand.x - ball[0], cand.y - ball[1]) > (
+                    cand.radius + 0.3)
+                if far_from_ball and math.hypot(cand.x, cand.y) > ROBOT_RADIUS + 0.25 and _clear(
+                        obs, cand):
+                    obs.append(_moving(env, rng, cand))
+                    break
+        if math.hypot(px, py) - r - ROBOT_RADIUS < 0.08:
+            continue
+        try:
+            check_layout(env.name, tuple(obs), (0.0, 0.0), ball, env.target_radius)
+        except ValueError:
+            continue
+        return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
+
+
+def _clutter(env: Environment, rng: np.random.Generator) -> Layout:
+    obs: list[Obstacle] = []
+    want = int(rng.integers(4, 7))
+    while len(obs) < want:
+        d = float(rng.uniform(ROBOT_RADIUS + 0.2, 1.2))
+        b = float(rng.uniform(-1.2, 1.2))
+        cand = Obstacle(d * math.cos(b), d * math.sin(b), float(rng.uniform(0.04, 0.1)),
+                        float(rng.uniform(0.1, 0.4)))
+        if _clear(obs, cand, 0.1):
+            obs.append(_moving(env, rng, cand))
+    return Layout((0.0, 0.0, 0.0), None, tuple(obs))
+
+
+def draw(env: Environment, seed: int) -> Layout:
+    """The layout of one episode of ``env`` for ``seed`` (the same seed, the same room)."""
+    if env.layout == "fixed":
+        ball = env.target_start if env.target != "none" else None
+        return Layout(tuple(env.start_pose), ball, env.obstacles)
+    rng = np.random.default_rng([seed, 0x1A70])
+    return _youth(env, rng) if env.layout == "youth" else _clutter(env, rng)
