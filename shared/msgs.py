@@ -158,6 +158,11 @@ class SimTruth(Message):
                             shape=(None,))
     target_box: np.ndarray = _f("array", "target image box x, y, w, h (px); empty if not seen",
                                 dtype="<f4", shape=(None,))
+    obstacles: np.ndarray = _f("array", "(n, 4) obstacle x, y, radius, height (m)", dtype="<f8",
+                               shape=(None, 4))
+    obstacle_boxes: np.ndarray = _f("array", "(n, 4) obstacle image boxes x, y, w, h (px); "
+                                    "w = 0 when out of view", dtype="<f4", shape=(None, 4))
+    collisions: int = _f("int", "collisions so far this episode", lo=0, hi=MAX_INT)
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,11 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     node.log.info("config %s", config.describe(cfg))
     try:
         with node:
-            tick = setup(node, cfg)
+            try:
+                tick = setup(node, cfg)
+            except ValueError as exc:  # a bad input file named in its flags: one line
+                print(f"roboinfant {service}: {exc}", file=sys.stderr)
+                return 2
             node.announce()
             node.spin(tick=tick, tick_period=tick_period)
     except ConnectionError as exc:

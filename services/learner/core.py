@@ -6,15 +6,15 @@ from dataclasses import dataclass
 
 from roboinfant.config import doc
 
-MODES = ("babble", "pursuit")
+MODES = ("babble", "pursuit", "youth")
 
 
 @dataclass
 class LearnerConfig:
     """Learner service settings."""
 
-    mode: str = doc("babble (random wandering) or pursuit (Q-learned target pursuit)",
-                    "babble")
+    mode: str = doc("babble (random wandering), pursuit (Q-learned target pursuit) or youth "
+                    "(pursuit and avoidance by subsumption)", "babble")
     hold: int = doc("babble: frames each random action is held", 15)
     seed: int = doc("random seed", 0)
     policy: str = doc("pursuit: a trained Q table (roboinfant train pursuit); empty: learn "
@@ -25,6 +25,8 @@ class LearnerConfig:
     lem: bool = doc("pursuit: easy starts first (LEM), else the whole task", False)
     env: str = doc("pursuit: environment asked for at each reset", "target")
     save: str = doc("pursuit: write the Q table here when stopping", "")
+    switch_px: float = doc("youth: avoid when the obstacle candidate is at least this wide, px "
+                           "(0: the policy file's)", 0.0)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""

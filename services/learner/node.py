@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import queue
 import threading
+from collections.abc import Callable
 
 import numpy as np
 
@@ -21,6 +22,10 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     if cfg.mode == "pursuit":
         setup_pursuit(node, cfg)
         return
+    if cfg.mode == "youth":
+        from roboinfant.learner.youth_node import setup_youth
+        setup_youth(node, cfg)
+        return
     babbler = Babbler(hold=cfg.hold, seed=cfg.seed)
     pub = node.publisher("behavior/babble")
 
@@ -32,22 +37,9 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     node.subscribe("tracker/flow", on_flow)
 
 
-def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
-    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
-    from roboinfant.learner import childhood, pursuit
-    from roboinfant.learner.online import PursuitAgent
-
-    if cfg.policy:
-        q, pcfg = childhood.load_policy(cfg.policy)
-    else:
-        pcfg, q = pursuit.PursuitConfig(), np.zeros((pursuit.N_STATES, pursuit.N_ACTIONS))
-    agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
-                         epsilon=cfg.epsilon, seed=cfg.seed)
-    sched = pursuit.LemSchedule(pcfg.lem_levels, pcfg.lem_advance, 20,
-                                level=0 if cfg.lem else pcfg.lem_levels - 1)
-    make = childhood.geometric_maker(pcfg, cfg.env, noise=0.0)
-    rng = np.random.default_rng(cfg.seed)
-    pub = node.publisher("behavior/pursuit")
+def reset_requests(node: bus.Node) -> Callable[[dict], None]:
+    """A function that asks sim/reset for a new episode from a worker thread (a zenoh query
+    must not block the callback that decided it)."""
     resets: queue.SimpleQueue = queue.SimpleQueue()
 
     def reset_worker() -> None:
@@ -66,9 +58,30 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                 if not node.stop_event.is_set():
                     node.log.warning("sim/reset failed: %s", exc)
 
-    worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
-    worker.start()
-    node.on_close(lambda: worker.join(timeout=2.0))
+    if hasattr(node, "session"):  # a FakeNode has no session: requests are only queued
+        worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
+        worker.start()
+        node.on_close(lambda: worker.join(timeout=2.0))
+    return resets.put
+
+
+def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
+    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
+    from roboinfant.learner import childhood, pursuit
+    from roboinfant.learner.online import PursuitAgent
+
+    if cfg.policy:
+        q, pcfg = childhood.load_policy(cfg.policy)
+    else:
+        pcfg, q = pursuit.PursuitConfig(), np.zeros((pursuit.N_STATES, pursuit.N_ACTIONS))
+    agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
+                         epsilon=cfg.epsilon, seed=cfg.seed)
+    sched = pursuit.LemSchedule(pcfg.lem_levels, pcfg.lem_advance, 20,
+                                level=0 if cfg.lem else pcfg.lem_levels - 1)
+    make = childhood.geometric_maker(pcfg, cfg.env, noise=0.0)
+    rng = np.random.default_rng(cfg.seed)
+    pub = node.publisher("behavior/pursuit")
+    resets = reset_requests(node)
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
@@ -89,7 +102,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                           len(done), "contact" if end.success else "timeout", end.frames,
                           min(len(done), 20), rate)
             d, b = pursuit.in_view_starts(pcfg, make, rng, 1, sched.level)
-            resets.put({"env": cfg.env, "start": {"distance": float(d[0]),
+            resets({"env": cfg.env, "start": {"distance": float(d[0]),
                                                   "bearing": float(b[0])}})
 
     def save() -> None:

@@ -19,6 +19,11 @@ class TrackerConfig:
     margin: int = doc("pixels between the image edge and the outermost search area", 8)
     min_texture: float = doc("minimum grey-level std of a reference block to be valid", 4.0)
     uniqueness: float = doc("second-best SAD must exceed best * (1 + this) + 32", 0.15)
+    subpixel: bool = doc("refine each displacement below a pixel (equiangular line fit)", True)
+    model: str = doc("babyhood's sensorimotor.npz: detect obstacles by flow difference "
+                     "(§4.3(a)) and publish tracker/obstacles; empty: no detection", "")
+    obstacle_threshold: float = doc("obstacle detection: flow difference that flags a window, "
+                                    "px", 1.5)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -55,14 +60,18 @@ def block_texture(img: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray
     return img[idx_y, idx_x].reshape(len(ys), -1).astype(np.float32).std(axis=1)
 
 
-def compute_flow(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray) -> Flow:
-    """The optical flow of the floor between two frames on the window grid (a pmvf sample)."""
+def compute_flow(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray,
+                 offsets: np.ndarray | None = None) -> Flow:
+    """The optical flow of the floor between two frames on the window grid (a pmvf sample);
+    with ``offsets`` (windows, 2) = (dy, dx), each search area is centred on that prediction."""
     h, w = cur.shape
     ys, xs = grid(cfg, h, w)
-    dy, dx, best, second = match_blocks(prev, cur, ys, xs)
+    dy, dx, best, second = match_blocks(prev, cur, ys, xs, cfg.subpixel, offsets)
     texture = block_texture(prev, ys, xs)
     unique = second > best * (1.0 + cfg.uniqueness) + 32
-    inside = (dy > -HALF) & (dy < SEARCH - HALF - 1) & (dx > -HALF) & (dx < SEARCH - HALF - 1)
+    ry, rx = (dy, dx) if offsets is None else (dy - np.round(offsets[:, 0]),
+                                               dx - np.round(offsets[:, 1]))
+    inside = (ry > -HALF) & (ry < SEARCH - HALF - 1) & (rx > -HALF) & (rx < SEARCH - HALF - 1)
     valid = (texture >= cfg.min_texture) & unique & inside
     shape = (cfg.rows, cfg.cols)
     centers = np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], axis=-1)
@@ -80,14 +89,42 @@ def empty_flow(cfg: TrackerConfig, height: int, width: int) -> Flow:
                 valid=np.zeros(shape, bool), centers=centers.astype(np.float32).reshape(*shape, 2))
 
 
+def subgrid(cfg: TrackerConfig, dense: TrackerConfig, height: int, width: int) -> np.ndarray:
+    """Indices of ``cfg``'s windows among ``dense``'s (row-major); ValueError if the dense grid
+    does not contain every window of ``cfg``."""
+    ys, xs = grid(cfg, height, width)
+    dys, dxs = grid(dense, height, width)
+    where = {(int(y), int(x)): i for i, (y, x) in enumerate(zip(dys, dxs, strict=True))}
+    try:
+        return np.array([where[(int(y), int(x))] for y, x in zip(ys, xs, strict=True)])
+    except KeyError:
+        raise ValueError(f"a {dense.rows}x{dense.cols} grid does not contain the "
+                         f"{cfg.rows}x{cfg.cols} flow grid: use (2k-1) rows and columns"
+                         ) from None
+
+
+def take(flow: Flow, idx: np.ndarray, shape: tuple[int, int]) -> Flow:
+    """The windows ``idx`` of a flow field, as a field of ``shape``."""
+    def pick(a: np.ndarray) -> np.ndarray:
+        flat = a.reshape(-1, *a.shape[2:])
+        return np.ascontiguousarray(flat[idx]).reshape(*shape, *a.shape[2:])
+    return Flow(vectors=pick(flow.vectors), sad=pick(flow.sad), valid=pick(flow.valid),
+                centers=pick(flow.centers))
+
+
 @dataclass
 class FlowTracker:
-    """Keeps the previous frame and turns each new frame into a flow field."""
+    """Keeps the previous frame and turns each new frame into a flow field. With ``dense``, the
+    blocks are matched once on that denser grid (kept in ``last_dense``, for obstacle
+    detection) and the flow field is its subset on ``cfg``'s grid, the same numbers."""
 
     cfg: TrackerConfig
+    dense: TrackerConfig | None = None
     prev: np.ndarray | None = None
     episode: int = -1
     frame_seq: int = -2
+    last_dense: Flow | None = None
+    _idx: np.ndarray | None = None
 
     def update(self, image: np.ndarray, episode: int, frame_seq: int | None = None) -> Flow:
         """Flow from the previous frame to ``image`` if it is the frame just before it (same
@@ -96,7 +133,13 @@ class FlowTracker:
         same = (self.prev is not None and self.prev.shape == image.shape
                 and episode == self.episode
                 and (frame_seq is None or frame_seq == self.frame_seq + 1))
-        flow = compute_flow(self.cfg, self.prev, image) if same else empty_flow(self.cfg, h, w)
+        cfg = self.dense or self.cfg
+        flow = compute_flow(cfg, self.prev, image) if same else empty_flow(cfg, h, w)
+        if self.dense is not None:
+            if self._idx is None:
+                self._idx = subgrid(self.cfg, self.dense, h, w)
+            self.last_dense = flow
+            flow = take(flow, self._idx, (self.cfg.rows, self.cfg.cols))
         self.prev, self.episode = image, episode
         self.frame_seq = frame_seq if frame_seq is not None else self.frame_seq + 1
         return flow

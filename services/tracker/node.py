@@ -1,5 +1,5 @@
-"""Tracker adapter: camera/frame and the operator's sim/event in; tracker/flow and
-tracker/target out."""
+"""Tracker adapter: camera/frame, the operator's sim/event and (with --model) motor/wheels in;
+tracker/flow, tracker/target and (with --model) tracker/obstacles out."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import json
 import numpy as np
 
 from roboinfant import bus, msgs
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow
+from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, STOP_ACTION
+from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, empty_flow
+from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 
 
@@ -22,6 +23,21 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")
     state: dict = {"pending": None, "episode": -1, "pointed": False}
+    detector = None
+    commands: dict[int, int] = {}  # frame_seq -> the action commanded for it
+    if cfg.model:
+        size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+        centers = empty_flow(cfg, *size).centers
+        detector = ObstacleDetector(ObstacleConfig(threshold=cfg.obstacle_threshold),
+                                    load_model(cfg.model, centers, size), centers, size)
+        obstacles_pub = node.publisher("tracker/obstacles")
+
+        def on_wheels(cmd: msgs.WheelCommand) -> None:
+            commands[cmd.frame_seq] = cmd.action if cmd.action >= 0 else STOP_ACTION
+            for old in [k for k in commands if k < cmd.frame_seq - 16]:
+                del commands[old]
+
+        node.subscribe("motor/wheels", on_wheels)
     recent: dict[int, msgs.Frame] = {}  # the last few frames, by frame_seq
 
     def select(image: np.ndarray, box: tuple[float, ...] | None) -> None:
@@ -62,6 +78,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
             state["episode"] = frame.episode
             target.reference = None  # a new episode: wait for the operator
             state["pointed"] = False
+            if detector is not None:
+                detector.reset()
         recent[frame.frame_seq] = frame
         for old in [k for k in recent if k < frame.frame_seq - 8]:
             del recent[old]
@@ -69,15 +87,26 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
         if pending is not None and pending[0] == frame.frame_seq:
             state["pending"] = None
             select(frame.image, pending[2])
+        seen = None
         if state["pointed"]:  # else no target was pointed out in this episode: nothing to say
-            report(frame)
+            seen = report(frame)
+        if detector is not None:
+            box = None
+            if seen is not None and seen.found:
+                box = (seen.x - seen.size / 2, seen.y - seen.size / 2, seen.size, seen.size)
+            action = commands.get(frame.frame_seq - 1) if flow.valid.any() else None
+            cands = detector.update(frame.image, flow.vectors, flow.valid, action, box)
+            obstacles_pub.put(msgs.ObstacleCandidates(t=frame.t, seq=0,
+                                                      frame_seq=frame.frame_seq,
+                                                      boxes=cands.boxes, scores=cands.scores))
 
-    def report(frame: msgs.Frame) -> None:
+    def report(frame: msgs.Frame):
         seen = target.update(frame.image)
         target_pub.put(msgs.TargetObservation(
             t=frame.t, seq=0, frame_seq=frame.frame_seq, found=seen.found,
             lost_side=seen.lost_side, x=seen.x, y=seen.y, size=max(seen.size, 0.0),
             size_level=seen.size_level, score=seen.score))
+        return seen
 
     node.subscribe("sim/event", on_event)
     node.subscribe("camera/frame", on_frame)

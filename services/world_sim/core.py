@@ -53,6 +53,29 @@ def make_floor_texture(seed: int, size: int = 1024) -> np.ndarray:
 FLOOR_RES = 0.004  # metres per texture pixel
 
 
+@functools.lru_cache(maxsize=8)
+def blurred_floor_texture(seed: int, size: int = 1024) -> np.ndarray:
+    """The floor texture low-passed for the far rows, where one image pixel spans several
+    texture pixels (a camera's optics would blur what the warp alone would alias)."""
+    out = cv2.GaussianBlur(make_floor_texture(seed, size), (0, 0), 1.5,
+                           borderType=cv2.BORDER_WRAP)
+    out.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def far_weights(camera: Camera) -> np.ndarray:
+    """Per image row (height, 1), how much of the blurred floor to use: 0 where one pixel
+    spans at most one texture pixel along the floor, rising to 1 at three."""
+    h_inv = np.linalg.inv(camera.floor_homography(np.zeros(3)))
+    rows = np.arange(camera.height, dtype=float)
+    pts = np.stack([np.full_like(rows, (camera.width - 1) / 2), rows, np.ones_like(rows)], 1)
+    floor = pts @ h_inv.T
+    floor = floor[:, :2] / floor[:, 2:]
+    step = np.abs(np.gradient(floor[:, 0])) / FLOOR_RES  # texture pixels per image row
+    return np.clip((step - 1.0) / 2.0, 0.0, 1.0).astype(np.float32)[:, None]
+
+
 @dataclass
 class WorldState:
     """Everything that changes as the world steps."""
@@ -81,6 +104,7 @@ class World:
 
     def __post_init__(self) -> None:
         self.texture = make_floor_texture(self.env.floor_seed)
+        self._blurred = blurred_floor_texture(self.env.floor_seed)
         self.reset()
 
     def reset(self, pose: tuple[float, float, float] | None = None,
@@ -90,6 +114,7 @@ class World:
         one) at ``target``, the obstacles ``obstacles``; each defaults to the episode's layout
         (the environment's own, or drawn from ``seed`` for the youth and clutter layouts)."""
         self.rng = np.random.default_rng(self.seed)
+        self.t0 = 0.0  # sim time at the episode's start (the ball and obstacles start moving)
         self.layout = layouts.draw(self.env, self.seed)
         start = np.array(pose if pose is not None else self.layout.start, dtype=float)
         self.state = WorldState(pose=start, wheels=np.zeros(2))
@@ -117,7 +142,7 @@ class World:
         self._obs_speed = np.array([o.speed for o in obstacles], float)
         self._obs_path = np.array([o.path_radius for o in obstacles], float)
         self._obs_tex = [obstacle_texture(self.seed * 31 + i) for i in range(m)]
-        self.state.obstacles = self._obstacles_at(self.state.t)
+        self.state.obstacles = self._obstacles_at(self.state.t - self.t0)
         self.state.colliding = np.zeros(m, bool)
 
     def _obstacles_at(self, t: float) -> np.ndarray:
@@ -134,7 +159,7 @@ class World:
         st.t += self.dt
         st.step += 1
         if len(self._obs_r):
-            st.obstacles = self._obstacles_at(st.t)
+            st.obstacles = self._obstacles_at(st.t - self.t0)
             poses, touch = physics.collide(st.pose[None], st.obstacles[None], self._obs_r[None],
                                            np.ones((1, len(self._obs_r)), bool))
             st.pose = poses[0]
@@ -143,7 +168,7 @@ class World:
         if self.target_spec is not None and st.target_start is not None:
             spec = self.target_spec
             st.target = physics.path_positions(st.target_start, spec.motion_code, spec.speed,
-                                               spec.path_radius, st.t)
+                                               spec.path_radius, st.t - self.t0)
             st.touched = bool(physics.touching(st.pose[None], st.target[None], spec.radius)[0])
 
     def target_image(self) -> tuple[float, float, float, bool] | None:
@@ -175,9 +200,18 @@ class World:
         pose = np.array([x % period, y % period, th])  # the floor repeats: stay near the origin
         to_tex = np.diag([1 / FLOOR_RES, 1 / FLOOR_RES, 1.0])
         m = to_tex @ np.linalg.inv(self.camera.floor_homography(pose))
-        img = cv2.warpPerspective(self.texture, m, (self.camera.width, self.camera.height),
+        size = (self.camera.width, self.camera.height)
+        img = cv2.warpPerspective(self.texture, m, size,
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_WRAP)
+        far = far_weights(self.camera)
+        top = int(np.count_nonzero(far[:, 0] > 0))  # the far rows are the top ones
+        if top:
+            blur = cv2.warpPerspective(self._blurred, m, (size[0], top),
+                                       flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                       borderMode=cv2.BORDER_WRAP)
+            wgt = far[:top]
+            img[:top] = (img[:top] * (1 - wgt) + blur * wgt + 0.5).astype(np.uint8)
         self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)
         depth = np.full(img.shape, np.inf)
         ball = self.target_image()

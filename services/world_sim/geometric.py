@@ -88,6 +88,10 @@ class GeometricWorld:
             self.obs_speed[i, k], self.obs_path[i, k] = o.speed, o.path_radius
             self.obs_active[i, k] = True
 
+    def pose_of(self, i: int) -> np.ndarray:
+        """Robot ``i``'s pose (x, y, theta)."""
+        return self.pose[i]
+
     def target_xy(self) -> np.ndarray:
         """Ball centres now (E, 2)."""
         return physics.path_positions(self.target_start, self.target.motion_code,

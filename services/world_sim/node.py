@@ -15,6 +15,7 @@ from roboinfant.world_sim.settings import WorldSimConfig
 
 EMPTY_F8 = np.zeros(0, np.float64)
 EMPTY_F4 = np.zeros(0, np.float32)
+NO_OBSTACLES = np.zeros((0, 4))
 
 
 class SimNode:
@@ -34,6 +35,7 @@ class SimNode:
         self.started = False
         self.held = 0  # lockstep steps taken without the frame's own command
         self.touched = False
+        self.collisions = 0
         self.select_target = self.world.target_spec is not None
         node.subscribe("motor/wheels", self.on_wheels)
         node.queryable("sim/reset", self.on_reset)
@@ -64,10 +66,21 @@ class SimNode:
         if ball is not None and ball[3]:
             u, v, d, _ = ball
             box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
+        w = self.world
+        obs = np.c_[st.obstacles, w._obs_r, w._obs_h] if len(w._obs_r) else NO_OBSTACLES
+        boxes, seen = w.obstacle_boxes() if len(w._obs_r) else (NO_OBSTACLES, np.zeros(0, bool))
         self.truth.put(msgs.SimTruth(
             t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
             pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
-            wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box))
+            wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box,
+            obstacles=obs, obstacle_boxes=np.where(seen[:, None], boxes, 0.0).astype(np.float32),
+            collisions=st.collisions))
+        if st.collisions > self.collisions:
+            self.collisions = st.collisions
+            hit = np.flatnonzero(st.colliding).tolist()
+            self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
+                                          kind="collision", episode=self.episode,
+                                          detail=f"obstacle {hit[0] if hit else '?'}"))
         if st.touched and not self.touched:
             self.touched = True
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
@@ -120,8 +133,9 @@ class SimNode:
         self.world.reset(tuple(pose) if pose is not None else None,
                          tuple(target) if target is not None else None)
         self.touched = False
+        self.collisions = 0
         self.select_target = self.world.target_spec is not None
-        self.world.state.t = t  # sim time runs on across episodes
+        self.world.state.t = self.world.t0 = t  # sim time runs on; motion starts anew
         self.episode += 1
         self.command = (0.0, 0.0)
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",

@@ -153,13 +153,12 @@ def obstacle_boxes(cam: Camera, poses: np.ndarray, obs_xy: np.ndarray, obs_r: np
     uv, z = uv.reshape(e, m, 2 * k, 2), z.reshape(e, m, 2 * k)
     front = z > 0.02
     big = 1e6
-    u = np.where(front, np.clip(uv[..., 0], -big, big), np.nan)
-    v = np.where(front, np.clip(uv[..., 1], -big, big), np.nan)
-    with np.errstate(all="ignore"):
-        x0 = np.nanmin(u, -1)
-        x1 = np.nanmax(u, -1)
-        y0 = np.nanmin(v, -1)
-        y1 = np.nanmax(v, -1)
+    u = np.clip(np.nan_to_num(uv[..., 0]), -big, big)
+    v = np.clip(np.nan_to_num(uv[..., 1]), -big, big)
+    x0 = np.where(front, u, np.inf).min(-1)
+    x1 = np.where(front, u, -np.inf).max(-1)
+    y0 = np.where(front, v, np.inf).min(-1)
+    y1 = np.where(front, v, -np.inf).max(-1)
     # a rim partly behind the camera leaves the view at the side it goes behind on
     behind = ~front & (z < 0)
     side = np.where(behind, -np.sign(uv[..., 0] - (cam.width - 1) / 2), 0.0)
@@ -170,6 +169,5 @@ def obstacle_boxes(cam: Camera, poses: np.ndarray, obs_xy: np.ndarray, obs_r: np
     cx0, cx1 = np.clip(x0, 0, cam.width - 1), np.clip(x1, 0, cam.width - 1)
     cy0, cy1 = np.clip(y0, 0, cam.height - 1), np.clip(y1, 0, cam.height - 1)
     seen = active & front.any(-1) & (cx1 > cx0) & (cy1 > cy0)
-    seen &= np.nan_to_num(x1, nan=-1) >= 0
     boxes = np.stack([cx0, cy0, cx1 - cx0, cy1 - cy0], -1)
-    return np.where(seen[..., None], np.nan_to_num(boxes), 0.0), seen
+    return np.where(seen[..., None], np.nan_to_num(boxes, posinf=0.0, neginf=0.0), 0.0), seen

@@ -1,0 +1,110 @@
+"""Obstacle avoidance (§4.3(b)): obstacle tracking learned like target pursuit, then avoidance
+derived from it through four clusters of the action coefficients (a1, a2) of babyhood.
+
+1. Obstacle tracking is Q-learned "in the same manner as the target pursuit": ``pursuit.train``
+   itself, on ``ObstacleTask`` worlds where the observation is the obstacle candidate (box
+   centre x, box width) and the reward is touching the obstacle.
+2. The 25 actions' (a1, a2) are clustered into four categories (Fig. 12(a)).
+3. In a state, the category C^t of the obstacle-tracking action is found, and the avoidance
+   action is the one with the smallest obstacle-tracking action value among the other
+   categories (ties: the action farthest from the tracking action in the (a1, a2) plane).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from roboinfant.actions import N_ACTIONS, OBSTACLE_LARGE_PX, OBSTACLE_SMALL_PX
+from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.world_sim.envs import Obstacle
+from roboinfant.world_sim.geometric import GeometricWorld, Observation
+
+N_CATEGORIES = 4
+
+
+def tracking_config(**kw) -> PursuitConfig:
+    """Obstacle tracking's settings: pursuit's, with the obstacle box-width thresholds."""
+    base = PursuitConfig(size_small=OBSTACLE_SMALL_PX, size_large=OBSTACLE_LARGE_PX,
+                         grow_px=4.0, total_steps=1_500_000)
+    return replace(base, **kw)
+
+
+@dataclass
+class ObstacleTask:
+    """Geometric worlds for learning to track (drive into) an obstacle: ``reset`` stands one
+    upright obstacle at (distance, bearing); ``observe`` is the obstacle candidate; touching it
+    is the reward."""
+
+    world: GeometricWorld
+    seed: int = 0
+    rng: np.random.Generator = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+
+    def reset(self, idx: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
+        """Obstacles of random size at (distance, bearing) of robots ``idx``."""
+        for i, d, b in zip(np.atleast_1d(idx), np.atleast_1d(distance), np.atleast_1d(bearing),
+                           strict=True):
+            r = float(self.rng.uniform(0.04, 0.08))
+            d = max(float(d), 0.21 + r + 0.06)
+            self.world.place(int(i), None, (Obstacle(d * np.cos(b), d * np.sin(b), r,
+                                                     float(self.rng.uniform(0.1, 0.4))),))
+
+    def observe(self) -> Observation:
+        """The obstacle candidate: found, box centre x, box width."""
+        return self.world.observe_obstacle()
+
+    def touching(self) -> np.ndarray:
+        """Touching an obstacle: the obstacle-tracking behaviour's reward."""
+        return self.world.colliding.any(axis=1)
+
+    def step(self, actions: np.ndarray) -> None:
+        """One frame for every world."""
+        self.world.step(actions)
+
+
+def kmeans(points: np.ndarray, k: int = N_CATEGORIES, iters: int = 100) -> np.ndarray:
+    """Labels (n,) of k-means on points (n, 2), deterministic: farthest-point initialisation
+    from the point nearest the origin (the stop action's region)."""
+    pts = np.asarray(points, float)
+    centres = [pts[np.argmin(np.linalg.norm(pts, axis=1))]]
+    while len(centres) < k:
+        d = np.min([np.linalg.norm(pts - c, axis=1) for c in centres], axis=0)
+        centres.append(pts[int(np.argmax(d))])
+    c = np.array(centres)
+    labels = np.zeros(len(pts), int)
+    for _ in range(iters):
+        new = np.linalg.norm(pts[:, None] - c[None], axis=2).argmin(axis=1)
+        if np.array_equal(new, labels) and _ > 0:
+            break
+        labels = new
+        c = np.array([pts[labels == j].mean(axis=0) if (labels == j).any() else c[j]
+                      for j in range(k)])
+    return labels
+
+
+def categories(coeffs: np.ndarray) -> np.ndarray:
+    """The four action categories (Fig. 12(a)): k-means of the actions' (a1, a2)."""
+    if coeffs.shape[0] != N_ACTIONS or coeffs.shape[1] < 2:
+        raise ValueError(f"coefficients of shape {coeffs.shape}, want ({N_ACTIONS}, >=2)")
+    return kmeans(coeffs[:, :2], N_CATEGORIES)
+
+
+def avoid_action(q_row: np.ndarray, labels: np.ndarray, coeffs: np.ndarray) -> int:
+    """§4.3(b): the action with the smallest obstacle-tracking value Q(s, a) among the
+    categories other than C^t, the category of the tracking action argmax_a Q(s, a); ties go
+    to the action farthest from the tracking action in the (a1, a2) plane."""
+    track = int(np.argmax(q_row))
+    others = np.flatnonzero(labels != labels[track])
+    low = q_row[others].min()
+    tied = others[q_row[others] <= low + 1e-12]
+    far = np.linalg.norm(coeffs[tied, :2] - coeffs[track, :2], axis=1)
+    return int(tied[int(np.argmax(far))])
+
+
+def avoid_table(q: np.ndarray, labels: np.ndarray, coeffs: np.ndarray) -> np.ndarray:
+    """The avoidance action of every state (n_states,)."""
+    return np.array([avoid_action(q[s], labels, coeffs) for s in range(len(q))], int)

@@ -1,0 +1,241 @@
+"""Youth (§5): target pursuit and obstacle avoidance coordinated by subsumption.
+
+Each decision (every ``frames_per_action`` frames) both behaviours look at their own routine's
+observation: pursuit at the target (its 2300-state Q table, §4.2), avoidance at the largest
+obstacle candidate (the obstacle-tracking Q table and its derived avoidance actions, §4.3(b)).
+The switching condition: pursue, unless the obstacle is observed very large (its candidate box
+at least ``switch_px`` wide); then avoidance subsumes pursuit. Pure numpy; the same code runs in
+the geometric world, through pixels, and (one robot at a time) in the learner service.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from roboinfant.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.config import doc
+from roboinfant.learner import avoid, pursuit
+from roboinfant.learner.pursuit import PursuitConfig
+
+SOURCES = ("pursuit", "avoid")
+
+
+@dataclass
+class YouthConfig:
+    """The coordination's settings (``compose/youth.toml`` sets them for the bus)."""
+
+    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 110.0)
+    only_obstacle: bool = doc("avoid only when the target is not seen nearer than the obstacle",
+                              False)
+    latch: int = doc("decisions avoidance keeps control after the obstacle was last seen very "
+                     "large", 2)
+    max_steps: int = doc("frames before an episode ends without contact", 450)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if self.switch_px <= 0 or self.max_steps < 1:
+            raise ValueError("--switch-px and --max-steps must be positive")
+
+
+@dataclass
+class YouthPolicy:
+    """Both behaviours' tables and the switching condition."""
+
+    q_pursuit: np.ndarray  # (2300, 25)
+    pursuit_cfg: PursuitConfig
+    q_track: np.ndarray  # (2300, 25) obstacle tracking
+    track_cfg: PursuitConfig
+    labels: np.ndarray  # (25,) action categories
+    coeffs: np.ndarray  # (25, 2) babyhood's (a1, a2)
+    avoid: np.ndarray  # (2300,) avoidance action per obstacle state
+    cfg: YouthConfig
+
+    @classmethod
+    def build(cls, q_pursuit: np.ndarray, pursuit_cfg: PursuitConfig, q_track: np.ndarray,
+              track_cfg: PursuitConfig, coeffs: np.ndarray, cfg: YouthConfig) -> YouthPolicy:
+        """Derive the avoidance behaviour from obstacle tracking and babyhood's coefficients."""
+        labels = avoid.categories(coeffs)
+        return cls(q_pursuit, pursuit_cfg, q_track, track_cfg, labels, coeffs[:, :2],
+                   avoid.avoid_table(q_track, labels, coeffs), cfg)
+
+    def switch(self, target_found: np.ndarray, target_size: np.ndarray,
+               obstacle_found: np.ndarray, obstacle_size: np.ndarray) -> np.ndarray:
+        """The switching condition (§5): True where avoidance subsumes pursuit."""
+        very_large = obstacle_found & (obstacle_size >= self.cfg.switch_px)
+        if self.cfg.only_obstacle:
+            very_large &= ~(target_found & (target_size > 0.6 * obstacle_size))
+        return very_large
+
+    def decide(self, s_pursuit: np.ndarray, s_obstacle: np.ndarray, active: np.ndarray,
+               rng: np.random.Generator) -> np.ndarray:
+        """Actions: avoidance where ``active``, else the greedy pursuit action."""
+        chase = pursuit.greedy(self.q_pursuit, s_pursuit, rng)
+        return np.where(active, self.avoid[s_obstacle], chase)
+
+
+def save(path: str, policy: YouthPolicy) -> None:
+    """Write a youth policy file (both tables, their settings, the categories)."""
+    np.savez(path, q_pursuit=policy.q_pursuit, q_track=policy.q_track, coeffs=policy.coeffs,
+             labels=policy.labels, avoid=policy.avoid,
+             pursuit_config=json.dumps(dataclasses.asdict(policy.pursuit_cfg)),
+             track_config=json.dumps(dataclasses.asdict(policy.track_cfg)),
+             youth_config=json.dumps(dataclasses.asdict(policy.cfg)))
+
+
+def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
+    """Read a youth policy file; ValueError naming the file on anything wrong. ``cfg``
+    replaces the file's switching settings."""
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such youth policy file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
+            pcfg = PursuitConfig(**json.loads(str(z["pursuit_config"])))
+            tcfg = PursuitConfig(**json.loads(str(z["track_config"])))
+            ycfg = cfg or YouthConfig(**json.loads(str(z["youth_config"])))
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{path}: not a youth policy ({type(exc).__name__})") from None
+    for name in ("q_pursuit", "q_track"):
+        if parts[name].shape != (pursuit.N_STATES, N_ACTIONS) or not np.isfinite(
+                parts[name]).all():
+            raise ValueError(f"{path}: {name} of shape {parts[name].shape}, wants (2300, 25)")
+    if (parts["avoid"].shape != (pursuit.N_STATES,) or parts["labels"].shape != (N_ACTIONS,)
+            or not ((0 <= parts["avoid"]) & (parts["avoid"] < N_ACTIONS)).all()):
+        raise ValueError(f"{path}: bad avoidance table or categories")
+    return YouthPolicy(parts["q_pursuit"], pcfg, parts["q_track"], tcfg, parts["labels"],
+                       parts["coeffs"], parts["avoid"], ycfg)
+
+
+@dataclass
+class Outcome:
+    """Per episode: contact with the ball, any collision, frames, and who acted how often."""
+
+    success: np.ndarray
+    collided: np.ndarray
+    steps: np.ndarray
+    avoid_share: float
+    paths: list  # per episode, the (x, y) of the robot at each decision (top views)
+
+
+def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
+        ) -> Outcome:
+    """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
+    ``youth`` (coordination), ``pursuit`` (pursuit alone) or ``random``. The worlds are placed
+    already (the geometric world's or the pixel pipeline's ``place``)."""
+    n = world.n
+    pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
+    tcfg = policy.track_cfg if policy is not None else avoid.tracking_config()
+    trk_p, trk_o = pursuit.Tracker(n, pcfg.width), pursuit.Tracker(n, tcfg.width)
+    rng = np.random.default_rng(seed)
+    success, collided = np.zeros(n, bool), np.zeros(n, bool)
+    steps, done = np.zeros(n, int), np.zeros(n, bool)
+    avoided = decisions = 0
+    latched = np.zeros(n, int)
+    paths: list = [[] for _ in range(n)]
+    while not done.all():
+        ot, oo = world.observe(), world.observe_obstacle()
+        s_p = trk_p.state(pcfg, ot.found, ot.x, ot.size)
+        s_o = trk_o.state(tcfg, oo.found, oo.x, oo.size)
+        if mode == "random":
+            a = rng.integers(0, N_ACTIONS, n)
+        else:
+            now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
+                   else np.zeros(n, bool))
+            latched = np.where(now, policy.cfg.latch + 1, np.maximum(latched - 1, 0))
+            active = latched > 0
+            a = policy.decide(s_p, s_o, active, rng)
+            avoided += int((active & ~done).sum())
+        decisions += int((~done).sum())
+        for i in np.flatnonzero(~done):
+            paths[i].append(tuple(world.pose_of(i)[:2]))
+        for _ in range(pcfg.frames_per_action):
+            onset = world.step(np.where(done | success, STOP_ACTION, a))
+            live = ~done & ~success
+            collided |= onset & live
+            steps += live
+            success |= world.touching() & live
+        trk_p.prev_action = a
+        trk_o.prev_action = a
+        done |= success | (steps >= max_steps)
+    return Outcome(success, collided, steps, avoided / max(decisions, 1), paths)
+
+
+def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
+             max_steps: int, seed: int = 0) -> dict[str, Outcome]:
+    """The coordinated behaviour, pursuit alone and a random policy on the same seeded rooms."""
+    return {mode: run(make_world(seeds), policy, mode, max_steps, seed)
+            for mode in ("youth", "pursuit", "random")}
+
+
+@dataclass
+class YouthAgent:
+    """One robot's coordinated behaviour on the bus, decision for decision as ``run``."""
+
+    policy: YouthPolicy
+    seed: int = 0
+    start_frame: int | None = None
+    contact_frame: int | None = None
+    action: int = STOP_ACTION
+    avoid_action: int = STOP_ACTION
+    active: bool = False
+    latched: int = 0
+    collisions: int = 0
+    results: list = dataclasses.field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+        self.trk_p = pursuit.Tracker(1, self.policy.pursuit_cfg.width)
+        self.trk_o = pursuit.Tracker(1, self.policy.track_cfg.width)
+
+    def begin(self, frame_seq: int) -> None:
+        """A new episode starts at ``frame_seq`` (the operator has pointed at the target)."""
+        self.start_frame, self.contact_frame = frame_seq, None
+        self.trk_p.reset(np.array([0]))
+        self.trk_o.reset(np.array([0]))
+        self.action = self.avoid_action = STOP_ACTION
+        self.active, self.latched, self.collisions = False, 0, 0
+
+    def contact(self, frame_seq: int) -> None:
+        """The contact event for ``frame_seq`` (the ball is touched)."""
+        if self.start_frame is not None and frame_seq >= self.start_frame:
+            self.contact_frame = frame_seq
+
+    def collision(self) -> None:
+        """A collision event in the running episode."""
+        if self.start_frame is not None:
+            self.collisions += 1
+
+    def observe(self, frame_seq: int, t_found: bool, t_x: float, t_size: float, o_found: bool,
+                o_x: float, o_size: float) -> tuple[int, int, bool, tuple | None]:
+        """(pursuit action, avoidance action, avoidance active, episode end or None)."""
+        if self.start_frame is None or frame_seq < self.start_frame:
+            return STOP_ACTION, STOP_ACTION, False, None
+        k = frame_seq - self.start_frame
+        done = self.contact_frame is not None and frame_seq >= self.contact_frame
+        if done or k >= self.policy.cfg.max_steps:
+            end = (done, k, self.collisions)
+            self.results.append(end)
+            self.start_frame = None
+            self.action = self.avoid_action = STOP_ACTION
+            return STOP_ACTION, STOP_ACTION, False, end
+        if k % self.policy.pursuit_cfg.frames_per_action == 0:
+            p = self.policy
+            f = lambda v: np.array([v])  # noqa: E731
+            s_p = self.trk_p.state(p.pursuit_cfg, f(t_found), f(t_x), f(t_size))
+            s_o = self.trk_o.state(p.track_cfg, f(o_found), f(o_x), f(o_size))
+            now = bool(p.switch(f(t_found), f(t_size), f(o_found), f(o_size))[0])
+            self.latched = p.cfg.latch + 1 if now else max(self.latched - 1, 0)
+            self.active = self.latched > 0
+            self.action = int(pursuit.greedy(p.q_pursuit, s_p, self.rng)[0])
+            self.avoid_action = int(p.avoid[s_o[0]])
+            chosen = self.avoid_action if self.active else self.action
+            self.trk_p.prev_action = f(chosen)
+            self.trk_o.prev_action = f(chosen)
+        return self.action, self.avoid_action, self.active, None

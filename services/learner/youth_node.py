@@ -1,0 +1,83 @@
+"""Learner adapter, youth mode: tracker/target, tracker/obstacles and sim/event in;
+behavior/pursuit and behavior/avoid out (the arbiter lets avoidance subsume pursuit when it is
+active); sim/reset asked for the next seeded room at each episode's end."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from roboinfant import bus, msgs
+from roboinfant.learner import youth
+from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.node import reset_requests
+
+
+def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
+    """Pair each frame's target observation and obstacle candidates, decide, propose."""
+    if not cfg.policy:
+        raise ValueError("--mode youth needs --policy FILE.npz (roboinfant train avoid)")
+    policy = youth.load(cfg.policy)
+    if cfg.switch_px > 0:
+        policy = dataclasses.replace(policy, cfg=dataclasses.replace(policy.cfg,
+                                                                     switch_px=cfg.switch_px))
+    agent = youth.YouthAgent(policy, seed=cfg.seed)
+    pursuit_pub = node.publisher("behavior/pursuit")
+    avoid_pub = node.publisher("behavior/avoid")
+    resets = reset_requests(node)
+    pending: dict[int, dict] = {}
+    episode = {"seed": cfg.seed}
+    values_p = np.zeros(25, np.float32)
+
+    def decide(frame_seq: int, t: float) -> None:
+        got = pending.pop(frame_seq)
+        for old in [k for k in pending if k < frame_seq - 30]:
+            del pending[old]
+        tgt = got.get("target")
+        cand: msgs.ObstacleCandidates = got["obstacles"]
+        o_found = len(cand.boxes) > 0
+        b = cand.boxes[0] if o_found else np.zeros(4)  # the largest comes first
+        a_p, a_o, active, end = agent.observe(
+            frame_seq, bool(tgt.found) if tgt else False, tgt.x if tgt else 0.0,
+            tgt.size if tgt else 0.0, o_found, float(b[0] + b[2] / 2), float(b[2]))
+        pursuit_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq,
+                                              behavior="pursuit", action=a_p, values=values_p,
+                                              active=True))
+        avoid_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq, behavior="avoid",
+                                            action=a_o, values=values_p, active=active))
+        if end is not None:
+            done = agent.results
+            node.log.info("episode %d (room seed %d): %s after %d frames, %d collisions; "
+                          "success over the last %d: %.2f", len(done), episode["seed"],
+                          "contact" if end[0] else "timeout", end[1], end[2], min(len(done), 20),
+                          np.mean([r[0] for r in done[-20:]]))
+            episode["seed"] += 1
+            resets({"env": cfg.env, "seed": episode["seed"]})
+
+    def ready(frame_seq: int) -> bool:
+        got = pending.get(frame_seq, {})
+        in_episode = agent.start_frame is not None and frame_seq >= agent.start_frame
+        return "obstacles" in got and ("target" in got or not in_episode)
+
+    def on_target(obs: msgs.TargetObservation) -> None:
+        pending.setdefault(obs.frame_seq, {})["target"] = obs
+        if ready(obs.frame_seq):
+            decide(obs.frame_seq, obs.t)
+
+    def on_obstacles(c: msgs.ObstacleCandidates) -> None:
+        pending.setdefault(c.frame_seq, {})["obstacles"] = c
+        if ready(c.frame_seq):
+            decide(c.frame_seq, c.t)
+
+    def on_event(ev: msgs.SimEvent) -> None:
+        if ev.kind == "operator":
+            agent.begin(ev.frame_seq)
+        elif ev.kind == "contact":
+            agent.contact(ev.frame_seq)
+        elif ev.kind == "collision":
+            agent.collision()
+
+    node.subscribe("sim/event", on_event)
+    node.subscribe("tracker/target", on_target)
+    node.subscribe("tracker/obstacles", on_obstacles)

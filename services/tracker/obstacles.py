@@ -1,0 +1,246 @@
+"""Obstacle candidates by flow difference (§4.3(a)): the flow observed on a dense grid of
+windows against the floor's expected flow p_i of the action in force, learned in babyhood.
+
+The babyhood model holds the averaged pmvf p_i of each action on the 7x7 grid. A quadratic in
+image position per action and component (which holds the flow of any plane under small motion)
+carries p_i to every window of the denser detection grid. The wheels lag their commands, so
+after a change of action the floor's flow moves from the old field towards the new one; the
+expected field follows by one blend factor per frame, fitted by least median of squares over the
+valid windows. Windows whose flow differs from it by more than a threshold are grouped into
+connected regions, the candidates. Pure numpy and OpenCV.
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from collections import deque
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from roboinfant.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.config import doc
+from roboinfant.tracker.core import TrackerConfig, compute_flow, grid
+from roboinfant.tracker.sad import BLOCK
+
+
+@dataclass
+class ObstacleConfig:
+    """Obstacle detection settings."""
+
+    rows: int = doc("rows of the detection grid (it contains the 7x7 flow grid)", 13)
+    cols: int = doc("columns of the detection grid", 13)
+    threshold: float = doc("flow difference from the expected field that flags a window, px",
+                           1.6)
+    relative: float = doc("the threshold grows by this share of the expected displacement",
+                          0.15)
+    min_windows: int = doc("fewest flagged windows that make a candidate", 2)
+    hold: int = doc("frames a candidate is kept (moved with the floor) once it is not seen",
+                    4)
+    baseline: int = doc("frames between the two images the detection grid is matched on", 4)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if self.threshold <= 0:
+            raise ValueError("--obstacle-threshold must be positive")
+        if self.min_windows < 1 or self.hold < 0:
+            raise ValueError("--min-windows must be >= 1 and --hold >= 0")
+        if not 1 <= self.baseline <= 15:
+            raise ValueError("--baseline must be in 1..15 frames")
+        if self.rows < 2 or self.cols < 2 or self.rows > 64 or self.cols > 64:
+            raise ValueError("--obstacle-rows and --obstacle-cols must be in 2..64")
+
+
+def _quadratic(points: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    x = points[:, 0] / scale[0] - 1.0
+    y = points[:, 1] / scale[1] - 1.0
+    return np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=1)
+
+
+@dataclass(frozen=True)
+class ExpectedFlow:
+    """The floor's expected flow of every action at any image point, from the averaged pmvfs."""
+
+    coef: np.ndarray  # (25, 6, 2) quadratic coefficients per action and component
+    scale: np.ndarray  # (2,) half the image size (normalised coordinates)
+
+    @classmethod
+    def fit(cls, pmvf: np.ndarray, centers: np.ndarray, scale: np.ndarray) -> ExpectedFlow:
+        """Least-squares quadratic through each action's averaged pmvf p_i (25, w, 2)."""
+        design = _quadratic(centers, scale)
+        coef, *_ = np.linalg.lstsq(design, pmvf.transpose(1, 0, 2).reshape(len(centers), -1),
+                                   rcond=None)
+        return cls(coef=coef.reshape(6, N_ACTIONS, 2).transpose(1, 0, 2), scale=scale)
+
+    def at(self, points: np.ndarray) -> np.ndarray:
+        """(25, n, 2) expected flow of every action at points (n, 2)."""
+        return np.einsum("nk,akc->anc", _quadratic(points, self.scale), self.coef)
+
+
+def load_model(path: str, flow_centers: np.ndarray, image_size: tuple[int, int]
+               ) -> ExpectedFlow:
+    """The expected flow from a babyhood model file (``babyhood fit``); ValueError naming the
+    file when it is missing, is not a model, or was fitted on another flow grid."""
+    if not os.path.isfile(path):
+        raise ValueError(f"model {path}: no such file (make one with `roboinfant babyhood fit`)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            pmvf, centers = z["pmvf"].astype(float), z["centers"].astype(float)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"model {path}: not a sensorimotor model ({type(exc).__name__})"
+                         ) from None
+    want = flow_centers.reshape(-1, 2)
+    if pmvf.shape != (N_ACTIONS, len(want), 2) or not np.isfinite(pmvf).all():
+        raise ValueError(f"model {path}: pmvf of shape {pmvf.shape}, the tracker's flow grid "
+                         f"wants ({N_ACTIONS}, {len(want)}, 2)")
+    centers = centers.reshape(-1, 2)
+    if centers.shape != want.shape or np.abs(centers - want).max() > 0.51:
+        raise ValueError(f"model {path}: fitted on another flow grid (window centres differ "
+                         "from the tracker's); fit it from a recording of this tracker")
+    h, w = image_size
+    return ExpectedFlow.fit(pmvf, centers, np.array([w / 2, h / 2]))
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """One frame's obstacle candidates and the windows that made them."""
+
+    boxes: np.ndarray  # (n, 4) x, y, w, h
+    scores: np.ndarray  # (n,) mean flow difference, px
+    flagged: np.ndarray  # (windows,) in a candidate: flow differs from the expected field
+    expected: np.ndarray  # (windows, 2) the expected field used
+
+
+def blend(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray) -> float:
+    """The blend mu in [0, 1] for which old + mu (new - old) fits the observed flow best, by
+    least median of squares over the valid windows (the wheels' lag, seen in the image)."""
+    if not valid.any():
+        return 1.0
+    mus = np.linspace(0.0, 1.0, 21)
+    fields = old[None] + mus[:, None, None] * (new - old)[None]
+    r2 = ((fields[:, valid] - observed[None, valid]) ** 2).sum(-1)
+    return float(mus[np.median(r2, axis=1).argmin()])
+
+
+@dataclass
+class ObstacleDetector:
+    """Flags windows whose flow differs from the expected field and groups them (§4.3(a)).
+
+    One frame's motion at this robot's speed (4 mm) moves an obstacle's image barely more than
+    the floor's behind it, so the detection grid is matched over ``baseline`` frames: from the
+    frame ``baseline`` frames back to this one, each search area centred on the floor's expected
+    displacement (the sum of the expected fields of the frames between), sub-pixel.
+    """
+
+    cfg: ObstacleConfig
+    model: ExpectedFlow
+    flow_centers: np.ndarray  # (49, 2) the 7x7 flow grid's window centres
+    image_size: tuple[int, int]
+    grid_cfg: TrackerConfig = field(init=False)
+    centers: np.ndarray = field(init=False)  # (windows, 2) detection grid centres
+    spacing: np.ndarray = field(init=False)  # (2,) distance between windows, x and y
+    ring: deque = field(init=False)
+    held: list = field(default_factory=list)  # [box, score, frames left]
+
+    def __post_init__(self) -> None:
+        h, w = self.image_size
+        self.grid_cfg = TrackerConfig(rows=self.cfg.rows, cols=self.cfg.cols, subpixel=True)
+        ys, xs = grid(self.grid_cfg, h, w)
+        self.centers = np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], -1).astype(float)
+        c = self.centers.reshape(self.cfg.rows, self.cfg.cols, 2)
+        self.spacing = np.array([
+            (c[0, -1, 0] - c[0, 0, 0]) / max(self.cfg.cols - 1, 1),
+            (c[-1, 0, 1] - c[0, 0, 1]) / max(self.cfg.rows - 1, 1)])
+        self.expected_all = self.model.at(self.centers)
+        self.expected_flow = self.model.at(self.flow_centers.reshape(-1, 2).astype(float))
+        self.ring = deque(maxlen=self.cfg.baseline + 1)
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode: the robot stands still, nothing is held, no past frames."""
+        self.field_now = self.expected_all[STOP_ACTION].copy()
+        self.flow_now = self.expected_flow[STOP_ACTION].copy()
+        self.ring.clear()
+        self.held = []
+
+    def update(self, image: np.ndarray, flow_vectors: np.ndarray, flow_valid: np.ndarray,
+               action: int | None, exclude: tuple[float, float, float, float] | None = None
+               ) -> Candidates:
+        """This frame's candidates. ``flow_vectors``/``flow_valid`` are its 7x7 flow field
+        (motion from the previous frame), ``action`` the command that caused it (None:
+        unknown); ``exclude``, a box (the tracked target), is not searched."""
+        if action is not None:
+            mu = blend(flow_vectors.reshape(-1, 2), flow_valid.reshape(-1), self.flow_now,
+                       self.expected_flow[action])
+            self.flow_now = self.flow_now + mu * (self.expected_flow[action] - self.flow_now)
+            self.field_now = self.field_now + mu * (self.expected_all[action] - self.field_now)
+        self.ring.append((image, self.field_now.copy()))
+        n = len(self.centers)
+        flagged, diff = np.zeros(n, bool), np.zeros(n)
+        moved = np.zeros((n, 2))
+        if len(self.ring) == self.ring.maxlen:
+            expected = sum(f for _, f in list(self.ring)[1:])  # (windows, 2) dx, dy
+            flow = compute_flow(self.grid_cfg, self.ring[0][0], image,
+                                offsets=np.round(expected[:, ::-1]))
+            vec = flow.vectors.reshape(-1, 2).astype(float)
+            diff = np.linalg.norm(vec - expected, axis=1)
+            limit = self.cfg.threshold + self.cfg.relative * np.linalg.norm(expected, axis=1)
+            flagged = flow.valid.reshape(-1) & (diff > limit)
+            moved = vec
+            if exclude is not None:
+                bx, by, bw, bh = exclude
+                cx, cy = (self.centers + moved)[:, 0], (self.centers + moved)[:, 1]
+                mx, my = self.spacing / 2
+                flagged &= ~((cx > bx - mx) & (cx < bx + bw + mx)
+                             & (cy > by - my) & (cy < by + bh + my))
+        boxes, scores, flagged = self._group(flagged, diff, self.centers + moved)
+        boxes, scores = self._hold(boxes, scores)
+        return Candidates(boxes=boxes, scores=scores, flagged=flagged,
+                          expected=self.field_now.copy())
+
+    def _group(self, flagged: np.ndarray, diff: np.ndarray, where: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Connected regions of flagged windows with at least ``min_windows``: their boxes,
+        scores, and the windows kept in them."""
+        grid_mask = flagged.reshape(self.cfg.rows, self.cfg.cols).astype(np.uint8)
+        count, lab = cv2.connectedComponents(grid_mask, connectivity=8)
+        boxes, scores = [], []
+        lab = lab.ravel()
+        kept = np.zeros_like(flagged)
+        half = self.spacing / 2
+        h, w = self.image_size
+        for k in range(1, count):
+            sel = lab == k
+            if sel.sum() < self.cfg.min_windows:
+                continue
+            kept |= sel
+            c = where[sel]
+            x0, y0 = np.maximum(c.min(axis=0) - half, 0)
+            x1, y1 = np.minimum(c.max(axis=0) + half, [w - 1, h - 1])
+            boxes.append([x0, y0, x1 - x0, y1 - y0])
+            scores.append(float(diff[sel].mean()))
+        order = np.argsort([-b[2] * b[3] for b in boxes]) if boxes else []
+        return (np.array([boxes[i] for i in order], np.float32).reshape(-1, 4),
+                np.array([scores[i] for i in order], np.float32), kept)
+
+    def _hold(self, boxes: np.ndarray, scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Keep a candidate that is no longer seen for ``hold`` frames, moved with the floor."""
+        kept = []
+        for box, score, left in self.held:
+            cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
+            if any(abs(cx - (b[0] + b[2] / 2)) < (box[2] + b[2]) / 2
+                   and abs(cy - (b[1] + b[3] / 2)) < (box[3] + b[3]) / 2 for b in boxes):
+                continue  # seen again this frame
+            if left > 0:
+                near = np.argmin(np.linalg.norm(self.centers - [cx, cy], axis=1))
+                dx, dy = self.field_now[near]
+                kept.append([np.array([box[0] + dx, box[1] + dy, box[2], box[3]]), score,
+                             left - 1])
+        self.held = [[b.astype(float), float(s), self.cfg.hold] for b, s in zip(
+            boxes, scores, strict=True)] + kept
+        if not kept:
+            return boxes, scores
+        return (np.vstack([boxes, np.array([k[0] for k in kept], np.float32)]).astype(np.float32),
+                np.concatenate([scores, np.array([k[1] for k in kept], np.float32)]))
