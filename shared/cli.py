@@ -16,11 +16,10 @@ from collections import Counter
 from collections.abc import Callable
 
 from roboinfant import bus, graph, msgs, topics
+from roboinfant.cli_errors import CliError  # noqa: E402  (shared with cli_youth)
 from roboinfant.topics import SERVICES
 
-
-class CliError(Exception):
-    """A user-facing error: printed as one line, exit code 1."""
+__all__ = ["CliError", "main", "build_parser"]
 
 
 def _interruptible(stop: threading.Event) -> None:
@@ -45,7 +44,10 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
                    help="override the graph's clock: lockstep, or realtime at 30 Hz")
     p.add_argument("--policy", default=None, metavar="FILE.npz",
-                   help="pursuit policy for the learner (childhood graphs)")
+                   help="policy for the learner: pursuit.npz (childhood) or youth.npz (youth)")
+    p.add_argument("--model", default=None, metavar="FILE.npz",
+                   help="babyhood's sensorimotor.npz for the tracker's obstacle detection "
+                        "(youth)")
     p.add_argument("--record", default=None, metavar="FILE.mcap",
                    help="record every stream to this MCAP file")
     p.add_argument("--frames", type=int, default=None,
@@ -75,6 +77,10 @@ def cmd_up(args: argparse.Namespace) -> int:
         if not os.path.isfile(args.policy):
             raise CliError(f"--policy {args.policy}: no such file")
         extra["learner"] += ["--policy", os.path.abspath(args.policy)]
+    if getattr(args, "model", None):
+        if not os.path.isfile(args.model):
+            raise CliError(f"--model {args.model}: no such file")
+        extra["tracker"] += ["--model", os.path.abspath(args.model)]
     if args.frames is not None:
         if args.frames < 1:
             raise CliError("--frames must be >= 1")
@@ -123,7 +129,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
                             robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
                             max_restarts=5, ready_timeout=120.0, record=mcap_path, clock=None,
-                            policy=None,
+                            policy=None, model=None,
                             frames=args.frames, **{f"{s}_args": "" for s in SERVICES})
     code = cmd_up(ns)
     if code != 0:
@@ -388,6 +394,11 @@ def cmd_babyhood_fit(args: argparse.Namespace) -> int:
 # -- childhood -------------------------------------------------------------------------------
 def cmd_train(args: argparse.Namespace) -> int:
     """Q-learn pursuit in the geometric world; learning curve; TRAIN line."""
+    if args.task == "avoid":
+        from roboinfant.cli_youth import cmd_train_avoid
+        args.output = args.output or "youth.npz"
+        return cmd_train_avoid(args)
+    args.output = args.output or "pursuit.npz"
     from roboinfant import config as cfgmod
     from roboinfant.learner import childhood
     from roboinfant.learner.pursuit import PursuitConfig, timed_train
@@ -426,6 +437,13 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     """Success rate and mean steps of a policy beside a random policy's; EVAL line."""
+    if args.task == "youth":
+        from roboinfant.cli_youth import cmd_eval_youth
+        if args.env is None:
+            args.env = "youth"
+        return cmd_eval_youth(args)
+    if args.env is None:
+        args.env = "target"
     from roboinfant.learner import childhood
     if args.episodes < 1:
         raise CliError("--episodes must be >= 1")
@@ -485,21 +503,26 @@ def build_parser() -> argparse.ArgumentParser:
     df.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     from roboinfant import config as cfgmod
     from roboinfant.learner.pursuit import PursuitConfig
-    tr = sub.add_parser("train", help="childhood: train pursuit in the geometric world")
-    tr.add_argument("task", choices=["pursuit"])
-    tr.add_argument("-o", "--output", default="pursuit.npz")
+    tr = sub.add_parser("train", help="train pursuit or obstacle tracking/avoidance (geometric)")
+    tr.add_argument("task", choices=["pursuit", "avoid"],
+                    help="pursuit (childhood) or avoid (obstacle tracking, then avoidance)")
+    tr.add_argument("-o", "--output", default=None,
+                    help="policy file (default pursuit.npz, or youth.npz for avoid)")
     tr.add_argument("--figure", default=None, help="learning-curve PNG (default: beside -o)")
     tr.add_argument("--env", default="target", help="target or moving-target")
     tr.add_argument("--compare-uniform", action="store_true",
                     help="also train from uniform starts and print lem_speedup")
     cfgmod.add_arguments(tr, PursuitConfig)
-    ev = sub.add_parser("eval", help="childhood: evaluate a pursuit policy")
-    ev.add_argument("task", choices=["pursuit"])
+    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy")
+    ev.add_argument("task", choices=["pursuit", "youth"])
     ev.add_argument("--policy", required=True)
     ev.add_argument("--episodes", type=int, default=100)
     ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
-    ev.add_argument("--env", default="target", help="target or moving-target")
+    ev.add_argument("--env", default=None,
+                    help="pursuit: target or moving-target; youth: youth or youth-moving")
     ev.add_argument("--seed", type=int, default=100)
+    from roboinfant import cli_youth
+    cli_youth.add_parsers(tr, ev)
     bh = sub.add_parser("babyhood", help="babyhood off-line: fit FILE.mcap")
     bh_sub = bh.add_subparsers(dest="babyhood_command", required=True)
     bf = bh_sub.add_parser("fit", help="fit the sensorimotor apparatus from a recording")

@@ -177,3 +177,60 @@ class PixelYouth:
             self.last_action[i] = a
             self._see(i, w.render())
         return onset
+
+
+BANDS = ((0.0, 0.4, "<0.4 m"), (0.4, 0.7, "0.4-0.7 m"), (0.7, 99.0, ">0.7 m"))
+
+
+def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = "obstacles",
+                    actions: tuple[int, ...] = (0, 1, 5, 6), hold: int = 8,
+                    detection: ObstacleConfig | None = None) -> dict:
+    """Window-level precision and recall of obstacle detection (§4.3(a)) through pixels,
+    against the renderer's labels (evaluation only): the robot drives seeded cluttered rooms
+    with forward actions (``hold`` frames each), an episode ending at its first collision (a
+    blocked robot's floor does not move as commanded). A window is on an obstacle when most of
+    its reference block shows one; recall is reported by the obstacle's distance band."""
+    from roboinfant.motor.core import MotorConfig, wheel_velocities
+    ocfg = detection or ObstacleConfig()
+    motor, flow_cfg = MotorConfig(), TrackerConfig()
+    tp = fp = 0
+    bands = {name: [0, 0] for _, _, name in BANDS}
+    rng = np.random.default_rng(seeds[0])
+    for seed in seeds:
+        world = World(envs.load(env), seed=seed)
+        size = (world.camera.height, world.camera.width)
+        centers = empty_flow(flow_cfg, *size).centers
+        flow_tracker = FlowTracker(flow_cfg)
+        det = ObstacleDetector(ocfg, load_model(model, centers, size), centers, size)
+        past: list = []
+        action = None
+        ys = (det.centers[:, 1] - 3.5).astype(int)
+        xs = (det.centers[:, 0] - 3.5).astype(int)
+        for k in range(frames):
+            img = world.render()
+            past.append((world.labels.copy(), world.state.pose.copy()))
+            flow = flow_tracker.update(img, 0, k)
+            cands = det.update(img, flow.vectors, flow.valid, action if k else None)
+            if world.state.colliding.any():
+                break
+            if len(det.ring) == det.ring.maxlen:
+                labels, pose = past[-1 - ocfg.baseline]
+                blocks = np.stack([labels[y:y + 8, x:x + 8].ravel() for y, x in zip(ys, xs,
+                                                                                     strict=True)])
+                on = (blocks >= 0).mean(axis=1) >= 0.5
+                tp += int((cands.flagged & on).sum())
+                fp += int((cands.flagged & ~on).sum())
+                for i in np.flatnonzero(on):
+                    ob = np.bincount(blocks[i][blocks[i] >= 0]).argmax()
+                    o = world.state.obstacles[ob]
+                    dist = np.hypot(o[0] - pose[0], o[1] - pose[1]) - world._obs_r[ob]
+                    name = next(n for lo, hi, n in BANDS if lo <= dist < hi)
+                    bands[name][0] += int(cands.flagged[i])
+                    bands[name][1] += 1
+            if k % hold == 0:
+                action = int(rng.choice(actions))
+            world.step(*wheel_velocities(motor, action))
+    total = sum(v[1] for v in bands.values())
+    return {"precision": tp / max(tp + fp, 1), "recall": sum(v[0] for v in bands.values())
+            / max(total, 1), "bands": {k: (v[0] / max(v[1], 1), v[1]) for k, v in bands.items()},
+            "flagged": tp + fp}

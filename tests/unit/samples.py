@@ -26,7 +26,9 @@ def samples() -> list[msgs.Message]:
         msgs.SimEvent(**H, kind="contact", episode=2, detail="target"),
         msgs.SimTruth(**H, episode=0, pose=np.array([1.0, 2.0, 0.5]),
                       velocity=np.array([0.1, 0.2]), wheels=np.array([3.0, 4.0]), env="empty",
-                      target=np.zeros(0), target_box=np.zeros(0, np.float32)),
+                      target=np.zeros(0), target_box=np.zeros(0, np.float32),
+                      obstacles=np.array([[0.5, 0.1, 0.06, 0.3]]),
+                      obstacle_boxes=np.array([[10, 20, 30, 40]], np.float32), collisions=1),
         msgs.Health(**H, service="tracker", pid=123, uptime=2.0, received={"camera/frame": 5},
                     published={"tracker/flow": 5}, rejected={}),
     ]

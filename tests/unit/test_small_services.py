@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -94,3 +95,22 @@ def test_sim_node_lockstep_and_reset():
     bad = json.loads(node.query("sim/reset", b'{"env": "mars"}'))
     assert not bad["ok"] and "mars" in bad["error"]
     assert json.loads(node.query("sim/reset", b"\xff"))["ok"] is False
+
+
+def test_sim_node_collision_event_and_obstacle_truth():
+    node = FakeNode("world_sim")
+    tick = sim_node.setup(node, WorldSimConfig(env="obstacles-fixed"))
+    tick()
+    truth = node.sent["sim/truth"][-1]
+    assert truth.obstacles.shape == (4, 4) and truth.obstacle_boxes.shape == (4, 4)
+    assert truth.obstacle_boxes[0, 2] > 0  # the first stands ahead, in view
+    fwd = msgs.WheelCommand(t=0, seq=0, frame_seq=0, action=0, omega_r=4.0, omega_l=4.0,
+                            reason="action")
+    for k in range(200):
+        node.feed("motor/wheels", dataclasses.replace(fwd, frame_seq=k))
+    hits = [e for e in node.sent["sim/event"] if e.kind == "collision"]
+    assert len(hits) == 1 and hits[0].detail == "obstacle 0"
+    assert node.sent["sim/truth"][-1].collisions == 1
+    reply = json.loads(node.query("sim/reset", b'{"env": "youth", "seed": 4}'))
+    assert reply["ok"] and node.sent["sim/truth"][-1].collisions == 0
+    assert len(node.sent["sim/truth"][-1].obstacles) >= 2

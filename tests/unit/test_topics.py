@@ -7,21 +7,41 @@ from roboinfant import topics
 from roboinfant.testing import FakeNode
 
 
+@pytest.fixture(autouse=True)
+def _files(request):
+    """The youth learner and the detecting tracker need their model files."""
+    global MODEL, POLICY
+    if request.node.name.startswith(("test_every", "test_declarations")):
+        MODEL = request.getfixturevalue("sensorimotor_file")
+        POLICY = request.getfixturevalue("youth_policy_file")
+
+
+MODEL = POLICY = ""
+
+
 def _setup(service):
-    """The service's node after setup; the learner's in every mode at once."""
+    """The service's node after setup; the learner's in every mode at once, the tracker's with
+    obstacle detection on."""
     if service == "learner":
         from roboinfant.learner import node as learner_node
         from roboinfant.learner.core import MODES, LearnerConfig
         node = FakeNode("learner")
         for mode in MODES:
-            learner_node.setup(node, LearnerConfig(mode=mode))
+            learner_node.setup(node, LearnerConfig(mode=mode, policy=POLICY if mode == "youth"
+                                                   else ""))
         node.close()
         return node
     if service == "arbiter":
         from roboinfant.arbiter import node as arbiter_node
         from roboinfant.arbiter.core import ArbiterConfig
         node = FakeNode("arbiter")
-        arbiter_node.setup(node, ArbiterConfig(priority=("pursuit", "babble")))
+        arbiter_node.setup(node, ArbiterConfig(priority=("avoid", "pursuit", "babble")))
+        return node
+    if service == "tracker":
+        from roboinfant.tracker import node as tracker_node
+        from roboinfant.tracker.core import TrackerConfig
+        node = FakeNode("tracker")
+        tracker_node.setup(node, TrackerConfig(model=MODEL))
         return node
     import importlib
 

@@ -101,7 +101,7 @@ def test_node_publishes_one_flow_per_frame_and_survives_bad_input():
     flows = node.sent["tracker/flow"]
     assert [f.frame_seq for f in flows] == [0, 1, 2]
     assert not flows[0].valid.any()
-    assert (flows[2].vectors[..., 1][flows[2].valid] == 1).all()
+    assert np.allclose(flows[2].vectors[..., 1][flows[2].valid], 1, atol=0.1)  # sub-pixel
     assert node.rejected["camera/frame"] == 1
 
 

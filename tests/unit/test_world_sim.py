@@ -92,3 +92,42 @@ def test_environment_files(tmp_path):
         envs.load(str(p))
     with pytest.raises(ValueError, match="no environment preset or file"):
         envs.load("nowhere")
+
+
+@pytest.mark.parametrize("body, message", [
+    ("[[obstacles]]\nx = 0.5\ny = 0.0\n[[obstacles]]\nx = 0.55\ny = 0.02\n", "overlap"),
+    ("start_pose = [0.5, 0.0, 0.0]\n[[obstacles]]\nx = 0.6\ny = 0.0\n", "start .* inside"),
+    ('target = "still"\ntarget_start = [0.8, 0.0]\n[[obstacles]]\nx = 0.82\ny = 0.0\n',
+     "ball .* inside obstacle 0"),
+    ("[[obstacles]]\nx = 0.5\ny = 0.0\nheight = 0.9\n", "height 0.9 outside"),
+    ("[[obstacles]]\nx = 0.5\n", "needs x and y"),
+    ("[[obstacles]]\nx = 0.5\ny = 0.0\ncolour = 3\n", "unknown fields colour"),
+    ('obstacles = "many"\n', "list of tables"),
+])
+def test_bad_obstacle_files_are_named(tmp_path, body, message):
+    p = tmp_path / "room.toml"
+    p.write_text(body)
+    with pytest.raises(ValueError, match=f"environment room: .*{message}"):
+        envs.load(str(p))
+
+
+def test_obstacle_file_loads(tmp_path):
+    p = tmp_path / "room.toml"
+    p.write_text('target = "still"\ntarget_start = [0.8, 0.0]\n'
+                 '[[obstacles]]\nx = 0.5\ny = 0.15\nradius = 0.05\nheight = 0.3\n'
+                 '[[obstacles]]\nx = 0.9\ny = -0.4\nmotion = "shuttle"\nspeed = 0.04\n')
+    env = envs.load(str(p))
+    assert len(env.obstacles) == 2 and env.obstacles[1].motion == "shuttle"
+    w = World(env)
+    w.render()
+    assert (w.labels == 0).any() and (w.labels == -2).any()  # obstacle 0 and the ball in view
+
+
+def test_every_drawn_room_is_valid():
+    from roboinfant.world_sim import layouts
+    for name in ("youth", "youth-moving", "obstacles"):
+        env = envs.load(name)
+        for seed in range(40):
+            room = layouts.draw(env, seed)
+            envs.check_layout(name, room.obstacles, room.start[:2], room.ball, 0.06)
+    assert layouts.draw(envs.load("youth"), 5) == layouts.draw(envs.load("youth"), 5)

@@ -1,0 +1,138 @@
+"""`roboinfant train avoid` and `roboinfant eval youth` (§4.3(b), §5)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from roboinfant.cli_errors import CliError
+
+
+def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(coeffs, pmvf) of a babyhood model file; CliError naming it."""
+    if not os.path.isfile(path):
+        raise CliError(f"--model {path}: no such file (make it with `roboinfant babyhood fit`)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            coeffs, pmvf = z["coeffs"], z["pmvf"]
+    except Exception as exc:  # np.load raises many types on a damaged file
+        raise CliError(f"--model {path}: not a sensorimotor model ({type(exc).__name__})"
+                       ) from None
+    if coeffs.shape[0] != 25 or coeffs.shape[1] < 2 or not np.isfinite(coeffs).all():
+        raise CliError(f"--model {path}: coefficients of shape {coeffs.shape}, want (25, 2)")
+    return coeffs, pmvf
+
+
+def cmd_train_avoid(args: argparse.Namespace) -> int:
+    """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
+    from roboinfant.learner import avoid, childhood, pursuit, youth, youth_figures
+    from roboinfant.world_sim.geometric import GeometricWorld
+    coeffs, _ = _load_babyhood(args.model)
+    try:
+        q_p, p_cfg = childhood.load_policy(args.pursuit)
+    except ValueError as exc:
+        raise CliError(f"--pursuit {exc}") from None
+    given = {k: getattr(args, k) for k in ("total_steps", "seed", "envs", "eval_every")
+             if getattr(args, k, None) is not None}
+    try:
+        t_cfg = avoid.tracking_config(**given)
+        t_cfg.validate()
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    table = childhood.wheel_table()
+
+    def make(n: int) -> avoid.ObstacleTask:
+        return avoid.ObstacleTask(GeometricWorld(n, table, noise_px=t_cfg.noise_px,
+                                                 seed=t_cfg.seed + n), seed=t_cfg.seed + n)
+
+    print(f"training obstacle tracking (as pursuit, §4.3(b)) for {t_cfg.total_steps} steps in "
+          f"{t_cfg.envs} geometric worlds", flush=True)
+    t0 = time.perf_counter()
+    q_t, curve = pursuit.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps))
+    secs = time.perf_counter() - t0
+    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs,
+                                     youth.YouthConfig(switch_px=args.switch_px))
+    youth.save(args.output, policy)
+    base = os.path.splitext(args.output)[0]
+    childhood.curve_figure(base + "_curve.png", {"obstacle tracking": curve})
+    fig = youth_figures.fig12a(base + "_fig12a_categories.png", coeffs, policy.labels)
+    sizes = np.bincount(policy.labels, minlength=4).tolist()
+    print(f"action categories (k-means of (a1, a2)): sizes {sizes}; figure {fig}")
+    print(f"youth policy written to {args.output}; learning curve {base}_curve.png")
+    print(f"TRAIN task=avoid steps={curve.steps[-1]} seconds={secs:.2f} "
+          f"tracking_success={max(curve.success):.3f}")
+    return 0
+
+
+def cmd_eval_youth(args: argparse.Namespace) -> int:
+    """Coordinated behaviour, pursuit alone and random on seeded rooms; the YOUTH line."""
+    from roboinfant.inprocess import PixelYouth, geometric_youth
+    from roboinfant.learner import childhood, youth, youth_figures
+    from roboinfant.world_sim import envs, layouts
+    if args.episodes < 1:
+        raise CliError("--episodes must be >= 1")
+    try:
+        policy = youth.load(args.policy)
+        env = envs.load(args.env)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.switch_px:
+        policy.cfg.switch_px = args.switch_px
+    if env.target == "none":
+        raise CliError(f"--env {args.env}: has no ball")
+    table = childhood.wheel_table()
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    if args.pixels:
+        if not args.model:
+            raise CliError("--pixels needs --model sensorimotor.npz (the tracker's expected flow)")
+        _load_babyhood(args.model)
+
+        def make(s: list[int]) -> PixelYouth:
+            try:
+                return PixelYouth(s, table, args.env, args.model)
+            except ValueError as exc:
+                raise CliError(str(exc)) from None
+    else:
+        make = geometric_youth(args.env, table)
+    t0 = time.perf_counter()
+    out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed)
+    world = "pixels" if args.pixels else "geometric"
+    for mode, o in out.items():
+        print(f"{mode:>8}: success {o.success.mean():.3f}, collisions {o.collided.mean():.3f}, "
+              f"mean frames {o.steps.mean():.0f}, avoidance in control "
+              f"{100 * o.avoid_share:.0f} % of decisions")
+    if args.figures:
+        d = youth_figures.ensure_dir(args.figures)
+        rooms = [layouts.draw(env, s) for s in seeds[:4]]
+        youth_figures.top_views(os.path.join(d, "fig13_coordinated.png"),
+                                "Fig. 13: coordinated behaviour (youth) vs pursuit alone",
+                                rooms, {"youth": out["youth"].paths[:4],
+                                        "pursuit only": out["pursuit"].paths[:4]})
+        print(f"figure: {os.path.join(d, 'fig13_coordinated.png')}")
+    y, p, r = out["youth"], out["pursuit"], out["random"]
+    print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
+          f"{time.perf_counter() - t0:.0f} s)")
+    print(f"YOUTH success={y.success.mean():.3f} collisions={y.collided.mean():.3f} "
+          f"pursuit_only_success={p.success.mean():.3f} "
+          f"pursuit_only_collisions={p.collided.mean():.3f} random_success={r.success.mean():.3f} "
+          f"episodes={args.episodes} world={world}")
+    return 0
+
+
+def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParser) -> None:
+    """The youth flags of `train` and `eval` (their task argument selects them)."""
+    train.add_argument("--model", default="sensorimotor.npz",
+                       help="avoid: babyhood's model (its (a1, a2) give the categories)")
+    train.add_argument("--pursuit", default="pursuit.npz",
+                       help="avoid: the pursuit policy the youth policy file carries")
+    train.add_argument("--switch-px", type=float, default=110.0,
+                       help="avoid: the switching condition's box width, px")
+    evaluate.add_argument("--model", default=None,
+                          help="youth --pixels: babyhood's model for obstacle detection")
+    evaluate.add_argument("--figures", default=None, metavar="DIR",
+                          help="youth: write top-view figures here")
+    evaluate.add_argument("--switch-px", type=float, default=0.0,
+                          help="youth: override the policy's switching width, px")

@@ -1,0 +1,60 @@
+"""Obstacle candidates by flow difference (§4.3(a)), through pixels, against the renderer."""
+
+import numpy as np
+import pytest
+
+from roboinfant.inprocess import detection_study
+from roboinfant.tracker.core import TrackerConfig, empty_flow
+from roboinfant.tracker.obstacles import ExpectedFlow, blend, load_model
+
+SIZE = (240, 320)
+
+
+def test_detection_precision_and_recall_by_band(sensorimotor_file):
+    res = detection_study(sensorimotor_file, list(range(4)), frames=100)
+    assert res["flagged"] > 200
+    assert res["precision"] >= 0.85
+    near, _n = res["bands"]["<0.4 m"]
+    assert near >= 0.3  # near obstacles: measured 0.43 (README); far ones barely move
+
+
+def test_empty_floor_gives_few_candidates(sensorimotor_file):
+    res = detection_study(sensorimotor_file, [7, 8], frames=80, env="empty")
+    assert res["flagged"] <= 0.01 * 2 * 70 * 169
+
+
+def test_expected_flow_reproduces_the_pmvf(sensorimotor_file):
+    centers = empty_flow(TrackerConfig(), *SIZE).centers
+    ef = load_model(sensorimotor_file, centers, SIZE)
+    with np.load(sensorimotor_file) as z:
+        pmvf = z["pmvf"]
+    err = np.abs(ef.at(centers.reshape(-1, 2)) - pmvf)
+    assert err.mean() < 0.15  # the quadratic holds the floor's field
+
+
+def test_blend_finds_the_lag():
+    old, new = np.zeros((49, 2)), np.ones((49, 2)) * 3
+    obs = old + 0.4 * (new - old)
+    obs[:10] = 9.0  # an obstacle's windows do not disturb the median
+    assert blend(obs, np.ones(49, bool), old, new) == pytest.approx(0.4)
+
+
+def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
+    centers = empty_flow(TrackerConfig(), *SIZE).centers
+    with pytest.raises(ValueError, match="no such file"):
+        load_model(str(tmp_path / "none.npz"), centers, SIZE)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 not really")
+    with pytest.raises(ValueError, match=r"bad.npz: not a sensorimotor model"):
+        load_model(str(bad), centers, SIZE)
+    other = empty_flow(TrackerConfig(rows=5, cols=5), *SIZE).centers
+    with pytest.raises(ValueError, match="pmvf of shape"):
+        load_model(sensorimotor_file, other, SIZE)
+    with np.load(sensorimotor_file) as z:
+        parts = dict(z)
+    parts["centers"] = parts["centers"] + 3.0
+    moved = tmp_path / "moved.npz"
+    np.savez(moved, **parts)
+    with pytest.raises(ValueError, match="another flow grid"):
+        load_model(str(moved), centers, SIZE)
+    assert isinstance(load_model(sensorimotor_file, centers, SIZE), ExpectedFlow)

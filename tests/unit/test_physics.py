@@ -1,0 +1,107 @@
+"""The world's physics, written once: the pixel and the geometric worlds call the same code."""
+
+import math
+
+import numpy as np
+import pytest
+
+from roboinfant.learner import childhood
+from roboinfant.world_sim import envs, layouts, physics
+from roboinfant.world_sim.core import World
+from roboinfant.world_sim.envs import Obstacle
+from roboinfant.world_sim.geometric import GeometricWorld
+
+
+def test_integrate_straight_and_turn_many():
+    poses = np.array([[0.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0]])
+    out = physics.integrate(poses, np.array([1.0, 0.0]), np.array([0.0, 1.0]), 0.5)
+    assert out[0] == pytest.approx([0.0, 0.5, math.pi / 2], abs=1e-12)
+    assert out[1] == pytest.approx([0.0, 0.0, 0.5])
+
+
+def test_eq1_and_projection_are_called_by_both_worlds(monkeypatch):
+    calls = {"pws": 0, "project": 0}
+    real_pws, real_project = physics.pws_velocity, physics.project
+
+    def pws(*a):
+        calls["pws"] += 1
+        return real_pws(*a)
+
+    def project(*a):
+        calls["project"] += 1
+        return real_project(*a)
+
+    import roboinfant.world_sim.core as core
+    import roboinfant.world_sim.geometric as geometric
+    for mod in (physics, core, geometric):
+        if hasattr(mod, "pws_velocity"):
+            monkeypatch.setattr(mod, "pws_velocity", pws)
+    monkeypatch.setattr(physics, "project", project)
+    w = World(envs.load("youth"), seed=3)
+    w.step(4.0, 4.0)
+    w.render()
+    pixel = dict(calls)
+    g = GeometricWorld(2, childhood.wheel_table())
+    g.reset(np.arange(2), np.array([0.5, 0.6]), np.array([0.0, 0.1]))
+    g.step(np.array([0, 6]))
+    g.observe()
+    assert pixel["pws"] >= 1 and pixel["project"] >= 1
+    assert calls["pws"] > pixel["pws"] and calls["project"] > pixel["project"]
+
+
+def test_obstacles_and_ball_project_the_same_in_both_worlds():
+    env = envs.load("youth")
+    for seed in range(5):
+        room = layouts.draw(env, seed)
+        w = World(env, seed=seed)
+        g = GeometricWorld(1, childhood.wheel_table(), target=env.target_spec())
+        g.place(0, room.ball, room.obstacles)
+        for a in (0, 0, 6, 1, 1, 5):
+            w.step(*childhood.wheel_table()[a])
+            g.step(np.array([a]))
+        assert np.allclose(w.state.pose, g.pose[0])
+        wb, ws = w.obstacle_boxes()
+        gb, gs = g.obstacle_boxes()
+        assert np.array_equal(ws, gs[0, :len(ws)]) and np.allclose(wb, gb[0, :len(wb)])
+        u, v, d, vis = w.target_image()
+        ball = g.observe()
+        if vis and ball.found[0]:
+            assert ball.x[0] == pytest.approx(u) and ball.size[0] == pytest.approx(d)
+
+
+def test_drawn_obstacles_cover_their_boxes():
+    w = World(envs.load("obstacles-fixed"), seed=0)
+    w.render()
+    boxes, seen = w.obstacle_boxes()
+    for i in np.flatnonzero(seen):
+        x, y, bw, bh = boxes[i]
+        inside = w.labels[int(y):int(y + bh) + 1, int(x):int(x + bw) + 1] == i
+        outside = (w.labels == i).sum() - inside.sum()
+        assert inside.sum() > 0 and outside <= 0.02 * inside.sum()
+
+
+def test_collision_stops_the_robot_and_is_counted_once():
+    env = envs.Environment(name="wall", obstacles=(Obstacle(0.6, 0.0, 0.08, 0.3),))
+    w = World(env)
+    for _ in range(150):
+        w.step(4.0, 4.0)  # straight at it
+    reach = physics.ROBOT_RADIUS + 0.08
+    assert math.hypot(w.state.pose[0] - 0.6, w.state.pose[1]) == pytest.approx(reach, abs=2e-3)
+    assert w.state.collisions == 1 and w.state.colliding[0]
+    for _ in range(60):
+        w.step(-4.0, -4.0)  # back off, then again
+    assert not w.state.colliding[0]
+    for _ in range(90):
+        w.step(4.0, 4.0)
+    assert w.state.collisions == 2
+
+
+def test_moving_obstacle_shuttles():
+    xy = physics.path_positions(np.array([[1.0, 0.0]]), np.array([2]), np.array([0.05]),
+                                np.array([0.1]), np.array([math.pi / 2 * 0.1 / 0.05]))
+    assert xy[0] == pytest.approx([1.0, 0.1])
+    w = World(envs.load("youth-moving"), seed=2)
+    start = w.state.obstacles.copy()
+    for _ in range(30):
+        w.step(0.0, 0.0)
+    assert np.abs(w.state.obstacles - start).max() > 0.01
