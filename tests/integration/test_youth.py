@@ -1,0 +1,62 @@
+"""Youth on the bus: five processes, obstacle detection in the tracker, avoidance subsuming
+pursuit in the arbiter, collisions and contacts reported by world_sim."""
+
+import subprocess
+import sys
+
+from tests.integration.harness import Collector, Up
+
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+
+
+def test_youth_deployed_on_the_bus(youth_policy_file, sensorimotor_file):
+    with Up("youth", "--policy", youth_policy_file, "--model", sensorimotor_file,
+            "--duration", "600") as up:
+        col = Collector(up.session(), ["sim/event", "tracker/obstacles", "behavior/avoid",
+                                       "arbiter/action", "sim/truth"])
+        up.wait_line(r"learner: episode 2 ", timeout=240)
+        events = col.snapshot("sim/event")
+        cands = col.snapshot("tracker/obstacles")
+        avoid = col.snapshot("behavior/avoid")
+        actions = col.snapshot("arbiter/action")
+        truth = col.snapshot("sim/truth")
+        col.close()
+        assert up.stop() == 0
+    assert sum(e.kind == "reset" for e in events) >= 1  # a new seeded room after episode 1
+    assert len(cands) > 100 and sum(len(c.boxes) > 0 for c in cands) > 10
+    assert len(avoid) > 100 and {a.source for a in actions} <= {"avoid", "pursuit", "none"}
+    assert any(a.source == "pursuit" for a in actions)
+    # every frame was decided by the arbiter from both proposals (lockstep chain unbroken)
+    assert max(a.frame_seq for a in actions) >= max(t.frame_seq for t in truth) - 2
+    ends = [line for line in up.lines if "learner: episode" in line]
+    assert len(ends) >= 2 and all("collisions" in line for line in ends)
+    first_two = sum(int(line.split(" collisions")[0].split()[-1]) for line in ends[:2])
+    in_first_two = sum(e.kind == "collision" and e.episode <= 1 for e in events)
+    assert first_two == in_first_two  # the learner counts world_sim's collision events
+
+
+def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_path):
+    r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "20",
+                              "--figures", str(tmp_path)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("YOUTH ")
+    vals = dict(kv.split("=") for kv in last.split()[1:])
+    assert vals["world"] == "geometric" and vals["episodes"] == "20"
+    assert float(vals["pursuit_only_collisions"]) >= 0.5  # the rooms block the straight path
+    assert float(vals["random_success"]) < 0.2
+    assert (tmp_path / "fig13_coordinated.png").stat().st_size > 1000
+    r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "2",
+                              "--pixels", "--model", sensorimotor_file], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "world=pixels" in r.stdout.strip().splitlines()[-1]
+    bad = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--pixels",
+                                "--model", str(tmp_path / "none.npz")], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 1 and "none.npz: no such file" in bad.stderr
+    bad = subprocess.run(CLI + ["up", "youth", "--policy", youth_policy_file, "--model",
+                                str(tmp_path / "none.npz")], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 1 and "no such file" in bad.stderr
