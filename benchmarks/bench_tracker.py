@@ -48,9 +48,61 @@ def run(windows: int) -> str:
                   higher_is_better=False)
 
 
+def run_obstacles() -> tuple[str, str]:
+    """tracker-obstacles: one frame of the tracker with detection on (the 7x7 flow plus the
+    169-window detection match over the 4-frame baseline, grouping, hold) against the loop of
+    OpenCV matchTemplate over 140 windows; and detection's own cost beyond the flow it needs
+    (its 169-window match) as a share of that match."""
+    import os
+    import tempfile
+
+    from roboinfant.inprocess import babble_model
+    from roboinfant.learner import babyhood
+    from roboinfant.tracker.core import FlowTracker, compute_flow, empty_flow
+    from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
+    model, centers, shape = babble_model(1500, seed=0)
+    path = os.path.join(tempfile.mkdtemp(), "sensorimotor.npz")
+    babyhood.save(model, path, centers, shape)
+    world = World(PRESETS["obstacles"], seed=1)
+    frames = []
+    for _ in range(8):
+        frames.append(world.render())
+        world.step(4.0, 4.0)
+    size = frames[0].shape
+    cfg = TrackerConfig()
+    c = empty_flow(cfg, *size).centers
+    det = ObstacleDetector(ObstacleConfig(), load_model(path, c, size), c, size)
+    ft = FlowTracker(cfg)
+    state = {"k": 0}
+
+    def ours() -> None:
+        k = state["k"] = state["k"] + 1
+        img = frames[k % 8]
+        flow = ft.update(img, 0, k)
+        det.update(img, flow.vectors, flow.valid, 0)
+
+    expected = sum(f for _, f in list(det.ring)[1:]) if len(det.ring) > 1 else np.zeros((169, 2))
+    for _ in range(6):
+        ours()
+    match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[4],  # noqa: E731
+                                      offsets=np.round(expected[:, ::-1]))
+    rows_ys, rows_xs = grid(TrackerConfig(rows=10, cols=14), *size)
+    t_ours = best_time(ours, number=100)
+    t_flow49 = best_time(lambda: compute_flow(cfg, frames[0], frames[1]), number=100)
+    t_match = best_time(match_only, number=100)
+    t_base = best_time(lambda: opencv_loop(frames[0], frames[1], rows_ys, rows_xs), number=50)
+    line = report("tracker-obstacles", t_ours * 1e3, t_base * 1e3, "ms/frame",
+                  higher_is_better=False)
+    rest = max(t_ours - t_flow49 - t_match, 0.0)
+    share = report("detection-overhead", rest * 1e3, t_match * 1e3, "ms/frame",
+                   higher_is_better=False)
+    return line, share
+
+
 def main() -> int:
     run(140)
     run(49)
+    run_obstacles()
     return 0
 
 
