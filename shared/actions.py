@@ -43,5 +43,5 @@ CAMERA_HEIGHT = 240
 # Apparent-size thresholds of the state spaces (§4.2.2), px: below SMALL is far, above LARGE near.
 TARGET_SMALL_PX = 40.0
 TARGET_LARGE_PX = 55.0
-OBSTACLE_SMALL_PX = 50.0  # obstacle candidate box width
-OBSTACLE_LARGE_PX = 90.0
+OBSTACLE_SMALL_PX = 35.0  # obstacle candidate box width, as the detector reports it
+OBSTACLE_LARGE_PX = 60.0

@@ -112,6 +112,14 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
                                 rooms, {"youth": out["youth"].paths[:4],
                                         "pursuit only": out["pursuit"].paths[:4]})
         print(f"figure: {os.path.join(d, 'fig13_coordinated.png')}")
+        avoiding = youth.run(geometric_youth(args.env, table)(seeds[:4]), policy, "avoid",
+                             policy.cfg.max_steps, seed=args.seed)
+        youth_figures.top_views(os.path.join(d, "fig12b_avoidance.png"),
+                                "Fig. 12(b): avoidance whenever an obstacle is seen",
+                                rooms, {"avoidance": avoiding.paths})
+        print(f"figure: {os.path.join(d, 'fig12b_avoidance.png')}")
+        if args.model:
+            print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
     y, p, r = out["youth"], out["pursuit"], out["random"]
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
           f"{time.perf_counter() - t0:.0f} s)")
@@ -122,13 +130,41 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     return 0
 
 
+def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed: int,
+                      policy) -> str:
+    """Fig. 11: a frame of the pixel pipeline, pursuing in a room, with its candidates."""
+    from roboinfant.inprocess import PixelYouth
+    from roboinfant.learner import pursuit, youth_figures
+    world = PixelYouth([seed], table, args.env, args.model)
+    trk = pursuit.Tracker(1, policy.pursuit_cfg.width)
+    rng = np.random.default_rng(seed)
+    best = (0, None)
+    for k in range(120):
+        if k % policy.pursuit_cfg.frames_per_action == 0:
+            ob = world.observe()
+            a = pursuit.greedy(policy.q_pursuit,
+                               trk.state(policy.pursuit_cfg, ob.found, ob.x, ob.size), rng)
+            trk.prev_action = a
+        world.step(a)
+        c = world.cands[0]
+        if c.flagged.sum() > best[0]:
+            best = (int(c.flagged.sum()), (world.images[0].copy(), c.boxes.copy(),
+                                           world.detectors[0].centers[c.flagged]))
+        if world.touching()[0] or world.worlds[0].state.collisions:
+            break
+    image, boxes, centres = best[1] if best[1] is not None else (world.images[0], np.zeros(
+        (0, 4)), np.zeros((0, 2)))
+    return youth_figures.fig11(os.path.join(d, "fig11_obstacle_candidates.png"), image, boxes,
+                               centres)
+
+
 def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParser) -> None:
     """The youth flags of `train` and `eval` (their task argument selects them)."""
     train.add_argument("--model", default="sensorimotor.npz",
                        help="avoid: babyhood's model (its (a1, a2) give the categories)")
     train.add_argument("--pursuit", default="pursuit.npz",
                        help="avoid: the pursuit policy the youth policy file carries")
-    train.add_argument("--switch-px", type=float, default=110.0,
+    train.add_argument("--switch-px", type=float, default=60.0,
                        help="avoid: the switching condition's box width, px")
     evaluate.add_argument("--model", default=None,
                           help="youth --pixels: babyhood's model for obstacle detection")

@@ -129,6 +129,7 @@ class PixelYouth:
         self.targets = [TargetTracker(TargetConfig()) for _ in seeds]
         self.seen: list = [None] * self.n
         self.cands: list = [None] * self.n
+        self.images: list = [None] * self.n  # the last frame of each world
         self.last_action: list[int | None] = [None] * self.n
         for i, w in enumerate(self.worlds):
             img = w.render()
@@ -137,6 +138,7 @@ class PixelYouth:
             self._see(i, img)
 
     def _see(self, i: int, img: np.ndarray) -> None:
+        self.images[i] = img
         flow = self.flows[i].update(img, 0)
         seen = self.seen[i] = self.targets[i].update(img)
         box = ((seen.x - seen.size / 2, seen.y - seen.size / 2, seen.size, seen.size)
@@ -234,3 +236,40 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     return {"precision": tp / max(tp + fp, 1), "recall": sum(v[0] for v in bands.values())
             / max(total, 1), "bands": {k: (v[0] / max(v[1], 1), v[1]) for k, v in bands.items()},
             "flagged": tp + fp}
+
+
+def sensor_calibration(model: str, policy, seeds: list[int], decisions: int = 60,
+                       env: str = "youth") -> dict:
+    """How the pixel pipeline's obstacle detection reports the nearest obstacle, against its
+    true image box (evaluation only), while pursuing in seeded rooms: per band of true box
+    width, how often a candidate is found and the median reported width (the numbers behind
+    ``geometric.ObstacleSensor``)."""
+    from roboinfant.learner import childhood, pursuit
+    world = PixelYouth(seeds, childhood.wheel_table(), env, model)
+    trk = pursuit.Tracker(len(seeds), policy.pursuit_cfg.width)
+    rng = np.random.default_rng(seeds[0])
+    pairs = []
+    for _ in range(decisions):
+        ob = world.observe()
+        a = pursuit.greedy(policy.q_pursuit, trk.state(policy.pursuit_cfg, ob.found, ob.x,
+                                                       ob.size), rng)
+        for _ in range(policy.pursuit_cfg.frames_per_action):
+            world.step(a)
+        trk.prev_action = a
+        for i, w in enumerate(world.worlds):
+            boxes, seen = w.obstacle_boxes()
+            if w.state.collisions or not seen.any():
+                continue  # a blocked robot's floor does not move as commanded
+            true_w = float(np.where(seen, boxes[:, 2], -1).max())
+            c = world.cands[i]
+            pairs.append((true_w, float(c.boxes[0][2]) if len(c.boxes) else 0.0))
+    p = np.array(pairs).reshape(-1, 2)
+    out = {}
+    for lo, hi in ((0, 60), (60, 90), (90, 120), (120, 1e9)):
+        sel = (p[:, 0] >= lo) & (p[:, 0] < hi)
+        found = sel & (p[:, 1] > 0)
+        out[f"{lo}-{hi if hi < 1e9 else 'inf'}"] = (
+            int(sel.sum()), float(found.sum() / max(sel.sum(), 1)),
+            float(np.median(p[found, 1] / p[found, 0])) if found.any() else 0.0,
+            float(np.median(p[found, 1])) if found.any() else 0.0)
+    return out

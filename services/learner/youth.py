@@ -31,7 +31,7 @@ SOURCES = ("pursuit", "avoid")
 class YouthConfig:
     """The coordination's settings (``compose/youth.toml`` sets them for the bus)."""
 
-    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 110.0)
+    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 60.0)
     only_obstacle: bool = doc("avoid only when the target is not seen nearer than the obstacle",
                               False)
     latch: int = doc("decisions avoidance keeps control after the obstacle was last seen very "
@@ -127,7 +127,8 @@ class Outcome:
 def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
         ) -> Outcome:
     """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
-    ``youth`` (coordination), ``pursuit`` (pursuit alone) or ``random``. The worlds are placed
+    ``youth`` (coordination), ``pursuit`` (pursuit alone), ``avoid`` (avoidance whenever an
+    obstacle is seen, Fig. 12(b)) or ``random``. The worlds are placed
     already (the geometric world's or the pixel pipeline's ``place``)."""
     n = world.n
     pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
@@ -147,7 +148,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
             a = rng.integers(0, N_ACTIONS, n)
         else:
             now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
-                   else np.zeros(n, bool))
+                   else oo.found if mode == "avoid" else np.zeros(n, bool))
             latched = np.where(now, policy.cfg.latch + 1, np.maximum(latched - 1, 0))
             active = latched > 0
             a = policy.decide(s_p, s_o, active, rng)

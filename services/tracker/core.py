@@ -23,7 +23,7 @@ class TrackerConfig:
     model: str = doc("babyhood's sensorimotor.npz: detect obstacles by flow difference "
                      "(§4.3(a)) and publish tracker/obstacles; empty: no detection", "")
     obstacle_threshold: float = doc("obstacle detection: flow difference that flags a window, "
-                                    "px", 1.5)
+                                    "px", 2.0)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""

@@ -33,13 +33,13 @@ class ObstacleConfig:
     rows: int = doc("rows of the detection grid (it contains the 7x7 flow grid)", 13)
     cols: int = doc("columns of the detection grid", 13)
     threshold: float = doc("flow difference from the expected field that flags a window, px",
-                           1.6)
+                           2.0)
     relative: float = doc("the threshold grows by this share of the expected displacement",
-                          0.15)
+                          0.1)
     min_windows: int = doc("fewest flagged windows that make a candidate", 2)
     hold: int = doc("frames a candidate is kept (moved with the floor) once it is not seen",
                     4)
-    baseline: int = doc("frames between the two images the detection grid is matched on", 4)
+    baseline: int = doc("frames between the two images the detection grid is matched on", 6)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""

@@ -21,6 +21,19 @@ from roboinfant.world_sim.target import TargetSpec
 MAX_OBSTACLES = 8
 
 
+@dataclass(frozen=True)
+class ObstacleSensor:
+    """How the tracker's flow-difference detection reports an obstacle whose true image box is
+    w px wide: found with probability ``1 - miss`` per decision, its box ``gain * w`` wide, at
+    most ``cap`` (it flags the obstacle's upper, faster-moving part, not its rims). Measured
+    through pixels by ``roboinfant.inprocess.sensor_calibration``; gain 1, cap inf, miss 0 is
+    the truth."""
+
+    gain: float = 0.65
+    cap: float = 80.0
+    miss: float = 0.25
+
+
 @dataclass
 class Observation:
     """What a routine sees per robot: found, x (px), size (px)."""
@@ -43,6 +56,7 @@ class GeometricWorld:
     noise_px: float = 0.0  # std of the tracker-like error added to x and size
     seed: int = 0
     max_obstacles: int = MAX_OBSTACLES
+    sensor: ObstacleSensor = field(default_factory=lambda: ObstacleSensor())
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -130,15 +144,15 @@ class GeometricWorld:
                            size=np.where(found, size, 0.0))
 
     def observe_obstacle(self) -> Observation:
-        """The nearest obstacle in view, as the obstacle routine reports its candidate: found,
-        box centre x, box width (px)."""
+        """The nearest obstacle in view, as the obstacle routine reports its candidate (through
+        ``sensor``): found, box centre x, box width (px)."""
         boxes, seen = self.obstacle_boxes()
         width = np.where(seen, boxes[..., 2], -1.0)
         k = width.argmax(axis=1)
         rows = np.arange(self.n)
-        found = seen[rows, k]
+        found = seen[rows, k] & (self.rng.random(self.n) >= self.sensor.miss)
         b = boxes[rows, k]
-        x, size = b[:, 0] + b[:, 2] / 2, b[:, 2]
+        x, size = b[:, 0] + b[:, 2] / 2, np.minimum(self.sensor.gain * b[:, 2], self.sensor.cap)
         if self.noise_px > 0:
             x = x + self.rng.normal(0, self.noise_px, self.n)
             size = size + self.rng.normal(0, self.noise_px, self.n)
