@@ -263,6 +263,11 @@ class Node:
         self._entities.append(self.session.declare_queryable(topics.key(name, self.robot),
                                                              _on_query))
 
+    def locked(self, fn) -> None:
+        """Run ``fn()`` under the node's lock, as the handlers run (from other threads)."""
+        with self._lock:
+            fn()
+
     def watch_liveliness(self) -> Liveliness:
         """A liveliness watcher on this robot's services, closed with the node."""
         assert self.session is not None
@@ -317,6 +322,8 @@ class Liveliness:
 
     def __init__(self, session: zenoh.Session, robot: str) -> None:
         self.alive: set[str] = set()
+        self.seen: set[str] = set()  # ever alive
+        self._returns: dict[str, list] = {}
         self._cond = threading.Condition()
         self._prefix = topics.liveliness_key("", robot)
         self._sub = session.liveliness().declare_subscriber(self._prefix + "*", self._on,
@@ -324,12 +331,24 @@ class Liveliness:
 
     def _on(self, sample: zenoh.Sample) -> None:
         name = str(sample.key_expr)[len(self._prefix):]
+        back = False
         with self._cond:
             if sample.kind == zenoh.SampleKind.PUT:
+                back = name in self.seen
                 self.alive.add(name)
+                self.seen.add(name)
             else:
                 self.alive.discard(name)
             self._cond.notify_all()
+            calls = list(self._returns.get(name, ())) if back else []
+        for fn in calls:
+            fn()
+
+    def on_return(self, service: str, fn) -> None:
+        """Call ``fn()`` whenever ``service`` comes alive again after it was alive before (a
+        restart: a new process, whatever its counters say)."""
+        with self._cond:
+            self._returns.setdefault(service, []).append(fn)
 
     def missing(self, services: list[str] | tuple[str, ...]) -> set[str]:
         """The services whose tokens are not alive now."""

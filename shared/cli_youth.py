@@ -164,7 +164,7 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
                        help="avoid: babyhood's model (its (a1, a2) give the categories)")
     train.add_argument("--pursuit", default="pursuit.npz",
                        help="avoid: the pursuit policy the youth policy file carries")
-    train.add_argument("--switch-px", type=float, default=60.0,
+    train.add_argument("--switch-px", type=float, default=65.0,
                        help="avoid: the switching condition's box width, px")
     evaluate.add_argument("--model", default=None,
                           help="youth --pixels: babyhood's model for obstacle detection")

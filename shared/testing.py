@@ -39,6 +39,9 @@ class AllAlive:
         """Nothing is missing."""
         return set()
 
+    def on_return(self, service: str, fn: Any) -> None:
+        """Nothing ever restarts here."""
+
 
 class FakeNode(bus.Node):
     """A Node without zenoh: scripted inputs in, published messages collected."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 from roboinfant.actions import STOP_ACTION
@@ -33,26 +34,36 @@ class Decision:
     t: float
 
 
+RECENT = 256  # decided frames remembered (a proposal for one of them is a late duplicate)
+PENDING = 64  # undecided frames kept waiting for their other proposals
+
+
 @dataclass
 class Subsumption:
-    """Collects proposals per frame; decides once the winner is known.
+    """Collects proposals per frame; decides each frame once, as soon as the winner is known.
 
     Walking the priority list, the first behaviour that has proposed *and* is active wins; a
-    behaviour that has not proposed yet for this frame blocks the decision (it may want control),
-    unless a newer frame has started. If every behaviour is inactive, the robot stops.
+    behaviour that has not proposed yet for this frame blocks the decision (it may want control).
+    If every behaviour is inactive, the robot stops. Frames are told apart by ``frame_seq`` only:
+    a decided frame is remembered among the last RECENT, so a proposal with a stray frame_seq
+    (a message from outside the loop) is decided once and changes nothing else; ``reset`` (a
+    new world_sim, whose frames count from 0 again) forgets them.
     """
 
     priority: tuple[str, ...]
     pending: dict[int, dict[str, tuple[int, bool, float]]] = field(default_factory=dict)
-    decided: int = -1
+    decided: deque = field(default_factory=lambda: deque(maxlen=RECENT))
+    _decided_set: set = field(default_factory=set)
 
     def propose(self, behavior: str, frame_seq: int, action: int, active: bool,
                 t: float) -> Decision | None:
         """Add a proposal; return the decision if this frame is now decided."""
-        if behavior not in self.priority or frame_seq <= self.decided:
+        if behavior not in self.priority or frame_seq in self._decided_set:
             return None
         props = self.pending.setdefault(frame_seq, {})
         props[behavior] = (action, active, t)
+        while len(self.pending) > PENDING:  # frames whose other proposals never came
+            del self.pending[next(iter(self.pending))]
         for name in self.priority:
             if name not in props:
                 return None
@@ -61,8 +72,18 @@ class Subsumption:
                 return self._decide(frame_seq, act, name, t)
         return self._decide(frame_seq, STOP_ACTION, "none", t)
 
+    def reset(self) -> None:
+        """Forget every frame (the frames' source restarted)."""
+        self.pending.clear()
+        self.decided.clear()
+        self._decided_set.clear()
+
     def _decide(self, frame_seq: int, action: int, source: str, t: float) -> Decision:
-        self.decided = frame_seq
-        for k in [k for k in self.pending if k <= frame_seq]:
+        if len(self.decided) == self.decided.maxlen:
+            self._decided_set.discard(self.decided[0])
+        self.decided.append(frame_seq)
+        self._decided_set.add(frame_seq)
+        self.pending.pop(frame_seq, None)
+        for k in [k for k in self.pending if k < frame_seq - PENDING]:
             del self.pending[k]
         return Decision(frame_seq, action, source, t)

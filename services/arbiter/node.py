@@ -19,3 +19,5 @@ def setup(node: bus.Node, cfg: ArbiterConfig) -> None:
 
     for name in cfg.priority:
         node.subscribe(f"behavior/{name}", on_proposal)
+    # a restarted world_sim counts its frames from 0 again: its new token says so
+    node.watch_liveliness().on_return("world_sim", lambda: node.locked(arb.reset))

@@ -31,7 +31,7 @@ SOURCES = ("pursuit", "avoid")
 class YouthConfig:
     """The coordination's settings (``compose/youth.toml`` sets them for the bus)."""
 
-    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 60.0)
+    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 65.0)
     only_obstacle: bool = doc("avoid only when the target is not seen nearer than the obstacle",
                               False)
     latch: int = doc("decisions avoidance keeps control after the obstacle was last seen very "

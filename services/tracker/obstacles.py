@@ -37,8 +37,8 @@ class ObstacleConfig:
     relative: float = doc("the threshold grows by this share of the expected displacement",
                           0.1)
     min_windows: int = doc("fewest flagged windows that make a candidate", 2)
-    hold: int = doc("frames a candidate is kept (moved with the floor) once it is not seen",
-                    4)
+    hold: int = doc("frames a candidate is tracked (by the blocks inside it) once flow "
+                    "difference no longer flags it", 30)
     baseline: int = doc("frames between the two images the detection grid is matched on", 6)
 
     def validate(self) -> None:
@@ -142,6 +142,7 @@ class ObstacleDetector:
     centers: np.ndarray = field(init=False)  # (windows, 2) detection grid centres
     spacing: np.ndarray = field(init=False)  # (2,) distance between windows, x and y
     ring: deque = field(init=False)
+    _one: object = None
     held: list = field(default_factory=list)  # [box, score, frames left]
 
     def __post_init__(self) -> None:
@@ -196,6 +197,7 @@ class ObstacleDetector:
                 flagged &= ~((cx > bx - mx) & (cx < bx + bw + mx)
                              & (cy > by - my) & (cy < by + bh + my))
         boxes, scores, flagged = self._group(flagged, diff, self.centers + moved)
+        self._one = None  # this frame's one-frame flow of the grid, computed if needed
         boxes, scores = self._hold(boxes, scores)
         return Candidates(boxes=boxes, scores=scores, flagged=flagged,
                           expected=self.field_now.copy())
@@ -226,21 +228,61 @@ class ObstacleDetector:
                 np.array([scores[i] for i in order], np.float32), kept)
 
     def _hold(self, boxes: np.ndarray, scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Keep a candidate that is no longer seen for ``hold`` frames, moved with the floor."""
+        """Track each candidate once found (§4.3(a): "this region is tracked by multiple
+        templates each of which tracks the inside of the moving obstacle region"): the blocks
+        of the detection grid inside its box are matched from the last frame to this one, and
+        the box follows their median motion and spread. A tracked region seen again by flow
+        difference is replaced by the new candidate; one not seen again for ``hold`` frames,
+        or left with no block in view, is dropped."""
         kept = []
+        prev = self.ring[-2][0] if len(self.ring) > 1 else None
         for box, score, left in self.held:
             cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
             if any(abs(cx - (b[0] + b[2] / 2)) < (box[2] + b[2]) / 2
                    and abs(cy - (b[1] + b[3] / 2)) < (box[3] + b[3]) / 2 for b in boxes):
                 continue  # seen again this frame
-            if left > 0:
-                near = np.argmin(np.linalg.norm(self.centers - [cx, cy], axis=1))
-                dx, dy = self.field_now[near]
-                kept.append([np.array([box[0] + dx, box[1] + dy, box[2], box[3]]), score,
-                             left - 1])
+            moved = self._follow(prev, self.ring[-1][0], box) if prev is not None else None
+            if left > 0 and moved is not None:
+                kept.append([moved, score, left - 1])
         self.held = [[b.astype(float), float(s), self.cfg.hold] for b, s in zip(
             boxes, scores, strict=True)] + kept
         if not kept:
             return boxes, scores
-        return (np.vstack([boxes, np.array([k[0] for k in kept], np.float32)]).astype(np.float32),
-                np.concatenate([scores, np.array([k[1] for k in kept], np.float32)]))
+        out = np.vstack([boxes, np.array([k[0] for k in kept], np.float32)]).astype(np.float32)
+        sc = np.concatenate([scores, np.array([k[1] for k in kept], np.float32)])
+        order = np.argsort(-out[:, 2] * out[:, 3], kind="stable")
+        return out[order], sc[order]
+
+    def _follow(self, prev: np.ndarray, cur: np.ndarray, box: np.ndarray) -> np.ndarray | None:
+        """The box moved with the blocks inside it from ``prev`` to ``cur`` (None: no block of
+        it is in view or matches)."""
+        x, y, w, h = box
+        c = self.centers
+        inside = (c[:, 0] >= x) & (c[:, 0] <= x + w) & (c[:, 1] >= y) & (c[:, 1] <= y + h)
+        if inside.sum() < 1:
+            return None
+        flow = compute_flow(self.grid_cfg, prev, cur) if self._one is None else self._one
+        self._one = flow
+        vec = flow.vectors.reshape(-1, 2)[inside]
+        ok = flow.valid.reshape(-1)[inside]
+        if not ok.any():
+            return None
+        vec, pts = vec[ok], c[inside][ok]
+        d = np.median(vec, axis=0)
+        grow = np.ones(2)
+        if len(pts) >= 3:  # the spread of the motion: the region grows as it comes nearer
+            rel = pts - pts.mean(axis=0)
+            for k in range(2):
+                den = float((rel[:, k] ** 2).sum())
+                if den > 1.0:
+                    grow[k] = 1.0 + float((rel[:, k] * (vec[:, k] - d[k])).sum()) / den
+        grow = np.clip(grow, 0.95, 1.08)
+        h_img, w_img = self.image_size
+        nw, nh = w * grow[0], h * grow[1]
+        nx = x + d[0] - (nw - w) / 2
+        ny = y + d[1] - (nh - h) / 2
+        x0, y0 = max(nx, 0.0), max(ny, 0.0)
+        x1, y1 = min(nx + nw, w_img - 1.0), min(ny + nh, h_img - 1.0)
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            return None
+        return np.array([x0, y0, x1 - x0, y1 - y0])

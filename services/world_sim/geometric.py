@@ -29,9 +29,9 @@ class ObstacleSensor:
     through pixels by ``roboinfant.inprocess.sensor_calibration``; gain 1, cap inf, miss 0 is
     the truth."""
 
-    gain: float = 0.65
+    gain: float = 0.7
     cap: float = 80.0
-    miss: float = 0.25
+    miss: float = 0.12
 
 
 @dataclass

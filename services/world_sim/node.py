@@ -101,9 +101,13 @@ class SimNode:
         self.publish_frame()
 
     def on_wheels(self, cmd: msgs.WheelCommand) -> None:
-        """Store the command; in lockstep, the command for the current frame steps the world."""
-        self.command = (cmd.omega_r, cmd.omega_l)
-        if self.cfg.clock == "lockstep" and self.started and cmd.frame_seq == self.frame_seq:
+        """Realtime: the latest command holds. Lockstep: only the command for the current frame
+        counts, and steps the world (one for another frame, a stray or a late one, is
+        ignored)."""
+        if self.cfg.clock != "lockstep":
+            self.command = (cmd.omega_r, cmd.omega_l)
+        elif self.started and cmd.frame_seq == self.frame_seq:
+            self.command = (cmd.omega_r, cmd.omega_l)
             self.step()
 
     def on_reset(self, payload: bytes) -> bytes:

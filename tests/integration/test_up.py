@@ -151,3 +151,35 @@ def test_realtime_clock_and_motor_watchdog():
         assert (stop.omega_r, stop.omega_l, stop.action) == (0.0, 0.0, -1)
         col.close()
         assert up.stop() == 0
+
+
+def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
+    """A well-formed Frame from outside the loop, then kill -9 of world_sim after thousands of
+    frames: the lockstep loop goes on at full rate (it used to wait out 0.5 s per frame)."""
+    import numpy as np
+    with Up("--duration", "600", "--seed", "4") as up:
+        session = up.session()
+        col = Collector(session, ["camera/frame", "motor/wheels"])
+        col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
+        stray = msgs.Frame(t=1.0, seq=0, frame_seq=10**6, episode=0,
+                           image=np.zeros((240, 320), np.uint8))
+        session.put(topics.key("camera/frame"), msgs.encode(stray))
+        n = len(col.snapshot("motor/wheels"))
+        t0 = time.monotonic()
+        col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=10)
+        assert time.monotonic() - t0 < 2.0, "the loop slowed after a foreign frame"
+        wheels = [w.frame_seq for w in col.snapshot("motor/wheels")[n:] if w.reason == "action"]
+        assert all(b == a + 1 for a, b in zip(wheels, wheels[1:], strict=False)
+                   if a != 10**6 and b != 10**6)
+
+        old = up.pids()["world_sim"][-1]
+        start = len(up.lines)
+        subprocess.run(["kill", "-9", str(old)], check=True)
+        up.wait_line(r"\[launcher\] started world_sim pid=(\d+)", 30, start)
+        col.wait(lambda m: any(f.frame_seq == 0 for f in m["camera/frame"][-50:]), timeout=30)
+        t0 = time.monotonic()
+        col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
+                 timeout=15)
+        assert time.monotonic() - t0 < 2.0, "the loop did not follow the restarted world_sim"
+        col.close()
+        assert up.stop() == 0

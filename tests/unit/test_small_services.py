@@ -114,3 +114,15 @@ def test_sim_node_collision_event_and_obstacle_truth():
     reply = json.loads(node.query("sim/reset", b'{"env": "youth", "seed": 4}'))
     assert reply["ok"] and node.sent["sim/truth"][-1].collisions == 0
     assert len(node.sent["sim/truth"][-1].obstacles) >= 2
+
+
+def test_subsumption_is_not_poisoned_by_a_stray_frame_and_follows_a_restart():
+    arb = Subsumption(("babble",))
+    assert arb.propose("babble", 10, 3, True, 0.0).frame_seq == 10
+    assert arb.propose("babble", 10, 4, True, 0.0) is None  # decided once
+    assert arb.propose("babble", 10**6, 5, True, 0.0).frame_seq == 10**6  # a stray frame
+    assert arb.propose("babble", 11, 6, True, 0.0).action == 6  # the loop goes on
+    assert arb.propose("babble", 5, 1, True, 0.0).frame_seq == 5  # not decided yet: decided
+    assert arb.propose("babble", 11, 7, True, 0.0) is None
+    arb.reset()  # a new world_sim counts from 0 again
+    assert arb.propose("babble", 11, 7, True, 0.0).action == 7
