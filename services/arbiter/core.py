@@ -45,21 +45,26 @@ class Subsumption:
     Walking the priority list, the first behaviour that has proposed *and* is active wins; a
     behaviour that has not proposed yet for this frame blocks the decision (it may want control).
     If every behaviour is inactive, the robot stops. Frames are told apart by ``frame_seq`` only:
-    a decided frame is remembered among the last RECENT, so a proposal with a stray frame_seq
-    (a message from outside the loop) is decided once and changes nothing else; ``reset`` (a
-    new world_sim, whose frames count from 0 again) forgets them.
+    a decided frame is remembered among the last RECENT, and a proposal for a frame up to RECENT
+    before the last decided one is late and dropped. A proposal with a stray frame_seq (a
+    message from outside the loop) is decided once and changes nothing else, since the loop's
+    next frame is far from it; ``reset`` (a new world_sim, whose frames count from 0 again)
+    forgets everything.
     """
 
     priority: tuple[str, ...]
     pending: dict[int, dict[str, tuple[int, bool, float]]] = field(default_factory=dict)
     decided: deque = field(default_factory=lambda: deque(maxlen=RECENT))
     _decided_set: set = field(default_factory=set)
+    last: int | None = None  # the frame decided last
 
     def propose(self, behavior: str, frame_seq: int, action: int, active: bool,
                 t: float) -> Decision | None:
         """Add a proposal; return the decision if this frame is now decided."""
         if behavior not in self.priority or frame_seq in self._decided_set:
             return None
+        if self.last is not None and self.last - RECENT < frame_seq < self.last:
+            return None  # late: a newer frame was decided already
         props = self.pending.setdefault(frame_seq, {})
         props[behavior] = (action, active, t)
         while len(self.pending) > PENDING:  # frames whose other proposals never came
@@ -77,12 +82,14 @@ class Subsumption:
         self.pending.clear()
         self.decided.clear()
         self._decided_set.clear()
+        self.last = None
 
     def _decide(self, frame_seq: int, action: int, source: str, t: float) -> Decision:
         if len(self.decided) == self.decided.maxlen:
             self._decided_set.discard(self.decided[0])
         self.decided.append(frame_seq)
         self._decided_set.add(frame_seq)
+        self.last = frame_seq
         self.pending.pop(frame_seq, None)
         for k in [k for k in self.pending if k < frame_seq - PENDING]:
             del self.pending[k]

@@ -122,7 +122,7 @@ def test_subsumption_is_not_poisoned_by_a_stray_frame_and_follows_a_restart():
     assert arb.propose("babble", 10, 4, True, 0.0) is None  # decided once
     assert arb.propose("babble", 10**6, 5, True, 0.0).frame_seq == 10**6  # a stray frame
     assert arb.propose("babble", 11, 6, True, 0.0).action == 6  # the loop goes on
-    assert arb.propose("babble", 5, 1, True, 0.0).frame_seq == 5  # not decided yet: decided
+    assert arb.propose("babble", 5, 1, True, 0.0) is None  # late: 11 was decided
     assert arb.propose("babble", 11, 7, True, 0.0) is None
     arb.reset()  # a new world_sim counts from 0 again
     assert arb.propose("babble", 11, 7, True, 0.0).action == 7
