@@ -551,6 +551,12 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `roboinfant` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
+    if argv[:1] == ["run"] and (len(argv) == 1 or argv[1] in ("-h", "--help")):
+        print("usage: roboinfant run SERVICE [--connect tcp/HOST:7447] [service flags...]\n\n"
+              "Run one service in this process against a router elsewhere.\n"
+              f"services: {', '.join(SERVICES)}\n"
+              "`roboinfant run SERVICE --help` lists that service's flags.")
+        return 0 if len(argv) > 1 else 2
     if argv[:1] == ["run"]:
         args, rest = parser.parse_known_args(argv[:2])
         rest = argv[2:]
