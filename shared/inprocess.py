@@ -224,8 +224,8 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
                 fp += int((cands.flagged & ~on).sum())
                 for i in np.flatnonzero(on):
                     ob = np.bincount(blocks[i][blocks[i] >= 0]).argmax()
-                    o = world.state.obstacles[ob]
-                    dist = np.hypot(o[0] - pose[0], o[1] - pose[1]) - world._obs_r[ob]
+                    x, y, radius, _ = world.obstacle_table()[ob]
+                    dist = np.hypot(x - pose[0], y - pose[1]) - radius
                     name = next(n for lo, hi, n in BANDS if lo <= dist < hi)
                     bands[name][0] += int(cands.flagged[i])
                     bands[name][1] += 1

@@ -145,6 +145,10 @@ class World:
         self.state.obstacles = self._obstacles_at(self.state.t - self.t0)
         self.state.colliding = np.zeros(m, bool)
 
+    def obstacle_table(self) -> np.ndarray:
+        """(M, 4) obstacles now: x, y, radius, height (for sim/truth)."""
+        return np.c_[self.state.obstacles, self._obs_r, self._obs_h].reshape(-1, 4)
+
     def _obstacles_at(self, t: float) -> np.ndarray:
         return physics.path_positions(self._obs_start, self._obs_motion, self._obs_speed,
                                       self._obs_path, np.full(len(self._obs_r), t))

@@ -67,8 +67,8 @@ class SimNode:
             u, v, d, _ = ball
             box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
         w = self.world
-        obs = np.c_[st.obstacles, w._obs_r, w._obs_h] if len(w._obs_r) else NO_OBSTACLES
-        boxes, seen = w.obstacle_boxes() if len(w._obs_r) else (NO_OBSTACLES, np.zeros(0, bool))
+        obs = w.obstacle_table()
+        boxes, seen = w.obstacle_boxes() if len(obs) else (NO_OBSTACLES, np.zeros(0, bool))
         self.truth.put(msgs.SimTruth(
             t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
             pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
