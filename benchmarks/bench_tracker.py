@@ -63,11 +63,11 @@ def run_obstacles() -> tuple[str, str]:
     model, centers, shape = babble_model(1500, seed=0)
     path = os.path.join(tempfile.mkdtemp(), "sensorimotor.npz")
     babyhood.save(model, path, centers, shape)
-    world = World(PRESETS["obstacles"], seed=1)
+    world = World(PRESETS["youth"], seed=1)
     frames = []
-    for _ in range(8):
+    while len(frames) < 150 and not world.state.collisions:  # drive at the blocker
         frames.append(world.render())
-        world.step(4.0, 4.0)
+        world.step(4.0, 3.0)
     size = frames[0].shape
     cfg = TrackerConfig()
     c = empty_flow(cfg, *size).centers
@@ -76,18 +76,21 @@ def run_obstacles() -> tuple[str, str]:
     state = {"k": 0}
 
     def ours() -> None:
-        k = state["k"] = state["k"] + 1
-        img = frames[k % 8]
-        flow = ft.update(img, 0, k)
-        det.update(img, flow.vectors, flow.valid, 0)
+        k = state["k"] = (state["k"] + 1) % len(frames)
+        if k == 0:  # the drive starts again: a new episode
+            det.reset()
+        img = frames[k]
+        flow = ft.update(img, 0, state["k"] if k else -5)
+        det.update(img, flow.vectors, flow.valid, 5 if k else None)
 
-    expected = sum(f for _, f in list(det.ring)[1:]) if len(det.ring) > 1 else np.zeros((169, 2))
-    for _ in range(6):
+    for _ in range(10):
         ours()
-    match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[4],  # noqa: E731
+    expected = sum(f for _, f in list(det.ring)[1:])
+    base = det.cfg.baseline
+    match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[base],  # noqa: E731
                                       offsets=np.round(expected[:, ::-1]))
     rows_ys, rows_xs = grid(TrackerConfig(rows=10, cols=14), *size)
-    t_ours = best_time(ours, number=100)
+    t_ours = best_time(ours, number=len(frames))
     t_flow49 = best_time(lambda: compute_flow(cfg, frames[0], frames[1]), number=100)
     t_match = best_time(match_only, number=100)
     t_base = best_time(lambda: opencv_loop(frames[0], frames[1], rows_ys, rows_xs), number=50)

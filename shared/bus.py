@@ -14,6 +14,7 @@ import dataclasses
 import json
 import logging
 import os
+import re
 import signal
 import threading
 import time
@@ -100,8 +101,20 @@ def open_session(cfg: BusConfig) -> zenoh.Session:
     try:
         return zenoh.open(zenoh_config(cfg))
     except zenoh.ZError as exc:
-        where = ", ".join(cfg.connect or cfg.listen) or "(config file)"
-        raise ConnectionError(f"cannot open zenoh session ({cfg.mode}, {where}): {exc}") from None
+        raise ConnectionError(session_error(cfg, str(exc))) from None
+
+
+def session_error(cfg: BusConfig, text: str) -> str:
+    """One line a user can act on, from zenoh's error text (its Rust source path dropped)."""
+    text = re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).strip()
+    if "Unable to connect" in text and cfg.connect:
+        return (f"no router at {', '.join(cfg.connect)}: is `roboinfant up` running there? "
+                "(or pass --connect ENDPOINT)")
+    if "in use" in text.lower() and cfg.listen:
+        return (f"cannot listen on {', '.join(cfg.listen)}: the address is in use (another "
+                "`roboinfant up`?); choose another with --listen tcp/127.0.0.1:PORT")
+    where = ", ".join(cfg.connect or cfg.listen) or "(config file)"
+    return f"cannot open zenoh session ({cfg.mode}, {where}): {text}"
 
 
 class RateLimitedLog:

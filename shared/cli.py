@@ -8,6 +8,7 @@ import importlib
 import json
 import os
 import queue
+import shlex
 import signal
 import sys
 import threading
@@ -72,7 +73,10 @@ def cmd_up(args: argparse.Namespace) -> int:
         g = dataclasses.replace(g, clock=args.clock)
     if args.duration is not None and args.duration <= 0:
         raise CliError("--duration must be positive")
-    extra = {s: getattr(args, f"{s}_args").split() for s in SERVICES}
+    try:  # split as a shell would: --tracker-args "--x 'a b'" gives --x, a b
+        extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in SERVICES}
+    except ValueError as exc:
+        raise CliError(f"--<service>-args: {exc}") from None
     if getattr(args, "policy", None):
         if not os.path.isfile(args.policy):
             raise CliError(f"--policy {args.policy}: no such file")

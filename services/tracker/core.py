@@ -60,19 +60,28 @@ def block_texture(img: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray
     return img[idx_y, idx_x].reshape(len(ys), -1).astype(np.float32).std(axis=1)
 
 
-def compute_flow(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray,
-                 offsets: np.ndarray | None = None) -> Flow:
-    """The optical flow of the floor between two frames on the window grid (a pmvf sample);
-    with ``offsets`` (windows, 2) = (dy, dx), each search area is centred on that prediction."""
-    h, w = cur.shape
-    ys, xs = grid(cfg, h, w)
+def flow_at(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray, ys: np.ndarray,
+            xs: np.ndarray, offsets: np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Block matching of the blocks at (ys, xs) of ``prev`` in ``cur``: (dy, dx, best SAD, valid)
+    flattened; valid when the block is textured, its match unique and inside the search area.
+    With ``offsets`` (n, 2) = (dy, dx), each search area is centred on that prediction."""
     dy, dx, best, second = match_blocks(prev, cur, ys, xs, cfg.subpixel, offsets)
     texture = block_texture(prev, ys, xs)
     unique = second > best * (1.0 + cfg.uniqueness) + 32
     ry, rx = (dy, dx) if offsets is None else (dy - np.round(offsets[:, 0]),
                                                dx - np.round(offsets[:, 1]))
     inside = (ry > -HALF) & (ry < SEARCH - HALF - 1) & (rx > -HALF) & (rx < SEARCH - HALF - 1)
-    valid = (texture >= cfg.min_texture) & unique & inside
+    return dy, dx, best, (texture >= cfg.min_texture) & unique & inside
+
+
+def compute_flow(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray,
+                 offsets: np.ndarray | None = None) -> Flow:
+    """The optical flow of the floor between two frames on the window grid (a pmvf sample);
+    with ``offsets`` (windows, 2) = (dy, dx), each search area is centred on that prediction."""
+    h, w = cur.shape
+    ys, xs = grid(cfg, h, w)
+    dy, dx, best, valid = flow_at(cfg, prev, cur, ys, xs, offsets)
     shape = (cfg.rows, cfg.cols)
     centers = np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], axis=-1)
     return Flow(vectors=np.stack([dx, dy], axis=-1).astype(np.float32).reshape(*shape, 2),

@@ -22,7 +22,7 @@ import numpy as np
 
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.config import doc
-from roboinfant.tracker.core import TrackerConfig, compute_flow, grid
+from roboinfant.tracker.core import TrackerConfig, compute_flow, flow_at, grid
 from roboinfant.tracker.sad import BLOCK
 
 
@@ -142,13 +142,13 @@ class ObstacleDetector:
     centers: np.ndarray = field(init=False)  # (windows, 2) detection grid centres
     spacing: np.ndarray = field(init=False)  # (2,) distance between windows, x and y
     ring: deque = field(init=False)
-    _one: object = None
     held: list = field(default_factory=list)  # [box, score, frames left]
 
     def __post_init__(self) -> None:
         h, w = self.image_size
         self.grid_cfg = TrackerConfig(rows=self.cfg.rows, cols=self.cfg.cols, subpixel=True)
         ys, xs = grid(self.grid_cfg, h, w)
+        self.ys, self.xs = ys, xs
         self.centers = np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], -1).astype(float)
         c = self.centers.reshape(self.cfg.rows, self.cfg.cols, 2)
         self.spacing = np.array([
@@ -197,7 +197,6 @@ class ObstacleDetector:
                 flagged &= ~((cx > bx - mx) & (cx < bx + bw + mx)
                              & (cy > by - my) & (cy < by + bh + my))
         boxes, scores, flagged = self._group(flagged, diff, self.centers + moved)
-        self._one = None  # this frame's one-frame flow of the grid, computed if needed
         boxes, scores = self._hold(boxes, scores)
         return Candidates(boxes=boxes, scores=scores, flagged=flagged,
                           expected=self.field_now.copy())
@@ -234,16 +233,28 @@ class ObstacleDetector:
         the box follows their median motion and spread. A tracked region seen again by flow
         difference is replaced by the new candidate; one not seen again for ``hold`` frames,
         or left with no block in view, is dropped."""
-        kept = []
-        prev = self.ring[-2][0] if len(self.ring) > 1 else None
+        old = []
         for box, score, left in self.held:
             cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
-            if any(abs(cx - (b[0] + b[2] / 2)) < (box[2] + b[2]) / 2
-                   and abs(cy - (b[1] + b[3] / 2)) < (box[3] + b[3]) / 2 for b in boxes):
-                continue  # seen again this frame
-            moved = self._follow(prev, self.ring[-1][0], box) if prev is not None else None
-            if left > 0 and moved is not None:
-                kept.append([moved, score, left - 1])
+            if left > 0 and not any(abs(cx - (b[0] + b[2] / 2)) < (box[2] + b[2]) / 2
+                                    and abs(cy - (b[1] + b[3] / 2)) < (box[3] + b[3]) / 2
+                                    for b in boxes):  # not seen again this frame
+                old.append((box, score, left))
+        kept = []
+        if old and len(self.ring) > 1:
+            c = self.centers
+            inside = [(c[:, 0] >= b[0]) & (c[:, 0] <= b[0] + b[2]) & (c[:, 1] >= b[1])
+                      & (c[:, 1] <= b[1] + b[3]) for b, _, _ in old]
+            blocks = np.flatnonzero(np.any(inside, axis=0))
+            if len(blocks):  # one match of every tracked block, last frame to this one
+                dy, dx, _, ok = flow_at(self.grid_cfg, self.ring[-2][0], self.ring[-1][0],
+                                        self.ys[blocks], self.xs[blocks])
+                vec = np.full((len(c), 2), np.nan)
+                vec[blocks] = np.where(ok[:, None], np.c_[dx, dy], np.nan)
+                for (box, score, left), sel in zip(old, inside, strict=True):
+                    moved = self._follow(box, c[sel], vec[sel])
+                    if moved is not None:
+                        kept.append([moved, score, left - 1])
         self.held = [[b.astype(float), float(s), self.cfg.hold] for b, s in zip(
             boxes, scores, strict=True)] + kept
         if not kept:
@@ -253,21 +264,14 @@ class ObstacleDetector:
         order = np.argsort(-out[:, 2] * out[:, 3], kind="stable")
         return out[order], sc[order]
 
-    def _follow(self, prev: np.ndarray, cur: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-        """The box moved with the blocks inside it from ``prev`` to ``cur`` (None: no block of
-        it is in view or matches)."""
-        x, y, w, h = box
-        c = self.centers
-        inside = (c[:, 0] >= x) & (c[:, 0] <= x + w) & (c[:, 1] >= y) & (c[:, 1] <= y + h)
-        if inside.sum() < 1:
-            return None
-        flow = compute_flow(self.grid_cfg, prev, cur) if self._one is None else self._one
-        self._one = flow
-        vec = flow.vectors.reshape(-1, 2)[inside]
-        ok = flow.valid.reshape(-1)[inside]
+    def _follow(self, box: np.ndarray, pts: np.ndarray, vec: np.ndarray) -> np.ndarray | None:
+        """The box moved with its blocks (centres ``pts``, motion ``vec``, NaN where no valid
+        match); None when none of them matched or the box left the image."""
+        ok = np.isfinite(vec[:, 0])
         if not ok.any():
             return None
-        vec, pts = vec[ok], c[inside][ok]
+        x, y, w, h = box
+        vec, pts = vec[ok], pts[ok]
         d = np.median(vec, axis=0)
         grow = np.ones(2)
         if len(pts) >= 3:  # the spread of the motion: the region grows as it comes nearer
