@@ -128,14 +128,21 @@ class SimNode:
                 raise ValueError("pose needs three finite numbers")
             if target is not None and (len(target) != 2 or not all(np.isfinite(target))):
                 raise ValueError("target needs two finite numbers")
-        except (ValueError, TypeError, KeyError) as exc:
+            if not 0 <= seed < 2**63:
+                raise ValueError(f"seed {seed} outside 0 .. 2**63 - 1")
+            world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
+            world.reset(tuple(pose) if pose is not None else None,
+                        tuple(target) if target is not None else None)
+            st = world.state
+            ball = None if st.target is None else tuple(st.target)
+            envs.check_layout(env.name, world.obstacle_list, tuple(st.pose[:2]), ball,
+                              env.target_radius)
+        except (ValueError, TypeError, KeyError, OverflowError) as exc:
             return json.dumps({"ok": False, "error": f"bad reset request: {exc}"}).encode()
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
                                       kind="episode_end", episode=self.episode, detail="reset"))
         t = self.world.state.t
-        self.world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
-        self.world.reset(tuple(pose) if pose is not None else None,
-                         tuple(target) if target is not None else None)
+        self.world = world
         self.touched = False
         self.collisions = 0
         self.select_target = self.world.target_spec is not None

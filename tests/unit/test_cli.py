@@ -20,7 +20,7 @@ def test_youth_commands_name_bad_files(tmp_path, capsys):
 def test_bus_errors_say_what_to_do():
     from roboinfant import bus
     cfg = bus.BusConfig(connect=("tcp/127.0.0.1:9",))
-    text = bus.session_error(cfg, "Unable to connect to any of [..]!  at /root/x/orchestrator.rs:447.")
+    text = bus.session_error(cfg, "Unable to connect to any of [..]!  at /root/o.rs:447.")
     assert text.startswith("no router at tcp/127.0.0.1:9") and ".rs" not in text
     cfg = bus.BusConfig(listen=("tcp/127.0.0.1:9",), mode="router")
     assert "--listen" in bus.session_error(cfg, "Address already in use (os error 98)")

@@ -126,3 +126,16 @@ def test_subsumption_is_not_poisoned_by_a_stray_frame_and_follows_a_restart():
     assert arb.propose("babble", 11, 7, True, 0.0) is None
     arb.reset()  # a new world_sim counts from 0 again
     assert arb.propose("babble", 11, 7, True, 0.0).action == 7
+
+
+def test_bad_resets_change_nothing():
+    node = FakeNode("world_sim")
+    tick = sim_node.setup(node, WorldSimConfig(env="obstacles-fixed"))
+    tick()
+    events = len(node.sent["sim/event"])
+    for req in (b'{"env": "youth", "seed": -3}', b'{"seed": 99999999999999999999999}',
+                b'{"pose": [0.55, 0.05, 0]}', b'{"env": "youth", "seed": "x"}'):
+        reply = json.loads(node.query("sim/reset", req))
+        assert not reply["ok"] and reply["error"].startswith("bad reset request")
+    assert len(node.sent["sim/event"]) == events  # no episode ended
+    assert node.sent["camera/frame"][-1].episode == 0
