@@ -61,6 +61,30 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                        help=f"extra flags for {svc}, one string")
 
 
+def _check_model(path: str) -> None:
+    """A babyhood model the tracker can use, or CliError naming the file (before any process
+    starts: a tracker that cannot load it would only crash-loop)."""
+    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+    from roboinfant.tracker.core import TrackerConfig, empty_flow
+    from roboinfant.tracker.obstacles import load_model
+    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    try:
+        load_model(path, empty_flow(TrackerConfig(), *size).centers, size)
+    except ValueError as exc:
+        raise CliError(f"--model: {exc}") from None
+
+
+def _check_policy(path: str, g: graph.Graph) -> None:
+    """A policy file of the kind the graph's learner loads, or CliError naming the file."""
+    from roboinfant.learner import childhood, youth
+    learner = next((s.args for s in g.services if s.name == "learner"), ())
+    youthful = "youth" in learner
+    try:
+        youth.load(path) if youthful else childhood.load_policy(path)
+    except ValueError as exc:
+        raise CliError(f"--policy: {exc}") from None
+
+
 def cmd_up(args: argparse.Namespace) -> int:
     """Start the embedded router and the graph's services; stop them all at the end."""
     from roboinfant.launcher import Launcher
@@ -80,10 +104,10 @@ def cmd_up(args: argparse.Namespace) -> int:
     if getattr(args, "policy", None):
         if not os.path.isfile(args.policy):
             raise CliError(f"--policy {args.policy}: no such file")
+        _check_policy(args.policy, g)
         extra["learner"] += ["--policy", os.path.abspath(args.policy)]
     if getattr(args, "model", None):
-        if not os.path.isfile(args.model):
-            raise CliError(f"--model {args.model}: no such file")
+        _check_model(args.model)
         extra["tracker"] += ["--model", os.path.abspath(args.model)]
     if args.frames is not None:
         if args.frames < 1:
