@@ -99,10 +99,12 @@ def geometric_youth(env: str, wheel_table: np.ndarray, noise_px: float = 0.0):
         raise ValueError(f"environment {env!r} has no target")
 
     def make(seeds: list[int]) -> GeometricWorld:
-        world = GeometricWorld(len(seeds), wheel_table, target=spec, noise_px=noise_px)
-        for i, s in enumerate(seeds):
-            lay = layouts.draw(environment, s)
-            world.place(i, lay.ball, lay.obstacles)
+        rooms = [layouts.draw(environment, s) for s in seeds]
+        slots = max([len(r.obstacles) for r in rooms] + [1])
+        world = GeometricWorld(len(seeds), wheel_table, target=spec, noise_px=noise_px,
+                               max_obstacles=slots)
+        for i, room in enumerate(rooms):
+            world.place(i, room.ball, room.obstacles)
         return world
     return make
 

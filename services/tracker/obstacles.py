@@ -171,7 +171,13 @@ class ObstacleDetector:
                ) -> Candidates:
         """This frame's candidates. ``flow_vectors``/``flow_valid`` are its 7x7 flow field
         (motion from the previous frame), ``action`` the command that caused it (None:
-        unknown); ``exclude``, a box (the tracked target), is not searched."""
+        unknown); ``exclude``, a box (the tracked target), is not searched. A frame of another
+        size than the camera's starts the detection over and has no candidates."""
+        if image.shape != tuple(self.image_size):
+            self.reset()
+            n = len(self.centers)
+            return Candidates(boxes=np.zeros((0, 4), np.float32), scores=np.zeros(0, np.float32),
+                              flagged=np.zeros(n, bool), expected=self.field_now.copy())
         if action is not None:
             mu = blend(flow_vectors.reshape(-1, 2), flow_valid.reshape(-1), self.flow_now,
                        self.expected_flow[action])

@@ -13,6 +13,7 @@ from typing import Any
 from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS
 
 LAYOUTS = ("fixed", "youth", "clutter")
+MAX_OBSTACLES = 32
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,9 @@ def check_layout(name: str, obstacles: tuple[Obstacle, ...], start: tuple[float,
                  ball: tuple[float, ...] | None, ball_radius: float) -> None:
     """Raise ValueError on an impossible layout: a bad obstacle, two obstacles overlapping, the
     robot's start inside one, or the ball inside one (all at t = 0)."""
+    if len(obstacles) > MAX_OBSTACLES:
+        raise ValueError(f"environment {name}: {len(obstacles)} obstacles, at most "
+                         f"{MAX_OBSTACLES}")
     for i, ob in enumerate(obstacles):
         ob.validate(f"environment {name}: obstacle {i}")
     for i, a in enumerate(obstacles):

@@ -18,7 +18,7 @@ from roboinfant.world_sim.envs import Obstacle
 from roboinfant.world_sim.physics import TrueParams, motor_lag, pws_velocity
 from roboinfant.world_sim.target import TargetSpec
 
-MAX_OBSTACLES = 8
+MAX_OBSTACLES = 8  # slots per world by default (more cost more; ``place`` needs enough)
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,8 @@ class GeometricWorld:
         self.reset(np.array([i]), np.array([np.hypot(*far)]),
                    np.array([np.arctan2(far[1], far[0])]))
         if len(obstacles) > self.max_obstacles:
-            raise ValueError(f"at most {self.max_obstacles} obstacles per geometric world")
+            raise ValueError(f"{len(obstacles)} obstacles, but this geometric world has "
+                             f"{self.max_obstacles} slots (max_obstacles)")
         for k, o in enumerate(obstacles):
             self.obs_start[i, k] = (o.x, o.y)
             self.obs_r[i, k], self.obs_h[i, k] = o.radius, o.height

@@ -58,3 +58,17 @@ def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
     with pytest.raises(ValueError, match="another flow grid"):
         load_model(str(moved), centers, SIZE)
     assert isinstance(load_model(sensorimotor_file, centers, SIZE), ExpectedFlow)
+
+
+def test_a_frame_of_another_size_starts_detection_over(sensorimotor_file):
+    from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector
+    centers = empty_flow(TrackerConfig(), *SIZE).centers
+    det = ObstacleDetector(ObstacleConfig(), load_model(sensorimotor_file, centers, SIZE),
+                           centers, SIZE)
+    img = np.random.default_rng(0).integers(0, 255, SIZE, dtype=np.uint8)
+    for _ in range(3):
+        det.update(img, np.zeros((7, 7, 2)), np.ones((7, 7), bool), 0)
+    small = det.update(np.zeros((24, 32), np.uint8), np.zeros((7, 7, 2)),
+                       np.zeros((7, 7), bool), 0)
+    assert len(small.boxes) == 0 and len(det.ring) == 0
+    assert len(det.update(img, np.zeros((7, 7, 2)), np.ones((7, 7), bool), 0).boxes) == 0

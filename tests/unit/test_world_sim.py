@@ -131,3 +131,11 @@ def test_every_drawn_room_is_valid():
             room = layouts.draw(env, seed)
             envs.check_layout(name, room.obstacles, room.start[:2], room.ball, 0.06)
     assert layouts.draw(envs.load("youth"), 5) == layouts.draw(envs.load("youth"), 5)
+
+
+def test_too_many_obstacles_are_named(tmp_path):
+    p = tmp_path / "crowd.toml"
+    p.write_text("".join(f"[[obstacles]]\nx = {0.5 + 0.3 * i}\ny = 3.0\nradius = 0.05\n"
+                         for i in range(40)))
+    with pytest.raises(ValueError, match="40 obstacles, at most 32"):
+        envs.load(str(p))
