@@ -32,8 +32,6 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
 
     def decide(frame_seq: int, t: float) -> None:
         got = pending.pop(frame_seq)
-        for old in [k for k in pending if k < frame_seq - 30]:
-            del pending[old]
         tgt = got.get("target")
         cand: msgs.ObstacleCandidates = got["obstacles"]
         o_found = len(cand.boxes) > 0
@@ -60,15 +58,18 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
         in_episode = agent.start_frame is not None and frame_seq >= agent.start_frame
         return "obstacles" in got and ("target" in got or not in_episode)
 
+    def arrived(frame_seq: int, part: str, msg: msgs.Message) -> None:
+        pending.setdefault(frame_seq, {})[part] = msg
+        while len(pending) > 64:  # frames whose other half never came (or strays)
+            del pending[next(iter(pending))]
+        if ready(frame_seq):
+            decide(frame_seq, msg.t)
+
     def on_target(obs: msgs.TargetObservation) -> None:
-        pending.setdefault(obs.frame_seq, {})["target"] = obs
-        if ready(obs.frame_seq):
-            decide(obs.frame_seq, obs.t)
+        arrived(obs.frame_seq, "target", obs)
 
     def on_obstacles(c: msgs.ObstacleCandidates) -> None:
-        pending.setdefault(c.frame_seq, {})["obstacles"] = c
-        if ready(c.frame_seq):
-            decide(c.frame_seq, c.t)
+        arrived(c.frame_seq, "obstacles", c)
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
