@@ -33,3 +33,33 @@ def test_avoid_picks_the_least_tracking_value_outside_the_trackers_category():
     assert avoid.avoid_action(q, labels, c) == far
     table = avoid.avoid_table(np.vstack([q, q]), labels, c)
     assert table.tolist() == [far, far]
+
+
+def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file):
+    from roboinfant import msgs
+    from roboinfant.learner import node as learner_node
+    from roboinfant.learner.core import LearnerConfig
+    from roboinfant.testing import FakeNode
+    node = FakeNode("learner")
+    learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file))
+    h = dict(t=0.0, seq=0)
+    node.feed("sim/event", msgs.SimEvent(**h, frame_seq=0, kind="operator", episode=0,
+                                         detail=""))
+    big = msgs.ObstacleCandidates(**h, frame_seq=0, boxes=np.array([[100, 0, 150, 120]],
+                                                                    np.float32),
+                                  scores=np.ones(1, np.float32))
+    node.feed("tracker/obstacles", big)
+    assert not node.sent["behavior/avoid"]  # in an episode: waits for the target as well
+    node.feed("tracker/target", msgs.TargetObservation(
+        **h, frame_seq=0, found=True, lost_side="none", x=160.0, y=40.0, size=36.0,
+        size_level=0, score=0.1))
+    avoid_p, pursuit_p = node.sent["behavior/avoid"][-1], node.sent["behavior/pursuit"][-1]
+    assert avoid_p.frame_seq == pursuit_p.frame_seq == 0
+    assert avoid_p.active  # a 150 px candidate is very large
+    sent = len(node.sent["behavior/avoid"])
+    for k in range(1, 200):  # halves never completed: nothing is proposed for them
+        node.feed("tracker/target", msgs.TargetObservation(
+            **h, frame_seq=10**6 + k, found=False, lost_side="left", x=0.0, y=0.0, size=0.0,
+            size_level=0, score=1.0))
+    assert len(node.sent["behavior/avoid"]) == sent
+    node.close()
