@@ -16,6 +16,7 @@ import logging
 import os
 import re
 import signal
+import socket
 import threading
 import time
 import traceback
@@ -178,6 +179,8 @@ class Node:
         self._entities: list[Any] = []
         self._started = time.monotonic()
         self.session: zenoh.Session | None = None
+        self.where = (socket.gethostname(), os.getpid())  # this instance, in its token
+        self.replaced = False  # stopped because another instance took over
         self._health_thread: threading.Thread | None = None
         self._on_close: list[Callable[[], None]] = []
 
@@ -221,11 +224,56 @@ class Node:
         signal.signal(signal.SIGINT, _stop)
         signal.signal(signal.SIGTERM, _stop)
 
-    def announce(self) -> None:
-        """Declare the liveliness token and start health; call after all declarations."""
+    def others(self) -> list[tuple[str, int]]:
+        """(host, pid) of every other live instance of this service of this robot."""
         assert self.session is not None
+        found = []
+        for reply in self.session.liveliness().get(
+                topics.liveliness_key(self.service, self.robot) + "/**", timeout=2.0):
+            if reply.ok is not None:
+                where = token_where(str(reply.ok.key_expr))
+                if where is not None and where != self.where:
+                    found.append(where)
+        return found
+
+    def announce(self, replace: bool = False, grace: float = 3.0) -> None:
+        """Declare the liveliness token (it says host and pid) and start health; call after all
+        declarations. One service of a robot lives once on the bus: if another instance is
+        alive (and has not gone within ``grace`` s, as a crashed one being restarted does),
+        raise AlreadyRunning naming it, or with ``replace`` ask it to stop and take over."""
+        assert self.session is not None
+        deadline = time.monotonic() + grace
+        others = self.others()
+        while others and time.monotonic() < deadline and not replace:
+            time.sleep(0.1)  # a restart: the crashed one's token is about to go
+            others = self.others()
+        if others and not replace:
+            host, pid = others[0]
+            raise AlreadyRunning(f"{self.service} of robot {self.robot} is already alive on host "
+                                 f"{host} (pid {pid}); stop it, or start this one with --replace")
+        for where in others:
+            self.log.info("replacing %s on host %s (pid %d)", self.service, *where)
+            for _ in self.session.get(topics.stop_key(self.service, self.robot, where),
+                                      timeout=2.0):
+                pass
+        deadline = time.monotonic() + 5.0
+        while others and time.monotonic() < deadline:
+            time.sleep(0.05)
+            others = self.others()
+        if others:
+            raise AlreadyRunning(f"{self.service} on host {others[0][0]} (pid {others[0][1]}) "
+                                 "did not stop when asked to")
+
+        def on_stop(query: zenoh.Query) -> None:
+            self.log.warning("replaced by another %s: stopping", self.service)
+            self.replaced = True
+            self.stop_event.set()
+            query.reply(query.key_expr, b'{"ok": true}')
+
+        self._entities.append(self.session.declare_queryable(
+            topics.stop_key(self.service, self.robot, self.where), on_stop))
         self._entities.append(self.session.liveliness().declare_token(
-            topics.liveliness_key(self.service, self.robot)))
+            topics.liveliness_key(self.service, self.robot, self.where)))
         self._health_thread = threading.Thread(target=self._health_loop, daemon=True,
                                                name=f"{self.service}-health")
         self._health_thread.start()
@@ -330,26 +378,47 @@ class Node:
                 return
 
 
+class AlreadyRunning(ConnectionError):
+    """Another instance of this service of this robot is alive on the bus."""
+
+
+def token_where(key: str) -> tuple[str, int] | None:
+    """(host, pid) from a liveliness token key ``…/alive/<service>/<host>/<pid>``."""
+    parts = key.split("/")
+    try:
+        i = parts.index("alive")
+        return parts[i + 2], int(parts[i + 3])
+    except (ValueError, IndexError):
+        return None
+
+
 class Liveliness:
     """Tracks which services' liveliness tokens are alive (history included)."""
 
     def __init__(self, session: zenoh.Session, robot: str) -> None:
         self.alive: set[str] = set()
         self.seen: set[str] = set()  # ever alive
+        self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
         self._returns: dict[str, list] = {}
         self._cond = threading.Condition()
         self._prefix = topics.liveliness_key("", robot)
-        self._sub = session.liveliness().declare_subscriber(self._prefix + "*", self._on,
+        self._sub = session.liveliness().declare_subscriber(self._prefix + "**", self._on,
                                                             history=True)
 
     def _on(self, sample: zenoh.Sample) -> None:
-        name = str(sample.key_expr)[len(self._prefix):]
+        key = str(sample.key_expr)
+        name = key[len(self._prefix):].split("/")[0]
         back = False
         with self._cond:
+            live = self.tokens.setdefault(name, set())
             if sample.kind == zenoh.SampleKind.PUT:
                 back = name in self.seen
-                self.alive.add(name)
+                live.add(key)
                 self.seen.add(name)
+            else:
+                live.discard(key)
+            if live:
+                self.alive.add(name)
             else:
                 self.alive.discard(name)
             self._cond.notify_all()

@@ -246,6 +246,44 @@ def cmd_topics(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_nodes(args: argparse.Namespace) -> int:
+    """The live services of a robot: host and pid from their liveliness tokens, uptime and
+    published rates from their health streams."""
+    health: dict[str, list[msgs.Health]] = {}
+
+    def each(k: str, data: bytes) -> None:
+        try:
+            h = msgs.decode(data, msgs.Health)
+        except msgs.MessageError:
+            return
+        health.setdefault(h.service, []).append(h)
+
+    session = _open_client(args)
+    try:
+        tokens = [str(r.ok.key_expr) for r in session.liveliness().get(
+            topics.liveliness_key("**", args.robot), timeout=2.0) if r.ok is not None]
+    finally:
+        session.close()
+    _collect(args, topics.key("*/health", args.robot), args.seconds, None, each)
+    print(f"{'SERVICE':<10} {'HOST':<20} {'PID':>7} {'UPTIME':>8}  PUBLISHED/s")
+    for key in sorted(tokens):
+        name = key.split("/alive/")[-1].split("/")[0]
+        where = bus.token_where(key)
+        host, pid = where if where else ("?", 0)
+        beats = [h for h in health.get(name, []) if h.pid == pid]
+        rates = ""
+        if len(beats) >= 2:
+            dt = max(beats[-1].uptime - beats[0].uptime, 1e-9)
+            last, first = beats[-1].published, beats[0].published
+            rates = "  ".join(f"{st} {(last[st] - first.get(st, 0)) / dt:.0f}"
+                              for st in sorted(last) if not st.endswith("health"))
+        up = f"{beats[-1].uptime:.0f} s" if beats else "?"
+        print(f"{name:<10} {host:<20} {pid:>7} {up:>8}  {rates}")
+    if not tokens:
+        print("(no live services: is `roboinfant up` running?)")
+    return 0
+
+
 def cmd_echo(args: argparse.Namespace) -> int:
     """Print each message of a stream, decoded, arrays summarised."""
     cls = topics.lookup(args.stream).msg if args.stream in topics.BY_NAME else None
@@ -558,6 +596,9 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("-o", "--output", default="sensorimotor.npz")
     bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
     bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    nd = sub.add_parser("nodes", help="live services: host, pid, uptime, rates")
+    bus.add_bus_arguments(nd)
+    nd.add_argument("--seconds", type=float, default=2.5, help="seconds of health to read")
     for name, fn_help in (("topics", "live streams, types and rates"),
                           ("echo", "print a stream's messages"), ("hz", "a stream's rate")):
         sp = sub.add_parser(name, help=fn_help)
@@ -594,7 +635,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         args, rest = parser.parse_args(argv), []
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
-        "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "echo": cmd_echo, "hz": cmd_hz,
+        "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "nodes": cmd_nodes,
+        "echo": cmd_echo, "hz": cmd_hz,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
         "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,
     }

@@ -22,6 +22,7 @@ from typing import IO
 
 from roboinfant import bus
 from roboinfant.graph import Graph, ServiceSpec
+from roboinfant.service import EXIT_REPLACED
 
 SEEDED = {"world_sim", "learner"}
 CLOCKED = {"world_sim", "motor"}
@@ -118,6 +119,11 @@ class Launcher:
                 child.reader.join(timeout=1.0)
             child.exits.append(code)
             child.proc = None
+            if code == EXIT_REPLACED:
+                child.next_start = float("inf")  # it lives elsewhere now
+                self.say(f"{child.spec.name} was replaced by another instance (--replace); "
+                         "not restarting it here")
+                continue
             if child.restarts >= self.max_restarts:
                 self.failed = (f"{child.spec.name} exited with code {code} and was restarted "
                                f"{child.restarts} times already; giving up")

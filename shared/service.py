@@ -10,6 +10,8 @@ from typing import Any
 from roboinfant import bus, config
 
 Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
+EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one did not start
+EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
 
 
 def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
@@ -19,6 +21,8 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
     config.add_arguments(p, cfg_cls)
     bus.add_bus_arguments(p)
     p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING or ERROR")
+    p.add_argument("--replace", action="store_true",
+                   help="take over from this service if it is already alive on the bus")
     return p
 
 
@@ -43,10 +47,13 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
             except ValueError as exc:  # a bad input file named in its flags: one line
                 print(f"roboinfant {service}: {exc}", file=sys.stderr)
                 return 2
-            node.announce()
+            node.announce(replace=args.replace)
             node.spin(tick=tick, tick_period=tick_period)
+    except bus.AlreadyRunning as exc:
+        print(f"roboinfant {service}: {exc}", file=sys.stderr)
+        return EXIT_ALREADY_RUNNING
     except ConnectionError as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return 1
     node.log.info("stopped")
-    return 0
+    return EXIT_REPLACED if node.replaced else 0

@@ -68,9 +68,17 @@ def key(stream: str, robot: str = DEFAULT_ROBOT) -> str:
     return f"{ROOT}/{robot}/{stream}"
 
 
-def liveliness_key(service: str, robot: str = DEFAULT_ROBOT) -> str:
-    """The liveliness token key of a service."""
-    return f"{ROOT}/{robot}/alive/{service}"
+def liveliness_key(service: str, robot: str = DEFAULT_ROBOT,
+                   where: tuple[str, int] | None = None) -> str:
+    """The liveliness key of a service; with ``where`` = (host, pid), its token's key
+    ``infant/<robot>/alive/<service>/<host>/<pid>`` (the token says where it runs)."""
+    key = f"{ROOT}/{robot}/alive/{service}"
+    return key if where is None else f"{key}/{where[0]}/{where[1]}"
+
+
+def stop_key(service: str, robot: str, where: tuple[str, int]) -> str:
+    """The queryable that asks one running instance of a service to stop (``--replace``)."""
+    return f"{ROOT}/{robot}/control/stop/{service}/{where[0]}/{where[1]}"
 
 
 def stream_of(key_expr: str, robot: str = DEFAULT_ROBOT) -> str | None:

@@ -183,3 +183,36 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         assert time.monotonic() - t0 < 2.0, "the loop did not follow the restarted world_sim"
         col.close()
         assert up.stop() == 0
+
+
+def test_one_of_each_nodes_and_replace():
+    """A second tracker is refused, naming the first; `nodes` lists the five; --replace takes
+    over and the launcher does not restart the one it replaced."""
+    import socket
+    with Up("--duration", "600", "--seed", "5") as up:
+        first = up.pids()["tracker"][-1]
+        cli = [sys.executable, "-m", "roboinfant.cli"]
+        r = subprocess.run(cli + ["run", "tracker", "--connect", up.endpoint],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 3
+        assert f"already alive on host {socket.gethostname()} (pid {first})" in r.stderr
+        r = subprocess.run(cli + ["nodes", "--connect", up.endpoint], capture_output=True,
+                           text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        rows = {line.split()[0]: int(line.split()[2]) for line in r.stdout.splitlines()[1:]}
+        assert rows == {svc: up.pids()[svc][-1] for svc in SERVICES}
+        col = Collector(up.session(), ["motor/wheels"])
+        start = len(up.lines)
+        new = subprocess.Popen(cli + ["run", "tracker", "--connect", up.endpoint, "--replace"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            up.wait_line(r"tracker was replaced by another instance", 30, start)
+            assert not alive(first)
+            n = len(col.snapshot("motor/wheels"))
+            col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=30)
+            assert not [ln for ln in up.lines[start:] if "started tracker" in ln]
+        finally:
+            col.close()
+            new.send_signal(signal.SIGINT)
+            new.wait(timeout=10)
+        assert up.stop() == 0
