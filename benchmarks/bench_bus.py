@@ -29,6 +29,7 @@ def main(rounds: int = 5, hops: int = 200) -> int:
     try:
         with bus.Node("world_sim", client) as a, bus.Node("tracker", client) as b:
             pub = a.publisher("camera/frame")
+            a.announce()  # b accepts camera/frame only from the robot's world_sim
             b.subscribe("camera/frame", lambda m: got.set())
             raw_pub = a.session.declare_publisher(topics.key("bench/raw"))
             raw_sub = b.session.declare_subscriber(

@@ -152,7 +152,8 @@ class Publisher:
         """Publish a message, its ``seq`` on the wire replaced by this publisher's counter."""
         if not isinstance(msg, self.stream.msg):
             raise TypeError(f"{self.stream.name} carries {self.stream.msg.TYPE}, not {msg.TYPE}")
-        self._pub.put(msgs.encode(msg, seq=self.seq))
+        self._pub.put(msgs.encode(msg, seq=self.seq),
+                      source_info=zenoh.SourceInfo(self._pub.id, self.seq & 0xFFFFFFFF))
         self.seq += 1
         self.node.published[self.stream.name] += 1
         return msg
@@ -191,6 +192,9 @@ class Node:
     # -- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Node:
         self.session = open_session(self.cfg)
+        self.zid = str(self.session.zid())
+        self._live = Liveliness(self.session, self.robot)
+        self.on_close(self._live.close)
         self._health_pub = Publisher(self, topics.lookup(f"{self.service}/health"))
         return self
 
@@ -242,8 +246,11 @@ class Node:
         alive (and has not gone within ``grace`` s, as a crashed one being restarted does),
         raise AlreadyRunning naming it, or with ``replace`` ask it to stop and take over."""
         assert self.session is not None
+        if self.service not in topics.SERVICES:  # tools (recorders) may run side by side
+            others, replace = [], False
+            grace = 0.0
         deadline = time.monotonic() + grace
-        others = self.others()
+        others = self.others() if self.service in topics.SERVICES else []
         while others and time.monotonic() < deadline and not replace:
             time.sleep(0.1)  # a restart: the crashed one's token is about to go
             others = self.others()
@@ -273,7 +280,7 @@ class Node:
         self._entities.append(self.session.declare_queryable(
             topics.stop_key(self.service, self.robot, self.where), on_stop))
         self._entities.append(self.session.liveliness().declare_token(
-            topics.liveliness_key(self.service, self.robot, self.where)))
+            topics.liveliness_key(self.service, self.robot, self.where) + f"/{self.zid}"))
         self._health_thread = threading.Thread(target=self._health_loop, daemon=True,
                                                name=f"{self.service}-health")
         self._health_thread.start()
@@ -289,9 +296,19 @@ class Node:
         row = topics.lookup(stream)
         self._handlers[stream] = (row.msg, handler)
 
-        def _on_sample(sample: zenoh.Sample, _s: str = stream) -> None:
-            if not self.stop_event.is_set():
-                self._dispatch(_s, sample.payload.to_bytes())
+        def _on_sample(sample: zenoh.Sample, _s: str = stream, _by: str = row.publisher) -> None:
+            if self.stop_event.is_set():
+                return
+            src = sample.source_info
+            zid = str(src.source_id.zid) if src is not None else None
+            if zid is None or not self._live.speaks_for(_by, zid):
+                with self._lock:
+                    self.received[_s] += 1
+                    self.rejected[_s] += 1
+                self.bad_log.warning("foreign:" + _s, f"rejected a message on {_s}: not from "
+                                     f"the robot's {_by} (source {zid or 'unknown'})")
+                return
+            self._dispatch(_s, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
@@ -330,11 +347,9 @@ class Node:
             fn()
 
     def watch_liveliness(self) -> Liveliness:
-        """A liveliness watcher on this robot's services, closed with the node."""
+        """The node's liveliness watcher on this robot's services (closed with the node)."""
         assert self.session is not None
-        live = Liveliness(self.session, self.robot)
-        self.on_close(live.close)
-        return live
+        return self._live
 
     # -- running ---------------------------------------------------------------------------
     def _dispatch(self, stream: str, data: bytes) -> None:
@@ -401,6 +416,8 @@ class Liveliness:
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
         self._returns: dict[str, list] = {}
         self._cond = threading.Condition()
+        self._session = session
+        self._refreshed = 0.0
         self._prefix = topics.liveliness_key("", robot)
         self._sub = session.liveliness().declare_subscriber(self._prefix + "**", self._on,
                                                             history=True)
@@ -412,7 +429,7 @@ class Liveliness:
         with self._cond:
             live = self.tokens.setdefault(name, set())
             if sample.kind == zenoh.SampleKind.PUT:
-                back = name in self.seen
+                back = name in self.seen and key not in live
                 live.add(key)
                 self.seen.add(name)
             else:
@@ -425,6 +442,29 @@ class Liveliness:
             calls = list(self._returns.get(name, ())) if back else []
         for fn in calls:
             fn()
+
+    def speaks_for(self, service: str, zid: str) -> bool:
+        """True when session ``zid`` holds a live token of ``service`` (the stream table's
+        publisher of what it sent). An unknown zid triggers one direct look-up at most every
+        0.25 s (a token and the first message after it may arrive in either order)."""
+        if self._holds(service, zid):
+            return True
+        now = time.monotonic()
+        if now - self._refreshed < 0.25:
+            return False
+        self._refreshed = now
+        try:
+            for reply in self._session.liveliness().get(
+                    self._prefix + f"{service}/**", timeout=1.0):
+                if reply.ok is not None:
+                    self._on(reply.ok)
+        except Exception:  # the session closing under us
+            return False
+        return self._holds(service, zid)
+
+    def _holds(self, service: str, zid: str) -> bool:
+        with self._cond:
+            return any(k.endswith("/" + zid) for k in self.tokens.get(service, ()))
 
     def on_return(self, service: str, fn) -> None:
         """Call ``fn()`` whenever ``service`` comes alive again after it was alive before (a

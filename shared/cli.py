@@ -389,6 +389,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     _interruptible(stop)
     session = _open_client(args)
     total = 0
+    tokens = replay.stand_in(session, plan)
     try:
         while True:
             try:
@@ -402,6 +403,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
             if not args.loop or stop.is_set() or sent == 0:
                 break
     finally:
+        for tok in tokens:
+            tok.undeclare()
         session.close()
     print(f"replayed {total} messages from {args.file}")
     return 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import socket
 import threading
 import time
 from collections.abc import Iterable
@@ -29,6 +31,17 @@ class ReplayPlan:
 def left_out(replace: Iterable[str], robot: str) -> set[str]:
     """Key expressions published by the replaced services (they will recompute them)."""
     return {topics.key(s.name, robot) for s in topics.STREAMS if s.publisher in set(replace)}
+
+
+def stand_in(session: zenoh.Session, plan: ReplayPlan) -> list:
+    """Liveliness tokens for every service whose streams this replay publishes: services accept
+    a stream only from its table publisher's session, and the replayer is that now."""
+    where = (socket.gethostname(), os.getpid())
+    services = {s.publisher for s in topics.STREAMS if s.publisher in topics.SERVICES
+                and s.publisher not in plan.replace}
+    return [session.liveliness().declare_token(
+        topics.liveliness_key(svc, plan.robot, where) + f"/{session.zid()}")
+        for svc in sorted(services)]
 
 
 def replay(session: zenoh.Session, plan: ReplayPlan,
@@ -62,7 +75,7 @@ def replay(session: zenoh.Session, plan: ReplayPlan,
             if pub is None:
                 pub = pubs[ch.topic] = session.declare_publisher(
                     ch.topic, congestion_control=zenoh.CongestionControl.BLOCK)
-            pub.put(m.data)
+            pub.put(m.data, source_info=zenoh.SourceInfo(pub.id, sent & 0xFFFFFFFF))
             sent += 1
     finally:
         for p in pubs.values():

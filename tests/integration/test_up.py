@@ -169,8 +169,9 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=10)
         assert time.monotonic() - t0 < 2.0, "the loop slowed after a foreign frame"
         wheels = [w.frame_seq for w in col.snapshot("motor/wheels")[n:] if w.reason == "action"]
-        assert all(b == a + 1 for a, b in zip(wheels, wheels[1:], strict=False)
-                   if a != 10**6 and b != 10**6)
+        assert 10**6 not in wheels  # not from the robot's world_sim: the tracker rejected it
+        assert wheels == list(range(wheels[0], wheels[0] + len(wheels)))
+        assert health_of(up, "tracker", lambda h: h.rejected.get("camera/frame", 0) >= 1)
 
         old = up.pids()["world_sim"][-1]
         start = len(up.lines)
