@@ -240,17 +240,21 @@ class Node:
                     found.append(where)
         return found
 
-    def announce(self, replace: bool = False, grace: float = 3.0) -> None:
-        """Declare the liveliness token (it says host and pid) and start health; call after all
-        declarations. One service of a robot lives once on the bus: if another instance is
-        alive (and has not gone within ``grace`` s, as a crashed one being restarted does),
-        raise AlreadyRunning naming it, or with ``replace`` ask it to stop and take over."""
+    def claim(self, replace: bool = False, grace: float = 3.0) -> None:
+        """One service of a robot lives once on the bus; call before declaring anything. If
+        another instance is alive (and has not gone within ``grace`` s, as a crashed one being
+        restarted does), raise AlreadyRunning naming it, or with ``replace`` ask it to stop and
+        wait until it has. Tools (recorders) may run side by side."""
         assert self.session is not None
-        if self.service not in topics.SERVICES:  # tools (recorders) may run side by side
-            others, replace = [], False
-            grace = 0.0
+        if self.service not in topics.SERVICES:
+            return
         deadline = time.monotonic() + grace
-        others = self.others() if self.service in topics.SERVICES else []
+        others = self.others()
+        for _ in range(3):  # the first look-ups of a new session can come back empty
+            if others:
+                break
+            time.sleep(0.1)
+            others = self.others()
         while others and time.monotonic() < deadline and not replace:
             time.sleep(0.1)  # a restart: the crashed one's token is about to go
             others = self.others()
@@ -270,6 +274,11 @@ class Node:
         if others:
             raise AlreadyRunning(f"{self.service} on host {others[0][0]} (pid {others[0][1]}) "
                                  "did not stop when asked to")
+
+    def announce(self) -> None:
+        """Declare the liveliness token (it says host, pid and session) and the stop queryable,
+        and start health; call after all declarations."""
+        assert self.session is not None
 
         def on_stop(query: zenoh.Query) -> None:
             self.log.warning("replaced by another %s: stopping", self.service)
@@ -416,8 +425,6 @@ class Liveliness:
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
         self._returns: dict[str, list] = {}
         self._cond = threading.Condition()
-        self._session = session
-        self._refreshed = 0.0
         self._prefix = topics.liveliness_key("", robot)
         self._sub = session.liveliness().declare_subscriber(self._prefix + "**", self._on,
                                                             history=True)
@@ -445,21 +452,7 @@ class Liveliness:
 
     def speaks_for(self, service: str, zid: str) -> bool:
         """True when session ``zid`` holds a live token of ``service`` (the stream table's
-        publisher of what it sent). An unknown zid triggers one direct look-up at most every
-        0.25 s (a token and the first message after it may arrive in either order)."""
-        if self._holds(service, zid):
-            return True
-        now = time.monotonic()
-        if now - self._refreshed < 0.25:
-            return False
-        self._refreshed = now
-        try:
-            for reply in self._session.liveliness().get(
-                    self._prefix + f"{service}/**", timeout=1.0):
-                if reply.ok is not None:
-                    self._on(reply.ok)
-        except Exception:  # the session closing under us
-            return False
+        publisher of what it sent). Never blocks: it runs on zenoh's callback threads."""
         return self._holds(service, zid)
 
     def _holds(self, service: str, zid: str) -> bool:

@@ -42,12 +42,13 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     node.log.info("config %s", config.describe(cfg))
     try:
         with node:
+            node.claim(replace=args.replace)
             try:
                 tick = setup(node, cfg)
             except ValueError as exc:  # a bad input file named in its flags: one line
                 print(f"roboinfant {service}: {exc}", file=sys.stderr)
                 return 2
-            node.announce(replace=args.replace)
+            node.announce()
             node.spin(tick=tick, tick_period=tick_period)
     except bus.AlreadyRunning as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
