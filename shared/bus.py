@@ -184,6 +184,8 @@ class Node:
         self.replaced = False  # stopped because another instance took over
         self._health_thread: threading.Thread | None = None
         self._on_close: list[Callable[[], None]] = []
+        # messages from a session whose token has not been heard yet: (arrival, stream, data)
+        self._parked: dict[str, list[tuple[float, str, bytes]]] = {}
 
     def on_close(self, fn: Callable[[], None]) -> None:
         """Run ``fn`` when the node closes, before its session does."""
@@ -194,6 +196,7 @@ class Node:
         self.session = open_session(self.cfg)
         self.zid = str(self.session.zid())
         self._live = Liveliness(self.session, self.robot)
+        self._live.on_token(self._release)
         self.on_close(self._live.close)
         self._health_pub = Publisher(self, topics.lookup(f"{self.service}/health"))
         return self
@@ -229,14 +232,16 @@ class Node:
         signal.signal(signal.SIGTERM, _stop)
 
     def others(self) -> list[tuple[str, int]]:
-        """(host, pid) of every other live instance of this service of this robot."""
+        """(host, pid) of every other live instance of this service of this robot (asked of
+        the bus, and as the node's liveliness watcher has heard of them)."""
         assert self.session is not None
-        found = []
+        found = [w for w in (token_where(k) for k in self._live.keys_of(self.service))
+                 if w is not None and w != self.where]
         for reply in self.session.liveliness().get(
                 topics.liveliness_key(self.service, self.robot) + "/**", timeout=2.0):
             if reply.ok is not None:
                 where = token_where(str(reply.ok.key_expr))
-                if where is not None and where != self.where:
+                if where is not None and where != self.where and where not in found:
                     found.append(where)
         return found
 
@@ -250,7 +255,7 @@ class Node:
             return
         deadline = time.monotonic() + grace
         others = self.others()
-        for _ in range(3):  # the first look-ups of a new session can come back empty
+        for _ in range(10):  # a new session's first look-ups can come back empty: look 1 s
             if others:
                 break
             time.sleep(0.1)
@@ -310,17 +315,60 @@ class Node:
                 return
             src = sample.source_info
             zid = str(src.source_id.zid) if src is not None else None
-            if zid is None or not self._live.speaks_for(_by, zid):
-                with self._lock:
-                    self.received[_s] += 1
-                    self.rejected[_s] += 1
-                self.bad_log.warning("foreign:" + _s, f"rejected a message on {_s}: not from "
-                                     f"the robot's {_by} (source {zid or 'unknown'})")
+            if zid is None:
+                self._reject_foreign(_s, _by, "unknown")
                 return
+            with self._lock:
+                if zid in self._parked or not self._live.speaks_for(_by, zid):
+                    self._park(zid, _s, sample.payload.to_bytes())
+                    return
             self._dispatch(_s, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
+
+    PARK_SECONDS = 1.0  # how long a message waits for its sender's token
+
+    def _park(self, zid: str, stream: str, data: bytes) -> None:
+        """Hold a message until its sender's token is heard (token and data can arrive in
+        either order); what waited longer than PARK_SECONDS is foreign."""
+        now = time.monotonic()
+        self._expire(now)
+        if len(self._parked) >= 16 and zid not in self._parked:
+            self._reject_foreign(stream, topics.lookup(stream).publisher, zid)
+            return
+        waiting = self._parked.setdefault(zid, [])
+        if len(waiting) >= 256:
+            _, st, _ = waiting.pop(0)
+            self._reject_foreign(st, topics.lookup(st).publisher, zid)
+        waiting.append((now, stream, data))
+
+    def _expire(self, now: float) -> None:
+        """Reject what waited longer than PARK_SECONDS for a token (call under the lock)."""
+        for z in list(self._parked):
+            waiting = self._parked[z]
+            while waiting and now - waiting[0][0] > self.PARK_SECONDS:
+                _, st, _ = waiting.pop(0)
+                self._reject_foreign(st, topics.lookup(st).publisher, z)
+            if not waiting:
+                del self._parked[z]
+
+    def _release(self, service: str, zid: str) -> None:
+        """A token was heard: hand on, in order, what its session sent for its streams."""
+        with self._lock:
+            waiting = self._parked.pop(zid, [])
+            for _, stream, data in waiting:
+                if topics.lookup(stream).publisher == service:
+                    self._dispatch(stream, data)
+                else:
+                    self._reject_foreign(stream, topics.lookup(stream).publisher, zid)
+
+    def _reject_foreign(self, stream: str, publisher: str, zid: str) -> None:
+        with self._lock:
+            self.received[stream] += 1
+            self.rejected[stream] += 1
+        self.bad_log.warning("foreign:" + stream, f"rejected a message on {stream}: not from "
+                             f"the robot's {publisher} (source {zid})")
 
     def subscribe_raw(self, key_expr: str, handler: Callable[[str, bytes], None]) -> None:
         """Call ``handler(key, bytes)`` (under the node lock) for every sample on ``key_expr``."""
@@ -395,6 +443,8 @@ class Node:
 
     def _health_loop(self) -> None:
         while not self.stop_event.wait(self.health_period):
+            with self._lock:
+                self._expire(time.monotonic())
             try:
                 self._health_pub.put(self.health())
             except Exception as exc:  # session closing under us
@@ -424,6 +474,7 @@ class Liveliness:
         self.seen: set[str] = set()  # ever alive
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
         self._returns: dict[str, list] = {}
+        self._listeners: list = []
         self._cond = threading.Condition()
         self._prefix = topics.liveliness_key("", robot)
         self._sub = session.liveliness().declare_subscriber(self._prefix + "**", self._on,
@@ -447,13 +498,26 @@ class Liveliness:
                 self.alive.discard(name)
             self._cond.notify_all()
             calls = list(self._returns.get(name, ())) if back else []
+            heard = list(self._listeners) if sample.kind == zenoh.SampleKind.PUT else []
         for fn in calls:
             fn()
+        for fn in heard:
+            fn(name, key.rsplit("/", 1)[-1])
+
+    def on_token(self, fn) -> None:
+        """Call ``fn(service, last key part)`` for every token that comes alive."""
+        with self._cond:
+            self._listeners.append(fn)
 
     def speaks_for(self, service: str, zid: str) -> bool:
         """True when session ``zid`` holds a live token of ``service`` (the stream table's
         publisher of what it sent). Never blocks: it runs on zenoh's callback threads."""
         return self._holds(service, zid)
+
+    def keys_of(self, service: str) -> list[str]:
+        """The live token keys of a service."""
+        with self._cond:
+            return list(self.tokens.get(service, ()))
 
     def _holds(self, service: str, zid: str) -> bool:
         with self._cond:

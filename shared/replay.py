@@ -39,9 +39,19 @@ def stand_in(session: zenoh.Session, plan: ReplayPlan) -> list:
     where = (socket.gethostname(), os.getpid())
     services = {s.publisher for s in topics.STREAMS if s.publisher in topics.SERVICES
                 and s.publisher not in plan.replace}
-    return [session.liveliness().declare_token(
-        topics.liveliness_key(svc, plan.robot, where) + f"/{session.zid()}")
-        for svc in sorted(services)]
+    keys = [topics.liveliness_key(svc, plan.robot, where) + f"/{session.zid()}"
+            for svc in sorted(services)]
+    tokens = [session.liveliness().declare_token(k) for k in keys]
+    # ready when the bus answers with all of them: the router has passed them on to the
+    # services, ahead of the messages that follow
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        seen = {str(r.ok.key_expr) for r in session.liveliness().get(
+            topics.liveliness_key("**", plan.robot), timeout=1.0) if r.ok is not None}
+        if set(keys) <= seen:
+            break
+        time.sleep(0.05)
+    return tokens
 
 
 def replay(session: zenoh.Session, plan: ReplayPlan,
