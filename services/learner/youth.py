@@ -73,6 +73,11 @@ class YouthPolicy:
             very_large &= ~(target_found & (target_size > 0.6 * obstacle_size))
         return very_large
 
+    def relatch(self, latched, now):
+        """Decisions avoidance still keeps control for: ``latch`` more after the obstacle was
+        last seen very large (``now``); ints or arrays."""
+        return np.where(now, self.cfg.latch + 1, np.maximum(latched - 1, 0))
+
     def decide(self, s_pursuit: np.ndarray, s_obstacle: np.ndarray, active: np.ndarray,
                rng: np.random.Generator) -> np.ndarray:
         """Actions: avoidance where ``active``, else the greedy pursuit action."""
@@ -149,7 +154,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
         else:
             now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
                    else oo.found if mode == "avoid" else np.zeros(n, bool))
-            latched = np.where(now, policy.cfg.latch + 1, np.maximum(latched - 1, 0))
+            latched = policy.relatch(latched, now)
             active = latched > 0
             a = policy.decide(s_p, s_o, active, rng)
             avoided += int((active & ~done).sum())
@@ -232,7 +237,7 @@ class YouthAgent:
             s_p = self.trk_p.state(p.pursuit_cfg, f(t_found), f(t_x), f(t_size))
             s_o = self.trk_o.state(p.track_cfg, f(o_found), f(o_x), f(o_size))
             now = bool(p.switch(f(t_found), f(t_size), f(o_found), f(o_size))[0])
-            self.latched = p.cfg.latch + 1 if now else max(self.latched - 1, 0)
+            self.latched = int(p.relatch(self.latched, now))
             self.active = self.latched > 0
             self.action = int(pursuit.greedy(p.q_pursuit, s_p, self.rng)[0])
             self.avoid_action = int(p.avoid[s_o[0]])

@@ -11,7 +11,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig
-from roboinfant.learner.node import reset_requests
+from roboinfant.learner.node import ZERO_VALUES, reset_requests
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
@@ -28,7 +28,6 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     resets = reset_requests(node)
     pending: dict[int, dict] = {}
     episode = {"seed": cfg.seed}
-    values_p = np.zeros(25, np.float32)
 
     def decide(frame_seq: int, t: float) -> None:
         got = pending.pop(frame_seq)
@@ -40,10 +39,10 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
             frame_seq, bool(tgt.found) if tgt else False, tgt.x if tgt else 0.0,
             tgt.size if tgt else 0.0, o_found, float(b[0] + b[2] / 2), float(b[2]))
         pursuit_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq,
-                                              behavior="pursuit", action=a_p, values=values_p,
+                                              behavior="pursuit", action=a_p, values=ZERO_VALUES,
                                               active=True))
         avoid_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq, behavior="avoid",
-                                            action=a_o, values=values_p, active=active))
+                                            action=a_o, values=ZERO_VALUES, active=active))
         if end is not None:
             done = agent.results
             node.log.info("episode %d (room seed %d): %s after %d frames, %d collisions; "

@@ -110,7 +110,6 @@ class Candidates:
     boxes: np.ndarray  # (n, 4) x, y, w, h
     scores: np.ndarray  # (n,) mean flow difference, px
     flagged: np.ndarray  # (windows,) in a candidate: flow differs from the expected field
-    expected: np.ndarray  # (windows, 2) the expected field used
 
 
 def blend(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray) -> float:
@@ -177,7 +176,7 @@ class ObstacleDetector:
             self.reset()
             n = len(self.centers)
             return Candidates(boxes=np.zeros((0, 4), np.float32), scores=np.zeros(0, np.float32),
-                              flagged=np.zeros(n, bool), expected=self.field_now.copy())
+                              flagged=np.zeros(n, bool))
         if action is not None:
             mu = blend(flow_vectors.reshape(-1, 2), flow_valid.reshape(-1), self.flow_now,
                        self.expected_flow[action])
@@ -204,8 +203,7 @@ class ObstacleDetector:
                              & (cy > by - my) & (cy < by + bh + my))
         boxes, scores, flagged = self._group(flagged, diff, self.centers + moved)
         boxes, scores = self._hold(boxes, scores)
-        return Candidates(boxes=boxes, scores=scores, flagged=flagged,
-                          expected=self.field_now.copy())
+        return Candidates(boxes=boxes, scores=scores, flagged=flagged)
 
     def _group(self, flagged: np.ndarray, diff: np.ndarray, where: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
