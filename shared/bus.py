@@ -319,7 +319,7 @@ class Node:
                 self._reject_foreign(_s, _by, "unknown")
                 return
             with self._lock:
-                if zid in self._parked or not self._live.speaks_for(_by, zid):
+                if self._waits(zid, _by) or not self._live.speaks_for(_by, zid):
                     self._park(zid, _s, sample.payload.to_bytes())
                     return
             self._dispatch(_s, sample.payload.to_bytes())
@@ -343,13 +343,23 @@ class Node:
             self._reject_foreign(st, topics.lookup(st).publisher, zid)
         waiting.append((now, stream, data))
 
+    def _waits(self, zid: str, service: str) -> bool:
+        """True when a message of ``service`` from session ``zid`` is parked (what follows it
+        waits too, so a stream keeps its order while its token is being heard)."""
+        return any(topics.lookup(st).publisher == service for _, st, _ in
+                   self._parked.get(zid, ()))
+
     def _expire(self, now: float) -> None:
         """Reject what waited longer than PARK_SECONDS for a token (call under the lock)."""
         for z in list(self._parked):
             waiting = self._parked[z]
             while waiting and now - waiting[0][0] > self.PARK_SECONDS:
-                _, st, _ = waiting.pop(0)
-                self._reject_foreign(st, topics.lookup(st).publisher, z)
+                _, st, data = waiting.pop(0)
+                by = topics.lookup(st).publisher
+                if self._live.speaks_for(by, z):  # its token came while it waited
+                    self._dispatch(st, data)
+                else:
+                    self._reject_foreign(st, by, z)
             if not waiting:
                 del self._parked[z]
 
@@ -357,11 +367,16 @@ class Node:
         """A token was heard: hand on, in order, what its session sent for its streams."""
         with self._lock:
             waiting = self._parked.pop(zid, [])
-            for _, stream, data in waiting:
-                if topics.lookup(stream).publisher == service:
-                    self._dispatch(stream, data)
+            # one session can hold several services' tokens (a replay stands in for all it
+            # replays), heard one by one: what another of them sent waits for its own token
+            rest = []
+            for item in waiting:
+                if topics.lookup(item[1]).publisher == service:
+                    self._dispatch(item[1], item[2])
                 else:
-                    self._reject_foreign(stream, topics.lookup(stream).publisher, zid)
+                    rest.append(item)
+            if rest:
+                self._parked[zid] = rest
 
     def _reject_foreign(self, stream: str, publisher: str, zid: str) -> None:
         with self._lock:
@@ -473,6 +488,7 @@ class Liveliness:
         self.alive: set[str] = set()
         self.seen: set[str] = set()  # ever alive
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
+        self._gone: dict[str, float] = {}  # token key -> when it went (monotonic)
         self._returns: dict[str, list] = {}
         self._listeners: list = []
         self._cond = threading.Condition()
@@ -488,9 +504,12 @@ class Liveliness:
             live = self.tokens.setdefault(name, set())
             if sample.kind == zenoh.SampleKind.PUT:
                 back = name in self.seen and key not in live
+                self._gone.pop(key, None)
                 live.add(key)
                 self.seen.add(name)
             else:
+                if key in live:
+                    self._gone[key] = time.monotonic()
                 live.discard(key)
             if live:
                 self.alive.add(name)
@@ -509,10 +528,23 @@ class Liveliness:
         with self._cond:
             self._listeners.append(fn)
 
+    GONE_GRACE = 2.0  # s a departed token still vouches for what its session sent
+
     def speaks_for(self, service: str, zid: str) -> bool:
         """True when session ``zid`` holds a live token of ``service`` (the stream table's
-        publisher of what it sent). Never blocks: it runs on zenoh's callback threads."""
-        return self._holds(service, zid)
+        publisher of what it sent), or held one until less than GONE_GRACE s ago: a token's
+        withdrawal travels ahead of the data its session sent just before closing. Never
+        blocks: it runs on zenoh's callback threads."""
+        if self._holds(service, zid):
+            return True
+        now, prefix, tail = time.monotonic(), f"{self._prefix}{service}/", "/" + zid
+        with self._cond:
+            for key, when in list(self._gone.items()):
+                if now - when > self.GONE_GRACE:
+                    del self._gone[key]
+                elif key.startswith(prefix) and key.endswith(tail):
+                    return True
+        return False
 
     def keys_of(self, service: str) -> list[str]:
         """The live token keys of a service."""

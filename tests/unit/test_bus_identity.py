@@ -1,0 +1,68 @@
+"""The node's sender check: messages wait for their sender's token, per service."""
+
+import numpy as np
+
+from roboinfant import bus, msgs, topics
+
+
+class Tokens:
+    """A stand-in for the node's liveliness watcher: which (service, session) pairs are live."""
+
+    def __init__(self) -> None:
+        self.live: set[tuple[str, str]] = set()
+
+    def speaks_for(self, service: str, zid: str) -> bool:
+        return (service, zid) in self.live
+
+
+def node_with(streams: list[str]) -> tuple[bus.Node, Tokens, list]:
+    node = bus.Node("tracker", bus.BusConfig())
+    node._live = Tokens()
+    got: list = []
+    for st in streams:
+        node._handlers[st] = (topics.lookup(st).msg, lambda m, _s=st: got.append((_s, m.seq)))
+    return node, node._live, got
+
+
+def frame(seq: int) -> bytes:
+    return msgs.encode(msgs.Frame(t=0.1 * seq, seq=seq, frame_seq=seq, episode=0,
+                                  image=np.zeros((2, 2), np.uint8)), seq=seq)
+
+
+def wheels(seq: int) -> bytes:
+    return msgs.encode(msgs.WheelCommand(t=0.1 * seq, seq=seq, frame_seq=seq, action=12,
+                                         omega_r=0.0, omega_l=0.0, reason="action"), seq=seq)
+
+
+def test_one_session_standing_in_for_two_services_keeps_both_streams():
+    node, tokens, got = node_with(["camera/frame", "motor/wheels"])
+    z = "a" * 32
+    node._park(z, "camera/frame", frame(0))
+    node._park(z, "motor/wheels", wheels(0))
+    tokens.live.add(("motor", z))
+    node._release("motor", z)  # the replay's motor token is heard first
+    assert got == [("motor/wheels", 0)]
+    assert node._waits(z, "world_sim") and not node._waits(z, "motor")
+    tokens.live.add(("world_sim", z))
+    node._release("world_sim", z)
+    assert got == [("motor/wheels", 0), ("camera/frame", 0)]
+    assert not node.rejected and z not in node._parked
+
+
+def test_a_token_heard_while_its_message_waited_lets_it_through_at_expiry():
+    node, tokens, got = node_with(["camera/frame"])
+    z = "b" * 32
+    node._park(z, "camera/frame", frame(0))
+    tokens.live.add(("world_sim", z))  # heard, but its release call has not run yet
+    node._expire(node._parked[z][0][0] + node.PARK_SECONDS + 0.1)
+    assert got == [("camera/frame", 0)] and not node.rejected
+
+
+def test_a_sender_that_never_shows_a_token_is_rejected_after_the_wait():
+    node, tokens, got = node_with(["camera/frame"])
+    z = "c" * 32
+    node._park(z, "camera/frame", frame(0))
+    tokens.live.add(("motor", z))  # a token, but not of the stream's publisher
+    node._release("motor", z)
+    node._expire(node._parked[z][0][0] + node.PARK_SECONDS + 0.1)
+    assert got == [] and node.rejected["camera/frame"] == 1
