@@ -38,8 +38,15 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after S seconds")
     p.add_argument("--seed", type=int, default=0, help="seed for world_sim and learner")
     p.add_argument("--robot", default=topics.DEFAULT_ROBOT, help="robot name")
-    p.add_argument("-l", "--listen", default=bus.DEFAULT_ENDPOINT,
-                   help=f"endpoint of the embedded router (default {bus.DEFAULT_ENDPOINT})")
+    p.add_argument("-l", "--listen", default=None,
+                   help="endpoint of the embedded router (default: the graph's [bus] router "
+                        f"with --host, else {bus.DEFAULT_ENDPOINT})")
+    p.add_argument("--host", default=None, metavar="NAME",
+                   help="start only this host's share of the graph (its [services.X] host); "
+                        "the router's host runs the router")
+    p.add_argument("-e", "--connect", default=None, metavar="ENDPOINT",
+                   help="with --host on another host than the router's: the router to join "
+                        "(default: the graph's [bus] router)")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
     p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
@@ -90,9 +97,24 @@ def cmd_up(args: argparse.Namespace) -> int:
     from roboinfant.launcher import Launcher
     from roboinfant.monitor import Monitor
     try:
-        g = graph.load_graph(args.graph)
+        whole = graph.load_graph(args.graph)
+        g = whole.share(getattr(args, "host", None))
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    host = getattr(args, "host", None)
+    runs_router = host is None or host == whole.router_host
+    if runs_router:
+        if getattr(args, "connect", None):
+            raise CliError(f"--connect: host {host or '(this one)'} runs the router; use "
+                           "--listen to say where")
+        endpoint = args.listen or (whole.router if host else None) or bus.DEFAULT_ENDPOINT
+    else:
+        if args.listen:
+            raise CliError(f"--listen: host {host} joins the router on host "
+                           f"{whole.router_host}; use --connect to say where it is")
+        endpoint = args.connect or whole.router
+    if not g.services:
+        raise CliError(f"host {host} runs no service of graph {whole.name}")
     if getattr(args, "clock", None):
         g = dataclasses.replace(g, clock=args.clock)
     if args.duration is not None and args.duration <= 0:
@@ -117,9 +139,10 @@ def cmd_up(args: argparse.Namespace) -> int:
         parent = os.path.dirname(os.path.abspath(args.record))
         if not os.path.isdir(parent):
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
-    launcher = Launcher(g, args.listen, robot=args.robot, seed=args.seed,
+    launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
                         max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
-                        extra=extra, record=args.record)
+                        extra=extra, record=args.record, router=runs_router,
+                        everyone=tuple(s.name for s in whole.services), host=host)
     monitors: list[Monitor] = []
     subs: list[object] = []
 
@@ -146,6 +169,28 @@ def cmd_up(args: argparse.Namespace) -> int:
             m.close()
     launcher.say(f"stopped all services; exit code {code}")
     return code
+
+
+def cmd_router(args: argparse.Namespace) -> int:
+    """A standalone zenoh router (what `up` embeds), until Ctrl-C or SIGTERM. Its config file is
+    zenohd's: `zenohd -c FILE` serves the same bus."""
+    cfg = bus.BusConfig(mode="router", listen=tuple(args.listen) or (bus.DEFAULT_ENDPOINT,),
+                        zenoh_config=args.zenoh_config)
+    try:
+        cfg.validate()
+        session = bus.open_session(cfg)
+    except (ValueError, ConnectionError) as exc:
+        raise CliError(str(exc)) from None
+    stop = threading.Event()
+    _interruptible(stop)
+    try:
+        print(f"router {session.zid()} listening on {', '.join(cfg.listen)}"
+              + (f" (config {cfg.zenoh_config})" if cfg.zenoh_config else ""), flush=True)
+        stop.wait()
+    finally:
+        session.close()
+    print("router stopped", flush=True)
+    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -599,6 +644,11 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("-o", "--output", default="sensorimotor.npz")
     bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
     bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    rt = sub.add_parser("router", help="a standalone zenoh router (zenohd-compatible config)")
+    rt.add_argument("-l", "--listen", action="append", default=[],
+                    help=f"endpoint to listen on (default {bus.DEFAULT_ENDPOINT}); repeatable")
+    rt.add_argument("-c", "--zenoh-config", default=None,
+                    help="zenoh JSON5 config file, as zenohd -c takes it")
     nd = sub.add_parser("nodes", help="live services: host, pid, uptime, rates")
     bus.add_bus_arguments(nd)
     nd.add_argument("--seconds", type=float, default=2.5, help="seconds of health to read")
@@ -639,6 +689,7 @@ def main(argv: list[str] | None = None) -> int:
         args, rest = parser.parse_args(argv), []
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "nodes": cmd_nodes,
+        "router": cmd_router,
         "echo": cmd_echo, "hz": cmd_hz,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
         "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,

@@ -1,10 +1,18 @@
-"""Process graphs: which services a stage runs, with which flags (TOML files in compose/)."""
+"""Process graphs: which services a stage runs, with which flags, on which host (TOML files in
+compose/).
+
+A graph may place services on named hosts (``[services.X] host = "b"``) and say where the
+router listens (``[bus] router = "tcp/10.0.0.1:7447"``, run by ``router_host``'s ``up``). Then
+``roboinfant up GRAPH --host b`` starts only host b's share; without ``--host`` the whole graph
+runs on this machine, as a single-host graph does.
+"""
 
 from __future__ import annotations
 
 import os
+import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from roboinfant.topics import SERVICES
 
@@ -18,6 +26,7 @@ class ServiceSpec:
 
     name: str
     args: tuple[str, ...] = ()
+    host: str = ""  # "" : the router's host
 
 
 @dataclass(frozen=True)
@@ -29,6 +38,29 @@ class Graph:
     clock: str
     services: tuple[ServiceSpec, ...] = field(default_factory=tuple)
     path: str = ""
+    router: str = ""  # endpoint the router listens on and every host connects to ("": up's)
+    router_host: str = ""  # the host whose `up` runs the router
+    certs: str = ""  # certificate directory: TLS and access control ("": loopback, plain)
+
+    @property
+    def hosts(self) -> tuple[str, ...]:
+        """The named hosts, the router's first."""
+        named = [self.router_host] if self.router_host else []
+        for s in self.services:
+            if s.host and s.host not in named:
+                named.append(s.host)
+        return tuple(named)
+
+    def share(self, host: str | None) -> Graph:
+        """The part of the graph one host runs (None: all of it); ValueError naming a host the
+        graph does not know."""
+        if host is None:
+            return self
+        if host not in self.hosts:
+            raise ValueError(f"{self.path}: no host {host!r} in the graph; its hosts: "
+                             f"{', '.join(self.hosts) or '(none)'}")
+        mine = tuple(s for s in self.services if (s.host or self.router_host) == host)
+        return replace(self, services=mine)
 
 
 def find_graph(name_or_path: str) -> str:
@@ -61,10 +93,36 @@ def load_graph(name_or_path: str) -> Graph:
         args = (body or {}).get("args", [])
         if not isinstance(args, list) or not all(isinstance(a, str) for a in args):
             raise ValueError(f"{path}: services.{name}.args must be a list of strings")
-        specs.append(ServiceSpec(name, tuple(args)))
+        host = (body or {}).get("host", "")
+        if not isinstance(host, str) or (host and not _NAME.fullmatch(host)):
+            raise ValueError(f"{path}: services.{name}.host must be a name (letters, digits, "
+                             "-, _)")
+        unknown = set(body or {}) - {"args", "host"}
+        if unknown:
+            raise ValueError(f"{path}: services.{name}: unknown field(s) {', '.join(unknown)}")
+        specs.append(ServiceSpec(name, tuple(args), host))
     clock = data.get("clock", "lockstep")
     if clock not in ("lockstep", "realtime"):
         raise ValueError(f"{path}: clock must be lockstep or realtime")
+    busd = data.get("bus", {})
+    if not isinstance(busd, dict) or set(busd) - {"router", "router_host", "certs"}:
+        raise ValueError(f"{path}: [bus] takes router, router_host and certs")
+    router, router_host = str(busd.get("router", "")), str(busd.get("router_host", ""))
+    hosts = [s.host for s in specs if s.host]
+    if hosts and not router:
+        raise ValueError(f"{path}: services are placed on hosts, so [bus] needs router = "
+                         "\"tcp/ADDRESS:PORT\" (where the router listens)")
+    if router and "/" not in router:
+        raise ValueError(f"{path}: [bus] router {router!r} is not of the form tcp/HOST:PORT")
+    if hosts and not router_host:
+        router_host = hosts[0]
+    certs = str(busd.get("certs", ""))
+    if certs and not os.path.isabs(certs):
+        certs = os.path.join(os.path.dirname(os.path.abspath(path)), certs)
     return Graph(name=str(data.get("name", os.path.basename(path))),
                  description=str(data.get("description", "")), clock=clock,
-                 services=tuple(specs), path=path)
+                 services=tuple(specs), path=path, router=router, router_host=router_host,
+                 certs=certs)
+
+
+_NAME = re.compile(r"[A-Za-z0-9_-]+")

@@ -56,8 +56,14 @@ class Launcher:
     def __init__(self, graph: Graph, endpoint: str, robot: str = "r0", seed: int = 0,
                  max_restarts: int = 5, ready_timeout: float = 60.0,
                  out: IO[str] | None = None, extra: dict[str, list[str]] | None = None,
-                 record: str | None = None) -> None:
+                 record: str | None = None, router: bool = True,
+                 everyone: tuple[str, ...] | None = None, host: str | None = None,
+                 zenoh_config: str | None = None) -> None:
+        """``graph`` is this host's share; ``router``: run the embedded router listening on
+        ``endpoint`` (else join the router there); ``everyone``: the services of the whole
+        graph, on every host (a recording's world_sim waits for them all)."""
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
+        self.router, self.host, self.zenoh_config = router, host, zenoh_config
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.out = out or sys.stdout
         self.stop_event = threading.Event()
@@ -67,7 +73,8 @@ class Launcher:
         if record:
             specs.insert(0, ServiceSpec("recorder", ("-o", record, "--graph", graph.name,
                                                      "--seed", str(seed))))
-            names = [s.name for s in specs if s.name != "world_sim"]
+            names = [n for n in ("recorder", *(everyone or [s.name for s in graph.services]))
+                     if n != "world_sim"]
             extra.setdefault("world_sim", []).extend(["--wait-for", *names])
         self.children = [Child(s, self._argv(s, seed, extra.get(s.name, []))) for s in specs]
         self.session = None
@@ -76,6 +83,8 @@ class Launcher:
     def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
         argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
                 "--connect", self.endpoint, "--robot", self.robot]
+        if self.zenoh_config:
+            argv += ["--zenoh-config", self.zenoh_config]
         if spec.name in SEEDED:
             argv += ["--seed", str(seed)]
         if spec.name in CLOCKED:
@@ -178,15 +187,27 @@ class Launcher:
             self.say(f"signal {signum}: stopping")
             self.stop_event.set()
         old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
-        cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,))
+        if self.router:
+            cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,),
+                                zenoh_config=self.zenoh_config)
+        else:
+            cfg = bus.BusConfig(robot=self.robot, mode="client", connect=(self.endpoint,),
+                                zenoh_config=self.zenoh_config)
+        where = f" on host {self.host}" if self.host else ""
         try:
-            try:
-                self.session = bus.open_session(cfg)
-            except ConnectionError as exc:
-                self.say(f"cannot start the embedded router on {self.endpoint}: {exc}")
-                return 1
-            self.say(f"router listening on {self.endpoint}; graph {self.graph.name} "
-                     f"({self.graph.clock})")
+            deadline = time.monotonic() + (0 if self.router else self.ready_timeout)
+            while True:  # a host may come up before the router's host: keep knocking
+                try:
+                    self.session = bus.open_session(cfg)
+                    break
+                except ConnectionError as exc:
+                    if time.monotonic() < deadline and not self.stop_event.wait(0.5):
+                        continue
+                    self.say(f"cannot start the embedded router on {self.endpoint}: {exc}"
+                             if self.router else f"cannot join the router: {exc}")
+                    return 1
+            self.say(f"{'router listening on' if self.router else 'joined the router at'} "
+                     f"{self.endpoint}{where}; graph {self.graph.name} ({self.graph.clock})")
             return self._run(duration, on_ready)
         finally:
             self.stop_event.set()

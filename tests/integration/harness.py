@@ -37,10 +37,14 @@ def alive(pid: int) -> bool:
 class Up:
     """`roboinfant up` in a subprocess: its output lines, the pids it started, a client session."""
 
-    def __init__(self, *args: str, ready_timeout: float = 120.0) -> None:
-        self.endpoint = free_endpoint()
-        self.argv = [sys.executable, "-u", "-m", "roboinfant.cli", "up", *args,
-                     "--listen", self.endpoint, "--no-monitor"]
+    def __init__(self, *args: str, ready_timeout: float = 120.0, listen: str | None = None,
+                 connect: str | None = None) -> None:
+        """``connect``: join the router there (a host of a multi-host graph) instead of
+        embedding one on ``listen`` (default: a free loopback port)."""
+        self.endpoint = connect or listen or free_endpoint()
+        where = ["--connect", connect] if connect else ["--listen", self.endpoint]
+        self.argv = [sys.executable, "-u", "-m", "roboinfant.cli", "up", *args, *where,
+                     "--no-monitor"]
         self.ready_timeout = ready_timeout
         self.lines: list[str] = []
         self.cond = threading.Condition()
