@@ -9,7 +9,7 @@ type name, version, every field's type, shape, range and finiteness, and raises 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
 import msgpack
@@ -38,8 +38,14 @@ class Spec:
     doc: str = ""
 
 
-def _f(kind: str, doc: str = "", **kw: Any) -> Any:
-    return field(metadata={"spec": Spec(kind, doc=doc, **kw)})
+def _f(kind: str, doc: str = "", factory: Any = None, **kw: Any) -> Any:
+    meta = {"spec": Spec(kind, doc=doc, **kw)}
+    return field(metadata=meta) if factory is None else field(default_factory=factory,
+                                                              metadata=meta)
+
+
+def _no_box() -> np.ndarray:
+    return np.zeros(0, np.float32)
 
 
 @dataclass(frozen=True)
@@ -140,6 +146,37 @@ class SimEvent(Message):
                             "operator"))
     episode: int = _f("int", "episode number", lo=0, hi=MAX_INT)
     detail: str = _f("str", "free text")
+    box: np.ndarray = _f("array", "operator: the target's image box x, y, w, h (px); empty when "
+                         "it is not in view, and for other kinds", dtype="<f4", shape=(None,),
+                         factory=_no_box)
+
+
+@dataclass(frozen=True)
+class ResetRequest(Message):
+    """A new episode, asked of world_sim (the sim/reset query); empty fields keep its own."""
+
+    TYPE: ClassVar[str] = "ResetRequest"
+    env: str = _f("str", "environment preset or file; empty: the current one")
+    seed: int = _f("int", "the episode's seed (its room); -1: world_sim's own", lo=-1,
+                   hi=MAX_INT)
+    pose: np.ndarray = _f("array", "robot x, y (m), theta (rad); empty: the environment's",
+                          dtype="<f8", shape=(None,))
+    target: np.ndarray = _f("array", "ball x, y (m); empty: the environment's", dtype="<f8",
+                            shape=(None,))
+    start: np.ndarray = _f("array", "distance (m), bearing (rad) of the ball from the robot at "
+                           "the origin facing +x; empty: not used", dtype="<f8", shape=(None,))
+
+
+@dataclass(frozen=True)
+class ResetReply(Message):
+    """world_sim's answer to a ResetRequest."""
+
+    TYPE: ClassVar[str] = "ResetReply"
+    ok: bool = _f("bool", "the episode was started")
+    episode: int = _f("int", "the new episode's number (the old one when refused)", lo=0,
+                      hi=MAX_INT)
+    env: str = _f("str", "its environment")
+    error: str = _f("str", "why it was refused; empty when ok")
 
 
 @dataclass(frozen=True)
@@ -181,7 +218,7 @@ class Health(Message):
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.TYPE: cls
     for cls in (Frame, FlowField, TargetObservation, ObstacleCandidates, BehaviorProposal,
-                Action, WheelCommand, SimEvent, SimTruth, Health)
+                Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply)
 }
 
 
@@ -332,9 +369,16 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
     values = {}
     for fname, spec in fspecs.items():
         if fname not in raw:
+            if fname in _added(cls):  # a field added later: older senders leave it out
+                continue
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
     return cls(**values)
+
+
+def _added(cls: type[Message]) -> frozenset[str]:
+    """Fields with a default: added to a type after its first version."""
+    return frozenset(f.name for f in fields(cls) if f.default_factory is not MISSING)
 
 
 def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...]) -> dict[str, Any]:

@@ -3,7 +3,6 @@ sim/event in, behavior/pursuit out, sim/reset asked at each episode's end."""
 
 from __future__ import annotations
 
-import json
 import queue
 import threading
 from collections.abc import Callable
@@ -37,7 +36,16 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     node.subscribe("tracker/flow", on_flow)
 
 
-def reset_requests(node: bus.Node) -> Callable[[dict], None]:
+def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None
+                  ) -> msgs.ResetRequest:
+    """A sim/reset request: ``env`` (empty: keep), ``seed`` (-1: world_sim's), ``start``
+    (distance, bearing of the ball)."""
+    none = np.zeros(0)
+    return msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1, env=env, seed=seed, pose=none,
+                             target=none, start=np.asarray(start if start else (), float))
+
+
+def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
     """A function that asks sim/reset for a new episode from a worker thread (a zenoh query
     must not block the callback that decided it)."""
     resets: queue.SimpleQueue = queue.SimpleQueue()
@@ -50,10 +58,17 @@ def reset_requests(node: bus.Node) -> Callable[[dict], None]:
                 continue
             try:
                 replies = node.session.get(topics.key("sim/reset", node.robot),
-                                           payload=json.dumps(req).encode(), timeout=5.0)
+                                           payload=msgs.encode(req), timeout=5.0)
                 for r in replies:
-                    if r.ok is None or not json.loads(r.ok.payload.to_bytes()).get("ok"):
-                        node.log.warning("sim/reset refused: %s", req)
+                    why = "no reply" if r.ok is None else ""
+                    if r.ok is not None:
+                        try:
+                            ans = msgs.decode(r.ok.payload.to_bytes(), msgs.ResetReply)
+                            why = "" if ans.ok else ans.error
+                        except msgs.MessageError as exc:
+                            why = f"unreadable reply: {exc}"
+                    if why:
+                        node.log.warning("sim/reset refused (%s): %s", why, req)
             except Exception as exc:  # the session closing under us at shutdown
                 if not node.stop_event.is_set():
                     node.log.warning("sim/reset failed: %s", exc)
@@ -102,8 +117,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                           len(done), "contact" if end.success else "timeout", end.frames,
                           min(len(done), 20), rate)
             d, b = pursuit.in_view_starts(pcfg, make, rng, 1, sched.level)
-            resets({"env": cfg.env, "start": {"distance": float(d[0]),
-                                                  "bearing": float(b[0])}})
+            resets(reset_request(cfg.env, start=(float(d[0]), float(b[0]))))
 
     def save() -> None:
         if cfg.save:

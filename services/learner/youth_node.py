@@ -11,7 +11,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig
-from roboinfant.learner.node import ZERO_VALUES, reset_requests
+from roboinfant.learner.node import ZERO_VALUES, reset_request, reset_requests
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
@@ -50,7 +50,7 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
                           "contact" if end[0] else "timeout", end[1], end[2], min(len(done), 20),
                           np.mean([r[0] for r in done[-20:]]))
             episode["seed"] += 1
-            resets({"env": cfg.env, "seed": episode["seed"]})
+            resets(reset_request(cfg.env, seed=int(episode["seed"])))
 
     def ready(frame_seq: int) -> bool:
         got = pending.get(frame_seq, {})

@@ -3,8 +3,6 @@ tracker/flow, tracker/target and (with --model) tracker/obstacles out."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from roboinfant import bus, msgs
@@ -52,16 +50,11 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind != "operator":
             return
-        try:
-            box = json.loads(ev.detail)["target_box"]
-            if box is not None:
-                if len(box) != 4 or not all(np.isfinite(box)):
-                    raise ValueError
-                box = tuple(float(v) for v in box)
-        except (ValueError, KeyError, TypeError):
-            node.bad_log.warning("operator", f"operator event without a target box: "
-                                 f"{ev.detail[:80]!r}")
+        if ev.box.size not in (0, 4):
+            node.bad_log.warning("operator", f"operator event with a box of {ev.box.size} "
+                                 "numbers, not x, y, w, h")
             return
+        box = tuple(float(v) for v in ev.box) if ev.box.size else None
         frame = recent.get(ev.frame_seq)
         if frame is not None and frame.episode == ev.episode == state["episode"]:
             select(frame.image, box)  # its frame was handled first (callbacks race): use it now

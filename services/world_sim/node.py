@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 
@@ -88,9 +87,9 @@ class SimNode:
                                           detail="target"))
         if self.select_target:
             self.select_target = False  # the operator points at the target once per episode
-            self.events.put(msgs.SimEvent(  # (a null box: the target is not in view)
+            self.events.put(msgs.SimEvent(  # (an empty box: the target is not in view)
                 t=st.t, seq=0, frame_seq=self.frame_seq, kind="operator", episode=self.episode,
-                detail=json.dumps({"target_box": box.tolist() if box.size else None})))
+                detail="target box", box=np.asarray(box, np.float32).reshape(-1)))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
                                    episode=self.episode, image=self.world.render()))
         self.sent_at = time.monotonic()
@@ -111,34 +110,40 @@ class SimNode:
             self.step()
 
     def on_reset(self, payload: bytes) -> bytes:
-        """sim/reset: JSON {"env": NAME, "seed": N, "pose": [x, y, theta], "target": [x, y],
-        "start": {"distance": D, "bearing": B}} (all optional; "start" puts the robot at the
-        origin facing +x and the ball at distance D, bearing B)."""
+        """sim/reset: a ResetRequest in, a ResetReply out. A request that is malformed, names
+        an unknown environment or places the robot or the ball inside an obstacle changes
+        nothing."""
+        def refuse(why: str) -> bytes:
+            return msgs.encode(msgs.ResetReply(t=self.world.state.t, seq=0, frame_seq=-1,
+                                               ok=False, episode=self.episode,
+                                               env=self.world.env.name,
+                                               error=f"bad reset request: {why}"))
         try:
-            req = json.loads(payload or b"{}")
-            if not isinstance(req, dict):
-                raise ValueError("request is not a JSON object")
-            env = envs.load(str(req["env"])) if "env" in req else self.world.env
-            seed = int(req.get("seed", self.cfg.seed))
-            pose, target = req.get("pose"), req.get("target")
-            if "start" in req:
-                d, b = float(req["start"]["distance"]), float(req["start"]["bearing"])
-                pose, target = [0.0, 0.0, 0.0], [d * np.cos(b), d * np.sin(b)]
-            if pose is not None and (len(pose) != 3 or not all(np.isfinite(pose))):
-                raise ValueError("pose needs three finite numbers")
-            if target is not None and (len(target) != 2 or not all(np.isfinite(target))):
-                raise ValueError("target needs two finite numbers")
-            if not 0 <= seed < 2**63:
-                raise ValueError(f"seed {seed} outside 0 .. 2**63 - 1")
+            req = msgs.decode(payload, msgs.ResetRequest)
+        except msgs.MessageError as exc:
+            return refuse(str(exc))
+        try:
+            env = envs.load(req.env) if req.env else self.world.env
+            seed = self.cfg.seed if req.seed < 0 else req.seed
+            pose = tuple(req.pose) if req.pose.size else None
+            target = tuple(req.target) if req.target.size else None
+            if req.start.size:
+                if req.start.size != 2:
+                    raise ValueError("start needs distance and bearing")
+                d, b = float(req.start[0]), float(req.start[1])
+                pose, target = (0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b))
+            if pose is not None and len(pose) != 3:
+                raise ValueError("pose needs three numbers: x, y, theta")
+            if target is not None and len(target) != 2:
+                raise ValueError("target needs two numbers: x, y")
             world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
-            world.reset(tuple(pose) if pose is not None else None,
-                        tuple(target) if target is not None else None)
+            world.reset(pose, target)
             st = world.state
             ball = None if st.target is None else tuple(st.target)
             envs.check_layout(env.name, world.obstacle_list, tuple(st.pose[:2]), ball,
                               env.target_radius)
         except (ValueError, TypeError, KeyError, OverflowError) as exc:
-            return json.dumps({"ok": False, "error": f"bad reset request: {exc}"}).encode()
+            return refuse(str(exc))
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
                                       kind="episode_end", episode=self.episode, detail="reset"))
         t = self.world.state.t
@@ -152,7 +157,8 @@ class SimNode:
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
                                       episode=self.episode, detail=env.name))
         self.start()
-        return json.dumps({"ok": True, "episode": self.episode, "env": env.name}).encode()
+        return msgs.encode(msgs.ResetReply(t=t, seq=0, frame_seq=-1, ok=True,
+                                           episode=self.episode, env=env.name, error=""))
 
     def tick(self) -> None:
         """Lockstep: hold the last command when none came in time. Realtime: step on time."""

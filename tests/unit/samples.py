@@ -31,4 +31,9 @@ def samples() -> list[msgs.Message]:
                       obstacle_boxes=np.array([[10, 20, 30, 40]], np.float32), collisions=1),
         msgs.Health(**H, service="tracker", pid=123, uptime=2.0, received={"camera/frame": 5},
                     published={"tracker/flow": 5}, rejected={}),
+        msgs.SimEvent(**H, kind="operator", episode=2, detail="target box",
+                      box=np.array([1, 2, 3, 4], np.float32)),
+        msgs.ResetRequest(**H, env="youth", seed=4, pose=np.zeros(0), target=np.zeros(0),
+                          start=np.array([0.5, 0.1])),
+        msgs.ResetReply(**H, ok=False, episode=3, env="youth", error="bad reset request: x"),
     ]

@@ -25,6 +25,13 @@ def test_round_trip(msg):
             assert a == b
 
 
+def test_an_event_from_before_the_box_field_decodes_with_an_empty_box():
+    raw = msgpack.unpackb(msgs.encode(samples()[7]), raw=False)
+    del raw["box"]
+    ev = msgs.decode(msgpack.packb(raw, use_bin_type=True), msgs.SimEvent)
+    assert ev.box.size == 0 and ev.kind == "contact"
+
+
 def test_wrong_type_is_rejected():
     frame, flow = samples()[:2]
     with pytest.raises(msgs.MessageError, match="wants FlowField"):

@@ -1,5 +1,4 @@
 import dataclasses
-import json
 
 import numpy as np
 import pytest
@@ -88,13 +87,15 @@ def test_sim_node_lockstep_and_reset():
     node.feed("motor/wheels", cmd)  # stale: frame 0 was already answered
     assert [f.frame_seq for f in frames] == [0, 1]
     assert node.sent["sim/truth"][-1].pose[0] > 0
-    reply = json.loads(node.query("sim/reset", b'{"env": "empty", "pose": [1, 2, 0]}'))
-    assert reply == {"ok": True, "episode": 1, "env": "empty"}
+    reply = reset(node, env="empty", pose=[1, 2, 0])
+    assert (reply.ok, reply.episode, reply.env, reply.error) == (True, 1, "empty", "")
     assert frames[-1].episode == 1
     assert node.sent["sim/truth"][-1].pose.tolist() == [1, 2, 0]
-    bad = json.loads(node.query("sim/reset", b'{"env": "mars"}'))
-    assert not bad["ok"] and "mars" in bad["error"]
-    assert json.loads(node.query("sim/reset", b"\xff"))["ok"] is False
+    bad = reset(node, env="mars")
+    assert not bad.ok and "mars" in bad.error and bad.episode == 1
+    for junk in (b"\xff", b'{"env": "empty"}', msgs.encode(cmd)):  # not a ResetRequest
+        answer = msgs.decode(node.query("sim/reset", junk), msgs.ResetReply)
+        assert not answer.ok and answer.error.startswith("bad reset request")
 
 
 def test_sim_node_collision_event_and_obstacle_truth():
@@ -111,8 +112,8 @@ def test_sim_node_collision_event_and_obstacle_truth():
     hits = [e for e in node.sent["sim/event"] if e.kind == "collision"]
     assert len(hits) == 1 and hits[0].detail == "obstacle 0"
     assert node.sent["sim/truth"][-1].collisions == 1
-    reply = json.loads(node.query("sim/reset", b'{"env": "youth", "seed": 4}'))
-    assert reply["ok"] and node.sent["sim/truth"][-1].collisions == 0
+    reply = reset(node, env="youth", seed=4)
+    assert reply.ok and node.sent["sim/truth"][-1].collisions == 0
     assert len(node.sent["sim/truth"][-1].obstacles) >= 2
 
 
@@ -128,14 +129,27 @@ def test_subsumption_is_not_poisoned_by_a_stray_frame_and_follows_a_restart():
     assert arb.propose("babble", 11, 7, True, 0.0).action == 7
 
 
+def request(env: str = "", seed: int = -1, pose=(), target=(), start=()) -> msgs.ResetRequest:
+    return msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1, env=env, seed=seed,
+                             pose=np.asarray(pose, float), target=np.asarray(target, float),
+                             start=np.asarray(start, float))
+
+
+def reset(node, **kw) -> msgs.ResetReply:
+    return msgs.decode(node.query("sim/reset", msgs.encode(request(**kw))), msgs.ResetReply)
+
+
 def test_bad_resets_change_nothing():
     node = FakeNode("world_sim")
     tick = sim_node.setup(node, WorldSimConfig(env="obstacles-fixed"))
     tick()
     events = len(node.sent["sim/event"])
-    for req in (b'{"env": "youth", "seed": -3}', b'{"seed": 99999999999999999999999}',
-                b'{"pose": [0.55, 0.05, 0]}', b'{"env": "youth", "seed": "x"}'):
-        reply = json.loads(node.query("sim/reset", req))
-        assert not reply["ok"] and reply["error"].startswith("bad reset request")
+    good = msgs.encode(request(env="youth"))
+    for req in (msgs.encode(request(env="youth", seed=-3)),
+                msgs.encode(request(pose=[0.55, 0.05, 0])),
+                msgs.encode(request(pose=[1, 2])), msgs.encode(request(start=[0.5])),
+                good.replace(b"youth", b"yout\xff"), good[:-3]):
+        reply = msgs.decode(node.query("sim/reset", req), msgs.ResetReply)
+        assert not reply.ok and reply.error.startswith("bad reset request")
     assert len(node.sent["sim/event"]) == events  # no episode ended
     assert node.sent["camera/frame"][-1].episode == 0

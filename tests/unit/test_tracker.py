@@ -107,7 +107,6 @@ def test_node_publishes_one_flow_per_frame_and_survives_bad_input():
 
 def test_operator_event_after_its_frame_still_selects_the_target():
     """Zenoh may run the frame's callback before the event's: the tracker keeps recent frames."""
-    import json
 
     from roboinfant.world_sim import envs
     from roboinfant.world_sim.core import World as W
@@ -120,7 +119,8 @@ def test_operator_event_after_its_frame_still_selects_the_target():
         tracker_node.setup(node, TrackerConfig())
         frame = msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0, image=w.render())
         event = msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
-                              detail=json.dumps({"target_box": [u - d / 2, v - d / 2, d, d]}))
+                              detail="target box",
+                              box=np.array([u - d / 2, v - d / 2, d, d], np.float32))
         for stream, m in ([("camera/frame", frame), ("sim/event", event)] if late
                           else [("sim/event", event), ("camera/frame", frame)]):
             node.feed(stream, m)
@@ -130,16 +130,14 @@ def test_operator_event_after_its_frame_still_selects_the_target():
 
 
 def test_operator_without_a_box_means_lost_reports():
-    import json
-
     node = FakeNode("tracker")
     tracker_node.setup(node, TrackerConfig())
     node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
-                                         detail=json.dumps({"target_box": None})))
+                                         detail="target box"))
     node.feed("camera/frame", msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
                                          image=_texture()))
     node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=1, kind="operator", episode=0,
-                                         detail="not json"))
+                                         detail="", box=np.ones(3, np.float32)))
     (seen,) = node.sent["tracker/target"]
     assert not seen.found
-    assert node.rejected == {}  # a bad operator detail is logged, not a rejected message
+    assert node.rejected == {}  # a box of three numbers is logged, not a rejected message
