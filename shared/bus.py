@@ -42,6 +42,8 @@ class BusConfig:
     listen: tuple[str, ...] = ()
     zenoh_config: str | None = None
     multicast: bool = False
+    certs: str | None = None  # certificate directory: mutual TLS (and ACL at the router)
+    identity: str = ""  # whose certificate (a service's name, router, or a tool's)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -50,8 +52,17 @@ class BusConfig:
         for ep in (*self.connect, *self.listen):
             if "/" not in ep:
                 raise ValueError(f"endpoint {ep!r} is not of the form tcp/HOST:PORT")
+            if self.certs and not ep.startswith("tls/"):
+                raise ValueError(f"endpoint {ep!r}: with certificates (--certs) the bus runs "
+                                 "on tls/HOST:PORT endpoints")
+            if not self.certs and ep.startswith("tls/"):
+                raise ValueError(f"endpoint {ep!r} is TLS: give the certificate directory "
+                                 "(--certs DIR)")
         if self.zenoh_config and not os.path.isfile(self.zenoh_config):
             raise ValueError(f"zenoh config file {self.zenoh_config!r} does not exist")
+        if self.certs:
+            from roboinfant import security
+            security.check_certs(self.certs, self.identity or "observer")
 
 
 def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,33 +78,67 @@ def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("-c", "--zenoh-config", default=None,
                    help="zenoh JSON5 config file (default: $ZENOH_CONFIG if set)")
     g.add_argument("--multicast", action="store_true", help="enable multicast scouting")
+    g.add_argument("--certs", default=None, metavar="DIR",
+                   help="certificate directory (roboinfant certs): mutual TLS on tls/ "
+                        "endpoints (default: $ROBOINFANT_CERTS if set)")
 
 
-def bus_config_from_args(args: argparse.Namespace) -> BusConfig:
-    """BusConfig from parsed flags and the ZENOH_CONFIG variable."""
+def bus_config_from_args(args: argparse.Namespace, identity: str = "") -> BusConfig:
+    """BusConfig from parsed flags and the ZENOH_CONFIG variable; ``identity``: whose
+    certificate a secured bus uses (a service's name; tools name theirs)."""
     mode = args.zenoh_mode or ("peer" if args.listen and not args.connect else "client")
     connect = tuple(args.connect)
     zconf = args.zenoh_config or os.environ.get("ZENOH_CONFIG") or None
     if mode == "client" and not connect and not zconf:
         connect = (DEFAULT_ENDPOINT,)
+    certs = getattr(args, "certs", None) or os.environ.get("ROBOINFANT_CERTS") or None
+    if certs and mode == "client" and connect == (DEFAULT_ENDPOINT,):
+        connect = ("tls/" + DEFAULT_ENDPOINT.split("/", 1)[1],)
     cfg = BusConfig(robot=args.robot, mode=mode, connect=connect, listen=tuple(args.listen),
-                    zenoh_config=zconf, multicast=args.multicast)
+                    zenoh_config=zconf, multicast=args.multicast, certs=certs,
+                    identity=identity)
     cfg.validate()
     return cfg
+
+
+def config_settings(cfg: BusConfig) -> list[tuple[str, Any]]:
+    """The (path, value) settings a BusConfig puts over zenoh's config (file or defaults)."""
+    out: list[tuple[str, Any]] = [("mode", cfg.mode)]
+    if cfg.connect:
+        out.append(("connect/endpoints", list(cfg.connect)))
+    if cfg.listen:
+        out.append(("listen/endpoints", list(cfg.listen)))
+    elif cfg.mode == "peer" and not cfg.zenoh_config:
+        out.append(("listen/endpoints", ["tcp/127.0.0.1:0"]))
+    if not cfg.multicast:
+        out.append(("scouting/multicast/enabled", False))
+    if cfg.certs:
+        from roboinfant import security
+        ident = cfg.identity or "observer"
+        out.append(("transport/link/tls",
+                    security.tls_settings(cfg.certs, ident, listening=cfg.mode != "client")))
+        if cfg.mode == "router":
+            out.append(("access_control", security.access_control()))
+    return out
+
+
+def config_dict(cfg: BusConfig) -> dict:
+    """The settings as one nested dict (a config file zenohd reads)."""
+    root: dict = {}
+    for path, value in config_settings(cfg):
+        *parents, leaf = path.split("/")
+        node = root
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return root
 
 
 def zenoh_config(cfg: BusConfig) -> zenoh.Config:
     """A zenoh.Config for a BusConfig; flags override the file's settings."""
     conf = zenoh.Config.from_file(cfg.zenoh_config) if cfg.zenoh_config else zenoh.Config()
-    conf.insert_json5("mode", json.dumps(cfg.mode))
-    if cfg.connect:
-        conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
-    if cfg.listen:
-        conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
-    elif cfg.mode == "peer" and not cfg.zenoh_config:
-        conf.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
-    if not cfg.multicast:
-        conf.insert_json5("scouting/multicast/enabled", "false")
+    for path, value in config_settings(cfg):
+        conf.insert_json5(path, json.dumps(value))
     return conf
 
 
@@ -193,6 +238,8 @@ class Node:
 
     # -- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Node:
+        if not self.cfg.identity:  # on a secured bus a service shows its own certificate
+            self.cfg = dataclasses.replace(self.cfg, identity=self.service)
         self.session = open_session(self.cfg)
         self.zid = str(self.session.zid())
         self._live = Liveliness(self.session, self.robot)

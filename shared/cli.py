@@ -47,6 +47,11 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-e", "--connect", default=None, metavar="ENDPOINT",
                    help="with --host on another host than the router's: the router to join "
                         "(default: the graph's [bus] router)")
+    p.add_argument("--certs", default=None, metavar="DIR",
+                   help="certificate directory (roboinfant certs): mutual TLS and access "
+                        "control (default: the graph's [bus] certs)")
+    p.add_argument("--insecure", action="store_true",
+                   help="listen beyond the loopback without certificates")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
     p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
@@ -115,6 +120,21 @@ def cmd_up(args: argparse.Namespace) -> int:
         endpoint = args.connect or whole.router
     if not g.services:
         raise CliError(f"host {host} runs no service of graph {whole.name}")
+    certs = getattr(args, "certs", None) or whole.certs or None
+    if certs:
+        from roboinfant import security
+        try:
+            security.check_certs(certs, "router" if runs_router else "launcher")
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        if endpoint.startswith("tcp/"):
+            endpoint = "tls/" + endpoint[4:]
+        if not endpoint.startswith("tls/"):
+            raise CliError(f"{endpoint}: with certificates the bus runs on tls/HOST:PORT")
+    elif runs_router and not _loopback(endpoint) and not getattr(args, "insecure", False):
+        raise CliError(f"--listen {endpoint}: beyond the loopback the bus needs certificates "
+                       "(the graph's [bus] certs, or --certs DIR from `roboinfant certs`); "
+                       "--insecure listens there without them")
     if getattr(args, "clock", None):
         g = dataclasses.replace(g, clock=args.clock)
     if args.duration is not None and args.duration <= 0:
@@ -142,7 +162,8 @@ def cmd_up(args: argparse.Namespace) -> int:
     launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
                         max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
                         extra=extra, record=args.record, router=runs_router,
-                        everyone=tuple(s.name for s in whole.services), host=host)
+                        everyone=tuple(s.name for s in whole.services), host=host,
+                        certs=os.path.abspath(certs) if certs else None)
     monitors: list[Monitor] = []
     subs: list[object] = []
 
@@ -171,11 +192,41 @@ def cmd_up(args: argparse.Namespace) -> int:
     return code
 
 
+def _loopback(endpoint: str) -> bool:
+    host = endpoint.partition("/")[2].rpartition(":")[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")
+
+
+def cmd_certs(args: argparse.Namespace) -> int:
+    """A CA and one certificate per identity (the router, each service, each tool)."""
+    from roboinfant import security
+    hosts = [h for part in args.hosts for h in part.split(",") if h]
+    if os.path.exists(os.path.join(args.dir, "ca.pem")) and not args.force:
+        raise CliError(f"{args.dir} already holds a CA (ca.pem); --force makes a new one "
+                       "(every host then needs the new directory)")
+    try:
+        written = security.make_certs(args.dir, hosts, days=args.days)
+    except OSError as exc:
+        raise CliError(f"cannot write certificates to {args.dir}: {exc.strerror}") from None
+    print(f"wrote a CA and {len(security.IDENTITIES)} identities "
+          f"({', '.join(security.IDENTITIES)}) to {args.dir}: {len(written)} files; the "
+          f"router's certificate names 127.0.0.1, localhost"
+          + (f", {', '.join(hosts)}" if hosts else ""))
+    print("copy the directory to every host (the *-key.pem files are secrets)")
+    return 0
+
+
 def cmd_router(args: argparse.Namespace) -> int:
     """A standalone zenoh router (what `up` embeds), until Ctrl-C or SIGTERM. Its config file is
     zenohd's: `zenohd -c FILE` serves the same bus."""
-    cfg = bus.BusConfig(mode="router", listen=tuple(args.listen) or (bus.DEFAULT_ENDPOINT,),
-                        zenoh_config=args.zenoh_config)
+    listen = tuple(args.listen) or (("tls/" if args.certs else "tcp/")
+                                    + bus.DEFAULT_ENDPOINT.split("/", 1)[1],)
+    cfg = bus.BusConfig(mode="router", listen=listen, zenoh_config=args.zenoh_config,
+                        certs=os.path.abspath(args.certs) if args.certs else None,
+                        identity="router")
+    if args.print_config:  # for a stock zenohd: zenohd -c FILE
+        print(json.dumps(bus.config_dict(cfg), indent=2))
+        return 0
     try:
         cfg.validate()
         session = bus.open_session(cfg)
@@ -227,9 +278,9 @@ def cmd_run(args: argparse.Namespace, rest: list[str]) -> int:
 
 
 # -- introspection -----------------------------------------------------------------------------
-def _open_client(args: argparse.Namespace):
+def _open_client(args: argparse.Namespace, identity: str = "observer"):
     try:
-        return bus.open_session(bus.bus_config_from_args(args))
+        return bus.open_session(bus.bus_config_from_args(args, identity=identity))
     except (ValueError, ConnectionError) as exc:
         raise CliError(str(exc)) from None
 
@@ -432,7 +483,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         if args.streams else None, replace=tuple(args.replace), robot=args.robot)
     stop = threading.Event()
     _interruptible(stop)
-    session = _open_client(args)
+    session = _open_client(args, identity="replay")
     total = 0
     tokens = replay.stand_in(session, plan)
     try:
@@ -644,11 +695,21 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("-o", "--output", default="sensorimotor.npz")
     bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
     bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    ct = sub.add_parser("certs", help="a CA and one certificate per identity (secured bus)")
+    ct.add_argument("dir", help="directory to write ca.pem and <identity>.pem/-key.pem to")
+    ct.add_argument("--hosts", action="append", default=[], metavar="ADDR[,ADDR...]",
+                    help="addresses or names the router is reached at (beyond the loopback)")
+    ct.add_argument("--days", type=int, default=365, help="validity (default 365)")
+    ct.add_argument("--force", action="store_true", help="replace an existing CA")
     rt = sub.add_parser("router", help="a standalone zenoh router (zenohd-compatible config)")
     rt.add_argument("-l", "--listen", action="append", default=[],
                     help=f"endpoint to listen on (default {bus.DEFAULT_ENDPOINT}); repeatable")
     rt.add_argument("-c", "--zenoh-config", default=None,
                     help="zenoh JSON5 config file, as zenohd -c takes it")
+    rt.add_argument("--certs", default=None, metavar="DIR",
+                    help="certificate directory: mutual TLS and the robot's access control")
+    rt.add_argument("--print-config", action="store_true",
+                    help="print the settings this router adds (JSON, for zenohd -c) and exit")
     nd = sub.add_parser("nodes", help="live services: host, pid, uptime, rates")
     bus.add_bus_arguments(nd)
     nd.add_argument("--seconds", type=float, default=2.5, help="seconds of health to read")
@@ -689,7 +750,7 @@ def main(argv: list[str] | None = None) -> int:
         args, rest = parser.parse_args(argv), []
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "nodes": cmd_nodes,
-        "router": cmd_router,
+        "router": cmd_router, "certs": cmd_certs,
         "echo": cmd_echo, "hz": cmd_hz,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
         "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,

@@ -20,6 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import IO
 
+import zenoh
+
 from roboinfant import bus
 from roboinfant.graph import Graph, ServiceSpec
 from roboinfant.service import EXIT_REPLACED
@@ -35,6 +37,16 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except OSError:
         pass
+
+
+def local_endpoint(endpoint: str) -> str:
+    """Where this host's children reach a router listening on ``endpoint`` (a wildcard address
+    is reached on the loopback, which the router's certificate names)."""
+    proto, _, rest = endpoint.partition("/")
+    host, _, port = rest.rpartition(":")
+    if host in ("0.0.0.0", "[::]", "::"):
+        return f"{proto}/127.0.0.1:{port}"
+    return endpoint
 
 
 @dataclass
@@ -58,12 +70,13 @@ class Launcher:
                  out: IO[str] | None = None, extra: dict[str, list[str]] | None = None,
                  record: str | None = None, router: bool = True,
                  everyone: tuple[str, ...] | None = None, host: str | None = None,
-                 zenoh_config: str | None = None) -> None:
+                 zenoh_config: str | None = None, certs: str | None = None) -> None:
         """``graph`` is this host's share; ``router``: run the embedded router listening on
         ``endpoint`` (else join the router there); ``everyone``: the services of the whole
         graph, on every host (a recording's world_sim waits for them all)."""
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
         self.router, self.host, self.zenoh_config = router, host, zenoh_config
+        self.certs = certs  # a secured bus: mutual TLS, the router enforcing access control
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.out = out or sys.stdout
         self.stop_event = threading.Event()
@@ -82,9 +95,11 @@ class Launcher:
 
     def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
         argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
-                "--connect", self.endpoint, "--robot", self.robot]
+                "--connect", local_endpoint(self.endpoint), "--robot", self.robot]
         if self.zenoh_config:
             argv += ["--zenoh-config", self.zenoh_config]
+        if self.certs:
+            argv += ["--certs", self.certs]
         if spec.name in SEEDED:
             argv += ["--seed", str(seed)]
         if spec.name in CLOCKED:
@@ -187,12 +202,15 @@ class Launcher:
             self.say(f"signal {signum}: stopping")
             self.stop_event.set()
         old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        zenoh.init_log_from_env_or("error")  # RUST_LOG shows the router's own log, denials too
         if self.router:
             cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,),
-                                zenoh_config=self.zenoh_config)
+                                zenoh_config=self.zenoh_config, certs=self.certs,
+                                identity="router")
         else:
             cfg = bus.BusConfig(robot=self.robot, mode="client", connect=(self.endpoint,),
-                                zenoh_config=self.zenoh_config)
+                                zenoh_config=self.zenoh_config, certs=self.certs,
+                                identity="launcher")
         where = f" on host {self.host}" if self.host else ""
         try:
             deadline = time.monotonic() + (0 if self.router else self.ready_timeout)

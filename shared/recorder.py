@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     bus.setup_logging("recorder")
     try:
         cfg = config.from_args(RecorderConfig, args)
-        bus_cfg = bus.bus_config_from_args(args)
+        bus_cfg = bus.bus_config_from_args(args, identity="recorder")
     except ValueError as exc:
         print(f"roboinfant record: {exc}", file=sys.stderr)
         return 2

@@ -33,7 +33,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     bus.setup_logging(service, args.log_level)
     try:
         cfg = config.from_args(cfg_cls, args)
-        bus_cfg = bus.bus_config_from_args(args)
+        bus_cfg = bus.bus_config_from_args(args, identity=service)
     except (ValueError, TypeError) as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return 2

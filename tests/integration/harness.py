@@ -38,13 +38,17 @@ class Up:
     """`roboinfant up` in a subprocess: its output lines, the pids it started, a client session."""
 
     def __init__(self, *args: str, ready_timeout: float = 120.0, listen: str | None = None,
-                 connect: str | None = None) -> None:
+                 connect: str | None = None, certs: str | None = None) -> None:
         """``connect``: join the router there (a host of a multi-host graph) instead of
-        embedding one on ``listen`` (default: a free loopback port)."""
+        embedding one on ``listen`` (default: a free loopback port); ``certs``: a secured
+        bus (the test's sessions show the observer's certificate)."""
         self.endpoint = connect or listen or free_endpoint()
+        self.certs = certs
+        if certs:
+            self.endpoint = "tls/" + self.endpoint.split("/", 1)[1]
         where = ["--connect", connect] if connect else ["--listen", self.endpoint]
         self.argv = [sys.executable, "-u", "-m", "roboinfant.cli", "up", *args, *where,
-                     "--no-monitor"]
+                     "--no-monitor", *(["--certs", certs] if certs else [])]
         self.ready_timeout = ready_timeout
         self.lines: list[str] = []
         self.cond = threading.Condition()
@@ -100,7 +104,8 @@ class Up:
 
     def session(self) -> zenoh.Session:
         """A client session on the launcher's router (closed at exit)."""
-        s = bus.open_session(bus.BusConfig(connect=(self.endpoint,)))
+        s = bus.open_session(bus.BusConfig(connect=(self.endpoint,), certs=self.certs,
+                                           identity="observer" if self.certs else ""))
         self.sessions.append(s)
         return s
 

@@ -45,6 +45,10 @@ def test_graph_shares_by_host(tmp_path):
     assert [s.name for s in g.share("c").services] == ["learner"]
     with pytest.raises(ValueError, match="no host 'd'"):
         g.share("d")
+    sec = tmp_path / "sec.toml"
+    sec.write_text("[bus]\nrouter = 'tls/10.0.0.1:7447'\ncerts = 'certs'\n"
+                   "[services.tracker]\nhost = 'b'\n")
+    assert graph.load_graph(str(sec)).certs == str(tmp_path / "certs")
     bad = tmp_path / "bad.toml"
     bad.write_text("[services.tracker]\nhost = 'b'\n")
     with pytest.raises(ValueError, match=r"\[bus\] needs router"):
