@@ -1,0 +1,196 @@
+"""Three hosts for real: network namespaces joined by veth links, a secured bus (mutual TLS and
+access control), babyhood's graph split A (router, world_sim, motor, arbiter), B (tracker),
+C (learner). Needs root (it creates the namespaces and addresses itself and removes them)."""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+
+from roboinfant import msgs
+from tests.integration.harness import Collector, Up
+
+pytestmark = pytest.mark.skipif(
+    os.geteuid() != 0 or shutil.which("ip") is None,
+    reason="needs root and iproute2 to create network namespaces")
+
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+FRAMES = 300
+DATA = ["camera/frame", "tracker/flow", "behavior/babble", "arbiter/action", "motor/wheels",
+        "sim/truth"]
+NET = "10.201"  # addresses exist only on the test's own veth links
+ROOT_IP, A_ROOT, A_B, B_IP, A_C, C_IP = (f"{NET}.0.1", f"{NET}.0.2", f"{NET}.1.1",
+                                         f"{NET}.1.2", f"{NET}.2.1", f"{NET}.2.2")
+PORT = 7447
+
+
+def sh(*argv: str) -> None:
+    subprocess.run(argv, check=True, capture_output=True, timeout=20)
+
+
+class Hosts:
+    """Namespaces A, B, C; links root-A, A-B, A-C with their addresses; removed at exit."""
+
+    def __init__(self) -> None:
+        tag = os.getpid() % 100000
+        self.ns = {h: f"ri{tag}{h}" for h in "abc"}
+        self.ifs = {k: f"ri{tag}{k}" for k in ("r0", "ra", "ab", "ba", "ac", "ca")}
+
+    def run(self, host: str) -> tuple[str, ...]:
+        return ("ip", "netns", "exec", self.ns[host])
+
+    def __enter__(self) -> "Hosts":
+        try:
+            for ns in self.ns.values():
+                sh("ip", "netns", "add", ns)
+                sh("ip", "-n", ns, "link", "set", "lo", "up")
+            i = self.ifs
+            self._pair(i["r0"], None, ROOT_IP, i["ra"], "a", A_ROOT)
+            self._pair(i["ab"], "a", A_B, i["ba"], "b", B_IP)
+            self._pair(i["ac"], "a", A_C, i["ca"], "c", C_IP)
+        except BaseException:
+            self.__exit__()
+            raise
+        return self
+
+    def _pair(self, left: str, lns: str | None, lip: str, right: str, rns: str,
+              rip: str) -> None:
+        sh("ip", "link", "add", left, "type", "veth", "peer", "name", right)
+        for dev, ns, ip in ((left, lns, lip), (right, rns, rip)):
+            if ns is not None:
+                sh("ip", "link", "set", dev, "netns", self.ns[ns])
+            where = ("-n", self.ns[ns]) if ns is not None else ()
+            sh("ip", *where, "addr", "add", f"{ip}/24", "dev", dev)
+            sh("ip", *where, "link", "set", dev, "up")
+
+    def link(self, host: str, dev: str, state: str) -> None:
+        sh("ip", "-n", self.ns[host], "link", "set", self.ifs[dev], state)
+
+    def left_running(self) -> list[str]:
+        out = []
+        for ns in self.ns.values():
+            r = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True)
+            out += r.stdout.split()
+        return out
+
+    def __exit__(self, *exc: object) -> None:
+        subprocess.run(["ip", "link", "del", self.ifs["r0"]], capture_output=True)
+        for ns in self.ns.values():
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+
+
+def graph_file(path, certs: str) -> str:
+    path.write_text(f"""name = "babyhood-abc"
+clock = "lockstep"
+[bus]
+router = "tls/{A_B}:{PORT}"
+router_host = "a"
+certs = "{certs}"
+[services.world_sim]
+host = "a"
+args = ["--env", "empty"]
+[services.motor]
+host = "a"
+[services.arbiter]
+host = "a"
+args = ["--priority", "babble"]
+[services.tracker]
+host = "b"
+[services.learner]
+host = "c"
+args = ["--mode", "babble", "--hold", "15"]
+""")
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    d = tmp_path_factory.mktemp("netns")
+    certs = str(d / "certs")
+    r = subprocess.run(CLI + ["certs", certs, "--hosts", f"{A_ROOT},{A_B},{A_C}"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    return d, certs, graph_file(d / "abc.toml", certs)
+
+
+def three(net: Hosts, g: str, *a_args: str):
+    a = Up(g, "--host", "a", *a_args, listen=f"tls/0.0.0.0:{PORT}", prefix=net.run("a"))
+    a.endpoint = f"tls/{A_ROOT}:{PORT}"  # where this test (the root namespace) reaches it
+    a.certs = os.path.dirname(g) + "/certs"
+    return a
+
+
+def test_three_namespaces_over_tls_record_what_one_host_records(setup):
+    d, certs, g = setup
+    one, abc = str(d / "one.mcap"), str(d / "abc.mcap")
+    with Up(g, "--record", one, "--frames", str(FRAMES), "--seed", "3", certs=certs) as up:
+        assert up.proc.wait(timeout=180) == 0
+    with Hosts() as net:
+        a = three(net, g, "--record", abc, "--frames", str(FRAMES), "--seed", "3")
+        with a:
+            with Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")) as b, \
+                    Up(g, "--host", "c", "--seed", "3", connect=f"tls/{A_C}:{PORT}",
+                       prefix=net.run("c")) as c:
+                assert a.proc.wait(timeout=240) == 0
+                assert b.stop() == 0 and c.stop() == 0
+        assert any("lost 0 (sequence gaps)" in line for line in a.lines)
+        assert net.left_running() == []
+    diff = subprocess.run(CLI + ["diff", one, abc, "--streams", *DATA], capture_output=True,
+                          text=True, timeout=120)
+    assert diff.returncode == 0, diff.stdout + diff.stderr
+    assert f"equal ({FRAMES} messages)" in diff.stdout
+
+
+def test_delay_and_loss_on_the_tracker_link_lose_nothing(setup):
+    d, certs, g = setup
+    with Hosts() as net:
+        probe = subprocess.run([*net.run("b"), "tc", "qdisc", "add", "dev", net.ifs["ba"],
+                                "root", "netem", "delay", "20ms", "5ms", "loss", "1%"],
+                               capture_output=True, text=True)
+        if probe.returncode != 0:
+            pytest.skip(f"this kernel has no netem qdisc ({probe.stderr.strip()})")
+        rec = str(d / "netem.mcap")
+        with three(net, g, "--record", rec, "--frames", "150", "--seed", "4") as a:
+            with Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")) as b, \
+                    Up(g, "--host", "c", "--seed", "4", connect=f"tls/{A_C}:{PORT}",
+                       prefix=net.run("c")) as c:
+                assert a.proc.wait(timeout=300) == 0
+                assert b.stop() == 0 and c.stop() == 0
+        assert any("lost 0 (sequence gaps)" in line for line in a.lines)
+
+
+def test_cutting_the_learner_host_stops_the_wheels_and_restoring_it_resumes(setup):
+    d, certs, g = setup
+    with Hosts() as net:
+        with three(net, g, "--clock", "realtime", "--duration", "120") as a:
+            with Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")) as b, \
+                    Up(g, "--host", "c", connect=f"tls/{A_C}:{PORT}",
+                       prefix=net.run("c")) as c:
+                wheels: list[tuple[float, msgs.WheelCommand]] = []
+                col = Collector(a.session(), ["motor/wheels"])
+                col.wait(lambda m: sum(w.reason == "action" for w in m["motor/wheels"]) > 60,
+                         timeout=60)
+                net.link("c", "ca", "down")
+                t_cut = time.monotonic()
+                col.wait(lambda m: any(w.reason == "watchdog" for w in m["motor/wheels"]),
+                         timeout=5)
+                t_stop = time.monotonic()
+                wheels = col.snapshot("motor/wheels")
+                stop = next(w for w in wheels if w.reason == "watchdog")
+                assert stop.omega_r == 0.0 and stop.omega_l == 0.0
+                assert t_stop - t_cut < 0.25 + 0.25  # the watchdog, plus the view's delay
+                n = len(wheels)
+                time.sleep(1.0)  # the cut lasts a second
+                net.link("c", "ca", "up")
+                t_up = time.monotonic()
+                col.wait(lambda m: any(w.reason == "action" for w in m["motor/wheels"][n:]),
+                         timeout=10)
+                assert time.monotonic() - t_up < 2.0
+                col.close()
+                assert c.stop() == 0 and b.stop() == 0
+            assert a.stop() == 0
+        assert not any("Traceback" in line for up in (a, b, c) for line in up.lines)
+        assert net.left_running() == []
