@@ -1,6 +1,7 @@
 """`roboinfant up` through real processes on a real bus."""
 
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -8,7 +9,7 @@ import time
 import msgpack
 import pytest
 
-from roboinfant import msgs, topics
+from roboinfant import bus, msgs, topics
 from tests.integration.harness import Collector, Up, alive, health_of
 
 SERVICES = topics.SERVICES
@@ -182,6 +183,38 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
                  timeout=15)
         assert time.monotonic() - t0 < 2.0, "the loop did not follow the restarted world_sim"
+        col.close()
+        assert up.stop() == 0
+
+
+def test_kill_9_of_each_service_after_thousands_of_frames():
+    """Each in turn: the launcher restarts it; once its token is back the loop runs at full
+    rate again within 2 s (world_sim's case is the test above)."""
+    with Up("--duration", "600", "--seed", "6") as up:
+        session = up.session()
+        live = bus.Liveliness(session, topics.DEFAULT_ROBOT)
+        col = Collector(session, ["motor/wheels"])
+        col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
+        for victim in ("tracker", "learner", "arbiter", "motor"):
+            old = up.pids()[victim][-1]
+            start = len(up.lines)
+            subprocess.run(["kill", "-9", str(old)], check=True)
+            new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
+                                   start).group(1))
+            deadline = time.monotonic() + 60
+            while not any(bus.token_where(k) == (socket.gethostname(), new)
+                          for k in live.keys_of(victim)):
+                assert time.monotonic() < deadline, f"the new {victim} never came alive"
+                time.sleep(0.02)
+            t0 = time.monotonic()
+            n = len(col.snapshot("motor/wheels"))
+            col.wait(lambda m, n=n: sum(w.reason == "action"
+                                        for w in m["motor/wheels"][n:]) >= 100, timeout=15)
+            assert time.monotonic() - t0 < 2.0, f"the loop did not follow the new {victim}"
+            tail = [w.frame_seq for w in col.snapshot("motor/wheels")[-50:]
+                    if w.reason == "action"]
+            assert tail == list(range(tail[0], tail[0] + len(tail)))  # one a frame, in order
+        live.close()
         col.close()
         assert up.stop() == 0
 
