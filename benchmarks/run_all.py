@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 BENCHES = ["benchmarks.bench_tracker", "benchmarks.bench_bus", "benchmarks.bench_loop",
-           "benchmarks.bench_record", "benchmarks.bench_learn"]
+           "benchmarks.bench_record", "benchmarks.bench_learn", "benchmarks.bench_hosts"]
 
 
 def main() -> int:

@@ -12,6 +12,7 @@ import pytest
 
 from roboinfant import msgs
 from tests.integration.harness import Collector, Up
+from tests.integration.netns import A_B, A_C, A_ROOT, PORT, Hosts, graph_file, three
 
 pytestmark = pytest.mark.skipif(
     os.geteuid() != 0 or shutil.which("ip") is None,
@@ -21,89 +22,6 @@ CLI = [sys.executable, "-m", "roboinfant.cli"]
 FRAMES = 300
 DATA = ["camera/frame", "tracker/flow", "behavior/babble", "arbiter/action", "motor/wheels",
         "sim/truth"]
-NET = "10.201"  # addresses exist only on the test's own veth links
-ROOT_IP, A_ROOT, A_B, B_IP, A_C, C_IP = (f"{NET}.0.1", f"{NET}.0.2", f"{NET}.1.1",
-                                         f"{NET}.1.2", f"{NET}.2.1", f"{NET}.2.2")
-PORT = 7447
-
-
-def sh(*argv: str) -> None:
-    subprocess.run(argv, check=True, capture_output=True, timeout=20)
-
-
-class Hosts:
-    """Namespaces A, B, C; links root-A, A-B, A-C with their addresses; removed at exit."""
-
-    def __init__(self) -> None:
-        tag = os.getpid() % 100000
-        self.ns = {h: f"ri{tag}{h}" for h in "abc"}
-        self.ifs = {k: f"ri{tag}{k}" for k in ("r0", "ra", "ab", "ba", "ac", "ca")}
-
-    def run(self, host: str) -> tuple[str, ...]:
-        return ("ip", "netns", "exec", self.ns[host])
-
-    def __enter__(self) -> "Hosts":
-        try:
-            for ns in self.ns.values():
-                sh("ip", "netns", "add", ns)
-                sh("ip", "-n", ns, "link", "set", "lo", "up")
-            i = self.ifs
-            self._pair(i["r0"], None, ROOT_IP, i["ra"], "a", A_ROOT)
-            self._pair(i["ab"], "a", A_B, i["ba"], "b", B_IP)
-            self._pair(i["ac"], "a", A_C, i["ca"], "c", C_IP)
-        except BaseException:
-            self.__exit__()
-            raise
-        return self
-
-    def _pair(self, left: str, lns: str | None, lip: str, right: str, rns: str,
-              rip: str) -> None:
-        sh("ip", "link", "add", left, "type", "veth", "peer", "name", right)
-        for dev, ns, ip in ((left, lns, lip), (right, rns, rip)):
-            if ns is not None:
-                sh("ip", "link", "set", dev, "netns", self.ns[ns])
-            where = ("-n", self.ns[ns]) if ns is not None else ()
-            sh("ip", *where, "addr", "add", f"{ip}/24", "dev", dev)
-            sh("ip", *where, "link", "set", dev, "up")
-
-    def link(self, host: str, dev: str, state: str) -> None:
-        sh("ip", "-n", self.ns[host], "link", "set", self.ifs[dev], state)
-
-    def left_running(self) -> list[str]:
-        out = []
-        for ns in self.ns.values():
-            r = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True)
-            out += r.stdout.split()
-        return out
-
-    def __exit__(self, *exc: object) -> None:
-        subprocess.run(["ip", "link", "del", self.ifs["r0"]], capture_output=True)
-        for ns in self.ns.values():
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
-
-
-def graph_file(path, certs: str) -> str:
-    path.write_text(f"""name = "babyhood-abc"
-clock = "lockstep"
-[bus]
-router = "tls/{A_B}:{PORT}"
-router_host = "a"
-certs = "{certs}"
-[services.world_sim]
-host = "a"
-args = ["--env", "empty"]
-[services.motor]
-host = "a"
-[services.arbiter]
-host = "a"
-args = ["--priority", "babble"]
-[services.tracker]
-host = "b"
-[services.learner]
-host = "c"
-args = ["--mode", "babble", "--hold", "15"]
-""")
-    return str(path)
 
 
 @pytest.fixture(scope="module")
@@ -114,13 +32,6 @@ def setup(tmp_path_factory):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     return d, certs, graph_file(d / "abc.toml", certs)
-
-
-def three(net: Hosts, g: str, *a_args: str):
-    a = Up(g, "--host", "a", *a_args, listen=f"tls/0.0.0.0:{PORT}", prefix=net.run("a"))
-    a.endpoint = f"tls/{A_ROOT}:{PORT}"  # where this test (the root namespace) reaches it
-    a.certs = os.path.dirname(g) + "/certs"
-    return a
 
 
 def test_three_namespaces_over_tls_record_what_one_host_records(setup):
