@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from roboinfant import msgs
+from roboinfant import msgs, record
 from tests.integration.harness import Collector, Up
 from tests.integration.netns import A_B, A_C, A_ROOT, PORT, Hosts, graph_file, three
 
@@ -56,21 +56,39 @@ def test_three_namespaces_over_tls_record_what_one_host_records(setup):
 
 
 def test_delay_and_loss_on_the_tracker_link_lose_nothing(setup):
+    """20 ± 5 ms and 1 % loss on what host B sends: netem where the kernel has it, else the
+    user-space relay of slow_link (a lost segment costs one retransmission timeout)."""
     d, certs, g = setup
     with Hosts() as net:
         probe = subprocess.run([*net.run("b"), "tc", "qdisc", "add", "dev", net.ifs["ba"],
                                 "root", "netem", "delay", "20ms", "5ms", "loss", "1%"],
                                capture_output=True, text=True)
-        if probe.returncode != 0:
-            pytest.skip(f"this kernel has no netem qdisc ({probe.stderr.strip()})")
-        rec = str(d / "netem.mcap")
-        with three(net, g, "--record", rec, "--frames", "150", "--seed", "4") as a:
-            with Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")) as b, \
-                    Up(g, "--host", "c", "--seed", "4", connect=f"tls/{A_C}:{PORT}",
-                       prefix=net.run("c")) as c:
-                assert a.proc.wait(timeout=300) == 0
-                assert b.stop() == 0 and c.stop() == 0
+        relay = None
+        b_router = f"tls/{A_B}:{PORT}"
+        if probe.returncode != 0:  # no netem here: B's tracker goes through the relay
+            relay = subprocess.Popen([*net.run("b"), sys.executable, "-m",
+                                      "tests.integration.slow_link", "127.0.0.1:7450",
+                                      f"{A_B}:{PORT}"], stdout=subprocess.PIPE, text=True)
+            assert relay.stdout.readline().strip() == "ready"
+            b_router = "tls/127.0.0.1:7450"
+        try:
+            rec = str(d / "netem.mcap")
+            with three(net, g, "--record", rec, "--frames", "300", "--seed", "4") as a:
+                with Up(g, "--host", "b", connect=b_router, prefix=net.run("b")) as b, \
+                        Up(g, "--host", "c", "--seed", "4", connect=f"tls/{A_C}:{PORT}",
+                           prefix=net.run("c")) as c:
+                    assert a.proc.wait(timeout=300) == 0
+                    assert b.stop() == 0 and c.stop() == 0
+        finally:
+            if relay is not None:
+                relay.terminate()
+                relay.wait(timeout=10)
         assert any("lost 0 (sequence gaps)" in line for line in a.lines)
+        _, stats = record.info(rec)
+        for stream in DATA:  # every frame's message on every data stream, none lost
+            assert stats[f"infant/r0/{stream}"].count == 300, stream
+            assert not stats[f"infant/r0/{stream}"].seqs.lost, stream
+        assert net.left_running() == []
 
 
 def test_cutting_the_learner_host_stops_the_wheels_and_restoring_it_resumes(setup):
