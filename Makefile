@@ -15,7 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/roboinfant demo
+	$(BIN)/roboinfant bringup -o runs/demo
 
 test: $(STAMP)
 	$(BIN)/ruff check .

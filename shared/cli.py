@@ -216,6 +216,44 @@ def cmd_certs(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bringup(args: argparse.Namespace) -> int:
+    """Babyhood, childhood and youth in order, each from the last one's files; the report."""
+    from roboinfant import bringup
+    t0 = time.monotonic()
+    try:
+        run = bringup.bringup(args.out, args.seed, args.quick, args.force, args.listen,
+                              say=lambda text: print(f"[bringup] {text}", flush=True))
+    except bringup.StageError as exc:
+        raise CliError(f"{exc} (what earlier stages wrote is kept in {args.out})") from None
+    n = run.numbers
+    print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
+    for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn")),
+                        ("childhood", ("pixels_success", "bus_success", "lem_speedup")),
+                        ("avoid", ("tracking_success",)),
+                        ("youth", ("success", "collisions", "pursuit_only_collisions",
+                                   "bus_success"))):
+        vals = " ".join(f"{k}={n.get(stage, {}).get(k, float('nan')):.3f}" for k in keys)
+        print(f"BRINGUP stage={stage} {vals}")
+    print(f"report: {os.path.join(args.out, 'report.html')}")
+    return 0
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+    """The robot's-eye view of a recording as an MP4: flow arrows, target box, candidates."""
+    from roboinfant import record, video
+    try:
+        n = video.write_video(args.output, (video.annotate(v) for v in video.views(
+            _file(args.file), args.robot, args.start, args.end)), fps=args.fps)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(str(exc)) from None
+    if n == 0:
+        raise CliError(f"{args.file}: no camera frames between {args.start} and {args.end} s")
+    print(f"wrote {n} frames to {args.output}")
+    return 0
+
+
 def cmd_router(args: argparse.Namespace) -> int:
     """A standalone zenoh router (what `up` embeds), until Ctrl-C or SIGTERM. Its config file is
     zenohd's: `zenohd -c FILE` serves the same bus."""
@@ -695,6 +733,17 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("-o", "--output", default="sensorimotor.npz")
     bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
     bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    bu = sub.add_parser("bringup", help="the whole upbringing: babyhood, childhood, youth, "
+                        "and a report")
+    from roboinfant import bringup as bringup_mod
+    bringup_mod.add_arguments(bu)
+    vd = sub.add_parser("video", help="a recording's robot's-eye view as an MP4")
+    vd.add_argument("file")
+    vd.add_argument("-o", "--output", required=True)
+    vd.add_argument("--start", type=float, default=0.0, help="sim seconds")
+    vd.add_argument("--end", type=float, default=None, help="sim seconds")
+    vd.add_argument("--fps", type=float, default=30.0)
+    vd.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     ct = sub.add_parser("certs", help="a CA and one certificate per identity (secured bus)")
     ct.add_argument("dir", help="directory to write ca.pem and <identity>.pem/-key.pem to")
     ct.add_argument("--hosts", action="append", default=[], metavar="ADDR[,ADDR...]",
@@ -750,7 +799,7 @@ def main(argv: list[str] | None = None) -> int:
         args, rest = parser.parse_args(argv), []
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "nodes": cmd_nodes,
-        "router": cmd_router, "certs": cmd_certs,
+        "router": cmd_router, "certs": cmd_certs, "bringup": cmd_bringup, "video": cmd_video,
         "echo": cmd_echo, "hz": cmd_hz,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
         "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,

@@ -67,13 +67,13 @@ def load_policy(path: str) -> tuple[np.ndarray, PursuitConfig]:
     return q, cfg
 
 
-def progress_bar(total: int, out=sys.stdout) -> Callable[[int, float, int], None]:
+def progress_bar(total: int, out=None) -> Callable[[int, float, int], None]:
     """A one-line-per-evaluation progress bar."""
     def show(step: int, success: float, level: int) -> None:
         filled = int(30 * min(step / total, 1.0))
         print(f"[{'#' * filled}{' ' * (30 - filled)}] {100 * step / total:5.1f}%  "
               f"steps={step:>8}  greedy success={success:.3f}  LEM level={level}",
-              file=out, flush=True)
+              file=out or sys.stdout, flush=True)
     return show
 
 

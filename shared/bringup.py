@@ -1,0 +1,314 @@
+"""`roboinfant bringup`: the paper's procedure as one command, babyhood, childhood and youth, each
+stage using only what the stage before it wrote, then a report.
+
+Stages and their files (in the run directory):
+
+- ``babyhood``: wandering on the bus, recorded (``babyhood.mcap``), then the fit
+  (``sensorimotor.npz``, Figs. 5-7);
+- ``childhood``: pursuit trained in the geometric world (``pursuit.npz``, LEM and uniform curves),
+  evaluated through pixels and on the bus (``childhood.mcap``);
+- ``avoid``: obstacle tracking trained and avoidance derived from babyhood's coefficients
+  (``youth.npz``, Fig. 12(a));
+- ``youth``: evaluated through pixels (Figs. 11, 12(b), 13) and on the bus (``youth.mcap``).
+
+A stage whose outputs exist is skipped (``--force`` redoes it). Each stage's own output goes to
+``logs/<stage>.log``; the terminal gets one line per stage. Numbers go to ``numbers.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from roboinfant import msgs, topics
+from roboinfant.cli_errors import CliError
+
+
+class StageError(RuntimeError):
+    """A stage failed; the message names the stage (and the file, when one was bad)."""
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How much each stage does (``--quick``: a few minutes in all)."""
+
+    babble_frames: int = 4000
+    pursuit_steps: int = 2_000_000
+    avoid_steps: int = 1_500_000
+    pixel_episodes: int = 30
+    bus_episodes: int = 10
+    youth_rooms: int = 30
+    bus_rooms: int = 6
+
+
+FULL = Sizes()
+QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000,
+              pixel_episodes=4, bus_episodes=1, youth_rooms=2, bus_rooms=1)
+
+
+@dataclass
+class Stage:
+    """One stage: what it writes, what it reads (file: the stage that wrote it), its work."""
+
+    name: str
+    outputs: tuple[str, ...]
+    inputs: dict[str, str]
+    run: Callable[[Run], dict]
+    expect_s: float  # rough seconds at full size, for the ETA
+
+
+@dataclass
+class Run:
+    """The run directory, its seed and sizes, and what the stages measured."""
+
+    out: str
+    seed: int
+    sizes: Sizes
+    listen: str
+    numbers: dict = field(default_factory=dict)
+    log: io.TextIOBase | None = None  # the running stage's log file
+
+    def path(self, name: str) -> str:
+        """A file of the run."""
+        return os.path.join(self.out, name)
+
+
+def _cli(argv: list[str], log: io.TextIOBase) -> str:
+    """Run one roboinfant command in this process, its output into ``log``; its output text."""
+    from roboinfant import cli
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+        code = cli.main(argv)
+    text = buf.getvalue()
+    log.write(f"$ roboinfant {' '.join(argv)}\n{text}\n")
+    log.flush()
+    if code != 0:
+        last = [line for line in text.splitlines() if line.strip()][-1:] or ["(no output)"]
+        raise StageError(f"`roboinfant {argv[0]} {argv[1] if len(argv) > 1 else ''}` "
+                         f"exited {code}: {last[0]}")
+    return text
+
+
+def _line(text: str, tag: str) -> dict[str, str]:
+    """The key=value pairs of the last line starting with ``tag``."""
+    lines = [ln for ln in text.splitlines() if ln.startswith(tag + " ")]
+    if not lines:
+        raise StageError(f"no {tag} line in the output")
+    return dict(kv.split("=", 1) for kv in lines[-1].split()[1:] if "=" in kv)
+
+
+def bus_episodes(graph: str, run: Run, extra: list[str], episodes: int, record: str,
+                 log: io.TextIOBase, timeout: float) -> list[dict]:
+    """Run ``graph`` on the bus (embedded router, recorded) until ``episodes`` episodes ended;
+    per episode: contact (reached the ball) and collision, from world_sim's events."""
+    from roboinfant import graph as graphs
+    from roboinfant.launcher import Launcher
+    g = graphs.load_graph(graph)
+    ended: list[dict] = []
+    current: dict[int, dict] = {}
+    extras = {"learner": extra, "world_sim": [], "tracker": []}
+    for i, part in enumerate(extra):
+        if part == "--model":  # the tracker's expected flow
+            extras["tracker"] = ["--model", extra[i + 1]]
+            extras["learner"] = extra[:i] + extra[i + 2:]
+    launcher = Launcher(g, run.listen, seed=run.seed, out=log, extra=extras, record=record)
+    subs: list = []
+
+    def on_ready(session) -> None:
+        def on_event(sample) -> None:
+            try:
+                ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
+            except msgs.MessageError:
+                return
+            ep = current.setdefault(ev.episode, {"contact": False, "collision": False})
+            if ev.kind in ("contact", "collision"):
+                ep[ev.kind] = True
+            elif ev.kind == "episode_end":  # world_sim ends one when the learner resets
+                ended.append(current.pop(ev.episode))
+                if len(ended) >= episodes:
+                    launcher.stop_event.set()
+        subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
+
+    code = launcher.run(timeout, on_ready=on_ready,
+                        before_stop=lambda: [s.undeclare() for s in subs])
+    if code != 0 or len(ended) < episodes:
+        raise StageError(f"the bus run of {g.name} ended (exit {code}) after "
+                         f"{len(ended)} of {episodes} episodes; see {log.name}")
+    return ended[:episodes]
+
+
+# -- the stages ----------------------------------------------------------------------------------
+def babyhood(run: Run) -> dict:
+    """§3 on the bus: wander, record, fit."""
+    log = run.log
+    rec = run.path("babyhood.mcap")
+    if os.path.exists(rec):
+        os.replace(rec, rec + ".previous")
+    _cli(["up", "babyhood", "--record", rec, "--frames", str(run.sizes.babble_frames),
+          "--seed", str(run.seed), "--listen", run.listen, "--no-monitor"], log)
+    text = _cli(["babyhood", "fit", rec, "-o", run.path("sensorimotor.npz"), "--figures",
+                 run.path("figures")], log)
+    vals = _line(text, "BABYHOOD")
+    return {k: float(v) for k, v in vals.items()}
+
+
+def childhood(run: Run) -> dict:
+    """§4: pursuit trained (LEM, against uniform starts), through pixels and on the bus."""
+    log, s = run.log, run.sizes
+    text = _cli(["train", "pursuit", "-o", run.path("pursuit.npz"), "--total-steps",
+                 str(s.pursuit_steps), "--seed", str(run.seed), "--compare-uniform",
+                 "--figure", run.path("figures/childhood_curves.png")], log)
+    train = _line(text, "TRAIN")
+    px = _line(_cli(["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--episodes",
+                     str(s.pixel_episodes), "--pixels", "--seed", str(100 + run.seed)], log),
+               "EVAL")
+    eps = bus_episodes("childhood", run, ["--policy", run.path("pursuit.npz")], s.bus_episodes,
+                       run.path("childhood.mcap"), log, timeout=90 * s.bus_episodes + 60)
+    return {"train_success": float(train["success"]),
+            "lem_speedup": float(train.get("lem_speedup", "nan")),
+            "pixels_success": float(px["success"]),
+            "random_success": float(px["random_success"]),
+            "bus_success": sum(e["contact"] for e in eps) / len(eps),
+            "bus_episodes": len(eps)}
+
+
+def avoid(run: Run) -> dict:
+    """§4.3(b): obstacle tracking learned like pursuit; avoidance from the four categories."""
+    text = _cli(["train", "avoid", "--model", run.path("sensorimotor.npz"), "--pursuit",
+                 run.path("pursuit.npz"), "-o", run.path("youth.npz"), "--total-steps",
+                 str(run.sizes.avoid_steps), "--seed", str(run.seed)], run.log)
+    train = _line(text, "TRAIN")
+    for f in ("youth_curve.png", "youth_fig12a_categories.png"):
+        os.replace(run.path(f), run.path(os.path.join("figures", f)))
+    return {"tracking_success": float(train["tracking_success"])}
+
+
+def youth(run: Run) -> dict:
+    """§5: coordination through pixels (with Figs. 11-13) and on the bus."""
+    s = run.sizes
+    text = _cli(["eval", "youth", "--policy", run.path("youth.npz"), "--model",
+                 run.path("sensorimotor.npz"), "--pixels", "--episodes", str(s.youth_rooms),
+                 "--seed", str(100 + run.seed), "--figures", run.path("figures")], run.log)
+    y = _line(text, "YOUTH")
+    eps = bus_episodes("youth", run, ["--policy", run.path("youth.npz"), "--model",
+                                      run.path("sensorimotor.npz")], s.bus_rooms,
+                       run.path("youth.mcap"), run.log, timeout=120 * s.bus_rooms + 60)
+    out = {k: float(v) for k, v in y.items() if k not in ("episodes", "world")}
+    out.update(bus_success=sum(e["contact"] for e in eps) / len(eps),
+               bus_collisions=sum(e["collision"] for e in eps) / len(eps),
+               bus_episodes=len(eps))
+    return out
+
+
+def _check_npz(stage: str, path: str, loader: Callable[[str], object], producer: str) -> None:
+    try:
+        loader(path)
+    except (ValueError, OSError) as exc:
+        raise StageError(f"stage {stage}: {os.path.basename(path)} from stage {producer} is "
+                         f"unusable ({exc}); rerun with --force") from None
+
+
+def _inputs_ok(stage: Stage, run: Run) -> None:
+    """Each input file is there and loads, or StageError naming it and its stage."""
+    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+    from roboinfant.learner import childhood as ch
+    from roboinfant.learner import youth as yo
+    from roboinfant.tracker.core import TrackerConfig, empty_flow
+    from roboinfant.tracker.obstacles import load_model
+    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    loaders = {
+        "sensorimotor.npz": lambda p: load_model(p, empty_flow(TrackerConfig(), *size).centers,
+                                                 size),
+        "pursuit.npz": ch.load_policy,
+        "youth.npz": yo.load,
+    }
+    for f, producer in stage.inputs.items():
+        path = run.path(f)
+        if not os.path.isfile(path):
+            raise StageError(f"stage {stage.name}: needs {f} from stage {producer}, which is "
+                             "missing; rerun with --force")
+        _check_npz(stage.name, path, loaders[f], producer)
+
+
+STAGES = (
+    Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 70),
+    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 120),
+    Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
+          avoid, 60),
+    Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},
+          youth, 240),
+)
+
+
+def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
+            say: Callable[[str], None] = print) -> Run:
+    """Run (or skip) every stage in order, then write the report; StageError on a failure
+    (what earlier stages wrote is kept)."""
+    from roboinfant import report
+    sizes = QUICK if quick else FULL
+    run = Run(out, seed, sizes, listen)
+    os.makedirs(run.path("logs"), exist_ok=True)
+    os.makedirs(run.path("figures"), exist_ok=True)
+    saved = run.path("numbers.json")
+    if os.path.isfile(saved):
+        try:
+            with open(saved) as fh:
+                run.numbers = json.load(fh).get("stages", {})
+        except (OSError, ValueError):
+            run.numbers = {}
+    scale = 0.25 if quick else 1.0
+    left = sum(st.expect_s for st in STAGES) * scale
+    t_all = time.monotonic()
+    timings: dict[str, float] = {}
+    for i, st in enumerate(STAGES, 1):
+        done = all(os.path.exists(run.path(f)) for f in st.outputs) and st.name in run.numbers
+        head = f"[{i}/{len(STAGES)}] {st.name:<9}"
+        if done and not force:
+            say(f"{head} skipped (its outputs exist: {', '.join(st.outputs)})")
+            left -= st.expect_s * scale
+            continue
+        _inputs_ok(st, run)
+        say(f"{head} running ... (ETA {left / 60:.1f} min for what is left; log "
+            f"{run.path('logs/' + st.name + '.log')})")
+        t0 = time.monotonic()
+        with open(run.path(f"logs/{st.name}.log"), "w") as log:
+            run.log = log
+            try:
+                run.numbers[st.name] = st.run(run)
+            except StageError as exc:
+                raise StageError(f"stage {st.name}: {exc}") from None
+            except CliError as exc:
+                raise StageError(f"stage {st.name}: {exc}") from None
+        timings[st.name] = time.monotonic() - t0
+        left -= st.expect_s * scale
+        nums = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                         for k, v in run.numbers[st.name].items())
+        say(f"{head} done in {timings[st.name]:.0f} s: {nums}")
+        _save(run, timings)
+    _save(run, timings)
+    path = report.write(run, timings, time.monotonic() - t_all)
+    say(f"report: {path}")
+    return run
+
+
+def _save(run: Run, timings: dict[str, float]) -> None:
+    with open(run.path("numbers.json"), "w") as fh:
+        json.dump({"seed": run.seed, "quick": run.sizes == QUICK, "stages": run.numbers,
+                   "seconds": timings}, fh, indent=1)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Flags of `roboinfant bringup`."""
+    p.add_argument("-o", "--out", default="runs/bringup", help="run directory")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
+    p.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
+    p.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
+                   help="endpoint of the embedded router of the bus stages")
+

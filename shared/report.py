@@ -1,0 +1,147 @@
+"""The bring-up's report: one self-contained HTML file (images and videos embedded) with each
+stage's figures, the numbers against the paper's claims, and the run's metadata."""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+import platform
+import socket
+import sys
+import time
+
+FIGURES = (  # file in figures/, caption
+    ("fig5_singular_values.png", "Fig. 5: singular values of the averaged pmvfs (babyhood)"),
+    ("fig6_principal_motions.png", "Fig. 6: the two principal motion patterns"),
+    ("fig7_actions.png", "Fig. 7: the 25 actions in the (a1, a2) plane"),
+    ("fig9_pursuit.png", "Fig. 9: pursuit through the robot's eye (target box, flow)"),
+    ("childhood_curves.png", "Learning curves of pursuit: LEM against uniform starts"),
+    ("youth_curve.png", "Learning curve of obstacle tracking"),
+    ("fig11_obstacle_candidates.png", "Fig. 11: obstacle candidates by flow difference"),
+    ("youth_fig12a_categories.png", "Fig. 12(a): the four action categories"),
+    ("fig12b_avoidance.png", "Fig. 12(b): avoidance whenever an obstacle is seen"),
+    ("fig13_coordinated.png", "Fig. 13: coordinated behaviour against pursuit alone"),
+)
+
+CLAIMS = (  # stage, number, what the paper says (or the project's target), how to read it
+    ("babyhood", "top2_energy", "two principal motions (forward, turn) carry the flow (§3.2)",
+     ">= 0.95"),
+    ("babyhood", "r2_forward", "each action's pmvf is a1·u1 + a2·u2 (eq. 5)", ">= 0.97"),
+    ("babyhood", "r2_turn", "", ">= 0.97"),
+    ("childhood", "pixels_success", "the robot pursues the target (§4.2.3, Fig. 9)",
+     "well above random"),
+    ("childhood", "random_success", "a random policy, same starts", ""),
+    ("childhood", "bus_success", "the same policy through the five processes", ""),
+    ("childhood", "lem_speedup", "Learning from Easy Missions shortens learning (§4.1)", "> 1"),
+    ("avoid", "tracking_success", "obstacle tracking learned as pursuit (§4.3(b))", ""),
+    ("youth", "success", "pursuit and avoidance coordinated reach the ball (§5, Fig. 13)",
+     ">= 0.80"),
+    ("youth", "collisions", "episodes with a collision, coordinated", "<= 0.05"),
+    ("youth", "pursuit_only_success", "pursuit alone, same rooms", ""),
+    ("youth", "pursuit_only_collisions", "pursuit alone collides more", "> collisions"),
+    ("youth", "bus_success", "coordination on the bus", "within 0.05 of pixels"),
+    ("youth", "bus_collisions", "", ""),
+)
+
+
+def _img(path: str) -> str:
+    with open(path, "rb") as fh:
+        return "data:image/png;base64," + base64.b64encode(fh.read()).decode()
+
+
+def _video(path: str) -> str:
+    with open(path, "rb") as fh:
+        return "data:video/mp4;base64," + base64.b64encode(fh.read()).decode()
+
+
+def _episode_media(run, mcap: str, stem: str, frames: int = 150) -> tuple[str | None, str]:
+    """An MP4 of the recording's first episode (at most ``frames``), and for pursuit the Fig. 9
+    strip; (video path or None, a note)."""
+    from roboinfant import record, video
+    path = run.path(mcap)
+    if not os.path.isfile(path):
+        return None, f"{mcap} missing"
+    try:
+        first = []
+        for v in video.views(path):
+            if v.frame.episode != (first[0].frame.episode if first else v.frame.episode):
+                break
+            first.append(v)
+            if len(first) >= frames:
+                break
+    except record.RecordingError as exc:
+        return None, f"{mcap}: {exc}"
+    if not first:
+        return None, f"{mcap} holds no frames"
+    if stem == "pursuit":
+        video.strip([v for v in first if v.target is not None and v.target.found] or first,
+                    run.path("figures/fig9_pursuit.png"))
+    out = run.path(f"{stem}.mp4")
+    n = video.write_video(out, (video.annotate(v, scale=1) for v in first))
+    return out, f"{n} frames of episode {first[0].frame.episode} from {mcap}"
+
+
+def _versions() -> str:
+    parts = [f"Python {platform.python_version()}"]
+    for mod in ("numpy", "zenoh", "cv2", "mcap"):
+        try:
+            m = __import__(mod)
+            parts.append(f"{mod} {getattr(m, '__version__', '?')}")
+        except ImportError:
+            pass
+    return ", ".join(parts)
+
+
+def write(run, timings: dict[str, float], total: float) -> str:
+    """Write ``report.html`` in the run directory; its path."""
+    media = {stem: _episode_media(run, f"{stage}.mcap", stem)
+             for stem, stage in (("pursuit", "childhood"), ("youth", "youth"))}
+    rows = []
+    for stage, key, claim, target in CLAIMS:
+        v = run.numbers.get(stage, {}).get(key)
+        shown = "—" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
+        rows.append(f"<tr><td>{stage}</td><td>{key}</td><td class=n>{shown}</td>"
+                    f"<td>{html.escape(target)}</td><td>{html.escape(claim)}</td></tr>")
+    figs = []
+    for name, caption in FIGURES:
+        p = run.path(os.path.join("figures", name))
+        if os.path.isfile(p):
+            figs.append(f'<figure id="{name}"><img src="{_img(p)}" alt="{html.escape(caption)}">'
+                        f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        else:
+            figs.append(f'<p class=missing>{html.escape(caption)}: not made in this run</p>')
+    vids = []
+    for stem, (path, note) in media.items():
+        if path:
+            vids.append(f'<figure id="{stem}.mp4"><video controls src="{_video(path)}"></video>'
+                        f"<figcaption>{stem}: {html.escape(note)} (robot's eye, flow, boxes)"
+                        "</figcaption></figure>")
+        else:
+            vids.append(f"<p class=missing>{stem} video: {html.escape(note)}</p>")
+    meta = [("seed", run.seed), ("size", "quick" if run.sizes.pixel_episodes < 10 else "full"),
+            ("host", socket.gethostname()), ("versions", _versions()),
+            ("written", time.strftime("%Y-%m-%d %H:%M:%S")),
+            ("command", " ".join(sys.argv)),
+            ("seconds", ", ".join(f"{k} {v:.0f}" for k, v in timings.items())
+             + f"; total {total:.0f}")]
+    page = f"""<!doctype html>
+<html><head><meta charset="utf-8"><title>roboinfant bring-up</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}
+td.n{{text-align:right;font-family:monospace}}figure{{display:inline-block;margin:8px;
+vertical-align:top}}img,video{{max-width:520px}}.missing{{color:#a00}}</style></head>
+<body><h1>Bringing up the robo-infant</h1>
+<p>Babyhood, childhood and youth, each stage from what the one before it learned.</p>
+<h2>Numbers</h2><table><tr><th>stage</th><th>number</th><th>this run</th><th>target</th>
+<th>the paper's claim</th></tr>{''.join(rows)}</table>
+<h2>Figures</h2>{''.join(figs)}
+<h2>Through the robot's eye</h2>{''.join(vids)}
+<h2>Run</h2><table>{''.join(f"<tr><td>{k}</td><td>{html.escape(str(v))}</td></tr>"
+                            for k, v in meta)}</table>
+</body></html>
+"""
+    out = run.path("report.html")
+    with open(out, "w") as fh:
+        fh.write(page)
+    return out

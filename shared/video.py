@@ -1,0 +1,110 @@
+"""The robot's-eye view from a recording: each camera frame with the tracker's flow arrows, the
+target box and the obstacle candidates drawn; as a strip of stills (Fig. 9) or an MP4 (OpenCV).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from roboinfant import msgs, record, topics
+
+STREAMS = ("camera/frame", "tracker/flow", "tracker/target", "tracker/obstacles")
+
+
+@dataclass
+class View:
+    """What the robot saw at one frame and what its tracker made of it."""
+
+    frame: msgs.Frame
+    flow: msgs.FlowField | None = None
+    target: msgs.TargetObservation | None = None
+    obstacles: msgs.ObstacleCandidates | None = None
+
+
+def views(path: str, robot: str = topics.DEFAULT_ROBOT, start: float = 0.0,
+          end: float | None = None) -> Iterator[View]:
+    """Frames of a recording in order, each with the tracker's messages for it, between
+    ``start`` and ``end`` seconds of sim time; RecordingError on a damaged file."""
+    keys = [record.stream_key(s, robot) for s in STREAMS]
+    by_seq: dict[int, View] = {}
+    order: list[int] = []
+    for _ch, m in record.messages(path, keys):
+        try:
+            msg = msgs.decode(m.data)
+        except msgs.MessageError:
+            continue
+        if isinstance(msg, msgs.Frame):
+            if msg.t < start or (end is not None and msg.t > end):
+                continue
+            by_seq[msg.frame_seq] = View(msg)
+            order.append(msg.frame_seq)
+            continue
+        v = by_seq.get(msg.frame_seq)
+        if v is None:
+            continue
+        if isinstance(msg, msgs.FlowField):
+            v.flow = msg
+        elif isinstance(msg, msgs.TargetObservation):
+            v.target = msg
+        elif isinstance(msg, msgs.ObstacleCandidates):
+            v.obstacles = msg
+    for seq in order:
+        yield by_seq[seq]
+
+
+def annotate(v: View, scale: int = 2) -> np.ndarray:
+    """A BGR picture of one view: flow arrows (green), target box (yellow), obstacle
+    candidates (red)."""
+    img = cv2.cvtColor(cv2.resize(v.frame.image, None, fx=scale, fy=scale,
+                                  interpolation=cv2.INTER_NEAREST), cv2.COLOR_GRAY2BGR)
+    if v.flow is not None:
+        c, d, ok = v.flow.centers.reshape(-1, 2), v.flow.vectors.reshape(-1, 2), \
+            v.flow.valid.reshape(-1)
+        for (x, y), (dx, dy), good in zip(c, d, ok, strict=True):
+            if good:
+                p0 = (int(scale * x), int(scale * y))
+                p1 = (int(scale * (x + 3 * dx)), int(scale * (y + 3 * dy)))
+                cv2.arrowedLine(img, p0, p1, (0, 220, 0), 1, tipLength=0.3)
+    if v.obstacles is not None:
+        for x, y, w, h in v.obstacles.boxes:
+            cv2.rectangle(img, (int(scale * x), int(scale * y)),
+                          (int(scale * (x + w)), int(scale * (y + h))), (0, 0, 255), 2)
+    if v.target is not None and v.target.found:
+        t, r = v.target, v.target.size / 2
+        cv2.rectangle(img, (int(scale * (t.x - r)), int(scale * (t.y - r))),
+                      (int(scale * (t.x + r)), int(scale * (t.y + r))), (0, 220, 255), 2)
+    cv2.putText(img, f"frame {v.frame.frame_seq}  episode {v.frame.episode}", (6, 18),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    return img
+
+
+def write_video(path: str, pictures: Iterator[np.ndarray], fps: float = 30.0) -> int:
+    """Write BGR pictures of one size as an MP4 (OpenCV's mp4v); the number of frames."""
+    writer = None
+    n = 0
+    try:
+        for pic in pictures:
+            if writer is None:
+                h, w = pic.shape[:2]
+                writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+                if not writer.isOpened():
+                    raise OSError(f"OpenCV cannot write {path}")
+            writer.write(pic)
+            n += 1
+    finally:
+        if writer is not None:
+            writer.release()
+    return n
+
+
+def strip(vs: list[View], path: str, count: int = 4) -> str:
+    """Fig. 9: ``count`` views spread over ``vs``, side by side, written as a PNG."""
+    if not vs:
+        raise ValueError("no frames to draw")
+    pick = [vs[int(i)] for i in np.linspace(0, len(vs) - 1, min(count, len(vs)))]
+    cv2.imwrite(path, np.hstack([annotate(v, scale=1) for v in pick]))
+    return path

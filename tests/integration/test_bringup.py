@@ -1,0 +1,53 @@
+"""`roboinfant bringup --quick` through real processes and files: every stage's outputs, every
+figure in the report, a second run skipping, a corrupted model named with its stage."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+OUTPUTS = ["babyhood.mcap", "sensorimotor.npz", "pursuit.npz", "childhood.mcap", "youth.npz",
+           "youth.mcap", "numbers.json", "report.html", "pursuit.mp4", "youth.mp4"]
+
+
+def bringup(out, *extra) -> subprocess.CompletedProcess:
+    from tests.integration.harness import free_endpoint
+    return subprocess.run(CLI + ["bringup", "-o", str(out), "--quick", "--seed", "1",
+                                 "--listen", free_endpoint(), *extra],
+                          capture_output=True, text=True, timeout=900)
+
+
+def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
+    out = tmp_path / "run"
+    r = bringup(out)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
+    for f in OUTPUTS:
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    stages = re.findall(r"^\[bringup\] \[\d/4\] (\w+)\s+done in", r.stdout, re.M)
+    assert stages == ["babyhood", "childhood", "avoid", "youth"]
+    assert len(re.findall(r"^BRINGUP stage=", r.stdout, re.M)) == 4
+    page = (out / "report.html").read_text()
+    from roboinfant import report
+    for name, _caption in report.FIGURES:
+        assert f'<figure id="{name}"><img src="data:image/png;base64,' in page, name
+    for stem in ("pursuit", "youth"):
+        assert f'<figure id="{stem}.mp4"><video controls src="data:video/mp4;base64,' in page
+    import cv2
+    cap = cv2.VideoCapture(str(out / "pursuit.mp4"))
+    assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) > 10
+    cap.release()
+
+    again = bringup(out)  # everything is there: every stage is skipped
+    assert again.returncode == 0, again.stderr
+    assert len(re.findall(r"skipped \(its outputs exist", again.stdout)) == 4
+
+    (out / "sensorimotor.npz").write_bytes(b"not a model")  # babyhood's model, damaged
+    shutil.copy(out / "youth.npz", tmp_path / "youth.npz")
+    os.remove(out / "youth.npz")  # so the avoid stage must run, on the bad model
+    bad = bringup(out)
+    assert bad.returncode == 1 and "Traceback" not in bad.stderr
+    msg = bad.stderr.strip().splitlines()[-1]
+    assert "stage avoid" in msg and "sensorimotor.npz" in msg and "stage babyhood" in msg
+    assert (out / "pursuit.npz").is_file()  # what earlier stages wrote is kept
