@@ -43,7 +43,7 @@ class Sizes:
     avoid_steps: int = 1_500_000
     pixel_episodes: int = 30
     bus_episodes: int = 10
-    youth_rooms: int = 30
+    youth_rooms: int = 16  # through pixels, each run three ways (youth, pursuit, random)
     bus_rooms: int = 6
 
 
@@ -80,14 +80,19 @@ class Run:
 
 
 def _cli(argv: list[str], log: io.TextIOBase) -> str:
-    """Run one roboinfant command in this process, its output into ``log``; its output text."""
+    """Run one roboinfant command in this process, its output into ``log`` as it comes (tail
+    it to watch); its output text."""
     from roboinfant import cli
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-        code = cli.main(argv)
-    text = buf.getvalue()
-    log.write(f"$ roboinfant {' '.join(argv)}\n{text}\n")
+    log.write(f"$ roboinfant {' '.join(argv)}\n")
     log.flush()
+    start = log.tell()
+    with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        code = cli.main(argv)
+    log.flush()
+    with open(log.name) as fh:
+        fh.seek(start)
+        text = fh.read()
+    log.write("\n")
     if code != 0:
         last = [line for line in text.splitlines() if line.strip()][-1:] or ["(no output)"]
         raise StageError(f"`roboinfant {argv[0]} {argv[1] if len(argv) > 1 else ''}` "
@@ -242,7 +247,7 @@ STAGES = (
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
           avoid, 60),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},
-          youth, 240),
+          youth, 200),
 )
 
 
