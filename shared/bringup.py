@@ -222,7 +222,7 @@ def _check_npz(stage: str, path: str, loader: Callable[[str], object], producer:
 def _inputs_ok(stage: Stage, run: Run) -> None:
     """Each input file is there and loads, or StageError naming it and its stage."""
     from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-    from roboinfant.learner import childhood as ch
+    from roboinfant.learner import policy_file
     from roboinfant.learner import youth as yo
     from roboinfant.tracker.core import TrackerConfig, empty_flow
     from roboinfant.tracker.obstacles import load_model
@@ -230,7 +230,7 @@ def _inputs_ok(stage: Stage, run: Run) -> None:
     loaders = {
         "sensorimotor.npz": lambda p: load_model(p, empty_flow(TrackerConfig(), *size).centers,
                                                  size),
-        "pursuit.npz": ch.load_policy,
+        "pursuit.npz": policy_file.load_policy,
         "youth.npz": yo.load,
     }
     for f, producer in stage.inputs.items():

@@ -88,11 +88,11 @@ def _check_model(path: str) -> None:
 
 def _check_policy(path: str, g: graph.Graph) -> None:
     """A policy file of the kind the graph's learner loads, or CliError naming the file."""
-    from roboinfant.learner import childhood, youth
+    from roboinfant.learner import policy_file, youth
     learner = next((s.args for s in g.services if s.name == "learner"), ())
     youthful = "youth" in learner
     try:
-        youth.load(path) if youthful else childhood.load_policy(path)
+        youth.load(path) if youthful else policy_file.load_policy(path)
     except ValueError as exc:
         raise CliError(f"--policy: {exc}") from None
 
@@ -603,7 +603,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         return cmd_train_avoid(args)
     args.output = args.output or "pursuit.npz"
     from roboinfant import config as cfgmod
-    from roboinfant.learner import childhood
+    from roboinfant.learner import childhood, policy_file
     from roboinfant.learner.pursuit import PursuitConfig, timed_train
     try:
         cfg = cfgmod.from_args(PursuitConfig, args)
@@ -613,7 +613,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     print(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
           f"steps in {cfg.envs} geometric worlds ({args.env})", flush=True)
     q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
-    childhood.save_policy(args.output, q, cfg, curve)
+    policy_file.save_policy(args.output, q, cfg, curve)
     curves = {"LEM" if cfg.lem else "uniform": curve}
     extra = ""
     if args.compare_uniform:
@@ -647,11 +647,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
         return cmd_eval_youth(args)
     if args.env is None:
         args.env = "target"
-    from roboinfant.learner import childhood
+    from roboinfant.learner import childhood, policy_file
     if args.episodes < 1:
         raise CliError("--episodes must be >= 1")
     try:
-        q, cfg = childhood.load_policy(args.policy)
+        q, cfg = policy_file.load_policy(args.policy)
         ours = childhood.evaluate(q, cfg, args.episodes, args.pixels, args.env, args.seed)
         rnd = childhood.evaluate(None, cfg, args.episodes, args.pixels, args.env, args.seed)
     except ValueError as exc:

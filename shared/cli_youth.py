@@ -28,11 +28,19 @@ def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 def cmd_train_avoid(args: argparse.Namespace) -> int:
     """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
-    from roboinfant.learner import avoid, childhood, pursuit, youth, youth_figures
+    from roboinfant.learner import (
+        avoid,
+        avoid_training,
+        childhood,
+        policy_file,
+        pursuit,
+        youth,
+        youth_figures,
+    )
     from roboinfant.world_sim.geometric import GeometricWorld
     coeffs, _ = _load_babyhood(args.model)
     try:
-        q_p, p_cfg = childhood.load_policy(args.pursuit)
+        q_p, p_cfg = policy_file.load_policy(args.pursuit)
     except ValueError as exc:
         raise CliError(f"--pursuit {exc}") from None
     given = {k: getattr(args, k) for k in ("total_steps", "seed", "envs", "eval_every")
@@ -44,8 +52,8 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     table = childhood.wheel_table()
 
-    def make(n: int) -> avoid.ObstacleTask:
-        return avoid.ObstacleTask(GeometricWorld(n, table, noise_px=t_cfg.noise_px,
+    def make(n: int) -> avoid_training.ObstacleTask:
+        return avoid_training.ObstacleTask(GeometricWorld(n, table, noise_px=t_cfg.noise_px,
                                                  seed=t_cfg.seed + n), seed=t_cfg.seed + n)
 
     print(f"training obstacle tracking (as pursuit, §4.3(b)) for {t_cfg.total_steps} steps in "

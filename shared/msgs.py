@@ -165,6 +165,9 @@ class ResetRequest(Message):
                             shape=(None,))
     start: np.ndarray = _f("array", "distance (m), bearing (rad) of the ball from the robot at "
                            "the origin facing +x; empty: not used", dtype="<f8", shape=(None,))
+    parents: str = _f("str", "lem: the parents choose the start for their current level (easy "
+                      "first); whole: from the whole task; empty: the request's own start",
+                      choices=("", "lem", "whole"), factory=str)
 
 
 @dataclass(frozen=True)
@@ -177,6 +180,8 @@ class ResetReply(Message):
                       hi=MAX_INT)
     env: str = _f("str", "its environment")
     error: str = _f("str", "why it was refused; empty when ok")
+    level: int = _f("int", "the parents' start level of the new episode; -1: not theirs",
+                    lo=-1, hi=MAX_INT, factory=lambda: -1)
 
 
 @dataclass(frozen=True)

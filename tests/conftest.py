@@ -19,13 +19,13 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
     """A youth policy: pursuit and obstacle tracking trained briefly in the geometric world."""
     import numpy as np
 
-    from roboinfant.learner import avoid, childhood, pursuit, youth
+    from roboinfant.learner import avoid, avoid_training, childhood, pursuit, youth
     from roboinfant.world_sim.geometric import GeometricWorld
     pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
     qp, _ = pursuit.train(pcfg, childhood.geometric_maker(pcfg))
     tcfg = avoid.tracking_config(total_steps=400_000, eval_every=200_000)
     table = childhood.wheel_table()
-    qt, _ = pursuit.train(tcfg, lambda n: avoid.ObstacleTask(
+    qt, _ = pursuit.train(tcfg, lambda n: avoid_training.ObstacleTask(
         GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n))
     with np.load(sensorimotor_file) as z:
         coeffs = z["coeffs"]

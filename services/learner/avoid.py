@@ -12,14 +12,12 @@ derived from it through four clusters of the action coefficients (a1, a2) of bab
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
 from roboinfant.actions import N_ACTIONS, OBSTACLE_LARGE_PX, OBSTACLE_SMALL_PX
 from roboinfant.learner.pursuit import PursuitConfig
-from roboinfant.world_sim.envs import Obstacle
-from roboinfant.world_sim.geometric import GeometricWorld, Observation
 
 N_CATEGORIES = 4
 
@@ -29,41 +27,6 @@ def tracking_config(**kw) -> PursuitConfig:
     base = PursuitConfig(size_small=OBSTACLE_SMALL_PX, size_large=OBSTACLE_LARGE_PX,
                          grow_px=4.0, total_steps=1_500_000)
     return replace(base, **kw)
-
-
-@dataclass
-class ObstacleTask:
-    """Geometric worlds for learning to track (drive into) an obstacle: ``reset`` stands one
-    upright obstacle at (distance, bearing); ``observe`` is the obstacle candidate; touching it
-    is the reward."""
-
-    world: GeometricWorld
-    seed: int = 0
-    rng: np.random.Generator = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.rng = np.random.default_rng(self.seed)
-
-    def reset(self, idx: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
-        """Obstacles of random size at (distance, bearing) of robots ``idx``."""
-        for i, d, b in zip(np.atleast_1d(idx), np.atleast_1d(distance), np.atleast_1d(bearing),
-                           strict=True):
-            r = float(self.rng.uniform(0.04, 0.08))
-            d = max(float(d), 0.21 + r + 0.06)
-            self.world.place(int(i), None, (Obstacle(d * np.cos(b), d * np.sin(b), r,
-                                                     float(self.rng.uniform(0.1, 0.4))),))
-
-    def observe(self) -> Observation:
-        """The obstacle candidate: found, box centre x, box width."""
-        return self.world.observe_obstacle()
-
-    def touching(self) -> np.ndarray:
-        """Touching an obstacle: the obstacle-tracking behaviour's reward."""
-        return self.world.colliding.any(axis=1)
-
-    def step(self, actions: np.ndarray) -> None:
-        """One frame for every world."""
-        self.world.step(actions)
 
 
 def kmeans(points: np.ndarray, k: int = N_CATEGORIES, iters: int = 100) -> np.ndarray:

@@ -36,13 +36,14 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     node.subscribe("tracker/flow", on_flow)
 
 
-def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None
-                  ) -> msgs.ResetRequest:
+def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None,
+                  parents: str = "") -> msgs.ResetRequest:
     """A sim/reset request: ``env`` (empty: keep), ``seed`` (-1: world_sim's), ``start``
-    (distance, bearing of the ball)."""
+    (distance, bearing of the ball), or ``parents`` (lem, whole: their choice)."""
     none = np.zeros(0)
     return msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1, env=env, seed=seed, pose=none,
-                             target=none, start=np.asarray(start if start else (), float))
+                             target=none, start=np.asarray(start if start else (), float),
+                             parents=parents)
 
 
 def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
@@ -82,19 +83,15 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
 
 def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
-    from roboinfant.learner import childhood, pursuit
+    from roboinfant.learner import policy_file, pursuit
     from roboinfant.learner.online import PursuitAgent
 
     if cfg.policy:
-        q, pcfg = childhood.load_policy(cfg.policy)
+        q, pcfg = policy_file.load_policy(cfg.policy)
     else:
         pcfg, q = pursuit.PursuitConfig(), np.zeros((pursuit.N_STATES, pursuit.N_ACTIONS))
     agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
                          epsilon=cfg.epsilon, seed=cfg.seed)
-    sched = pursuit.LemSchedule(pcfg.lem_levels, pcfg.lem_advance, 20,
-                                level=0 if cfg.lem else pcfg.lem_levels - 1)
-    make = childhood.geometric_maker(pcfg, cfg.env, noise=0.0)
-    rng = np.random.default_rng(cfg.seed)
     pub = node.publisher("behavior/pursuit")
     resets = reset_requests(node)
 
@@ -110,18 +107,17 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                                       behavior="pursuit", action=action,
                                       values=agent.values, active=True))
         if end is not None:
-            sched.record(end.success)
             done = agent.results
             rate = np.mean([r.success for r in done[-20:]])
             node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
                           len(done), "contact" if end.success else "timeout", end.frames,
                           min(len(done), 20), rate)
-            d, b = pursuit.in_view_starts(pcfg, make, rng, 1, sched.level)
-            resets(reset_request(cfg.env, start=(float(d[0]), float(b[0]))))
+            # the next start is the parents' choice (LEM is the environment's doing, §4.1)
+            resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
 
     def save() -> None:
         if cfg.save:
-            childhood.save_policy(cfg.save, agent.q, pcfg, pursuit.Curve())
+            policy_file.save_policy(cfg.save, agent.q, pcfg, pursuit.Curve())
             node.log.info("Q table written to %s", cfg.save)
 
     node.on_close(save)

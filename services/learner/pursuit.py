@@ -8,7 +8,6 @@ Q-learning, eq. (6), gamma = 0.9, reward 1 on touching the target, 0 otherwise.
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -22,6 +21,7 @@ from roboinfant.actions import (
     TARGET_SMALL_PX,
 )
 from roboinfant.config import doc
+from roboinfant.curriculum import LemSchedule, draw_starts
 
 N_SITUATIONS = 92
 N_STATES = N_SITUATIONS * N_ACTIONS  # 2300
@@ -161,47 +161,6 @@ def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.
 def linear(start: float, end: float, steps: int, t: int) -> float:
     """Linear schedule from ``start`` to ``end`` over ``steps``."""
     return end + (start - end) * max(0.0, 1.0 - t / max(steps, 1))
-
-
-# -- Learning from Easy Missions ---------------------------------------------------------------
-HARD_DISTANCE = (0.32, 0.8)  # the task: the ball anywhere in view, m
-HARD_BEARING = 0.5  # rad either side
-
-
-def start_ranges(level: int, levels: int) -> tuple[tuple[float, float], float]:
-    """(distance range, bearing half-range) of a LEM level: level 0 is near and centred (the
-    target seen large), the last level is the whole task."""
-    f = level / max(levels - 1, 1)
-    d_hi = 0.36 + f * (HARD_DISTANCE[1] - 0.36)
-    return (HARD_DISTANCE[0], d_hi), 0.05 + f * (HARD_BEARING - 0.05)
-
-
-def draw_starts(rng: np.random.Generator, n: int, level: int, levels: int
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """n start (distance, bearing) pairs of a level."""
-    (lo, hi), b = start_ranges(level, levels)
-    return rng.uniform(lo, hi, n), rng.uniform(-b, b, n)
-
-
-@dataclass
-class LemSchedule:
-    """Moves to a harder start level when the success over the window reaches ``advance``."""
-
-    levels: int
-    advance: float
-    window: int
-    level: int = 0
-    recent: deque = field(default_factory=deque)
-
-    def record(self, success: bool) -> None:
-        """Account one finished episode of the current level."""
-        self.recent.append(success)
-        if len(self.recent) > self.window:
-            self.recent.popleft()
-        if (self.level < self.levels - 1 and len(self.recent) == self.window
-                and np.mean(self.recent) >= self.advance):
-            self.level += 1
-            self.recent.clear()
 
 
 # -- training and evaluation ---------------------------------------------------------------------

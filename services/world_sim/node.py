@@ -10,6 +10,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
+from roboinfant.world_sim.parents import Parents
 from roboinfant.world_sim.settings import WorldSimConfig
 
 EMPTY_F8 = np.zeros(0, np.float64)
@@ -34,6 +35,8 @@ class SimNode:
         self.started = False
         self.held = 0  # lockstep steps taken without the frame's own command
         self.touched = False
+        self.parents: Parents | None = None  # LEM, when a reset asks for it
+        self.parents_started = False  # the current episode's start was the parents' choice
         self.collisions = 0
         self.select_target = self.world.target_spec is not None
         node.subscribe("motor/wheels", self.on_wheels)
@@ -127,7 +130,16 @@ class SimNode:
             seed = self.cfg.seed if req.seed < 0 else req.seed
             pose = tuple(req.pose) if req.pose.size else None
             target = tuple(req.target) if req.target.size else None
-            if req.start.size:
+            parents = self.parents
+            if req.parents:
+                if env.target_spec() is None:
+                    raise ValueError(f"environment {env.name} has no ball for the parents")
+                if parents is None or parents.lem != (req.parents == "lem"):
+                    parents = Parents(self.world.camera, env.target_radius,
+                                      lem=req.parents == "lem", seed=self.cfg.seed)
+                d, b = parents.start()
+                pose, target = (0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b))
+            elif req.start.size:
                 if req.start.size != 2:
                     raise ValueError("start needs distance and bearing")
                 d, b = float(req.start[0]), float(req.start[1])
@@ -146,6 +158,9 @@ class SimNode:
             return refuse(str(exc))
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
                                       kind="episode_end", episode=self.episode, detail="reset"))
+        if self.parents_started and self.parents is not None:
+            self.parents.ended(self.touched)  # the episode they chose is over
+        self.parents, self.parents_started = parents, bool(req.parents)
         t = self.world.state.t
         self.world = world
         self.touched = False
@@ -157,8 +172,9 @@ class SimNode:
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
                                       episode=self.episode, detail=env.name))
         self.start()
-        return msgs.encode(msgs.ResetReply(t=t, seq=0, frame_seq=-1, ok=True,
-                                           episode=self.episode, env=env.name, error=""))
+        return msgs.encode(msgs.ResetReply(
+            t=t, seq=0, frame_seq=-1, ok=True, episode=self.episode, env=env.name, error="",
+            level=self.parents.level if self.parents_started else -1))
 
     def tick(self) -> None:
         """Lockstep: hold the last command when none came in time. Realtime: step on time."""

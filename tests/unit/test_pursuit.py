@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from roboinfant.learner import childhood, pursuit
+from roboinfant import curriculum
+from roboinfant.learner import childhood, policy_file, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 from roboinfant.world_sim.geometric import GeometricWorld
 
@@ -49,16 +50,16 @@ def test_eq6_update():
 
 
 def test_lem_moves_on_when_success_is_high():
-    s = pursuit.LemSchedule(levels=3, advance=0.8, window=10)
+    s = curriculum.LemSchedule(levels=3, advance=0.8, window=10)
     for _ in range(10):
         s.record(True)
     assert s.level == 1
     for _ in range(10):
         s.record(False)
     assert s.level == 1
-    (lo, hi), b = pursuit.start_ranges(0, 5)
+    (lo, hi), b = curriculum.start_ranges(0, 5)
     assert hi - lo < 0.1 and b < 0.1  # easy: near and centred
-    assert pursuit.start_ranges(4, 5) == (pursuit.HARD_DISTANCE, pursuit.HARD_BEARING)
+    assert curriculum.start_ranges(4, 5) == (curriculum.HARD_DISTANCE, curriculum.HARD_BEARING)
 
 
 @pytest.fixture(scope="module")
@@ -86,14 +87,14 @@ def test_pixels_pipeline_pursuit(trained):
 def test_policy_file_round_trip_and_errors(trained, tmp_path):
     q, cfg, curve, _ = trained
     p = tmp_path / "p.npz"
-    childhood.save_policy(str(p), q, cfg, curve)
-    q2, cfg2 = childhood.load_policy(str(p))
+    policy_file.save_policy(str(p), q, cfg, curve)
+    q2, cfg2 = policy_file.load_policy(str(p))
     assert np.array_equal(q, q2) and cfg2 == cfg
     (tmp_path / "bad.npz").write_bytes(b"nope")
     with pytest.raises(ValueError, match="not a pursuit policy"):
-        childhood.load_policy(str(tmp_path / "bad.npz"))
+        policy_file.load_policy(str(tmp_path / "bad.npz"))
     with pytest.raises(ValueError, match="no such policy file"):
-        childhood.load_policy(str(tmp_path / "none.npz"))
+        policy_file.load_policy(str(tmp_path / "none.npz"))
 
 
 def test_geometric_world_contact_and_view():

@@ -1,0 +1,33 @@
+"""A pursuit policy file: the Q table, its settings and its learning curve (no simulator)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import numpy as np
+
+from roboinfant.learner import pursuit
+from roboinfant.learner.pursuit import PursuitConfig
+
+
+def save_policy(path: str, q: np.ndarray, cfg: PursuitConfig, curve: pursuit.Curve) -> None:
+    """Write the Q table, its settings and its learning curve."""
+    np.savez(path, q=q, config=json.dumps(dataclasses.asdict(cfg)),
+             curve_steps=np.array(curve.steps), curve_success=np.array(curve.success))
+
+
+def load_policy(path: str) -> tuple[np.ndarray, PursuitConfig]:
+    """Read a policy file; ValueError naming the file on anything wrong."""
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such policy file")
+    try:
+        with np.load(path) as z:
+            q = z["q"]
+            cfg = PursuitConfig(**json.loads(str(z["config"])))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a pursuit policy ({type(exc).__name__})") from None
+    if q.shape != (pursuit.N_STATES, pursuit.N_ACTIONS) or not np.isfinite(q).all():
+        raise ValueError(f"{path}: Q table of shape {q.shape}, wants (2300, 25)")
+    return q, cfg

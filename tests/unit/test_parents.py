@@ -1,0 +1,68 @@
+"""The parents' curriculum (LEM, §4.1) in world_sim, and a learner that no longer imports the
+simulator."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from roboinfant import msgs
+from roboinfant.curriculum import start_ranges
+from roboinfant.testing import FakeNode
+from roboinfant.world_sim import node as sim_node
+from roboinfant.world_sim import physics
+from roboinfant.world_sim.camera import Camera
+from roboinfant.world_sim.parents import Parents
+from roboinfant.world_sim.settings import WorldSimConfig
+
+
+def test_parents_start_easy_in_view_and_move_on_after_a_window_of_successes():
+    p = Parents(Camera(), 0.05, lem=True, levels=3, window=4, seed=1)
+    for level in range(3):
+        assert p.level == level
+        (lo, hi), half = start_ranges(level, 3)
+        for _ in range(10):
+            d, b = p.start()
+            assert lo <= d <= hi and abs(b) <= half
+            centre = np.array([[d * np.cos(b), d * np.sin(b)]])
+            assert physics.ball_image(Camera(), np.zeros((1, 3)), centre, 0.05)[3][0]
+        for ok in (True, False, True, True):
+            p.ended(ok)
+        assert p.level == level  # 3 of 4 is below 0.8
+        for _ in range(4):
+            p.ended(True)
+    assert p.level == 2  # the last level stays
+    assert Parents(Camera(), 0.05, lem=False, levels=3).level == 2  # the whole task throughout
+
+
+def test_world_sim_asks_its_parents_when_a_reset_says_so():
+    node = FakeNode("world_sim")
+    tick = sim_node.setup(node, WorldSimConfig(env="target"))
+    tick()
+    none = np.zeros(0)
+
+    def ask(parents: str) -> msgs.ResetReply:
+        req = msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1, env="target", seed=-1, pose=none,
+                                target=none, start=none, parents=parents)
+        return msgs.decode(node.query("sim/reset", msgs.encode(req)), msgs.ResetReply)
+    first = ask("lem")
+    assert first.ok and first.level == 0
+    ball = node.sent["sim/truth"][-1].target[:2]
+    assert np.hypot(*ball) <= start_ranges(0, 5)[0][1] + 1e-9  # near: level 0
+    assert ask("whole").level == 4 and ask("").level == -1
+
+
+def test_the_learner_service_does_not_import_the_simulator(youth_policy_file):
+    code = f"""
+import sys
+from roboinfant.testing import FakeNode
+from roboinfant.learner import node
+from roboinfant.learner.core import LearnerConfig
+for cfg in (LearnerConfig(mode="babble"), LearnerConfig(mode="pursuit"),
+            LearnerConfig(mode="youth", policy={str(youth_policy_file)!r})):
+    node.setup(FakeNode("learner"), cfg)
+print(sorted(m for m in sys.modules if m.startswith("roboinfant.world_sim")))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]", r.stdout
