@@ -152,6 +152,22 @@ class SimEvent(Message):
 
 
 @dataclass(frozen=True)
+class StateTuple(Message):
+    """One decision of a learned behaviour (learner/state): the Q-learning tuple, eq. (6)."""
+
+    TYPE: ClassVar[str] = "StateTuple"
+    behavior: str = _f("str", "the behaviour in control", choices=("pursuit", "avoid"))
+    state: int = _f("int", "state index (situation x 25 + previous action); -1 at the end",
+                    lo=-1, hi=2299)
+    situation: int = _f("int", "visual situation 0..91 (§4.2.2); -1 at the end", lo=-1, hi=91)
+    prev_action: int = _f("int", "the action taken before, -1 at an episode's start", lo=-1,
+                          hi=N_ACTIONS - 1)
+    reward: float = _f("float", "reward on arriving here: 1 on contact, else 0", lo=0.0,
+                       hi=1.0)
+    action: int = _f("int", "the action chosen", lo=0, hi=N_ACTIONS - 1)
+
+
+@dataclass(frozen=True)
 class ResetRequest(Message):
     """A new episode, asked of world_sim (the sim/reset query); empty fields keep its own."""
 
@@ -223,7 +239,8 @@ class Health(Message):
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.TYPE: cls
     for cls in (Frame, FlowField, TargetObservation, ObstacleCandidates, BehaviorProposal,
-                Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply)
+                Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply,
+                StateTuple)
 }
 
 

@@ -43,6 +43,8 @@ STREAMS: tuple[Stream, ...] = (
            "target pursuit proposal (childhood): greedy action and Q values"),
     Stream("behavior/avoid", msgs.BehaviorProposal, "learner", ("arbiter",), "data",
            "obstacle avoidance proposal (youth): active when the obstacle is very large"),
+    Stream("learner/state", msgs.StateTuple, "learner", (), "data",
+           "each decision's state tuple: state, situation, previous action, reward, action"),
     Stream("arbiter/action", msgs.Action, "arbiter", ("motor",), "data",
            "the action chosen by subsumption"),
     Stream("motor/wheels", msgs.WheelCommand, "motor", ("world_sim", "tracker"), "data",

@@ -36,6 +36,14 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     node.subscribe("tracker/flow", on_flow)
 
 
+def publish_state(pub, t: float, frame_seq: int, behavior: str, state: int, prev: int,
+                  reward: float, action: int) -> None:
+    """One decision's tuple on learner/state (the situation is the state's 92-way part)."""
+    pub.put(msgs.StateTuple(t=t, seq=0, frame_seq=frame_seq, behavior=behavior, state=state,
+                            situation=state // 25 if state >= 0 else -1, prev_action=prev,
+                            reward=reward, action=action))
+
+
 def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None,
                   parents: str = "") -> msgs.ResetRequest:
     """A sim/reset request: ``env`` (empty: keep), ``seed`` (-1: world_sim's), ``start``
@@ -93,6 +101,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
                          epsilon=cfg.epsilon, seed=cfg.seed)
     pub = node.publisher("behavior/pursuit")
+    states = node.publisher("learner/state")
     resets = reset_requests(node)
 
     def on_event(ev: msgs.SimEvent) -> None:
@@ -106,6 +115,8 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
         pub.put(msgs.BehaviorProposal(t=obs.t, seq=0, frame_seq=obs.frame_seq,
                                       behavior="pursuit", action=action,
                                       values=agent.values, active=True))
+        if agent.decided is not None:
+            publish_state(states, obs.t, obs.frame_seq, "pursuit", *agent.decided)
         if end is not None:
             done = agent.results
             rate = np.mean([r.success for r in done[-20:]])

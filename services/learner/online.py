@@ -48,6 +48,8 @@ class PursuitAgent:
         self.rng = np.random.default_rng(self.seed)
         self.memory = pursuit.Tracker(1, self.cfg.width)
         self.values = np.zeros(pursuit.N_ACTIONS, np.float32)
+        # this frame's decision: (state, previous action, reward, action), or None
+        self.decided: tuple[int, int, float, int] | None = None
 
     def begin(self, frame_seq: int) -> None:
         """A new episode starts at ``frame_seq`` (the operator has pointed at the target)."""
@@ -63,6 +65,7 @@ class PursuitAgent:
     def observe(self, frame_seq: int, found: bool, x: float, size: float
                 ) -> tuple[int, EpisodeEnd | None]:
         """The action for this frame, and the episode's end if it ended now."""
+        self.decided = None
         if self.start_frame is None or frame_seq < self.start_frame:
             return STOP, None
         k = frame_seq - self.start_frame
@@ -72,6 +75,8 @@ class PursuitAgent:
                 pursuit.q_update(self.q, np.array([s]), np.array([a]), np.array([1.0]),
                                  np.array([s]), np.array([True]), self.cfg.alpha_min,
                                  self.cfg.gamma)
+            # the contact's reward ends the episode
+            self.decided = (-1, self.last[1] if self.last else -1, 1.0, STOP)
             return self._end(True, k)
         if k >= self.cfg.max_steps:
             return self._end(False, k)
@@ -89,6 +94,7 @@ class PursuitAgent:
             self.memory.prev_action = np.array([self.action])
             self.values = self.q[s].astype(np.float32)
             self.last = (s, self.action)
+            self.decided = (s, s % pursuit.N_ACTIONS, 0.0, self.action)
         return self.action, None
 
     def _end(self, success: bool, frames: int) -> tuple[int, EpisodeEnd]:

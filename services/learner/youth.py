@@ -197,6 +197,8 @@ class YouthAgent:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
+        # this frame's decision: (behaviour, state, previous action, reward, action), or None
+        self.decided: tuple[str, int, int, float, int] | None = None
         self.trk_p = pursuit.Tracker(1, self.policy.pursuit_cfg.width)
         self.trk_o = pursuit.Tracker(1, self.policy.track_cfg.width)
 
@@ -221,10 +223,14 @@ class YouthAgent:
     def observe(self, frame_seq: int, t_found: bool, t_x: float, t_size: float, o_found: bool,
                 o_x: float, o_size: float) -> tuple[int, int, bool, tuple | None]:
         """(pursuit action, avoidance action, avoidance active, episode end or None)."""
+        self.decided = None
         if self.start_frame is None or frame_seq < self.start_frame:
             return STOP_ACTION, STOP_ACTION, False, None
         k = frame_seq - self.start_frame
         done = self.contact_frame is not None and frame_seq >= self.contact_frame
+        if done:  # the contact's reward ends the episode
+            self.decided = ("avoid" if self.active else "pursuit", -1,
+                            int(self.trk_p.prev_action[0]), 1.0, STOP_ACTION)
         if done or k >= self.policy.cfg.max_steps:
             end = (done, k, self.collisions)
             self.results.append(end)
@@ -242,6 +248,9 @@ class YouthAgent:
             self.action = int(pursuit.greedy(p.q_pursuit, s_p, self.rng)[0])
             self.avoid_action = int(p.avoid[s_o[0]])
             chosen = self.avoid_action if self.active else self.action
+            s = int((s_o if self.active else s_p)[0])
+            self.decided = ("avoid" if self.active else "pursuit", s, s % N_ACTIONS, 0.0,
+                            chosen)
             self.trk_p.prev_action = f(chosen)
             self.trk_o.prev_action = f(chosen)
         return self.action, self.avoid_action, self.active, None

@@ -11,7 +11,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig
-from roboinfant.learner.node import ZERO_VALUES, reset_request, reset_requests
+from roboinfant.learner.node import ZERO_VALUES, publish_state, reset_request, reset_requests
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
@@ -25,6 +25,7 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     agent = youth.YouthAgent(policy, seed=cfg.seed)
     pursuit_pub = node.publisher("behavior/pursuit")
     avoid_pub = node.publisher("behavior/avoid")
+    states = node.publisher("learner/state")
     resets = reset_requests(node)
     pending: dict[int, dict] = {}
     episode = {"seed": cfg.seed}
@@ -41,6 +42,8 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
         pursuit_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq,
                                               behavior="pursuit", action=a_p, values=ZERO_VALUES,
                                               active=True))
+        if agent.decided is not None:
+            publish_state(states, t, frame_seq, *agent.decided)
         avoid_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq, behavior="avoid",
                                             action=a_o, values=ZERO_VALUES, active=active))
         if end is not None:

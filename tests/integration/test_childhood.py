@@ -37,10 +37,12 @@ def test_eval_line(policy):
 
 def test_pursuit_deployed_on_the_bus(policy):
     with Up("childhood", "--policy", policy, "--duration", "600") as up:
-        col = Collector(up.session(), ["sim/event", "tracker/target", "behavior/pursuit"])
+        col = Collector(up.session(), ["sim/event", "tracker/target", "behavior/pursuit",
+                                       "learner/state"])
         col.wait(lambda m: sum(e.kind == "contact" for e in m["sim/event"]) >= 4, timeout=120)
         events = col.snapshot("sim/event")
         targets = col.snapshot("tracker/target")
+        states = col.snapshot("learner/state")
         col.close()
         assert up.stop() == 0
     contacts = sum(e.kind == "contact" for e in events)
@@ -49,3 +51,12 @@ def test_pursuit_deployed_on_the_bus(policy):
     assert sum(t.found for t in targets) > 0.5 * len(targets)
     ends = [line for line in up.lines if "learner: episode" in line]
     assert sum("contact" in line for line in ends) >= 0.6 * len(ends)
+    # one state tuple a decision (every 4 frames), and a reward of 1 per contact
+    decided = [s for s in states if s.state >= 0]
+    assert len(decided) > 50 and all(s.behavior == "pursuit" for s in states)
+    assert all(s.situation == s.state // 25 and s.prev_action == s.state % 25 for s in decided)
+    gaps = [b.frame_seq - a.frame_seq for a, b in zip(decided, decided[1:], strict=False)]
+    assert sum(g == 4 for g in gaps) >= 0.9 * len(gaps)  # (other gaps: between episodes)
+    rewarded = [s for s in states if s.reward == 1.0]
+    assert rewarded and all(s.state == -1 for s in rewarded)
+    assert len(rewarded) <= contacts

@@ -36,4 +36,6 @@ def samples() -> list[msgs.Message]:
         msgs.ResetRequest(**H, env="youth", seed=4, pose=np.zeros(0), target=np.zeros(0),
                           start=np.array([0.5, 0.1])),
         msgs.ResetReply(**H, ok=False, episode=3, env="youth", error="bad reset request: x"),
+        msgs.StateTuple(**H, behavior="pursuit", state=1234, situation=49, prev_action=9,
+                        reward=0.0, action=5),
     ]
