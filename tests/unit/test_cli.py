@@ -29,3 +29,28 @@ def test_bus_errors_say_what_to_do():
 def test_service_args_split_as_a_shell_would(capsys):
     assert cli.main(["up", "--tracker-args", "--x 'a", "--duration", "1"]) == 1
     assert "--<service>-args" in capsys.readouterr().err
+
+
+def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
+    from roboinfant import cli
+    assert cli.main(["up", "--certs", str(tmp_path / "none")]) == 1
+    assert "no ca.pem" in capsys.readouterr().err
+    assert cli.main(["up", "--listen", "tcp/0.0.0.0:7447"]) == 1
+    assert "--insecure" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert cli.main(["certs", str(blocker / "sub")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "cannot write certificates" in err
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n" + b"junk" * 100)
+    assert cli.main(["video", str(bad), "-o", str(tmp_path / "v.mp4")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    assert cli.main(["video", str(tmp_path / "missing.mcap"), "-o", "v.mp4"]) == 1
+    assert "missing.mcap" in capsys.readouterr().err
+    g = tmp_path / "g.toml"
+    g.write_text("[bus]\nrouter = 'tcp/127.0.0.1:7000'\nrouter_host = 'a'\n"
+                 "[services.world_sim]\nhost = 'a'\n[services.tracker]\nhost = 'b'\n")
+    assert cli.main(["up", str(g), "--host", "b", "--listen", "tcp/127.0.0.1:7001"]) == 1
+    assert "use --connect" in capsys.readouterr().err
