@@ -45,11 +45,14 @@ class Sizes:
     bus_episodes: int = 10
     youth_rooms: int = 16  # through pixels, each run three ways (youth, pursuit, random)
     bus_rooms: int = 6
+    study_seeds: int = 1  # the LEM study: seeds per task size and method
+    study_budget: int = 2_000_000
 
 
 FULL = Sizes()
 QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000,
-              pixel_episodes=4, bus_episodes=1, youth_rooms=2, bus_rooms=1)
+              pixel_episodes=4, bus_episodes=1, youth_rooms=2, bus_rooms=1, study_seeds=1,
+              study_budget=300_000)
 
 
 @dataclass
@@ -170,6 +173,10 @@ def childhood(run: Run) -> dict:
                  str(s.pursuit_steps), "--seed", str(run.seed), "--compare-uniform",
                  "--figure", run.path("figures/childhood_curves.png")], log)
     train = _line(text, "TRAIN")
+    study = _cli(["train", "pursuit", "--study", "lem", "--study-seeds", str(s.study_seeds),
+                  "--total-steps", str(s.study_budget), "--seed", str(run.seed), "--figure",
+                  run.path("figures/lem_study.png")], log)
+    speedup = float(_line(study, "LEMSTUDY")["lem_speedup_hardest"])
     px = _line(_cli(["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--episodes",
                      str(s.pixel_episodes), "--pixels", "--seed", str(100 + run.seed)], log),
                "EVAL")
@@ -177,6 +184,7 @@ def childhood(run: Run) -> dict:
                        run.path("childhood.mcap"), log, timeout=90 * s.bus_episodes + 60)
     return {"train_success": float(train["success"]),
             "lem_speedup": float(train.get("lem_speedup", "nan")),
+            "lem_speedup_hardest": speedup,
             "pixels_success": float(px["success"]),
             "random_success": float(px["random_success"]),
             "bus_success": sum(e["contact"] for e in eps) / len(eps),
@@ -243,7 +251,7 @@ def _inputs_ok(stage: Stage, run: Run) -> None:
 
 STAGES = (
     Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 70),
-    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 120),
+    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 170),
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
           avoid, 60),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},

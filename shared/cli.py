@@ -228,7 +228,8 @@ def cmd_bringup(args: argparse.Namespace) -> int:
     n = run.numbers
     print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
     for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn")),
-                        ("childhood", ("pixels_success", "bus_success", "lem_speedup")),
+                        ("childhood", ("pixels_success", "bus_success", "lem_speedup",
+                                       "lem_speedup_hardest")),
                         ("avoid", ("tracking_success",)),
                         ("youth", ("success", "collisions", "pursuit_only_collisions",
                                    "bus_success"))):
@@ -610,6 +611,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         make = childhood.geometric_maker(cfg, args.env, seed=cfg.seed)
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc)) from None
+    if args.study:
+        return _lem_study(args, cfg)
     print(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
           f"steps in {cfg.envs} geometric worlds ({args.env})", flush=True)
     q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
@@ -635,6 +638,33 @@ def cmd_train(args: argparse.Namespace) -> int:
           "did not reach 90 % greedy success", flush=True)
     final = max(curve.success) if cfg.keep_best else curve.success[-1]
     print(f"TRAIN steps={curve.steps[-1]} seconds={secs:.2f} success={final:.3f}" + extra)
+    return 0
+
+
+def _lem_study(args: argparse.Namespace, cfg) -> int:
+    """`train pursuit --study lem`: steps to 80 % with LEM and uniform starts per task size."""
+    from roboinfant.learner import childhood, lem_study
+    if args.study_seeds < 1:
+        raise CliError("--study-seeds must be >= 1")
+    seeds = list(range(cfg.seed, cfg.seed + args.study_seeds))
+    budget = cfg.total_steps
+    print(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
+          f"up to {budget} steps each, to 80 % greedy success on each task's hard starts",
+          flush=True)
+    rows = lem_study.study(cfg, lambda c: childhood.geometric_maker(c, args.env, seed=c.seed),
+                           seeds, budget, progress=lambda text: print("  " + text, flush=True))
+    for r in rows:
+        print(f"LEMSTUDY size={r.size} far={r.far} wide={r.wide} "
+              f"lem_steps={lem_study.Row.typical(r.lem, budget):.0f} "
+              f"uniform_steps={lem_study.Row.typical(r.uniform, budget):.0f} "
+              f"lem_reached={sum(s is not None for s in r.lem)}/{len(seeds)} "
+              f"uniform_reached={sum(s is not None for s in r.uniform)}/{len(seeds)}")
+    hard = rows[-1]
+    speed = lem_study.Row.typical(hard.uniform, budget) / lem_study.Row.typical(hard.lem, budget)
+    path = args.figure or "lem_study.png"
+    lem_study.figure(path, rows, budget)
+    print(f"figure: {path} (runs that never reached 80 % count at the budget, {budget})")
+    print(f"LEMSTUDY lem_speedup_hardest={speed:.2f}")
     return 0
 
 
@@ -715,6 +745,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--env", default="target", help="target or moving-target")
     tr.add_argument("--compare-uniform", action="store_true",
                     help="also train from uniform starts and print lem_speedup")
+    tr.add_argument("--study", choices=["lem"], default=None,
+                    help="lem: steps to 80 %% with LEM and uniform starts over task sizes "
+                         "(--total-steps is each run's budget)")
+    tr.add_argument("--study-seeds", type=int, default=3, help="seeds per size and method")
     cfgmod.add_arguments(tr, PursuitConfig)
     ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy")
     ev.add_argument("task", choices=["pursuit", "youth"])

@@ -13,18 +13,20 @@ HARD_DISTANCE = (0.32, 0.8)  # the task: the ball anywhere in view, m
 HARD_BEARING = 0.5  # rad either side
 
 
-def start_ranges(level: int, levels: int) -> tuple[tuple[float, float], float]:
+def start_ranges(level: int, levels: int, far: float = HARD_DISTANCE[1],
+                 wide: float = HARD_BEARING) -> tuple[tuple[float, float], float]:
     """(distance range, bearing half-range) of a LEM level: level 0 is near and centred (the
-    target seen large), the last level is the whole task."""
+    target seen large), the last level is the whole task (up to ``far`` m, ``wide`` rad)."""
     f = level / max(levels - 1, 1)
-    d_hi = 0.36 + f * (HARD_DISTANCE[1] - 0.36)
-    return (HARD_DISTANCE[0], d_hi), 0.05 + f * (HARD_BEARING - 0.05)
+    d_hi = 0.36 + f * (far - 0.36)
+    return (HARD_DISTANCE[0], d_hi), 0.05 + f * (wide - 0.05)
 
 
-def draw_starts(rng: np.random.Generator, n: int, level: int, levels: int
+def draw_starts(rng: np.random.Generator, n: int, level: int, levels: int,
+                far: float = HARD_DISTANCE[1], wide: float = HARD_BEARING
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """n start (distance, bearing) pairs of a level."""
-    (lo, hi), b = start_ranges(level, levels)
+    """n start (distance, bearing) pairs of a level of the task (``far``, ``wide``)."""
+    (lo, hi), b = start_ranges(level, levels, far, wide)
     return rng.uniform(lo, hi, n), rng.uniform(-b, b, n)
 
 

@@ -17,6 +17,7 @@ FIGURES = (  # file in figures/, caption
     ("fig7_actions.png", "Fig. 7: the 25 actions in the (a1, a2) plane"),
     ("fig9_pursuit.png", "Fig. 9: pursuit through the robot's eye (target box, flow)"),
     ("childhood_curves.png", "Learning curves of pursuit: LEM against uniform starts"),
+    ("lem_study.png", "LEM study: steps to 80 % against task size, LEM and uniform starts"),
     ("youth_curve.png", "Learning curve of obstacle tracking"),
     ("fig11_obstacle_candidates.png", "Fig. 11: obstacle candidates by flow difference"),
     ("youth_fig12a_categories.png", "Fig. 12(a): the four action categories"),
@@ -34,6 +35,8 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("childhood", "random_success", "a random policy, same starts", ""),
     ("childhood", "bus_success", "the same policy through the five processes", ""),
     ("childhood", "lem_speedup", "Learning from Easy Missions shortens learning (§4.1)", "> 1"),
+    ("childhood", "lem_speedup_hardest", "LEM: learning time about linear in the task size, "
+     "uniform's growing faster (the study, hardest task)", ">= 3"),
     ("avoid", "tracking_success", "obstacle tracking learned as pursuit (§4.3(b))", ""),
     ("youth", "success", "pursuit and avoidance coordinated reach the ball (§5, Fig. 13)",
      ">= 0.80"),

@@ -64,6 +64,12 @@ class PursuitConfig:
     grow_px: float = doc("size change counted as enlarging/shrinking, px", 3.0)
     noise_px: float = doc("training: tracker-like noise added to the geometric x and size, px",
                           1.0)
+    task_distance: float = doc("the task: farthest start of the ball, m", 0.8)
+    task_bearing: float = doc("the task: widest start bearing either side, rad", 0.5)
+    in_view: bool = doc("starts only where the whole ball is in view (else the ball may start "
+                        "out of view, and the lost states matter)", True)
+    stop_at: float = doc("stop training once greedy success reaches this (0: train the whole "
+                         "budget)", 0.0)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -77,6 +83,9 @@ class PursuitConfig:
             raise ValueError("--frames-per-action must be >= 1")
         if self.envs < 1 or self.total_steps < 1 or self.max_steps < 1:
             raise ValueError("--envs, --total-steps and --max-steps must be >= 1")
+        if self.task_distance < 0.36 or not 0.05 <= self.task_bearing <= 3.1:
+            raise ValueError("--task-distance must be >= 0.36 m and --task-bearing in "
+                             "[0.05, 3.1] rad")
         if self.target_motion not in ("still", "circle"):
             raise ValueError("--target-motion must be still or circle")
 
@@ -193,15 +202,17 @@ def hold(world, actions: np.ndarray, frames: int, active: np.ndarray) -> tuple[n
 
 def in_view_starts(cfg: PursuitConfig, make_world: Callable[[int], object],
                    rng: np.random.Generator, n: int, level: int) -> tuple[np.ndarray, np.ndarray]:
-    """Start (distance, bearing) pairs of a level where the target is wholly in view."""
+    """Start (distance, bearing) pairs of a level of the task, where the target is wholly in
+    view unless ``cfg.in_view`` is off."""
     d = np.zeros(n)
     b = np.zeros(n)
     todo = np.arange(n)
     probe = make_world(n)
     while len(todo):
-        dd, bb = draw_starts(rng, len(todo), level, cfg.lem_levels)
+        dd, bb = draw_starts(rng, len(todo), level, cfg.lem_levels, cfg.task_distance,
+                             cfg.task_bearing)
         probe.reset(todo, dd, bb)
-        ok = probe.observe().found[todo]
+        ok = probe.observe().found[todo] | (not cfg.in_view)
         d[todo[ok]], b[todo[ok]] = dd[ok], bb[ok]
         todo = todo[~ok]
     return d, b
@@ -274,6 +285,8 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         if step >= next_eval:
             evaluate(step)
             next_eval += cfg.eval_every
+            if cfg.stop_at and curve.success[-1] >= cfg.stop_at:
+                return (best["q"] if cfg.keep_best else q), curve
         eps = linear(cfg.epsilon, cfg.epsilon_min, cfg.epsilon_decay_steps, step)
         alpha = linear(cfg.alpha, cfg.alpha_min, cfg.alpha_decay_steps, step)
         a = np.where(rng.random(n) < eps, rng.integers(0, N_ACTIONS, n), greedy(q, s, rng))

@@ -54,3 +54,18 @@ def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
                  "[services.world_sim]\nhost = 'a'\n[services.tracker]\nhost = 'b'\n")
     assert cli.main(["up", str(g), "--host", "b", "--listen", "tcp/127.0.0.1:7001"]) == 1
     assert "use --connect" in capsys.readouterr().err
+
+
+def test_lem_study_lines(tmp_path, capsys):
+    from roboinfant import cli
+    fig = tmp_path / "lem.png"
+    assert cli.main(["train", "pursuit", "--study", "lem", "--study-seeds", "1",
+                     "--total-steps", "60000", "--eval-every", "20000", "--figure",
+                     str(fig)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("LEMSTUDY")]
+    assert [ln.split()[1] for ln in lines[:4]] == ["size=1", "size=2", "size=3", "size=4"]
+    for ln in lines[:4]:
+        kv = dict(p.split("=") for p in ln.split()[1:])
+        assert 0 < float(kv["lem_steps"]) <= 61000 and 0 < float(kv["uniform_steps"]) <= 61000
+    assert lines[-1].startswith("LEMSTUDY lem_speedup_hardest=") and fig.stat().st_size > 0
+    assert cli.main(["train", "pursuit", "--study", "lem", "--study-seeds", "0"]) == 1
