@@ -212,7 +212,8 @@ def cmd_certs(args: argparse.Namespace) -> int:
           f"({', '.join(security.IDENTITIES)}) to {args.dir}: {len(written)} files; the "
           f"router's certificate names 127.0.0.1, localhost"
           + (f", {', '.join(hosts)}" if hosts else ""))
-    print("copy the directory to every host (the *-key.pem files are secrets)")
+    print("copy the directory to every host except ca-key.pem, which signs new identities "
+          "(the *-key.pem files are secrets)")
     return 0
 
 
@@ -419,39 +420,166 @@ def cmd_nodes(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Printer:
+    """Messages as lines: a readable summary (small arrays in full, ``--full`` all), ``--json``
+    (every field, one object a line) or ``--csv`` (scalar fields; arrays as JSON cells)."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.json, self.csv = getattr(args, "json", False), getattr(args, "csv", False)
+        self.full = getattr(args, "full", False) or self.json or self.csv
+        self.header: list[str] | None = None
+
+    def __call__(self, msg: msgs.Message, key: str = "") -> None:
+        d = msgs.summarize(msg, full=self.full)
+        if key:
+            d = {"key": key, **d}
+        if self.csv:
+            import csv
+            w = csv.writer(sys.stdout)
+            if self.header is None:
+                self.header = list(d)
+                w.writerow(self.header)
+            w.writerow([json.dumps(d.get(k)) if isinstance(d.get(k), (list, dict)) else d.get(k)
+                        for k in self.header])
+            sys.stdout.flush()
+        else:
+            print(json.dumps(d, default=str, separators=(",", ":") if self.json else None),
+                  flush=True)
+
+
 def cmd_echo(args: argparse.Namespace) -> int:
-    """Print each message of a stream, decoded, arrays summarised."""
+    """Print each message of a stream, decoded."""
     cls = topics.lookup(args.stream).msg if args.stream in topics.BY_NAME else None
+    show = _Printer(args)
 
     def each(_k: str, data: bytes) -> None:
         try:
-            print(json.dumps(msgs.summarize(msgs.decode(data, cls)), default=str), flush=True)
+            show(msgs.decode(data, cls))
         except msgs.MessageError as exc:
-            print(f"rejected: {exc}", flush=True)
+            print(f"rejected: {exc}", file=sys.stderr, flush=True)
 
     _collect(args, _stream_key(args, args.stream), args.seconds, args.count, each)
     return 0
 
 
+def period_stats(stamps: list[float]) -> tuple[float, float, float, float]:
+    """(rate Hz, min, max, std of the period in s) of arrival times, as `ros2 topic hz`."""
+    import numpy as np
+    gaps = np.diff(np.asarray(stamps))
+    if len(gaps) == 0 or gaps.mean() <= 0:
+        return 0.0, 0.0, 0.0, 0.0
+    return 1.0 / gaps.mean(), gaps.min(), gaps.max(), gaps.std()
+
+
 def cmd_hz(args: argparse.Namespace) -> int:
-    """Print a stream's message rate every second."""
+    """Every second, the rate over the last ``--window`` messages and the period's spread."""
+    if args.window < 2:
+        raise CliError("--window must be at least 2 messages")
     stamps: list[float] = []
     last = [time.monotonic()]
+
+    def report(final: bool = False) -> None:
+        recent = stamps[-args.window:] if not final else stamps
+        rate, lo, hi, sd = period_stats(recent)
+        print(f"{args.stream}: {'average ' if final else ''}rate {rate:.1f} Hz  min "
+              f"{1e3 * lo:.1f} ms  max {1e3 * hi:.1f} ms  std dev {1e3 * sd:.2f} ms  "
+              f"window {len(recent)}", flush=True)
 
     def each(_k: str, _data: bytes) -> None:
         now = time.monotonic()
         stamps.append(now)
         if now - last[0] >= 1.0:
-            recent = [s for s in stamps if s > now - args.window]
-            span = recent[-1] - recent[0] if len(recent) > 1 else 0.0
-            rate = (len(recent) - 1) / span if span > 0 else 0.0
-            print(f"{args.stream}: {rate:.1f} Hz over {len(recent)} messages", flush=True)
+            report()
             last[0] = now
 
     n = _collect(args, _stream_key(args, args.stream), args.seconds, None, each)
-    span = stamps[-1] - stamps[0] if len(stamps) > 1 else 0.0
-    rate = (n - 1) / span if span > 0 else 0.0
-    print(f"{args.stream}: average {rate:.1f} Hz, {n} messages")
+    report(final=True)
+    print(f"{args.stream}: {n} messages")
+    return 0
+
+
+def _typed(name: str, text: str, cls: type[msgs.Message]) -> msgs.Message:
+    try:
+        return msgs.from_json(cls, text)
+    except msgs.MessageError as exc:
+        raise CliError(f"{name}: {exc}") from None
+
+
+def cmd_pub(args: argparse.Namespace) -> int:
+    """Put typed messages on a stream (test injection), as `ros2 topic pub`."""
+    if args.stream not in topics.BY_NAME:
+        raise CliError(f"unknown stream {args.stream!r}; see `roboinfant topics --all`")
+    row = topics.lookup(args.stream)
+    msg = _typed(args.stream, args.message, row.msg)
+    if args.count < 1 or args.rate <= 0:
+        raise CliError("--count must be >= 1 and --rate positive")
+    session = _open_client(args, identity="replay")
+    try:
+        pub = session.declare_publisher(topics.key(args.stream, args.robot))
+        for i in range(args.count):
+            pub.put(msgs.encode(msg, seq=i))
+            if i + 1 < args.count:
+                time.sleep(1.0 / args.rate)  # the asked-for rate, not a readiness wait
+        pub.undeclare()
+    finally:
+        session.close()
+    print(f"published {args.count} {row.msg.TYPE} on {args.stream}")
+    return 0
+
+
+def cmd_call(args: argparse.Namespace) -> int:
+    """Ask a queryable (`sim/reset`) with a typed request; print the typed reply."""
+    calls = {"sim/reset": (msgs.ResetRequest, msgs.ResetReply)}
+    if args.name not in calls:
+        raise CliError(f"unknown queryable {args.name!r}; known: {', '.join(calls)}")
+    req_cls, reply_cls = calls[args.name]
+    req = _typed(args.name, args.request, req_cls)
+    session = _open_client(args, identity="observer")
+    got = 0
+    try:
+        for r in session.get(topics.key(args.name, args.robot), payload=msgs.encode(req),
+                             timeout=args.timeout):
+            if r.ok is None:
+                continue
+            got += 1
+            try:
+                reply = msgs.decode(r.ok.payload.to_bytes(), reply_cls)
+            except msgs.MessageError as exc:
+                raise CliError(f"{args.name}: an unreadable reply ({exc})") from None
+            _Printer(args)(reply)
+            if hasattr(reply, "ok") and not reply.ok:
+                return 1
+    finally:
+        session.close()
+    if not got:
+        raise CliError(f"no answer from {args.name} within {args.timeout:g} s: is world_sim "
+                       "running?")
+    return 0
+
+
+def cmd_cat(args: argparse.Namespace) -> int:
+    """A recording's messages off-line, one a line (as `mcap cat`)."""
+    from roboinfant import record
+    keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
+    show = _Printer(args)
+    n = 0
+    rec = record.Recording(_file(args.file))
+    try:
+        for ch, m in record.messages(args.file, keys, rec):
+            try:
+                show(msgs.decode(m.data), ch.topic)
+            except msgs.MessageError as exc:
+                print(f"{ch.topic}: undecodable message ({exc})", file=sys.stderr)
+            n += 1
+            if args.count is not None and n >= args.count:
+                break
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except BrokenPipeError:
+        return 0
+    if rec.problem:
+        print(f"roboinfant cat: {rec.problem}; printed what came before it", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -793,6 +921,26 @@ def build_parser() -> argparse.ArgumentParser:
                     help="certificate directory: mutual TLS and the robot's access control")
     rt.add_argument("--print-config", action="store_true",
                     help="print the settings this router adds (JSON, for zenohd -c) and exit")
+    pb = sub.add_parser("pub", help="put typed messages on a stream (test injection)")
+    bus.add_bus_arguments(pb)
+    pb.add_argument("stream", help="stream name, e.g. motor/wheels")
+    pb.add_argument("message", help="JSON of the message's fields, e.g. "
+                    "'{\"action\": 0, \"omega_r\": 4, \"omega_l\": 4, \"reason\": \"action\"}'")
+    pb.add_argument("-n", "--count", type=int, default=1)
+    pb.add_argument("-r", "--rate", type=float, default=10.0, help="Hz between copies")
+    cl = sub.add_parser("call", help="ask a queryable with a typed request (sim/reset)")
+    bus.add_bus_arguments(cl)
+    cl.add_argument("name", help="sim/reset")
+    cl.add_argument("request", nargs="?", default="{}",
+                    help="JSON of the request's fields, e.g. '{\"env\": \"youth\", \"seed\": 3}'")
+    cl.add_argument("--timeout", type=float, default=5.0)
+    _add_print_flags(cl)
+    ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
+    ca.add_argument("file")
+    ca.add_argument("--streams", nargs="+", default=None)
+    ca.add_argument("-n", "--count", type=int, default=None)
+    ca.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    _add_print_flags(ca)
     nd = sub.add_parser("nodes", help="live services: host, pid, uptime, rates")
     bus.add_bus_arguments(nd)
     nd.add_argument("--seconds", type=float, default=2.5, help="seconds of health to read")
@@ -806,11 +954,21 @@ def build_parser() -> argparse.ArgumentParser:
                         help="stop after S seconds")
         if name == "echo":
             sp.add_argument("-n", "--count", type=int, default=None, help="stop after N")
+            _add_print_flags(sp)
         if name == "hz":
-            sp.add_argument("--window", type=float, default=5.0, help="seconds averaged")
+            sp.add_argument("-w", "--window", type=int, default=100,
+                            help="messages the rate and period statistics are over (as "
+                                 "`ros2 topic hz -w`)")
         if name == "topics":
             sp.add_argument("--all", action="store_true", help="also list silent streams")
     return p
+
+
+def _add_print_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--full", action="store_true", help="every array in full")
+    g.add_argument("--json", action="store_true", help="one JSON object a line, all fields")
+    g.add_argument("--csv", action="store_true", help="CSV, one row a message")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -834,7 +992,7 @@ def main(argv: list[str] | None = None) -> int:
     handlers: dict[str, Callable[[argparse.Namespace], int]] = {
         "up": cmd_up, "demo": cmd_demo, "topics": cmd_topics, "nodes": cmd_nodes,
         "router": cmd_router, "certs": cmd_certs, "bringup": cmd_bringup, "video": cmd_video,
-        "echo": cmd_echo, "hz": cmd_hz,
+        "echo": cmd_echo, "hz": cmd_hz, "pub": cmd_pub, "call": cmd_call, "cat": cmd_cat,
         "info": cmd_info, "recover": cmd_recover, "replay": cmd_replay, "diff": cmd_diff,
         "babyhood": cmd_babyhood_fit, "train": cmd_train, "eval": cmd_eval,
     }

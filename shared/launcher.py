@@ -10,6 +10,7 @@ if the launcher dies (PR_SET_PDEATHSIG).
 from __future__ import annotations
 
 import ctypes
+import json
 import os
 import signal
 import subprocess
@@ -90,6 +91,11 @@ class Launcher:
                      if n != "world_sim"]
             extra.setdefault("world_sim", []).extend(["--wait-for", *names])
         self.children = [Child(s, self._argv(s, seed, extra.get(s.name, []))) for s in specs]
+        if record:  # the run's metadata: how `up` was called and every service's flags
+            rec = self.children[0]
+            run = {"up": sys.argv, "services": {c.spec.name: c.argv[3:]
+                                                for c in self.children[1:]}}
+            rec.argv += ["--run", json.dumps(run)]
         self.session = None
         self.failed: str | None = None
 

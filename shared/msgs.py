@@ -48,6 +48,10 @@ def _no_box() -> np.ndarray:
     return np.zeros(0, np.float32)
 
 
+def _empty() -> np.ndarray:
+    return np.zeros(0)
+
+
 @dataclass(frozen=True)
 class Message:
     """Base of every message: sim time ``t``, publisher ``seq``, causing ``frame_seq``."""
@@ -172,15 +176,16 @@ class ResetRequest(Message):
     """A new episode, asked of world_sim (the sim/reset query); empty fields keep its own."""
 
     TYPE: ClassVar[str] = "ResetRequest"
-    env: str = _f("str", "environment preset or file; empty: the current one")
+    env: str = _f("str", "environment preset or file; empty: the current one", factory=str)
     seed: int = _f("int", "the episode's seed (its room); -1: world_sim's own", lo=-1,
-                   hi=MAX_INT)
+                   hi=MAX_INT, factory=lambda: -1)
     pose: np.ndarray = _f("array", "robot x, y (m), theta (rad); empty: the environment's",
-                          dtype="<f8", shape=(None,))
+                          dtype="<f8", shape=(None,), factory=_empty)
     target: np.ndarray = _f("array", "ball x, y (m); empty: the environment's", dtype="<f8",
-                            shape=(None,))
+                            shape=(None,), factory=_empty)
     start: np.ndarray = _f("array", "distance (m), bearing (rad) of the ball from the robot at "
-                           "the origin facing +x; empty: not used", dtype="<f8", shape=(None,))
+                           "the origin facing +x; empty: not used", dtype="<f8", shape=(None,),
+                           factory=_empty)
     parents: str = _f("str", "lem: the parents choose the start for their current level (easy "
                       "first); whole: from the whole task; empty: the request's own start",
                       choices=("", "lem", "whole"), factory=str)
@@ -462,14 +467,17 @@ def json_schema(cls: type[Message]) -> dict[str, Any]:
             "properties": props, "required": list(props), "additionalProperties": False}
 
 
-def summarize(msg: Message) -> dict[str, Any]:
-    """A printable dict of a message, arrays summarised by shape and range."""
+def summarize(msg: Message, full: bool = False, small: int = 16) -> dict[str, Any]:
+    """A printable dict of a message: arrays of at most ``small`` values (or all, ``full``) in
+    full, larger ones summarised by shape and range."""
     out: dict[str, Any] = {"type": msg.TYPE}
     for name, spec in specs(type(msg)).items():
         value = getattr(msg, name)
         if spec.kind == "array":
             arr = np.asarray(value)
-            if arr.size and arr.dtype.kind in "fiu":
+            if full or arr.size <= small:
+                out[name] = arr.tolist()
+            elif arr.size and arr.dtype.kind in "fiu":
                 out[name] = (f"{arr.dtype}{list(arr.shape)} min={arr.min():.3g} "
                              f"max={arr.max():.3g} mean={arr.mean():.3g}")
             elif arr.size and arr.dtype.kind == "b":
@@ -479,3 +487,45 @@ def summarize(msg: Message) -> dict[str, Any]:
         else:
             out[name] = value
     return out
+
+
+def from_json(cls: type[Message], text: str) -> Message:
+    """A message of type ``cls`` from a JSON object of its fields (t, seq and frame_seq default to
+    0, 0, -1; arrays as nested lists); MessageError naming what is wrong, checked as ``decode``
+    checks the wire."""
+    import json
+    try:
+        given = json.loads(text)
+    except ValueError as exc:
+        raise MessageError(f"not JSON: {exc}") from None
+    if not isinstance(given, dict):
+        raise MessageError("wants a JSON object of fields")
+    fspecs = specs(cls)
+    unknown = set(given) - set(fspecs)
+    if unknown:
+        raise MessageError(f"{cls.TYPE}: unknown fields {sorted(unknown)}; its fields: "
+                           f"{', '.join(fspecs)}")
+    raw: dict[str, Any] = {"_type": cls.TYPE, "_v": SCHEMA_VERSION}
+    base = {"t": 0.0, "seq": 0, "frame_seq": -1}
+    for name, spec in fspecs.items():
+        if name in given:
+            v = given[name]
+        elif name in base:
+            v = base[name]
+        elif name in _added(cls):
+            continue
+        elif spec.kind == "array":
+            v = []
+        else:
+            raise MessageError(f"{cls.TYPE}: missing field {name!r}")
+        if spec.kind == "array":
+            try:
+                arr = np.asarray(v, dtype=np.dtype(spec.dtype))
+            except (TypeError, ValueError) as exc:
+                raise MessageError(f"field {name!r}: {exc}") from None
+            if spec.shape and len(spec.shape) > 1 and arr.size == 0:
+                arr = arr.reshape((0,) + tuple(d or 0 for d in spec.shape[1:]))
+            raw[name] = {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
+        else:
+            raw[name] = v
+    return decode(msgpack.packb(raw, use_bin_type=True), cls)

@@ -34,6 +34,8 @@ class RecorderConfig:
                           False)
     graph: str = doc("graph name for the run metadata", "")
     seed: int = doc("seed for the run metadata", -1)
+    run: str = doc("JSON for the run metadata: the launcher's command line and every "
+                   "service's (enough to rerun it)", "")
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -74,7 +76,7 @@ def run_metadata(cfg: RecorderConfig, robot: str) -> dict[str, str]:
             "streams": json.dumps(list(cfg.streams)), "versions": json.dumps(versions()),
             "host": socket.gethostname(), "platform": platform.platform(),
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-            "argv": json.dumps(sys.argv)}
+            "argv": json.dumps(sys.argv), "run": cfg.run}
 
 
 def main(argv: list[str] | None = None) -> int:

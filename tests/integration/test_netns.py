@@ -121,5 +121,7 @@ def test_cutting_the_learner_host_stops_the_wheels_and_restoring_it_resumes(setu
                 col.close()
                 assert c.stop() == 0 and b.stop() == 0
             assert a.stop() == 0
-        assert not any("Traceback" in line for up in (a, b, c) for line in up.lines)
+        for up in (a, b, c):
+            at = next((i for i, ln in enumerate(up.lines) if "Traceback" in ln), None)
+            assert at is None, "\n".join(up.lines[max(0, at - 5):at + 25])
         assert net.left_running() == []

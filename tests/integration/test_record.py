@@ -1,5 +1,6 @@
 """Record, inspect, replay, diff, recover and fit through real processes and real files."""
 
+import json
 import os
 import shutil
 import signal
@@ -38,6 +39,14 @@ def test_info_counts_match_what_was_published(recording, capsys):
         assert not s.seqs.lost
     assert "indexed" in out and "metadata roboinfant.run" in out and "graph: babyhood" in out
     assert rec.problem is None
+    with open(recording, "rb") as fh:  # enough to rerun it: up's flags and every service's
+        meta = next(m for m in make_reader(fh).iter_metadata() if m.name == "roboinfant.run")
+    run = json.loads(meta.metadata["run"])
+    assert "--frames" in run["up"] and "--hold" in " ".join(run["services"]["learner"])
+    assert set(run["services"]) == {"world_sim", "tracker", "learner", "arbiter", "motor"}
+    assert cli.main(["cat", recording, "--streams", "sim/event", "--json", "-n", "2"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2 and all(json.loads(ln)["type"] == "SimEvent" for ln in lines)
 
 
 def test_babyhood_fit_numbers(recording, tmp_path, capsys):

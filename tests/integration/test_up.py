@@ -1,5 +1,6 @@
 """`roboinfant up` through real processes on a real bus."""
 
+import json
 import signal
 import socket
 import subprocess
@@ -7,6 +8,7 @@ import sys
 import time
 
 import msgpack
+import numpy as np
 import pytest
 
 from roboinfant import bus, msgs, topics
@@ -100,11 +102,42 @@ def test_introspection_commands():
         lines = echo.stdout.strip().splitlines()
         assert len(lines) == 3 and all('"type": "FlowField"' in x for x in lines)
         assert "float32[7, 7, 2]" in lines[0]
-        hz = subprocess.run(base + ["hz", "camera/frame", "--seconds", "2", *ep],
+        hz = subprocess.run(base + ["hz", "camera/frame", "--seconds", "2", "-w", "50", *ep],
                             capture_output=True, text=True, timeout=60)
         assert hz.returncode == 0, hz.stderr
-        rate = float(hz.stdout.strip().splitlines()[-1].split("average ")[1].split(" Hz")[0])
-        assert rate > 20
+        window = [ln for ln in hz.stdout.splitlines() if "window 50" in ln]
+        assert window and all(k in window[0] for k in ("min", "max", "std dev"))
+        avg = [ln for ln in hz.stdout.splitlines() if "average rate" in ln][0]
+        assert float(avg.split("average rate ")[1].split(" Hz")[0]) > 20
+        truth = subprocess.run(base + ["echo", "sim/truth", "-n", "1", *ep],
+                               capture_output=True, text=True, timeout=60)
+        pose = json.loads(truth.stdout.strip().splitlines()[0])["pose"]
+        assert isinstance(pose, list) and len(pose) == 3  # a small array in full
+        js = subprocess.run(base + ["echo", "tracker/flow", "-n", "1", "--json", *ep],
+                            capture_output=True, text=True, timeout=60)
+        assert np.asarray(json.loads(js.stdout)["vectors"]).shape == (7, 7, 2)
+        csv = subprocess.run(base + ["echo", "motor/wheels", "-n", "2", "--csv", *ep],
+                             capture_output=True, text=True, timeout=60)
+        rows = csv.stdout.strip().splitlines()
+        assert rows[0].startswith("type,t,seq,frame_seq,action") and len(rows) == 3
+        call = subprocess.run(base + ["call", "sim/reset", '{"env": "empty", "pose": [1, 2, 0]}',
+                                      *ep], capture_output=True, text=True, timeout=60)
+        assert call.returncode == 0, call.stderr
+        assert '"ok": true' in call.stdout and '"type": "ResetReply"' in call.stdout
+        refused = subprocess.run(base + ["call", "sim/reset", '{"env": "mars"}', *ep],
+                                 capture_output=True, text=True, timeout=60)
+        assert refused.returncode == 1 and "mars" in refused.stdout
+        for junk in ('{"env": ', '{"colour": 1}', "[1]"):
+            r = subprocess.run(base + ["call", "sim/reset", junk, *ep], capture_output=True,
+                               text=True, timeout=60)
+            assert r.returncode == 1 and r.stderr.count("\n") == 1, r.stderr
+        before = health_of(up, "world_sim", lambda h: True).rejected.get("motor/wheels", 0)
+        pub = subprocess.run(base + ["pub", "motor/wheels", '{"frame_seq": 3, "action": 0, '
+                                     '"omega_r": 9, "omega_l": 9, "reason": "action"}', "-n",
+                                     "3", *ep], capture_output=True, text=True, timeout=60)
+        assert pub.returncode == 0 and "published 3 WheelCommand" in pub.stdout, pub.stderr
+        # not from the robot's motor: world_sim counts them rejected and moves on
+        health_of(up, "world_sim", lambda h: h.rejected.get("motor/wheels", 0) >= before + 3)
         tp = subprocess.run(base + ["topics", "--seconds", "2", *ep],
                             capture_output=True, text=True, timeout=60)
         assert tp.returncode == 0, tp.stderr
