@@ -226,6 +226,8 @@ def cmd_bringup(args: argparse.Namespace) -> int:
                               say=lambda text: print(f"[bringup] {text}", flush=True))
     except bringup.StageError as exc:
         raise CliError(f"{exc} (what earlier stages wrote is kept in {args.out})") from None
+    except OSError as exc:
+        raise CliError(f"cannot write the run to {args.out}: {exc.strerror or exc}") from None
     n = run.numbers
     print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
     for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn")),

@@ -47,6 +47,8 @@ def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
     assert cli.main(["video", str(bad), "-o", str(tmp_path / "v.mp4")]) == 1
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "Traceback" not in err
+    assert cli.main(["bringup", "-o", str(blocker / "run")]) == 1
+    assert "cannot write the run" in capsys.readouterr().err
     assert cli.main(["video", str(tmp_path / "missing.mcap"), "-o", "v.mp4"]) == 1
     assert "missing.mcap" in capsys.readouterr().err
     g = tmp_path / "g.toml"
