@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from roboinfant import msgs, topics
-from roboinfant.cli_errors import CliError
+from roboinfant.cli.errors import CliError
 
 
 class StageError(RuntimeError):

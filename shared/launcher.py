@@ -112,6 +112,11 @@ class Launcher:
             argv += ["--clock", self.graph.clock]
         return argv + list(spec.args) + extra
 
+    @property
+    def output_lock(self):
+        """The lock its output lines are written under (for others writing to ``out``)."""
+        return self._lock
+
     def say(self, text: str) -> None:
         """One launcher line on the output."""
         with self._lock:

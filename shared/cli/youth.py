@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from roboinfant.cli_errors import CliError
+from roboinfant.cli.errors import CliError
 
 
 def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,58 @@
+"""The `roboinfant` command, one module per command family: `up` (up, demo, bringup, run),
+`network` (router, certs), `live` (topics, nodes, echo, hz, pub, call), `recordings` (record,
+info, recover, replay, diff, cat, video, babyhood fit) and `learning` (train, eval; `youth` for
+its youth parts)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+
+from roboinfant.cli import learning, live, network, recordings, up
+from roboinfant.cli.common import CliError
+from roboinfant.topics import SERVICES
+
+__all__ = ["CliError", "main", "build_parser"]
+FAMILIES = (up, recordings, learning, network, live)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The whole command line."""
+    p = argparse.ArgumentParser(prog="roboinfant", description="bring up a one-eyed robo-infant")
+    sub = p.add_subparsers(dest="command", required=True)
+    for family in FAMILIES:
+        family.add_parsers(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `roboinfant` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if argv[:1] == ["run"] and (len(argv) == 1 or argv[1] in ("-h", "--help")):
+        print("usage: roboinfant run SERVICE [--connect tcp/HOST:7447] [service flags...]\n\n"
+              "Run one service in this process against a router elsewhere.\n"
+              f"services: {', '.join(SERVICES)}\n"
+              "`roboinfant run SERVICE --help` lists that service's flags.")
+        return 0 if len(argv) > 1 else 2
+    if argv[:1] == ["run"]:
+        args, rest = parser.parse_known_args(argv[:2])
+        rest = argv[2:]
+    elif argv[:1] == ["record"]:
+        args, rest = parser.parse_known_args(argv[:1])
+        rest = argv[1:]
+    else:
+        args, rest = parser.parse_args(argv), []
+    handlers: dict[str, Callable[[argparse.Namespace], int]] = {}
+    for family in FAMILIES:
+        handlers.update(family.HANDLERS)
+    try:
+        if args.command == "run":
+            return up.cmd_run(args, rest)
+        if args.command == "record":
+            return recordings.cmd_record(args, rest)
+        return handlers[args.command](args)
+    except CliError as exc:
+        print(f"roboinfant {args.command}: {exc}", file=sys.stderr)
+        return 1

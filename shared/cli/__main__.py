@@ -1,0 +1,7 @@
+"""`python -m roboinfant.cli`."""
+
+import sys
+
+from roboinfant.cli import main
+
+sys.exit(main())

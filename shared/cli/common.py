@@ -1,0 +1,119 @@
+"""What the commands share: the one-line error, opening a client, reading a stream, printing
+messages."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import queue
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+
+from roboinfant import bus, msgs, topics
+from roboinfant.cli.errors import CliError
+
+__all__ = ["CliError"]
+
+
+def interruptible(stop: threading.Event) -> None:
+    def _h(_s: int, _f: object) -> None:
+        stop.set()
+    signal.signal(signal.SIGINT, _h)
+    signal.signal(signal.SIGTERM, _h)
+
+
+def open_client(args: argparse.Namespace, identity: str = "observer"):
+    try:
+        return bus.open_session(bus.bus_config_from_args(args, identity=identity))
+    except (ValueError, ConnectionError) as exc:
+        raise CliError(str(exc)) from None
+
+
+def stream_key(args: argparse.Namespace, stream: str) -> str:
+    if stream not in topics.BY_NAME:
+        raise CliError(f"unknown stream {stream!r}; known: {', '.join(topics.BY_NAME)}")
+    return topics.key(stream, args.robot)
+
+
+def collect(args: argparse.Namespace, key: str, seconds: float | None, count: int | None,
+             each: Callable[[str, bytes], None]) -> int:
+    """Subscribe to ``key`` and feed (key, payload) to ``each`` on this thread until done."""
+    stop = threading.Event()
+    interruptible(stop)
+    inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+    session = open_client(args)
+    n = 0
+    try:
+        sub = session.declare_subscriber(
+            key, lambda s: inbox.put((str(s.key_expr), s.payload.to_bytes())))
+        end = time.monotonic() + seconds if seconds else None
+        while not stop.is_set() and (count is None or n < count):
+            if end is not None and time.monotonic() >= end:
+                break
+            try:
+                k, data = inbox.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            each(k, data)
+            n += 1
+        sub.undeclare()
+    finally:
+        session.close()
+    return n
+
+
+class Printer:
+    """Messages as lines: a readable summary (small arrays in full, ``--full`` all), ``--json``
+    (every field, one object a line) or ``--csv`` (scalar fields; arrays as JSON cells)."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.json, self.csv = getattr(args, "json", False), getattr(args, "csv", False)
+        self.full = getattr(args, "full", False) or self.json or self.csv
+        self.header: list[str] | None = None
+
+    def __call__(self, msg: msgs.Message, key: str = "") -> None:
+        d = msgs.summarize(msg, full=self.full)
+        if key:
+            d = {"key": key, **d}
+        if self.csv:
+            import csv
+            w = csv.writer(sys.stdout)
+            if self.header is None:
+                self.header = list(d)
+                w.writerow(self.header)
+            w.writerow([json.dumps(d.get(k)) if isinstance(d.get(k), (list, dict)) else d.get(k)
+                        for k in self.header])
+            sys.stdout.flush()
+        else:
+            print(json.dumps(d, default=str, separators=(",", ":") if self.json else None),
+                  flush=True)
+
+
+def typed(name: str, text: str, cls: type[msgs.Message]) -> msgs.Message:
+    try:
+        return msgs.from_json(cls, text)
+    except msgs.MessageError as exc:
+        raise CliError(f"{name}: {exc}") from None
+
+
+def existing_file(path: str) -> str:
+    if not os.path.isfile(path):
+        raise CliError(f"{path}: no such file")
+    return path
+
+
+def add_print_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--full", action="store_true", help="every array in full")
+    g.add_argument("--json", action="store_true", help="one JSON object a line, all fields")
+    g.add_argument("--csv", action="store_true", help="CSV, one row a message")
+
+
+def loopback(endpoint: str) -> bool:
+    """True for an endpoint on the loopback (127.x, localhost, ::1)."""
+    host = endpoint.partition("/")[2].rpartition(":")[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")

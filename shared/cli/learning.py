@@ -1,0 +1,147 @@
+"""`train` and `eval`: childhood and youth off the bus."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from collections.abc import Callable
+
+from roboinfant.cli.common import (
+    CliError,
+)
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Q-learn pursuit in the geometric world; learning curve; TRAIN line."""
+    if args.task == "avoid":
+        from roboinfant.cli.youth import cmd_train_avoid
+        args.output = args.output or "youth.npz"
+        return cmd_train_avoid(args)
+    args.output = args.output or "pursuit.npz"
+    from roboinfant import config as cfgmod
+    from roboinfant.learner import childhood, policy_file
+    from roboinfant.learner.pursuit import PursuitConfig, timed_train
+    try:
+        cfg = cfgmod.from_args(PursuitConfig, args)
+        make = childhood.geometric_maker(cfg, args.env, seed=cfg.seed)
+    except (ValueError, TypeError) as exc:
+        raise CliError(str(exc)) from None
+    if args.study:
+        return lem_study_cmd(args, cfg)
+    print(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
+          f"steps in {cfg.envs} geometric worlds ({args.env})", flush=True)
+    q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
+    policy_file.save_policy(args.output, q, cfg, curve)
+    curves = {"LEM" if cfg.lem else "uniform": curve}
+    extra = ""
+    if args.compare_uniform:
+        other = dataclasses.replace(cfg, lem=not cfg.lem)
+        print(f"training the comparison ({'LEM' if other.lem else 'uniform starts'})",
+              flush=True)
+        _, c2, _ = timed_train(other, make, childhood.progress_bar(other.total_steps))
+        curves["LEM" if other.lem else "uniform"] = c2
+        lem_c, uni_c = (curve, c2) if cfg.lem else (c2, curve)
+        a, b = uni_c.steps_to(0.8), lem_c.steps_to(0.8)
+        speedup = (a / b) if a and b else float("nan")
+        extra = f" lem_speedup={speedup:.2f}"
+        print(f"steps to 80 %: LEM {b}, uniform {a}", flush=True)
+    figure = args.figure or os.path.splitext(args.output)[0] + "_curve.png"
+    childhood.curve_figure(figure, curves)
+    print(f"policy written to {args.output}; learning curve {figure}")
+    reached = curve.steps_to(0.9)
+    print(f"reached 90 % greedy success after {reached} steps" if reached else
+          "did not reach 90 % greedy success", flush=True)
+    final = max(curve.success) if cfg.keep_best else curve.success[-1]
+    print(f"TRAIN steps={curve.steps[-1]} seconds={secs:.2f} success={final:.3f}" + extra)
+    return 0
+
+
+def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
+    """`train pursuit --study lem`: steps to 80 % with LEM and uniform starts per task size."""
+    from roboinfant.learner import childhood, lem_study
+    if args.study_seeds < 1:
+        raise CliError("--study-seeds must be >= 1")
+    seeds = list(range(cfg.seed, cfg.seed + args.study_seeds))
+    budget = cfg.total_steps
+    print(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
+          f"up to {budget} steps each, to 80 % greedy success on each task's hard starts",
+          flush=True)
+    rows = lem_study.study(cfg, lambda c: childhood.geometric_maker(c, args.env, seed=c.seed),
+                           seeds, budget, progress=lambda text: print("  " + text, flush=True))
+    for r in rows:
+        print(f"LEMSTUDY size={r.size} far={r.far} wide={r.wide} "
+              f"lem_steps={lem_study.Row.typical(r.lem, budget):.0f} "
+              f"uniform_steps={lem_study.Row.typical(r.uniform, budget):.0f} "
+              f"lem_reached={sum(s is not None for s in r.lem)}/{len(seeds)} "
+              f"uniform_reached={sum(s is not None for s in r.uniform)}/{len(seeds)}")
+    hard = rows[-1]
+    speed = lem_study.Row.typical(hard.uniform, budget) / lem_study.Row.typical(hard.lem, budget)
+    path = args.figure or "lem_study.png"
+    lem_study.figure(path, rows, budget)
+    print(f"figure: {path} (runs that never reached 80 % count at the budget, {budget})")
+    print(f"LEMSTUDY lem_speedup_hardest={speed:.2f}")
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    """Success rate and mean steps of a policy beside a random policy's; EVAL line."""
+    if args.task == "youth":
+        from roboinfant.cli.youth import cmd_eval_youth
+        if args.env is None:
+            args.env = "youth"
+        return cmd_eval_youth(args)
+    if args.env is None:
+        args.env = "target"
+    from roboinfant.learner import childhood, policy_file
+    if args.episodes < 1:
+        raise CliError("--episodes must be >= 1")
+    try:
+        q, cfg = policy_file.load_policy(args.policy)
+        ours = childhood.evaluate(q, cfg, args.episodes, args.pixels, args.env, args.seed)
+        rnd = childhood.evaluate(None, cfg, args.episodes, args.pixels, args.env, args.seed)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    world = "pixels" if args.pixels else "geometric"
+    print(f"policy {args.policy}: success {ours[0]:.3f}, mean steps to contact {ours[1]:.1f}; "
+          f"random policy: success {rnd[0]:.3f} ({args.episodes} seeded in-view starts, "
+          f"{args.env}, {world})")
+    print(f"EVAL success={ours[0]:.3f} random_success={rnd[0]:.3f} mean_steps={ours[1]:.1f} "
+          f"episodes={args.episodes} world={world}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    """This family's subcommands."""
+    from roboinfant import config as cfgmod
+    from roboinfant.learner.pursuit import PursuitConfig
+    tr = sub.add_parser("train", help="train pursuit or obstacle tracking/avoidance (geometric)")
+    tr.add_argument("task", choices=["pursuit", "avoid"],
+                    help="pursuit (childhood) or avoid (obstacle tracking, then avoidance)")
+    tr.add_argument("-o", "--output", default=None,
+                    help="policy file (default pursuit.npz, or youth.npz for avoid)")
+    tr.add_argument("--figure", default=None, help="learning-curve PNG (default: beside -o)")
+    tr.add_argument("--env", default="target", help="target or moving-target")
+    tr.add_argument("--compare-uniform", action="store_true",
+                    help="also train from uniform starts and print lem_speedup")
+    tr.add_argument("--study", choices=["lem"], default=None,
+                    help="lem: steps to 80 %% with LEM and uniform starts over task sizes "
+                         "(--total-steps is each run's budget)")
+    tr.add_argument("--study-seeds", type=int, default=3, help="seeds per size and method")
+    cfgmod.add_arguments(tr, PursuitConfig)
+    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy")
+    ev.add_argument("task", choices=["pursuit", "youth"])
+    ev.add_argument("--policy", required=True)
+    ev.add_argument("--episodes", type=int, default=100)
+    ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
+    ev.add_argument("--env", default=None,
+                    help="pursuit: target or moving-target; youth: youth or youth-moving")
+    ev.add_argument("--seed", type=int, default=100)
+    from roboinfant.cli import youth as cli_youth
+    cli_youth.add_parsers(tr, ev)
+
+
+HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "train": cmd_train,
+    "eval": cmd_eval,
+}

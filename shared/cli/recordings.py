@@ -1,0 +1,254 @@
+"""`record`, `info`, `recover`, `replay`, `diff`, `cat`, `video` and `babyhood fit`: recordings."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+from collections.abc import Callable
+
+from roboinfant import bus, msgs, topics
+from roboinfant.cli.common import (
+    CliError,
+    Printer,
+    add_print_flags,
+    existing_file,
+    interruptible,
+    open_client,
+)
+from roboinfant.topics import SERVICES
+
+
+def cmd_record(args: argparse.Namespace, rest: list[str]) -> int:
+    """Run the recorder process in this process."""
+    from roboinfant import recorder
+    return recorder.main(rest)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """Streams, types, counts, rates, duration, sequence gaps and metadata of a recording."""
+    from roboinfant import record
+    try:
+        rec, stats = record.info(existing_file(args.file))
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    total = sum(s.count for s in stats.values())
+    first = min((s.first_ns for s in stats.values()), default=0)
+    last = max((s.last_ns for s in stats.values()), default=0)
+    print(f"file: {args.file}  ({os.path.getsize(args.file)} bytes, "
+          f"{'indexed' if record.has_index(args.file) else 'no index'})")
+    print(f"messages: {total}  streams: {len(stats)}  duration: {(last - first) / 1e9:.2f} s")
+    print(f"{'STREAM':<34} {'TYPE':<18} {'COUNT':>7} {'RATE/s':>8} {'LOST':>5} {'RESTARTS':>8}")
+    for key, s in sorted(stats.items()):
+        print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} "
+              f"{sum(s.seqs.lost.values()):>5} {sum(s.seqs.restarts.values()):>8}")
+    for name, meta in sorted(rec.metadata.items()):
+        print(f"metadata {name}:")
+        for k, v in sorted(meta.items()):
+            print(f"  {k}: {v}")
+    if rec.problem:
+        print(f"roboinfant info: {rec.problem}; the {total} messages before it are listed",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    """Write every readable message of a damaged recording into a whole file."""
+    from roboinfant import record
+    try:
+        n, problem = record.recover(existing_file(args.file), args.output)
+    except (record.RecordingError, OSError) as exc:
+        raise CliError(str(exc)) from None
+    print(f"recovered {n} messages into {args.output}"
+          + (f" ({problem})" if problem else " (the file was whole)"))
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Republish a recording's bytes on the bus."""
+    from roboinfant import record, replay
+    if args.rate <= 0:
+        raise CliError("--rate must be positive")
+    for svc in args.replace:
+        if svc not in SERVICES:
+            raise CliError(f"--replace {svc!r}: unknown service; known: {', '.join(SERVICES)}")
+    plan = replay.ReplayPlan(
+        path=existing_file(args.file), rate=args.rate, fast=args.fast, start=args.start,
+        end=args.end,
+        streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
+        if args.streams else None, replace=tuple(args.replace), robot=args.robot)
+    stop = threading.Event()
+    interruptible(stop)
+    session = open_client(args, identity="replay")
+    total = 0
+    tokens = replay.stand_in(session, plan)
+    try:
+        while True:
+            try:
+                sent, problem = replay.replay(session, plan, stop)
+            except record.RecordingError as exc:
+                raise CliError(str(exc)) from None
+            total += sent
+            if problem:
+                print(f"roboinfant replay: {problem}; replayed what came before it",
+                      file=sys.stderr)
+            if not args.loop or stop.is_set() or sent == 0:
+                break
+    finally:
+        for tok in tokens:
+            tok.undeclare()
+        session.close()
+    print(f"replayed {total} messages from {args.file}")
+    return 0
+
+
+def cmd_diff(args: argparse.Namespace) -> int:
+    """Compare two recordings message by message (exit 0 when equal)."""
+    from roboinfant import record
+    keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
+    try:
+        ra, a = record.by_stream(existing_file(args.a), keys)
+        rb, b = record.by_stream(existing_file(args.b), keys)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    differ = 0
+    for key in sorted(set(a) | set(b) | set(keys or [])):
+        ma, mb = a.get(key, []), b.get(key, [])
+        first = next((i for i, (x, y) in enumerate(zip(ma, mb, strict=False)) if x != y), None)
+        same = sum(x == y for x, y in zip(ma, mb, strict=False))
+        if first is None and len(ma) == len(mb):
+            print(f"{key}: equal ({len(ma)} messages)")
+            continue
+        differ += 1
+        where = f"first difference at message {first}" if first is not None else "lengths differ"
+        print(f"{key}: DIFFERENT: {len(ma)} vs {len(mb)} messages, {same} equal, {where}")
+    for rec in (ra, rb):
+        if rec.problem:
+            print(f"roboinfant diff: {rec.problem}", file=sys.stderr)
+    return 1 if differ or ra.problem or rb.problem else 0
+
+
+def cmd_babyhood_fit(args: argparse.Namespace) -> int:
+    """§3 off-line: averaged pmvfs (LMedS), SVD, principal motions, coefficients, figures."""
+    from roboinfant import record
+    from roboinfant.learner import babyhood, offline
+    try:
+        res = offline.fit_file(existing_file(args.file), args.robot)
+    except (record.RecordingError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    if res.problem:
+        print(f"roboinfant babyhood fit: {res.problem}; fitted what was readable",
+              file=sys.stderr)
+    babyhood.save(res.model, args.output, res.centers, res.grid_shape)
+    print(f"paired {res.pairs} settled flow fields with actions; samples per action "
+          f"min {res.model.counts.min()} max {res.model.counts.max()}")
+    print("singular values: " + " ".join(f"{v:.2f}" for v in res.model.S[:6]) + " ...")
+    print(f"model written to {args.output}")
+    if args.figures:
+        for p in offline.figures(res, args.figures):
+            print(f"figure: {p}")
+    print(f"BABYHOOD top2_energy={res.top2_energy:.4f} r2_forward={res.r2_forward:.4f} "
+          f"r2_turn={res.r2_turn:.4f}")
+    return 1 if res.problem else 0
+
+
+def cmd_cat(args: argparse.Namespace) -> int:
+    """A recording's messages off-line, one a line (as `mcap cat`)."""
+    from roboinfant import record
+    keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
+    show = Printer(args)
+    n = 0
+    rec = record.Recording(existing_file(args.file))
+    try:
+        for ch, m in record.messages(args.file, keys, rec):
+            try:
+                show(msgs.decode(m.data), ch.topic)
+            except msgs.MessageError as exc:
+                print(f"{ch.topic}: undecodable message ({exc})", file=sys.stderr)
+            n += 1
+            if args.count is not None and n >= args.count:
+                break
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except BrokenPipeError:
+        return 0
+    if rec.problem:
+        print(f"roboinfant cat: {rec.problem}; printed what came before it", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+    """The robot's-eye view of a recording as an MP4: flow arrows, target box, candidates."""
+    from roboinfant import record, video
+    try:
+        n = video.write_video(args.output, (video.annotate(v) for v in video.views(
+            existing_file(args.file), args.robot, args.start, args.end)), fps=args.fps)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(str(exc)) from None
+    if n == 0:
+        raise CliError(f"{args.file}: no camera frames between {args.start} and {args.end} s")
+    print(f"wrote {n} frames to {args.output}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    """This family's subcommands."""
+    sub.add_parser("record", help="record streams to MCAP (see roboinfant record --help)",
+                   add_help=False)
+    inf = sub.add_parser("info", help="what a recording holds")
+    inf.add_argument("file")
+    rcv = sub.add_parser("recover", help="rewrite a damaged recording as a whole file")
+    rcv.add_argument("file")
+    rcv.add_argument("-o", "--output", required=True)
+    rp = sub.add_parser("replay", help="republish a recording on the bus")
+    rp.add_argument("file")
+    rp.add_argument("--rate", type=float, default=1.0, help="speed factor of recorded timing")
+    rp.add_argument("--fast", action="store_true", help="as fast as possible")
+    rp.add_argument("--streams", nargs="+", default=None, help="only these streams")
+    rp.add_argument("--start", type=float, default=0.0, help="seconds into the recording")
+    rp.add_argument("--end", type=float, default=None, help="seconds into the recording")
+    rp.add_argument("--loop", action="store_true", help="start again at the end")
+    rp.add_argument("--replace", action="append", default=[], metavar="SERVICE",
+                    help="leave out what SERVICE published (a live one recomputes it)")
+    bus.add_bus_arguments(rp)
+    df = sub.add_parser("diff", help="compare two recordings message by message")
+    df.add_argument("a")
+    df.add_argument("b")
+    df.add_argument("--streams", nargs="+", default=None)
+    df.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    bh = sub.add_parser("babyhood", help="babyhood off-line: fit FILE.mcap")
+    bh_sub = bh.add_subparsers(dest="babyhood_command", required=True)
+    bf = bh_sub.add_parser("fit", help="fit the sensorimotor apparatus from a recording")
+    bf.add_argument("file")
+    bf.add_argument("-o", "--output", default="sensorimotor.npz")
+    bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
+    bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    vd = sub.add_parser("video", help="a recording's robot's-eye view as an MP4")
+    vd.add_argument("file")
+    vd.add_argument("-o", "--output", required=True)
+    vd.add_argument("--start", type=float, default=0.0, help="sim seconds")
+    vd.add_argument("--end", type=float, default=None, help="sim seconds")
+    vd.add_argument("--fps", type=float, default=30.0)
+    vd.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
+    ca.add_argument("file")
+    ca.add_argument("--streams", nargs="+", default=None)
+    ca.add_argument("-n", "--count", type=int, default=None)
+    ca.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    add_print_flags(ca)
+
+
+HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "info": cmd_info,
+    "recover": cmd_recover,
+    "replay": cmd_replay,
+    "diff": cmd_diff,
+    "babyhood": cmd_babyhood_fit,
+    "cat": cmd_cat,
+    "video": cmd_video,
+}

@@ -1,0 +1,263 @@
+"""`up`, `demo`, `bringup` and `run`: starting the robot."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import os
+import shlex
+import time
+from collections.abc import Callable
+
+from roboinfant import bus, graph, msgs, topics
+from roboinfant.cli.common import (
+    CliError,
+    loopback,
+)
+from roboinfant.topics import SERVICES
+
+
+def add_up_arguments(p: argparse.ArgumentParser) -> None:
+    """Flags of `roboinfant up`."""
+    p.add_argument("graph", nargs="?", default="babyhood",
+                   help="process graph: a name in compose/ or a TOML file (default: babyhood)")
+    p.add_argument("--duration", type=float, default=None, help="stop after S seconds")
+    p.add_argument("--seed", type=int, default=0, help="seed for world_sim and learner")
+    p.add_argument("--robot", default=topics.DEFAULT_ROBOT, help="robot name")
+    p.add_argument("-l", "--listen", default=None,
+                   help="endpoint of the embedded router (default: the graph's [bus] router "
+                        f"with --host, else {bus.DEFAULT_ENDPOINT})")
+    p.add_argument("--host", default=None, metavar="NAME",
+                   help="start only this host's share of the graph (its [services.X] host); "
+                        "the router's host runs the router")
+    p.add_argument("-e", "--connect", default=None, metavar="ENDPOINT",
+                   help="with --host on another host than the router's: the router to join "
+                        "(default: the graph's [bus] router)")
+    p.add_argument("--certs", default=None, metavar="DIR",
+                   help="certificate directory (roboinfant certs): mutual TLS and access "
+                        "control (default: the graph's [bus] certs)")
+    p.add_argument("--insecure", action="store_true",
+                   help="listen beyond the loopback without certificates")
+    p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
+                   help="print stream rates and the flow field every 2 s")
+    p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
+                   help="override the graph's clock: lockstep, or realtime at 30 Hz")
+    p.add_argument("--policy", default=None, metavar="FILE.npz",
+                   help="policy for the learner: pursuit.npz (childhood) or youth.npz (youth)")
+    p.add_argument("--model", default=None, metavar="FILE.npz",
+                   help="babyhood's sensorimotor.npz for the tracker's obstacle detection "
+                        "(youth)")
+    p.add_argument("--record", default=None, metavar="FILE.mcap",
+                   help="record every stream to this MCAP file")
+    p.add_argument("--frames", type=int, default=None,
+                   help="stop after world_sim has published this many frames")
+    p.add_argument("--max-restarts", type=int, default=5, help="restarts per service")
+    p.add_argument("--ready-timeout", type=float, default=60.0,
+                   help="seconds to wait for every service's liveliness token")
+    for svc in SERVICES:
+        p.add_argument(f"--{svc.replace('_', '-')}-args", dest=f"{svc}_args", default="",
+                       help=f"extra flags for {svc}, one string")
+
+
+def check_model(path: str) -> None:
+    """A babyhood model the tracker can use, or CliError naming the file (before any process
+    starts: a tracker that cannot load it would only crash-loop)."""
+    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+    from roboinfant.tracker.core import TrackerConfig, empty_flow
+    from roboinfant.tracker.obstacles import load_model
+    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    try:
+        load_model(path, empty_flow(TrackerConfig(), *size).centers, size)
+    except ValueError as exc:
+        raise CliError(f"--model: {exc}") from None
+
+
+def check_policy(path: str, g: graph.Graph) -> None:
+    """A policy file of the kind the graph's learner loads, or CliError naming the file."""
+    from roboinfant.learner import policy_file, youth
+    learner = next((s.args for s in g.services if s.name == "learner"), ())
+    youthful = "youth" in learner
+    try:
+        youth.load(path) if youthful else policy_file.load_policy(path)
+    except ValueError as exc:
+        raise CliError(f"--policy: {exc}") from None
+
+
+def cmd_up(args: argparse.Namespace) -> int:
+    """Start the embedded router and the graph's services; stop them all at the end."""
+    from roboinfant.launcher import Launcher
+    from roboinfant.monitor import Monitor
+    try:
+        whole = graph.load_graph(args.graph)
+        g = whole.share(getattr(args, "host", None))
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    host = getattr(args, "host", None)
+    runs_router = host is None or host == whole.router_host
+    if runs_router:
+        if getattr(args, "connect", None):
+            raise CliError(f"--connect: host {host or '(this one)'} runs the router; use "
+                           "--listen to say where")
+        endpoint = args.listen or (whole.router if host else None) or bus.DEFAULT_ENDPOINT
+    else:
+        if args.listen:
+            raise CliError(f"--listen: host {host} joins the router on host "
+                           f"{whole.router_host}; use --connect to say where it is")
+        endpoint = args.connect or whole.router
+    if not g.services:
+        raise CliError(f"host {host} runs no service of graph {whole.name}")
+    certs = getattr(args, "certs", None) or whole.certs or None
+    if certs:
+        from roboinfant import security
+        try:
+            security.check_certs(certs, "router" if runs_router else "launcher")
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        if endpoint.startswith("tcp/"):
+            endpoint = "tls/" + endpoint[4:]
+        if not endpoint.startswith("tls/"):
+            raise CliError(f"{endpoint}: with certificates the bus runs on tls/HOST:PORT")
+    elif runs_router and not loopback(endpoint) and not getattr(args, "insecure", False):
+        raise CliError(f"--listen {endpoint}: beyond the loopback the bus needs certificates "
+                       "(the graph's [bus] certs, or --certs DIR from `roboinfant certs`); "
+                       "--insecure listens there without them")
+    if getattr(args, "clock", None):
+        g = dataclasses.replace(g, clock=args.clock)
+    if args.duration is not None and args.duration <= 0:
+        raise CliError("--duration must be positive")
+    try:  # split as a shell would: --tracker-args "--x 'a b'" gives --x, a b
+        extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in SERVICES}
+    except ValueError as exc:
+        raise CliError(f"--<service>-args: {exc}") from None
+    if getattr(args, "policy", None):
+        if not os.path.isfile(args.policy):
+            raise CliError(f"--policy {args.policy}: no such file")
+        check_policy(args.policy, g)
+        extra["learner"] += ["--policy", os.path.abspath(args.policy)]
+    if getattr(args, "model", None):
+        check_model(args.model)
+        extra["tracker"] += ["--model", os.path.abspath(args.model)]
+    if args.frames is not None:
+        if args.frames < 1:
+            raise CliError("--frames must be >= 1")
+        extra["world_sim"] += ["--max-frames", str(args.frames)]
+    if args.record:
+        parent = os.path.dirname(os.path.abspath(args.record))
+        if not os.path.isdir(parent):
+            raise CliError(f"cannot record to {args.record}: no directory {parent}")
+    launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
+                        max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
+                        extra=extra, record=args.record, router=runs_router,
+                        everyone=tuple(s.name for s in whole.services), host=host,
+                        certs=os.path.abspath(certs) if certs else None)
+    monitors: list[Monitor] = []
+    subs: list[object] = []
+
+    def on_ready(session) -> None:
+        if args.monitor:
+            monitors.append(Monitor(session, args.robot, launcher.out, launcher.output_lock))
+        if args.frames is not None:
+            def on_event(sample) -> None:
+                try:
+                    ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
+                except msgs.MessageError:
+                    return
+                if ev.kind == "episode_end" and ev.detail == "max_frames":
+                    launcher.say(f"world_sim published its {args.frames} frames: stopping")
+                    launcher.stop_event.set()
+            subs.append(session.declare_subscriber(topics.key("sim/event", args.robot),
+                                                   on_event))
+
+    try:
+        code = launcher.run(args.duration, on_ready=on_ready, before_stop=lambda: [
+            sub.undeclare() for sub in subs])
+    finally:
+        for m in monitors:
+            m.close()
+    launcher.say(f"stopped all services; exit code {code}")
+    return code
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The main job on the embedded defaults: wander with recording, then fit babyhood."""
+    os.makedirs(args.out, exist_ok=True)
+    mcap_path = os.path.join(args.out, "babyhood.mcap")
+    if os.path.exists(mcap_path):
+        os.replace(mcap_path, mcap_path + ".previous")  # keep the last run, record afresh
+    ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
+                            robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
+                            max_restarts=5, ready_timeout=120.0, record=mcap_path, clock=None,
+                            policy=None, model=None,
+                            frames=args.frames, **{f"{s}_args": "" for s in SERVICES})
+    code = cmd_up(ns)
+    if code != 0:
+        return code
+    print(f"\n[demo] babyhood fit {mcap_path}", flush=True)
+    from roboinfant.cli.recordings import cmd_babyhood_fit
+    code = cmd_babyhood_fit(argparse.Namespace(
+        file=mcap_path, output=os.path.join(args.out, "sensorimotor.npz"),
+        figures=os.path.join(args.out, "figures"), robot=topics.DEFAULT_ROBOT))
+    if code == 0:
+        print(f"[demo] figures: {os.path.join(args.out, 'figures')}/ (fig5, fig6, fig7 PNG); "
+              f"model: {os.path.join(args.out, 'sensorimotor.npz')}", flush=True)
+    return code
+
+
+def cmd_bringup(args: argparse.Namespace) -> int:
+    """Babyhood, childhood and youth in order, each from the last one's files; the report."""
+    from roboinfant import bringup
+    t0 = time.monotonic()
+    try:
+        run = bringup.bringup(args.out, args.seed, args.quick, args.force, args.listen,
+                              say=lambda text: print(f"[bringup] {text}", flush=True))
+    except bringup.StageError as exc:
+        raise CliError(f"{exc} (what earlier stages wrote is kept in {args.out})") from None
+    except OSError as exc:
+        raise CliError(f"cannot write the run to {args.out}: {exc.strerror or exc}") from None
+    n = run.numbers
+    print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
+    for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn")),
+                        ("childhood", ("pixels_success", "bus_success", "lem_speedup",
+                                       "lem_speedup_hardest")),
+                        ("avoid", ("tracking_success",)),
+                        ("youth", ("success", "collisions", "pursuit_only_collisions",
+                                   "bus_success"))):
+        vals = " ".join(f"{k}={n.get(stage, {}).get(k, float('nan')):.3f}" for k in keys)
+        print(f"BRINGUP stage={stage} {vals}")
+    print(f"report: {os.path.join(args.out, 'report.html')}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace, rest: list[str]) -> int:
+    """Run one service in this process against a router elsewhere."""
+    if args.service not in SERVICES:
+        raise CliError(f"unknown service {args.service!r}; known: {', '.join(SERVICES)}")
+    mod = importlib.import_module(f"roboinfant.{args.service}.__main__")
+    return int(mod.main(rest))
+
+
+def add_parsers(sub) -> None:
+    """This family's subcommands."""
+    up = sub.add_parser("up", help="run a process graph with an embedded router")
+    add_up_arguments(up)
+    demo = sub.add_parser("demo", help="the main job: babyhood wandering, recorded, then fit")
+    demo.add_argument("--frames", type=int, default=4000, help="frames to wander (default 4000)")
+    demo.add_argument("--out", default="runs/demo", help="where the recording, model and "
+                      "figures go (default runs/demo)")
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("-l", "--listen", default=bus.DEFAULT_ENDPOINT)
+    run = sub.add_parser("run", help="run one service against a router (its own flags follow)",
+                         add_help=False)
+    run.add_argument("service", help=", ".join(SERVICES))
+    bu = sub.add_parser("bringup", help="the whole upbringing: babyhood, childhood, youth, "
+                        "and a report")
+    from roboinfant import bringup as bringup_mod
+    bringup_mod.add_arguments(bu)
+
+
+HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "up": cmd_up,
+    "demo": cmd_demo,
+    "bringup": cmd_bringup,
+}
