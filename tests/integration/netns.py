@@ -67,15 +67,16 @@ class Hosts:
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
 
 
-def graph_file(path, certs: str) -> str:
-    """Babyhood split over A (router, world_sim, motor, arbiter), B (tracker), C (learner)."""
+def graph_file(path, certs: str = "", router: str = f"tls/{A_B}:{PORT}") -> str:
+    """Babyhood split over A (router, world_sim, motor, arbiter), B (tracker), C (learner);
+    ``certs``: the certificate directory (empty: a plain bus)."""
+    secured = f'certs = "{certs}"\n' if certs else ""
     path.write_text(f"""name = "babyhood-abc"
 clock = "lockstep"
 [bus]
-router = "tls/{A_B}:{PORT}"
+router = "{router}"
 router_host = "a"
-certs = "{certs}"
-[services.world_sim]
+{secured}[services.world_sim]
 host = "a"
 args = ["--env", "empty"]
 [services.motor]

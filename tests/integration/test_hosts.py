@@ -8,6 +8,7 @@ import pytest
 
 from roboinfant import graph
 from tests.integration.harness import Up, free_endpoint
+from tests.integration.netns import graph_file
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
 FRAMES = 300
@@ -16,26 +17,7 @@ DATA = ["camera/frame", "tracker/flow", "behavior/babble", "arbiter/action", "mo
 
 
 def three_host_graph(path, router: str) -> str:
-    path.write_text(f"""name = "babyhood-3"
-clock = "lockstep"
-[bus]
-router = "{router}"
-router_host = "a"
-[services.world_sim]
-host = "a"
-args = ["--env", "empty"]
-[services.motor]
-host = "a"
-[services.arbiter]
-host = "a"
-args = ["--priority", "babble"]
-[services.tracker]
-host = "b"
-[services.learner]
-host = "c"
-args = ["--mode", "babble", "--hold", "15"]
-""")
-    return str(path)
+    return graph_file(path, router=router)
 
 
 def test_graph_shares_by_host(tmp_path):
