@@ -111,20 +111,16 @@ def _line(text: str, tag: str) -> dict[str, str]:
     return dict(kv.split("=", 1) for kv in lines[-1].split()[1:] if "=" in kv)
 
 
-def bus_episodes(graph: str, run: Run, extra: list[str], episodes: int, record: str,
-                 log: io.TextIOBase, timeout: float) -> list[dict]:
-    """Run ``graph`` on the bus (embedded router, recorded) until ``episodes`` episodes ended;
-    per episode: contact (reached the ball) and collision, from world_sim's events."""
+def bus_episodes(graph: str, run: Run, extras: dict[str, list[str]], episodes: int,
+                 record: str, log: io.TextIOBase, timeout: float) -> list[dict]:
+    """Run ``graph`` on the bus (embedded router, recorded, ``extras`` flags per service)
+    until ``episodes`` episodes ended; per episode: contact (reached the ball) and collision,
+    from world_sim's events."""
     from roboinfant import graph as graphs
     from roboinfant.launcher import Launcher
     g = graphs.load_graph(graph)
     ended: list[dict] = []
     current: dict[int, dict] = {}
-    extras = {"learner": extra, "world_sim": [], "tracker": []}
-    for i, part in enumerate(extra):
-        if part == "--model":  # the tracker's expected flow
-            extras["tracker"] = ["--model", extra[i + 1]]
-            extras["learner"] = extra[:i] + extra[i + 2:]
     launcher = Launcher(g, run.listen, seed=run.seed, out=log, extra=extras, record=record)
     subs: list = []
 
@@ -180,7 +176,8 @@ def childhood(run: Run) -> dict:
     px = _line(_cli(["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--episodes",
                      str(s.pixel_episodes), "--pixels", "--seed", str(100 + run.seed)], log),
                "EVAL")
-    eps = bus_episodes("childhood", run, ["--policy", run.path("pursuit.npz")], s.bus_episodes,
+    eps = bus_episodes("childhood", run, {"learner": ["--policy", run.path("pursuit.npz")]},
+                       s.bus_episodes,
                        run.path("childhood.mcap"), log, timeout=90 * s.bus_episodes + 60)
     return {"train_success": float(train["success"]),
             "lem_speedup": float(train.get("lem_speedup", "nan")),
@@ -209,8 +206,9 @@ def youth(run: Run) -> dict:
                  run.path("sensorimotor.npz"), "--pixels", "--episodes", str(s.youth_rooms),
                  "--seed", str(100 + run.seed), "--figures", run.path("figures")], run.log)
     y = _line(text, "YOUTH")
-    eps = bus_episodes("youth", run, ["--policy", run.path("youth.npz"), "--model",
-                                      run.path("sensorimotor.npz")], s.bus_rooms,
+    eps = bus_episodes("youth", run, {"learner": ["--policy", run.path("youth.npz")],
+                                      "tracker": ["--model", run.path("sensorimotor.npz")]},
+                       s.bus_rooms,
                        run.path("youth.mcap"), run.log, timeout=120 * s.bus_rooms + 60)
     out = {k: float(v) for k, v in y.items() if k not in ("episodes", "world")}
     out.update(bus_success=sum(e["contact"] for e in eps) / len(eps),
@@ -229,15 +227,11 @@ def _check_npz(stage: str, path: str, loader: Callable[[str], object], producer:
 
 def _inputs_ok(stage: Stage, run: Run) -> None:
     """Each input file is there and loads, or StageError naming it and its stage."""
-    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
     from roboinfant.learner import policy_file
     from roboinfant.learner import youth as yo
-    from roboinfant.tracker.core import TrackerConfig, empty_flow
-    from roboinfant.tracker.obstacles import load_model
-    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    from roboinfant.tracker.obstacles import check_model
     loaders = {
-        "sensorimotor.npz": lambda p: load_model(p, empty_flow(TrackerConfig(), *size).centers,
-                                                 size),
+        "sensorimotor.npz": check_model,
         "pursuit.npz": policy_file.load_policy,
         "youth.npz": yo.load,
     }

@@ -79,6 +79,15 @@ class ExpectedFlow:
         return np.einsum("nk,akc->anc", _quadratic(points, self.scale), self.coef)
 
 
+def check_model(path: str) -> ExpectedFlow:
+    """The model as the tracker with its default grid and the camera's size would load it;
+    ValueError naming the file (callers check it before any process starts)."""
+    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+    from roboinfant.tracker.core import TrackerConfig, empty_flow
+    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    return load_model(path, empty_flow(TrackerConfig(), *size).centers, size)
+
+
 def load_model(path: str, flow_centers: np.ndarray, image_size: tuple[int, int]
                ) -> ExpectedFlow:
     """The expected flow from a babyhood model file (``babyhood fit``); ValueError naming the

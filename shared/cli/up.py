@@ -63,12 +63,9 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
 def check_model(path: str) -> None:
     """A babyhood model the tracker can use, or CliError naming the file (before any process
     starts: a tracker that cannot load it would only crash-loop)."""
-    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-    from roboinfant.tracker.core import TrackerConfig, empty_flow
-    from roboinfant.tracker.obstacles import load_model
-    size = (CAMERA_HEIGHT, CAMERA_WIDTH)
+    from roboinfant.tracker.obstacles import check_model as tracker_check
     try:
-        load_model(path, empty_flow(TrackerConfig(), *size).centers, size)
+        tracker_check(path)
     except ValueError as exc:
         raise CliError(f"--model: {exc}") from None
 
