@@ -25,10 +25,12 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
     qp, _ = pursuit.train(pcfg, childhood.geometric_maker(pcfg))
     tcfg = avoid.tracking_config(total_steps=400_000, eval_every=200_000)
     table = childhood.wheel_table()
+    visits = np.zeros((pursuit.N_STATES, 25), np.int64)
     qt, _ = pursuit.train(tcfg, lambda n: avoid_training.ObstacleTask(
-        GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n))
+        GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n), visits=visits)
     with np.load(sensorimotor_file) as z:
         coeffs = z["coeffs"]
     path = str(tmp_path_factory.mktemp("youth") / "youth.npz")
-    youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig()))
+    youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),
+                                                   visits))
     return path

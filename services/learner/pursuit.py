@@ -243,12 +243,15 @@ def run_episodes(cfg: PursuitConfig, make_world: Callable[[int], object],
 
 
 def train(cfg: PursuitConfig, make_world: Callable[[int], object],
-          progress: Callable[[int, float, int], None] | None = None) -> tuple[np.ndarray, Curve]:
+          progress: Callable[[int, float, int], None] | None = None,
+          visits: np.ndarray | None = None) -> tuple[np.ndarray, Curve]:
     """Tabular Q-learning over ``cfg.envs`` geometric worlds (one decision per
     ``frames_per_action`` frames); the Q table and the learning curve (greedy success on a
-    fixed set of hard, in-view starts against environment frames)."""
+    fixed set of hard, in-view starts against environment frames). ``visits`` (2300, 25), if
+    given, receives how often each Q(s, a) was updated up to the returned table."""
     rng = np.random.default_rng(cfg.seed)
     q = np.zeros((N_STATES, N_ACTIONS))
+    count = np.zeros((N_STATES, N_ACTIONS), np.int64)
     n = cfg.envs
     world = make_world(n)
     trk = Tracker(n, cfg.width)
@@ -257,7 +260,12 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
     ev_d, ev_b = in_view_starts(cfg, make_world, np.random.default_rng(cfg.seed + 1),
                                 cfg.eval_episodes, cfg.lem_levels - 1)
     curve = Curve()
-    best = {"success": -1.0, "q": q.copy()}
+    best = {"success": -1.0, "q": q.copy(), "count": count.copy()}
+
+    def result() -> np.ndarray:
+        if visits is not None:
+            visits[...] = best["count"] if cfg.keep_best else count
+        return best["q"] if cfg.keep_best else q
 
     def evaluate(step: int) -> None:
         succ, _ = run_episodes(cfg, make_world, lambda st, r: greedy(q, st, r), ev_d, ev_b,
@@ -266,7 +274,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         curve.success.append(float(succ.mean()))
         curve.levels.append(sched.level)
         if curve.success[-1] >= best["success"]:
-            best.update(success=curve.success[-1], q=q.copy())
+            best.update(success=curve.success[-1], q=q.copy(), count=count.copy())
         if progress is not None:
             progress(step, curve.success[-1], sched.level)
 
@@ -286,7 +294,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
             evaluate(step)
             next_eval += cfg.eval_every
             if cfg.stop_at and curve.success[-1] >= cfg.stop_at:
-                return (best["q"] if cfg.keep_best else q), curve
+                return result(), curve
         eps = linear(cfg.epsilon, cfg.epsilon_min, cfg.epsilon_decay_steps, step)
         alpha = linear(cfg.alpha, cfg.alpha_min, cfg.alpha_decay_steps, step)
         a = np.where(rng.random(n) < eps, rng.integers(0, N_ACTIONS, n), greedy(q, s, rng))
@@ -297,6 +305,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         obs = world.observe()
         s2 = trk.state(cfg, obs.found, obs.x, obs.size)
         q_update(q, s, a, hit.astype(float), s2, hit, alpha, cfg.gamma)
+        np.add.at(count, (s, a), 1)
         s = s2
         ended = np.flatnonzero(hit | timeout)
         for i in ended:
@@ -308,7 +317,7 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
             s[ended] = trk.state(cfg, obs.found, obs.x, obs.size, only=ended)[ended]
         step += int(taken.sum())
     evaluate(step)
-    return (best["q"] if cfg.keep_best else q), curve
+    return result(), curve
 
 
 def timed_train(cfg: PursuitConfig, make_world, progress=None) -> tuple[np.ndarray, Curve, float]:

@@ -20,11 +20,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.actions import index as action_index
 from roboinfant.config import doc
 from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
 SOURCES = ("pursuit", "avoid")
+# The hand-made reference of ``run``'s mode ``reference`` (not the paper's): over the same
+# observations, arc away from the side of an obstacle candidate at least REF_SWITCH_PX wide and
+# keep that turn for REF_HOLD decisions after it was last seen so; pursue otherwise.
+REF_SWITCH_PX, REF_HOLD = 35.0, 6
+REF_ARC_RIGHT, REF_ARC_LEFT = action_index(3, 0), action_index(0, 3)  # (right, left) levels
 
 
 @dataclass
@@ -59,11 +65,13 @@ class YouthPolicy:
 
     @classmethod
     def build(cls, q_pursuit: np.ndarray, pursuit_cfg: PursuitConfig, q_track: np.ndarray,
-              track_cfg: PursuitConfig, coeffs: np.ndarray, cfg: YouthConfig) -> YouthPolicy:
-        """Derive the avoidance behaviour from obstacle tracking and babyhood's coefficients."""
+              track_cfg: PursuitConfig, coeffs: np.ndarray, cfg: YouthConfig,
+              visits: np.ndarray | None = None) -> YouthPolicy:
+        """Derive the avoidance behaviour from obstacle tracking (its values, and with
+        ``visits`` only the learned ones) and babyhood's coefficients."""
         labels = avoid.categories(coeffs)
         return cls(q_pursuit, pursuit_cfg, q_track, track_cfg, labels, coeffs[:, :2],
-                   avoid.avoid_table(q_track, labels, coeffs), cfg)
+                   avoid.avoid_table(q_track, labels, coeffs, visits), cfg)
 
     def switch(self, target_found: np.ndarray, target_size: np.ndarray,
                obstacle_found: np.ndarray, obstacle_size: np.ndarray) -> np.ndarray:
@@ -133,8 +141,9 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
         ) -> Outcome:
     """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
     ``youth`` (coordination), ``pursuit`` (pursuit alone), ``avoid`` (avoidance whenever an
-    obstacle is seen, Fig. 12(b)) or ``random``. The worlds are placed
-    already (the geometric world's or the pixel pipeline's ``place``)."""
+    obstacle is seen, Fig. 12(b)), ``random``, or ``reference`` (a hand-made avoidance over the
+    same observations, see REF_SWITCH_PX: what a simple designed rule gets in the same rooms).
+    The worlds are placed already (the geometric world's or the pixel pipeline's ``place``)."""
     n = world.n
     pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
     tcfg = policy.track_cfg if policy is not None else avoid.tracking_config()
@@ -144,6 +153,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
     steps, done = np.zeros(n, int), np.zeros(n, bool)
     avoided = decisions = 0
     latched = np.zeros(n, int)
+    side = np.zeros(n, int)  # reference: +1 turn right (obstacle on the left), -1 turn left
     paths: list = [[] for _ in range(n)]
     while not done.all():
         ot, oo = world.observe(), world.observe_obstacle()
@@ -151,6 +161,13 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
         s_o = trk_o.state(tcfg, oo.found, oo.x, oo.size)
         if mode == "random":
             a = rng.integers(0, N_ACTIONS, n)
+        elif mode == "reference":
+            big = oo.found & (oo.size >= REF_SWITCH_PX)
+            side = np.where(big, np.where(oo.x < pcfg.width / 2, 1, -1), side)
+            latched = np.where(big, REF_HOLD, np.maximum(latched - 1, 0))
+            arc = np.where(side > 0, REF_ARC_RIGHT, REF_ARC_LEFT)
+            a = np.where(latched > 0, arc, pursuit.greedy(policy.q_pursuit, s_p, rng))
+            avoided += int(((latched > 0) & ~done).sum())
         else:
             now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
                    else oo.found if mode == "avoid" else np.zeros(n, bool))
@@ -174,10 +191,11 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
 
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
-             max_steps: int, seed: int = 0) -> dict[str, Outcome]:
-    """The coordinated behaviour, pursuit alone and a random policy on the same seeded rooms."""
-    return {mode: run(make_world(seeds), policy, mode, max_steps, seed)
-            for mode in ("youth", "pursuit", "random")}
+             max_steps: int, seed: int = 0, reference: bool = False) -> dict[str, Outcome]:
+    """The coordinated behaviour, pursuit alone and a random policy (and, if asked, the
+    hand-made reference) on the same seeded rooms."""
+    modes = ("youth", "pursuit", "random") + (("reference",) if reference else ())
+    return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
 
 
 @dataclass

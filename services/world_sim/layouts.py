@@ -19,6 +19,8 @@ from roboinfant.world_sim.physics import ROBOT_RADIUS
 
 BALL_DISTANCE = (0.6, 0.8)  # youth: robot to ball, m
 BALL_BEARING = 0.3  # youth: rad either side of straight ahead
+BLOCKER_FRACTION = (0.5, 0.62)  # youth: the blocker's place along the line to the ball
+BLOCKER_OFFSET = (0.09, 0.17)  # youth: the blocker's centre sideways of that line, m
 
 
 @dataclass(frozen=True)
@@ -49,8 +51,8 @@ def _youth(env: Environment, rng: np.random.Generator) -> Layout:
         ball = (d * math.cos(b), d * math.sin(b))
         # the blocker: part way along the line, offset sideways less than the footprint clears
         r = float(rng.uniform(0.04, 0.07))
-        f = float(rng.uniform(0.5, 0.62))
-        off = float(rng.choice([-1, 1]) * rng.uniform(0.09, 0.17))
+        f = float(rng.uniform(*BLOCKER_FRACTION))
+        off = float(rng.choice([-1, 1]) * rng.uniform(*BLOCKER_OFFSET))
         px, py = f * ball[0] - off * math.sin(b), f * ball[1] + off * math.cos(b)
         obs = [_moving(env, rng, Obstacle(px, py, r, float(rng.uniform(0.1, 0.4))))]
         for _ in range(int(rng.integers(1, 3))):  # beside or behind the ball

@@ -59,10 +59,13 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     print(f"training obstacle tracking (as pursuit, §4.3(b)) for {t_cfg.total_steps} steps in "
           f"{t_cfg.envs} geometric worlds", flush=True)
     t0 = time.perf_counter()
-    q_t, curve = pursuit.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps))
+    visits = np.zeros((pursuit.N_STATES, 25), np.int64)
+    q_t, curve = pursuit.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps), visits)
     secs = time.perf_counter() - t0
     policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs,
-                                     youth.YouthConfig(switch_px=args.switch_px))
+                                     youth.YouthConfig(switch_px=args.switch_px), visits)
+    print(f"obstacle tracking tried {100 * (visits > 0).mean():.0f} % of the (state, action) "
+          f"pairs; the avoidance rule reads those with >= {avoid.MIN_VISITS} updates")
     youth.save(args.output, policy)
     base = os.path.splitext(args.output)[0]
     childhood.curve_figure(base + "_curve.png", {"obstacle tracking": curve})
@@ -106,7 +109,8 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     else:
         make = geometric_youth(args.env, table)
     t0 = time.perf_counter()
-    out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed)
+    out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
+                         reference=args.reference)
     world = "pixels" if args.pixels else "geometric"
     for mode, o in out.items():
         print(f"{mode:>8}: success {o.success.mean():.3f}, collisions {o.collided.mean():.3f}, "
@@ -135,6 +139,10 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
           f"pursuit_only_success={p.success.mean():.3f} "
           f"pursuit_only_collisions={p.collided.mean():.3f} random_success={r.success.mean():.3f} "
           f"episodes={args.episodes} world={world}")
+    if args.reference:
+        ref = out["reference"]
+        print(f"YOUTH_REFERENCE success={ref.success.mean():.3f} "
+              f"collisions={ref.collided.mean():.3f} episodes={args.episodes} world={world}")
     return 0
 
 
@@ -178,5 +186,8 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
                           help="youth --pixels: babyhood's model for obstacle detection")
     evaluate.add_argument("--figures", default=None, metavar="DIR",
                           help="youth: write top-view figures here")
+    evaluate.add_argument("--reference", action="store_true",
+                          help="youth: also run the hand-made avoidance over the same "
+                               "observations (a yardstick, not the paper's rule)")
     evaluate.add_argument("--switch-px", type=float, default=0.0,
                           help="youth: override the policy's switching width, px")

@@ -42,11 +42,12 @@ def test_youth_deployed_on_the_bus(youth_policy_file, sensorimotor_file):
 
 def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_path):
     r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "20",
-                              "--figures", str(tmp_path)], capture_output=True, text=True,
-                       timeout=300)
+                              "--figures", str(tmp_path), "--reference"], capture_output=True,
+                       text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    last = r.stdout.strip().splitlines()[-1]
-    assert last.startswith("YOUTH ")
+    last, ref = r.stdout.strip().splitlines()[-2:]
+    assert last.startswith("YOUTH ") and ref.startswith("YOUTH_REFERENCE ")
+    assert float(dict(kv.split("=") for kv in ref.split()[1:])["success"]) > 0.3
     vals = dict(kv.split("=") for kv in last.split()[1:])
     assert vals["world"] == "geometric" and vals["episodes"] == "20"
     assert float(vals["pursuit_only_collisions"]) >= 0.5  # the rooms block the straight path

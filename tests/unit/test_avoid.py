@@ -63,3 +63,41 @@ def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file):
             size_level=0, score=1.0))
     assert len(node.sent["behavior/avoid"]) == sent
     node.close()
+
+
+def test_avoid_reads_only_learned_values():
+    """An action never tried in a state keeps Q's initial 0: it is unknown, not the least
+    tracking-like, and the rule skips it."""
+    c = _coeffs()
+    labels = avoid.categories(c)
+    q = np.full(25, 0.5)
+    q[3] = 0.9
+    q[20] = 0.2
+    q[15] = 0.0  # never tried
+    known = np.ones(25, bool)
+    known[15] = False
+    assert avoid.avoid_action(q, labels, c) == 15
+    assert avoid.avoid_action(q, labels, c, known) == 20
+    assert avoid.avoid_action(q, labels, c, np.zeros(25, bool)) == avoid.STOP_ACTION
+
+
+def test_avoid_table_backs_off_to_the_situation_of_a_rarely_seen_state():
+    """A state with learned values in under two categories reads its situation's values: the
+    same obstacle view, averaged over previous actions by visits."""
+    c = _coeffs()
+    labels = avoid.categories(c)
+    n = 2300
+    q = np.zeros((n, 25))
+    visits = np.zeros((n, 25), int)
+    sit = 7  # states 175 .. 199 share situation 7
+    rich = sit * 25 + 4
+    q[rich] = 0.5
+    q[rich, 3], q[rich, 20] = 0.9, 0.1
+    visits[rich] = 10
+    poor = sit * 25 + 9  # only the tracking action was tried here
+    q[poor, 3] = 0.8
+    visits[poor, 3] = 5
+    table = avoid.avoid_table(q, labels, c, visits)
+    assert table[rich] == 20
+    assert table[poor] == 20  # from the situation: 0.1 stays the lowest learned value
+    assert table[0] == avoid.STOP_ACTION  # nothing learned at all
