@@ -4,7 +4,8 @@ and zenoh access control at the router, deny by default.
 Identities are the robot's services (each may put only its own streams and declare only its own
 subscriptions, queryables and liveliness tokens), the router, and the tools, each with its own
 rights: ``recorder`` (hears everything), ``observer`` (``echo``, ``hz``, ``topics``, ``nodes``:
-hears, asks liveliness), ``launcher`` (hears liveliness and events, asks a service to stop) and
+hears, asks liveliness), ``launcher`` (hears every stream, for its monitor and live Foxglove
+view, and asks a service to stop) and
 ``replay`` (stands in for the publishers it replays: puts data streams and their tokens).
 """
 
@@ -145,8 +146,8 @@ def _tool_rules(tool: str) -> list[dict]:
                       [f"{ANY}/control/stop/recorder/**"])]
     if tool == "observer":
         return [_rule("observer-hear", ["declare_subscriber"], every)]
-    if tool == "launcher":
-        return [_rule("launcher-hear", ["declare_subscriber"], [f"{ANY}/sim/event"]),
+    if tool == "launcher":  # its monitor and live Foxglove view hear every stream
+        return [_rule("launcher-hear", ["declare_subscriber"], every),
                 _rule("launcher-ask", ["query"], [f"{ANY}/control/stop/**"])]
     if tool == "replay":
         data = [f"{ANY}/{s.name}" for s in topics.STREAMS if s.kind == "data"]

@@ -1,7 +1,7 @@
 """The `roboinfant` command, one module per command family: `up` (up, demo, bringup, run),
 `network` (router, certs), `live` (topics, nodes, echo, hz, pub, call), `recordings` (record,
-info, recover, replay, diff, cat, video, babyhood fit) and `learning` (train, eval; `youth` for
-its youth parts)."""
+info, recover, replay, diff, cat, video, export, babyhood fit) and `learning` (train, eval;
+`youth` for its youth parts)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""`record`, `info`, `recover`, `replay`, `diff`, `cat`, `video` and `babyhood fit`: recordings."""
+"""`record`, `info`, `recover`, `replay`, `diff`, `cat`, `video`, `export` and `babyhood fit`:
+recordings."""
 
 from __future__ import annotations
 
@@ -196,6 +197,34 @@ def cmd_video(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """A recording as Foxglove views (images, annotations, scene, logs, JSON) in a new MCAP."""
+    from roboinfant import foxglove_sink, record
+    src = existing_file(args.file)
+    if os.path.abspath(src) == os.path.abspath(args.output):
+        raise CliError(f"-o {args.output}: the export would overwrite its own recording")
+    parent = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(parent):
+        raise CliError(f"-o {args.output}: no directory {parent}")
+    try:
+        st = foxglove_sink.export(src, args.output, args.robot)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"-o {args.output}: {exc.strerror or exc}") from None
+    if st.read == 0:
+        print(f"roboinfant export: {src}: no messages of robot {args.robot}", file=sys.stderr)
+    for problem in st.problems:
+        print(f"roboinfant export: skipped an undecodable message: {problem}", file=sys.stderr)
+    print(f"exported {st.read - st.skipped} messages as {st.written} Foxglove messages on "
+          f"{len(st.topics)} topics to {args.output} (open it in Foxglove; layout "
+          "compose/foxglove_layout.json)")
+    if st.problem:
+        print(f"roboinfant export: {st.problem}; exported what came before it", file=sys.stderr)
+        return 1
+    return 0
+
+
 def add_parsers(sub) -> None:
     """This family's subcommands."""
     sub.add_parser("record", help="record streams to MCAP (see roboinfant record --help)",
@@ -235,6 +264,12 @@ def add_parsers(sub) -> None:
     vd.add_argument("--end", type=float, default=None, help="sim seconds")
     vd.add_argument("--fps", type=float, default=30.0)
     vd.add_argument("--robot", default=topics.DEFAULT_ROBOT)
+    ex = sub.add_parser("export", help="a recording for other tools: foxglove")
+    ex.add_argument("format", choices=("foxglove",),
+                    help="foxglove: RawImage, ImageAnnotations, SceneUpdate, Log and JSON")
+    ex.add_argument("file")
+    ex.add_argument("-o", "--output", required=True, help="the new MCAP file")
+    ex.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
     ca.add_argument("file")
     ca.add_argument("--streams", nargs="+", default=None)
@@ -251,4 +286,5 @@ HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
     "babyhood": cmd_babyhood_fit,
     "cat": cmd_cat,
     "video": cmd_video,
+    "export": cmd_export,
 }

@@ -50,6 +50,9 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                         "(youth)")
     p.add_argument("--record", default=None, metavar="FILE.mcap",
                    help="record every stream to this MCAP file")
+    p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve a live Foxglove view (WebSocket) on 127.0.0.1:PORT "
+                        "(default 8765)")
     p.add_argument("--frames", type=int, default=None,
                    help="stop after world_sim has published this many frames")
     p.add_argument("--max-restarts", type=int, default=5, help="restarts per service")
@@ -150,8 +153,19 @@ def cmd_up(args: argparse.Namespace) -> int:
                         certs=os.path.abspath(certs) if certs else None)
     monitors: list[Monitor] = []
     subs: list[object] = []
+    views: list[object] = []
+    fox_port = getattr(args, "foxglove", None)
+    if fox_port is not None and not 0 <= fox_port <= 65535:
+        raise CliError(f"--foxglove {fox_port}: not a port")
 
     def on_ready(session) -> None:
+        if fox_port is not None:
+            from roboinfant.foxglove_sink import LiveView
+            try:
+                views.append(LiveView(session, args.robot, fox_port, say=launcher.say))
+            except Exception as exc:  # the SDK raises its own error when the port is taken
+                launcher.say(f"--foxglove {fox_port}: cannot serve the live view ({exc}); "
+                             "choose another port")
         if args.monitor:
             monitors.append(Monitor(session, args.robot, launcher.out, launcher.output_lock))
         if args.frames is not None:
@@ -166,9 +180,14 @@ def cmd_up(args: argparse.Namespace) -> int:
             subs.append(session.declare_subscriber(topics.key("sim/event", args.robot),
                                                    on_event))
 
+    def before_stop() -> None:
+        for sub in subs:
+            sub.undeclare()
+        for view in views:
+            view.close()
+
     try:
-        code = launcher.run(args.duration, on_ready=on_ready, before_stop=lambda: [
-            sub.undeclare() for sub in subs])
+        code = launcher.run(args.duration, on_ready=on_ready, before_stop=before_stop)
     finally:
         for m in monitors:
             m.close()

@@ -1,0 +1,165 @@
+"""The Foxglove export: a recording as Foxglove schemas and JSON, read back with the mcap reader."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from roboinfant import foxglove_view, msgs, record, topics
+from roboinfant.foxglove_layout import layout_json
+
+CLI = [sys.executable, "-m", "roboinfant.cli"]
+ROOT = __file__.rsplit("/tests/", 1)[0]
+
+
+def _run(frames: int = 6):
+    """A short run's messages: frames with their flow, target and candidates, truth, events."""
+    rng = np.random.default_rng(1)
+    out = []
+    for k in range(frames):
+        h = dict(t=k / 30, seq=k, frame_seq=k)
+        out.append(("camera/frame", msgs.Frame(**h, episode=0, image=rng.integers(
+            0, 255, (240, 320), dtype=np.uint8))))
+        c = np.stack(np.meshgrid(np.arange(7) * 40 + 40, np.arange(7) * 30 + 50), -1)
+        out.append(("tracker/flow", msgs.FlowField(
+            **dict(h, t=h["t"] + 0.01), vectors=rng.normal(size=(7, 7, 2)).astype(np.float32),
+            sad=np.zeros((7, 7), np.int32), valid=rng.random((7, 7)) > 0.3,
+            centers=c.astype(np.float32))))
+        out.append(("tracker/target", msgs.TargetObservation(
+            **h, found=k % 2 == 0, lost_side="none" if k % 2 == 0 else "left", x=160.0,
+            y=100.0, size=30.0, size_level=1, score=0.1)))
+        out.append(("tracker/obstacles", msgs.ObstacleCandidates(
+            **h, boxes=np.array([[10, 20, 30, 40]], np.float32), scores=np.ones(1, np.float32))))
+        out.append(("sim/truth", msgs.SimTruth(
+            **h, episode=0, pose=np.array([0.1 * k, 0.0, 0.2]), velocity=np.zeros(2),
+            wheels=np.zeros(2), env="youth", target=np.array([0.7, 0.1, 0.05]),
+            target_box=np.zeros(0, np.float32), obstacles=np.array([[0.4, 0.1, 0.06, 0.3]]),
+            obstacle_boxes=np.zeros((0, 4), np.float32), collisions=0)))
+        out.append(("arbiter/action", msgs.Action(**h, action=k, source="pursuit")))
+    out.append(("sim/event", msgs.SimEvent(t=0.2, seq=0, frame_seq=5, kind="collision",
+                                           episode=0, detail="obstacle 0")))
+    return out
+
+
+def _record(path, items, bad: bool = False) -> None:
+    w = record.RecordingWriter(str(path))
+    for i, (stream, m) in enumerate(items):
+        w.write(topics.key(stream), msgs.encode(m), 1_000_000 + i)
+        if bad and i == 3:
+            w.write(topics.key("tracker/target"), b"\x93not a message", 1_000_000 + i)
+        if stream == "arbiter/action":  # a frame's worth: chunks a cut file can keep
+            w.flush()
+    w.close()
+
+
+class JsonDecoders(McapDecoderFactory):
+    """JSON channels decode as JSON (the protobuf ones through mcap-protobuf-support)."""
+
+    def decoder_for(self, message_encoding, schema):
+        return json.loads if message_encoding == "json" else None
+
+
+def _read(path):
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory(), JsonDecoders()])
+        got = []
+        for schema, ch, m, decoded in reader.iter_decoded_messages():
+            got.append((schema, ch, m, decoded))
+        return got
+
+
+def test_export_decodes_every_schema_and_keeps_the_image_bytes(tmp_path):
+    items = _run()
+    src, dst = tmp_path / "run.mcap", tmp_path / "run-foxglove.mcap"
+    _record(src, items)
+    r = subprocess.run(CLI + ["export", "foxglove", str(src), "-o", str(dst)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    got = _read(dst)
+    by_topic: dict[str, list] = {}
+    for schema, ch, m, decoded in got:
+        by_topic.setdefault(ch.topic, []).append((schema, ch, m, decoded))
+    kinds = {t: (v[0][0].name, v[0][1].message_encoding) for t, v in by_topic.items()}
+    assert kinds["/r0/camera"] == ("foxglove.RawImage", "protobuf")
+    for t in ("/r0/camera/flow", "/r0/camera/target", "/r0/camera/obstacles"):
+        assert kinds[t] == ("foxglove.ImageAnnotations", "protobuf")
+    assert kinds["/r0/scene"] == ("foxglove.SceneUpdate", "protobuf")
+    assert kinds["/r0/tf"] == ("foxglove.FrameTransform", "protobuf")
+    assert kinds["/r0/log"] == ("foxglove.Log", "protobuf")
+    for t in ("/r0/tracker/flow", "/r0/sim/truth", "/r0/arbiter/action", "/r0/sim/event"):
+        schema = json.loads(by_topic[t][0][0].data)
+        assert by_topic[t][0][0].encoding == "jsonschema" and kinds[t][1] == "json"
+        for *_, decoded in by_topic[t]:
+            assert set(decoded) == set(schema["properties"])  # every field, as the schema says
+    frames = [m for s, m in items if s == "camera/frame"]
+    images = [d for *_, d in by_topic["/r0/camera"]]
+    assert len(images) == len(frames)
+    for img, fr in zip(images, frames, strict=True):
+        assert (img.width, img.height, img.encoding, img.step) == (320, 240, "mono8", 320)
+        assert img.data == fr.image.tobytes()
+    # the annotations carry their frame's time (the flow was published 10 ms later)
+    flow = [d for *_, d in by_topic["/r0/camera/flow"]]
+    for ann, fr in zip(flow, frames, strict=True):
+        ts = ann.points[0].timestamp
+        assert ts.seconds + ts.nanos * 1e-9 == pytest.approx(fr.t, abs=1e-9)
+        valid = int(next(m for s, m in items if s == "tracker/flow"
+                         and m.frame_seq == fr.frame_seq).valid.sum())
+        assert len(ann.points[0].points) == 2 * valid
+    scene = by_topic["/r0/scene"][-1][3]
+    ids = [e.id for e in scene.entities]
+    assert ids == ["robot", "ball", "obstacles"] and len(scene.entities[2].cylinders) == 1
+    log = by_topic["/r0/log"][0][3]
+    assert "collision" in log.message and log.level == 3  # WARNING
+    assert dst.with_suffix(".mcap.part").exists() is False
+
+
+def test_export_of_damaged_and_wrong_inputs(tmp_path):
+    src, dst = tmp_path / "run.mcap", tmp_path / "out.mcap"
+    _record(src, _run(), bad=True)
+    r = subprocess.run(CLI + ["export", "foxglove", str(src), "-o", str(dst)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "skipped an undecodable message" in r.stderr and "tracker/target" in r.stderr
+    whole = len(_read(dst))
+    cut = tmp_path / "cut.mcap"
+    data = src.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    r = subprocess.run(CLI + ["export", "foxglove", str(cut), "-o", str(dst)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "exported what came before it" in r.stderr
+    assert 0 < len(_read(dst)) < whole  # what came before the damage is kept
+    keep = dst.read_bytes()
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file at all")
+    for argv, words in (([str(junk), "-o", str(dst)], "junk.mcap"),
+                        ([str(tmp_path / "none.mcap"), "-o", str(dst)], "none.mcap"),
+                        ([str(src), "-o", str(src)], "overwrite its own recording"),
+                        ([str(src), "-o", str(tmp_path / "no" / "x.mcap")], "no directory")):
+        r = subprocess.run(CLI + ["export", "foxglove", *argv], capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 1 and words in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
+    assert dst.read_bytes() == keep  # a failed export leaves the earlier one alone
+
+
+def test_json_schema_matches_every_message_type():
+    from tests.unit.samples import samples
+    for m in samples():
+        schema = foxglove_view.json_schema(type(m))
+        doc = foxglove_view.as_json(m)
+        assert set(doc) == set(schema["properties"]) == set(schema["required"])
+        json.dumps(doc)  # serialisable as it stands
+
+
+def test_the_layout_file_is_the_generated_one():
+    with open(f"{ROOT}/compose/foxglove_layout.json") as fh:
+        text = fh.read()
+    assert text == layout_json("r0"), "regenerate: python -m roboinfant.foxglove_layout"
+    panels = json.dumps(json.loads(text))
+    for t in ("/r0/camera", "/r0/camera/flow", "/r0/scene", "/r0/log", "/r0/motor/wheels"):
+        assert f'"{t}' in panels
