@@ -70,16 +70,35 @@ def curve_figure(path: str, curves: dict[str, pursuit.Curve]) -> None:
     plt.close(fig)
 
 
-def evaluate(q: np.ndarray | None, cfg: PursuitConfig, episodes: int, pixels: bool, env: str,
-             seed: int) -> tuple[float, float]:
-    """(success rate, mean frames to contact) on seeded in-view hard starts; q None: random."""
-    starts_world = geometric_maker(cfg, env, noise=0.0)
-    d, b = pursuit.in_view_starts(cfg, starts_world, np.random.default_rng(seed), episodes,
-                                  cfg.lem_levels - 1)
+def eval_starts(cfg: PursuitConfig, episodes: int, env: str, seed: int
+                ) -> list[tuple[int, float, float]]:
+    """The seeded hard in-view starts of an evaluation: (world seed, distance, bearing) per
+    episode, episode i in a world seeded ``seed + i`` (as the pixel pipeline seeds it)."""
+    d, b = pursuit.in_view_starts(cfg, geometric_maker(cfg, env, noise=0.0),
+                                  np.random.default_rng(seed), episodes, cfg.lem_levels - 1)
+    return [(seed + i, float(d[i]), float(b[i])) for i in range(episodes)]
+
+
+def outcomes(q: np.ndarray | None, cfg: PursuitConfig, starts: list[tuple[int, float, float]],
+             pixels: bool, env: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(success, frames) per start, greedy from ``q`` (ties by the fixed order, as on the bus)
+    or random (q None); in the geometric world or through pixels."""
+    d = np.array([s[1] for s in starts])
+    b = np.array([s[2] for s in starts])
     make = pixel_maker(env, seed) if pixels else geometric_maker(cfg, env, noise=0.0)
     if q is None:
         policy = lambda s, r: r.integers(0, pursuit.N_ACTIONS, len(s))  # noqa: E731
     else:
-        policy = lambda s, r: pursuit.greedy(q, s, r)  # noqa: E731
-    succ, steps = pursuit.run_episodes(cfg, make, policy, d, b, seed)
+        policy = lambda s, r: pursuit.greedy(q, s, None)  # noqa: E731
+    return pursuit.run_episodes(cfg, make, policy, d, b, seed)
+
+
+def summary(succ: np.ndarray, steps: np.ndarray) -> tuple[float, float]:
+    """(success rate, mean frames to contact)."""
     return float(succ.mean()), float(steps[succ].mean()) if succ.any() else float("nan")
+
+
+def evaluate(q: np.ndarray | None, cfg: PursuitConfig, episodes: int, pixels: bool, env: str,
+             seed: int) -> tuple[float, float]:
+    """(success rate, mean frames to contact) on seeded in-view hard starts; q None: random."""
+    return summary(*outcomes(q, cfg, eval_starts(cfg, episodes, env, seed), pixels, env, seed))

@@ -27,6 +27,10 @@ class LearnerConfig:
     save: str = doc("pursuit: write the Q table here when stopping", "")
     switch_px: float = doc("youth: avoid when the obstacle candidate is at least this wide, px "
                            "(0: the policy file's)", 0.0)
+    starts: str = doc("pursuit: evaluate on these episodes, 'seed,distance,bearing;...' (each "
+                      "its own seeded world, the ball at distance m and bearing rad), then idle",
+                      "")
+    rooms: str = doc("youth: evaluate on these rooms, their seeds 's1,s2,...', then idle", "")
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -36,3 +40,48 @@ class LearnerConfig:
             raise ValueError("--hold must be >= 1")
         if not 0 <= self.epsilon <= 1:
             raise ValueError("--epsilon must be in [0, 1]")
+        if self.starts:
+            parse_starts(self.starts)
+        if self.rooms:
+            parse_rooms(self.rooms)
+
+
+def parse_starts(text: str) -> list[tuple[int, float, float]]:
+    """``seed,distance,bearing;...`` -> [(seed, distance, bearing)]; ValueError naming the bad
+    item."""
+    out = []
+    for item in filter(None, (p.strip() for p in text.split(";"))):
+        parts = item.split(",")
+        try:
+            if len(parts) != 3:
+                raise ValueError
+            seed, d, b = int(parts[0]), float(parts[1]), float(parts[2])
+        except ValueError:
+            raise ValueError(f"--starts: {item!r} is not seed,distance,bearing") from None
+        if seed < 0 or not (0 < d < 100 and -3.2 < b < 3.2):
+            raise ValueError(f"--starts: {item!r} is out of range")
+        out.append((seed, d, b))
+    if not out:
+        raise ValueError("--starts: no episodes given")
+    return out
+
+
+def format_starts(starts: list[tuple[int, float, float]]) -> str:
+    """The ``--starts`` text of [(seed, distance, bearing)] (floats exactly, as repr)."""
+    return ";".join(f"{s},{d!r},{b!r}" for s, d, b in starts)
+
+
+def parse_rooms(text: str) -> list[int]:
+    """``s1,s2,...`` -> room seeds; ValueError naming the bad item."""
+    out = []
+    for item in filter(None, (p.strip() for p in text.split(","))):
+        try:
+            seed = int(item)
+        except ValueError:
+            raise ValueError(f"--rooms: {item!r} is not a room seed") from None
+        if seed < 0:
+            raise ValueError(f"--rooms: {item!r} is negative")
+        out.append(seed)
+    if not out:
+        raise ValueError("--rooms: no rooms given")
+    return out

@@ -11,7 +11,7 @@ import numpy as np
 
 from roboinfant import bus, msgs, topics
 from roboinfant.learner.babble import Babbler
-from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.core import LearnerConfig, parse_starts
 
 ZERO_VALUES = np.zeros(25, np.float32)
 
@@ -103,10 +103,28 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     pub = node.publisher("behavior/pursuit")
     states = node.publisher("learner/state")
     resets = reset_requests(node)
+    # evaluation (--starts): the episodes asked for one by one; world_sim's own first episode
+    # and the one after the last are not ours
+    todo = parse_starts(cfg.starts) if cfg.starts else None
+    ours = {"next": todo is None}
+
+    def next_episode() -> None:
+        if todo:
+            seed, d, b = todo.pop(0)
+            resets(reset_request(cfg.env, seed=seed, start=(d, b)))
+            ours["next"] = True
+        elif todo is not None:  # all asked for: end the last one, then idle
+            resets(reset_request(cfg.env))
+            ours["next"] = False
+        else:  # the next start is the parents' choice (LEM is the environment's doing, §4.1)
+            resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
-            agent.begin(ev.frame_seq)
+            if ours["next"]:
+                agent.begin(ev.frame_seq)
+            elif todo:  # world_sim's own first episode: ask for the first of ours
+                next_episode()
         elif ev.kind == "contact":
             agent.contact(ev.frame_seq)
 
@@ -123,8 +141,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
             node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
                           len(done), "contact" if end.success else "timeout", end.frames,
                           min(len(done), 20), rate)
-            # the next start is the parents' choice (LEM is the environment's doing, §4.1)
-            resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
+            next_episode()
 
     def save() -> None:
         if cfg.save:

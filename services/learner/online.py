@@ -90,7 +90,8 @@ class PursuitAgent:
                                  self.cfg.gamma)
             explore = self.learn and self.rng.random() < self.epsilon
             self.action = (int(self.rng.integers(pursuit.N_ACTIONS)) if explore
-                           else int(pursuit.greedy(self.q, np.array([s]), self.rng)[0]))
+                           else int(pursuit.greedy(self.q, np.array([s]),
+                                                   self.rng if self.learn else None)[0]))
             self.memory.prev_action = np.array([self.action])
             self.values = self.q[s].astype(np.float32)
             self.last = (s, self.action)

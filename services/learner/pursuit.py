@@ -151,12 +151,18 @@ class Tracker:
 
 
 # -- Q-learning (eq. (6)) ------------------------------------------------------------------------
-def greedy(q: np.ndarray, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """argmax_a Q(s, a), ties broken at random."""
+# Evaluation's tie-break: one fixed pseudo-random order of the actions per state, the same in
+# every process, so that a greedy policy acts alike in one process and on the bus.
+_TIES = np.random.default_rng(0x7E5).random((N_STATES, N_ACTIONS)) + 1e-9
+
+
+def greedy(q: np.ndarray, states: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+    """argmax_a Q(s, a), ties broken at random with ``rng``, or, with None, by the state's
+    fixed order (deterministic: evaluation)."""
     rows = q[states]
     best = rows.max(axis=1, keepdims=True)
-    noise = rng.random(rows.shape) * (rows == best)
-    return noise.argmax(axis=1)
+    noise = _TIES[states] if rng is None else rng.random(rows.shape)
+    return (noise * (rows == best)).argmax(axis=1)
 
 
 def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray,

@@ -89,7 +89,7 @@ class YouthPolicy:
     def decide(self, s_pursuit: np.ndarray, s_obstacle: np.ndarray, active: np.ndarray,
                rng: np.random.Generator) -> np.ndarray:
         """Actions: avoidance where ``active``, else the greedy pursuit action."""
-        chase = pursuit.greedy(self.q_pursuit, s_pursuit, rng)
+        chase = pursuit.greedy(self.q_pursuit, s_pursuit, None)
         return np.where(active, self.avoid[s_obstacle], chase)
 
 
@@ -166,7 +166,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
             side = np.where(big, np.where(oo.x < pcfg.width / 2, 1, -1), side)
             latched = np.where(big, REF_HOLD, np.maximum(latched - 1, 0))
             arc = np.where(side > 0, REF_ARC_RIGHT, REF_ARC_LEFT)
-            a = np.where(latched > 0, arc, pursuit.greedy(policy.q_pursuit, s_p, rng))
+            a = np.where(latched > 0, arc, pursuit.greedy(policy.q_pursuit, s_p, None))
             avoided += int(((latched > 0) & ~done).sum())
         else:
             now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
@@ -178,9 +178,9 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
         decisions += int((~done).sum())
         for i in np.flatnonzero(~done):
             paths[i].append(tuple(world.pose_of(i)[:2]))
-        for _ in range(pcfg.frames_per_action):
-            onset = world.step(np.where(done | success, STOP_ACTION, a))
-            live = ~done & ~success
+        for _ in range(pcfg.frames_per_action):  # an episode is at most max_steps frames
+            live = ~done & ~success & (steps < max_steps)
+            onset = world.step(np.where(live, a, STOP_ACTION))
             collided |= onset & live
             steps += live
             success |= world.touching() & live
@@ -191,10 +191,12 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
 
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
-             max_steps: int, seed: int = 0, reference: bool = False) -> dict[str, Outcome]:
-    """The coordinated behaviour, pursuit alone and a random policy (and, if asked, the
-    hand-made reference) on the same seeded rooms."""
-    modes = ("youth", "pursuit", "random") + (("reference",) if reference else ())
+             max_steps: int, seed: int = 0, reference: bool = False,
+             skip_youth: bool = False) -> dict[str, Outcome]:
+    """The coordinated behaviour (unless ``skip_youth``: measured elsewhere), pursuit alone and
+    a random policy (and, if asked, the hand-made reference) on the same seeded rooms."""
+    modes = (() if skip_youth else ("youth",)) + ("pursuit", "random") + (
+        ("reference",) if reference else ())
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
 
 
@@ -263,7 +265,7 @@ class YouthAgent:
             now = bool(p.switch(f(t_found), f(t_size), f(o_found), f(o_size))[0])
             self.latched = int(p.relatch(self.latched, now))
             self.active = self.latched > 0
-            self.action = int(pursuit.greedy(p.q_pursuit, s_p, self.rng)[0])
+            self.action = int(pursuit.greedy(p.q_pursuit, s_p, None)[0])
             self.avoid_action = int(p.avoid[s_o[0]])
             chosen = self.avoid_action if self.active else self.action
             s = int((s_o if self.active else s_p)[0])

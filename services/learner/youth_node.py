@@ -10,7 +10,7 @@ import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
-from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.core import LearnerConfig, parse_rooms
 from roboinfant.learner.node import ZERO_VALUES, publish_state, reset_request, reset_requests
 
 
@@ -29,6 +29,22 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     resets = reset_requests(node)
     pending: dict[int, dict] = {}
     episode = {"seed": cfg.seed}
+    # evaluation (--rooms): the rooms asked for one by one; world_sim's own first episode and
+    # the one after the last are not ours
+    todo = parse_rooms(cfg.rooms) if cfg.rooms else None
+    ours = {"next": todo is None}
+
+    def next_episode() -> None:
+        if todo:
+            episode["seed"] = todo.pop(0)
+            resets(reset_request(cfg.env, seed=episode["seed"]))
+            ours["next"] = True
+        elif todo is not None:  # all asked for: end the last one, then idle
+            resets(reset_request(cfg.env))
+            ours["next"] = False
+        else:
+            episode["seed"] += 1
+            resets(reset_request(cfg.env, seed=int(episode["seed"])))
 
     def decide(frame_seq: int, t: float) -> None:
         got = pending.pop(frame_seq)
@@ -52,8 +68,7 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
                           "success over the last %d: %.2f", len(done), episode["seed"],
                           "contact" if end[0] else "timeout", end[1], end[2], min(len(done), 20),
                           np.mean([r[0] for r in done[-20:]]))
-            episode["seed"] += 1
-            resets(reset_request(cfg.env, seed=int(episode["seed"])))
+            next_episode()
 
     def ready(frame_seq: int) -> bool:
         got = pending.get(frame_seq, {})
@@ -75,7 +90,10 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
-            agent.begin(ev.frame_seq)
+            if ours["next"]:
+                agent.begin(ev.frame_seq)
+            elif todo:  # world_sim's own first episode: ask for the first of ours
+                next_episode()
         elif ev.kind == "contact":
             agent.contact(ev.frame_seq)
         elif ev.kind == "collision":

@@ -3,6 +3,9 @@ tracker/flow, tracker/target and (with --model) tracker/obstacles out."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
+
 import numpy as np
 
 from roboinfant import bus, msgs
@@ -11,16 +14,23 @@ from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, em
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 
+COMMAND_WAIT = 0.25  # s a frame's obstacle detection waits for the command that moved it
 
-def setup(node: bus.Node, cfg: TrackerConfig) -> None:
-    """One flow field and one target observation per frame."""
+
+def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
+    """One flow field and one target observation per frame (and, with a model, obstacle
+    candidates); the tick that lets a detection stop waiting for its command."""
     tracker = FlowTracker(cfg)
     target = TargetTracker(TargetConfig())
     warm = np.zeros((CAMERA_HEIGHT, CAMERA_WIDTH), np.uint8)
     compute_flow(cfg, warm, warm)  # load the compiled kernel before the first frame arrives
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")
-    state: dict = {"pending": None, "episode": -1, "pointed": False}
+    # waiting: (frame, flow, box, since) of a frame whose detection waits for the command that
+    # moved the robot into it (motor/wheels and camera/frame come from different processes,
+    # so a frame can arrive first); it goes ahead with what is known on the next frame or
+    # after COMMAND_WAIT seconds
+    state: dict = {"pending": None, "episode": -1, "pointed": False, "waiting": None}
     detector = None
     commands: dict[int, int] = {}  # frame_seq -> the action commanded for it
     if cfg.model:
@@ -34,6 +44,9 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
             commands[cmd.frame_seq] = cmd.action if cmd.action >= 0 else STOP_ACTION
             for old in [k for k in commands if k < cmd.frame_seq - 16]:
                 del commands[old]
+            waiting = state["waiting"]
+            if waiting is not None and waiting[0].frame_seq - 1 == cmd.frame_seq:
+                detect(*waiting)  # the command that caused the parked frame's motion
 
         node.subscribe("motor/wheels", on_wheels)
     recent: dict[int, msgs.Frame] = {}  # the last few frames, by frame_seq
@@ -63,6 +76,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
             state["pending"] = (ev.frame_seq, ev.episode, box)
 
     def on_frame(frame: msgs.Frame) -> None:
+        if state["waiting"] is not None:
+            detect(*state["waiting"])  # the last frame's command never came: go on without it
         flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
         flow_pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
                                     vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
@@ -87,11 +102,23 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
             box = None
             if seen is not None and seen.found:
                 box = (seen.x - seen.size / 2, seen.y - seen.size / 2, seen.size, seen.size)
-            action = commands.get(frame.frame_seq - 1) if flow.valid.any() else None
-            cands = detector.update(frame.image, flow.vectors, flow.valid, action, box)
-            obstacles_pub.put(msgs.ObstacleCandidates(t=frame.t, seq=0,
-                                                      frame_seq=frame.frame_seq,
-                                                      boxes=cands.boxes, scores=cands.scores))
+            if flow.valid.any() and frame.frame_seq - 1 not in commands:
+                state["waiting"] = (frame, flow, box, time.monotonic())
+            else:
+                detect(frame, flow, box)
+
+    def detect(frame: msgs.Frame, flow, box, _since: float = 0.0) -> None:
+        """Obstacle candidates of a frame (§4.3(a)), given the action in force."""
+        state["waiting"] = None
+        action = commands.get(frame.frame_seq - 1) if flow.valid.any() else None
+        cands = detector.update(frame.image, flow.vectors, flow.valid, action, box)
+        obstacles_pub.put(msgs.ObstacleCandidates(t=frame.t, seq=0, frame_seq=frame.frame_seq,
+                                                  boxes=cands.boxes, scores=cands.scores))
+
+    def tick() -> None:
+        waiting = state["waiting"]
+        if waiting is not None and time.monotonic() - waiting[3] > COMMAND_WAIT:
+            detect(*waiting)
 
     def report(frame: msgs.Frame):
         seen = target.update(frame.image)
@@ -103,3 +130,4 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> None:
 
     node.subscribe("sim/event", on_event)
     node.subscribe("camera/frame", on_frame)
+    return tick

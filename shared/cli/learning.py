@@ -96,19 +96,53 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from roboinfant.learner import childhood, policy_file
     if args.episodes < 1:
         raise CliError("--episodes must be >= 1")
+    if args.bus and args.pixels:
+        raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
     try:
         q, cfg = policy_file.load_policy(args.policy)
-        ours = childhood.evaluate(q, cfg, args.episodes, args.pixels, args.env, args.seed)
-        rnd = childhood.evaluate(None, cfg, args.episodes, args.pixels, args.env, args.seed)
+        starts = childhood.eval_starts(cfg, args.episodes, args.env, args.seed)
+        if args.bus:
+            succ, steps = _bus_outcomes(args, cfg, starts)
+        else:
+            succ, steps = childhood.outcomes(q, cfg, starts, args.pixels, args.env, args.seed)
+        rnd = childhood.summary(*childhood.outcomes(None, cfg, starts, args.pixels or args.bus,
+                                                    args.env, args.seed))
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    world = "pixels" if args.pixels else "geometric"
+    ours = childhood.summary(succ, steps)
+    world = "bus" if args.bus else "pixels" if args.pixels else "geometric"
+    if args.list:
+        for i, ((seed, d, b), ok, n) in enumerate(zip(starts, succ, steps, strict=True)):
+            print(f"EPISODE {i} seed={seed} distance={d:.3f} bearing={b:.3f} "
+                  f"success={int(ok)} frames={int(n)}")
     print(f"policy {args.policy}: success {ours[0]:.3f}, mean steps to contact {ours[1]:.1f}; "
           f"random policy: success {rnd[0]:.3f} ({args.episodes} seeded in-view starts, "
           f"{args.env}, {world})")
     print(f"EVAL success={ours[0]:.3f} random_success={rnd[0]:.3f} mean_steps={ours[1]:.1f} "
           f"episodes={args.episodes} world={world}")
     return 0
+
+
+def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
+    """The episodes through the five processes (`up childhood`, embedded router)."""
+    import numpy as np
+
+    from roboinfant import bus_eval
+    from roboinfant.cli.common import loopback
+    if not loopback(args.listen):
+        raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
+    log = open(os.devnull, "w") if not args.bus_log else open(args.bus_log, "w")  # noqa: SIM115
+    try:
+        got = bus_eval.run_pursuit(os.path.abspath(args.policy), starts, args.env,
+                                   cfg.max_steps, args.listen, log,
+                                   timeout=60 + 30 * len(starts))
+    except RuntimeError as exc:
+        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
+                                           "; --bus-log FILE keeps the services' output")
+                       ) from None
+    finally:
+        log.close()
+    return np.array([g[0] for g in got]), np.array([g[1] for g in got])
 
 
 def add_parsers(sub) -> None:
@@ -134,6 +168,14 @@ def add_parsers(sub) -> None:
     ev.add_argument("--policy", required=True)
     ev.add_argument("--episodes", type=int, default=100)
     ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
+    ev.add_argument("--bus", action="store_true",
+                    help="through the five processes (lockstep, embedded router); the same "
+                         "episodes as --pixels")
+    ev.add_argument("--list", action="store_true", help="one EPISODE line per episode")
+    ev.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
+                    help="--bus: the embedded router's endpoint")
+    ev.add_argument("--bus-log", default=None, metavar="FILE",
+                    help="--bus: write the services' output here")
     ev.add_argument("--env", default=None,
                     help="pursuit: target or moving-target; youth: youth or youth-moving")
     ev.add_argument("--seed", type=int, default=100)

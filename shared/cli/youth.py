@@ -96,9 +96,15 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         raise CliError(f"--env {args.env}: has no ball")
     table = childhood.wheel_table()
     seeds = list(range(args.seed, args.seed + args.episodes))
-    if args.pixels:
+    bus = getattr(args, "bus", False)
+    if bus and args.pixels:
+        raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
+    if bus and args.figures:
+        raise CliError("--figures: drawn in one process; leave out --bus")
+    if args.pixels or bus:
         if not args.model:
-            raise CliError("--pixels needs --model sensorimotor.npz (the tracker's expected flow)")
+            raise CliError(f"--{'bus' if bus else 'pixels'} needs --model sensorimotor.npz (the "
+                           "tracker's expected flow)")
         _load_babyhood(args.model)
 
         def make(s: list[int]) -> PixelYouth:
@@ -110,12 +116,20 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         make = geometric_youth(args.env, table)
     t0 = time.perf_counter()
     out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
-                         reference=args.reference)
-    world = "pixels" if args.pixels else "geometric"
+                         reference=args.reference, skip_youth=bus)
+    if bus:
+        out["youth"] = _bus_youth(args, policy, seeds)
+    world = "bus" if bus else "pixels" if args.pixels else "geometric"
+    if args.list:
+        y = out["youth"]
+        for i, s in enumerate(seeds):
+            print(f"EPISODE {i} room={s} success={int(y.success[i])} "
+                  f"collided={int(y.collided[i])} frames={int(y.steps[i])}")
     for mode, o in out.items():
+        share = ("" if o.avoid_share != o.avoid_share else
+                 f", avoidance in control {100 * o.avoid_share:.0f} % of decisions")
         print(f"{mode:>8}: success {o.success.mean():.3f}, collisions {o.collided.mean():.3f}, "
-              f"mean frames {o.steps.mean():.0f}, avoidance in control "
-              f"{100 * o.avoid_share:.0f} % of decisions")
+              f"mean frames {o.steps.mean():.0f}{share}")
     if args.figures:
         d = youth_figures.ensure_dir(args.figures)
         rooms = [layouts.draw(env, s) for s in seeds[:4]]
@@ -144,6 +158,30 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         print(f"YOUTH_REFERENCE success={ref.success.mean():.3f} "
               f"collisions={ref.collided.mean():.3f} episodes={args.episodes} world={world}")
     return 0
+
+
+def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
+    """The coordinated behaviour's episodes through the five processes (`up youth`)."""
+    import numpy as np
+
+    from roboinfant import bus_eval
+    from roboinfant.cli.common import loopback
+    from roboinfant.learner import youth
+    if not loopback(args.listen):
+        raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
+    log = open(args.bus_log or os.devnull, "w")  # noqa: SIM115
+    try:
+        got = bus_eval.run_youth(os.path.abspath(args.policy), os.path.abspath(args.model),
+                                 seeds, args.env, policy.cfg.max_steps, args.listen, log,
+                                 timeout=60 + 40 * len(seeds))
+    except RuntimeError as exc:
+        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
+                                           "; --bus-log FILE keeps the services' output")
+                       ) from None
+    finally:
+        log.close()
+    return youth.Outcome(np.array([g[0] for g in got]), np.array([g[1] for g in got]),
+                         np.array([g[2] for g in got]), float("nan"), [[] for _ in got])
 
 
 def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed: int,

@@ -35,6 +35,27 @@ def test_eval_line(policy):
     assert bad.returncode == 1 and "no such policy file" in bad.stderr
 
 
+@pytest.mark.timeout(300)
+def test_eval_bus_equals_pixels_episode_by_episode(policy):
+    """Lockstep is deterministic: the five processes give the in-process pixel pipeline's
+    outcomes and frame counts, episode by episode, on the same seeded starts."""
+    from tests.integration.harness import free_endpoint
+    runs = {}
+    for world in ("pixels", "bus"):
+        extra = ["--listen", free_endpoint()] if world == "bus" else []
+        r = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "3",
+                                  "--list", f"--{world}", *extra], capture_output=True,
+                           text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
+        assert r.stdout.strip().splitlines()[-1].endswith(f"world={world}")
+    assert len(runs["pixels"]) == 3
+    assert runs["bus"] == runs["pixels"]
+    bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--bus", "--pixels"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "choose one" in bad.stderr
+
+
 def test_pursuit_deployed_on_the_bus(policy):
     with Up("childhood", "--policy", policy, "--duration", "600") as up:
         col = Collector(up.session(), ["sim/event", "tracker/target", "behavior/pursuit",

@@ -4,6 +4,8 @@ pursuit in the arbiter, collisions and contacts reported by world_sim."""
 import subprocess
 import sys
 
+import pytest
+
 from tests.integration.harness import Collector, Up
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
@@ -53,11 +55,6 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
     assert float(vals["pursuit_only_collisions"]) >= 0.5  # the rooms block the straight path
     assert float(vals["random_success"]) < 0.2
     assert (tmp_path / "fig13_coordinated.png").stat().st_size > 1000
-    r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "2",
-                              "--pixels", "--model", sensorimotor_file], capture_output=True,
-                       text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert "world=pixels" in r.stdout.strip().splitlines()[-1]
     bad = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--pixels",
                                 "--model", str(tmp_path / "none.npz")], capture_output=True,
                          text=True, timeout=60)
@@ -66,3 +63,20 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
                                 str(tmp_path / "none.npz")], capture_output=True, text=True,
                          timeout=60)
     assert bad.returncode == 1 and "no such file" in bad.stderr
+
+
+@pytest.mark.timeout(300)
+def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
+    """The bus changes nothing: a seeded room through the five processes gives the pixel
+    pipeline's episode, frame for frame (outcome, collision, frames)."""
+    from tests.integration.harness import free_endpoint
+    runs = {}
+    for world in ("pixels", "bus"):
+        extra = ["--listen", free_endpoint()] if world == "bus" else []
+        r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
+                                  "1", f"--{world}", "--list", "--model", sensorimotor_file,
+                                  *extra], capture_output=True, text=True, timeout=240)
+        assert r.returncode == 0, r.stderr
+        assert f"world={world}" in r.stdout.strip().splitlines()[-1]
+        runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
+    assert len(runs["pixels"]) == 1 and runs["bus"] == runs["pixels"]

@@ -153,3 +153,13 @@ def test_bad_resets_change_nothing():
         assert not reply.ok and reply.error.startswith("bad reset request")
     assert len(node.sent["sim/event"]) == events  # no episode ended
     assert node.sent["camera/frame"][-1].episode == 0
+
+
+def test_learner_starts_parse_and_refuse_clearly():
+    from roboinfant.learner.core import LearnerConfig, format_starts, parse_starts
+    starts = [(100, 0.7213, 0.29), (101, 0.5, -0.4)]
+    assert parse_starts(format_starts(starts)) == starts  # floats exactly
+    for text, words in (("1,0.5", "not seed,distance,bearing"), ("x,0.5,0.1", "not seed"),
+                        ("1,0.5,9", "out of range"), (";", "no episodes")):
+        with pytest.raises(ValueError, match=words):
+            LearnerConfig(mode="pursuit", starts=text).validate()
