@@ -26,7 +26,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from roboinfant import msgs, topics
 from roboinfant.cli.errors import CliError
 
 
@@ -51,7 +50,7 @@ class Sizes:
 
 FULL = Sizes()
 QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000,
-              pixel_episodes=4, bus_episodes=1, youth_rooms=2, bus_rooms=1, study_seeds=1,
+              pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, study_seeds=1,
               study_budget=300_000)
 
 
@@ -111,42 +110,6 @@ def _line(text: str, tag: str) -> dict[str, str]:
     return dict(kv.split("=", 1) for kv in lines[-1].split()[1:] if "=" in kv)
 
 
-def bus_episodes(graph: str, run: Run, extras: dict[str, list[str]], episodes: int,
-                 record: str, log: io.TextIOBase, timeout: float) -> list[dict]:
-    """Run ``graph`` on the bus (embedded router, recorded, ``extras`` flags per service)
-    until ``episodes`` episodes ended; per episode: contact (reached the ball) and collision,
-    from world_sim's events."""
-    from roboinfant import graph as graphs
-    from roboinfant.launcher import Launcher
-    g = graphs.load_graph(graph)
-    ended: list[dict] = []
-    current: dict[int, dict] = {}
-    launcher = Launcher(g, run.listen, seed=run.seed, out=log, extra=extras, record=record)
-    subs: list = []
-
-    def on_ready(session) -> None:
-        def on_event(sample) -> None:
-            try:
-                ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
-            except msgs.MessageError:
-                return
-            ep = current.setdefault(ev.episode, {"contact": False, "collision": False})
-            if ev.kind in ("contact", "collision"):
-                ep[ev.kind] = True
-            elif ev.kind == "episode_end":  # world_sim ends one when the learner resets
-                ended.append(current.pop(ev.episode))
-                if len(ended) >= episodes:
-                    launcher.stop_event.set()
-        subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
-
-    code = launcher.run(timeout, on_ready=on_ready,
-                        before_stop=lambda: [s.undeclare() for s in subs])
-    if code != 0 or len(ended) < episodes:
-        raise StageError(f"the bus run of {g.name} ended (exit {code}) after "
-                         f"{len(ended)} of {episodes} episodes; see {log.name}")
-    return ended[:episodes]
-
-
 # -- the stages ----------------------------------------------------------------------------------
 def babyhood(run: Run) -> dict:
     """§3 on the bus: wander, record, fit."""
@@ -173,19 +136,30 @@ def childhood(run: Run) -> dict:
                   "--total-steps", str(s.study_budget), "--seed", str(run.seed), "--figure",
                   run.path("figures/lem_study.png")], log)
     speedup = float(_line(study, "LEMSTUDY")["lem_speedup_hardest"])
-    px = _line(_cli(["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--episodes",
-                     str(s.pixel_episodes), "--pixels", "--seed", str(100 + run.seed)], log),
-               "EVAL")
-    eps = bus_episodes("childhood", run, {"learner": ["--policy", run.path("pursuit.npz")]},
-                       s.bus_episodes,
-                       run.path("childhood.mcap"), log, timeout=90 * s.bus_episodes + 60)
+    ev = ["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--seed", str(100 + run.seed),
+          "--list"]
+    px_text = _cli(ev + ["--episodes", str(s.pixel_episodes), "--pixels"], log)
+    px = _line(px_text, "EVAL")
+    bus_text = _cli(ev + ["--episodes", str(s.bus_episodes), "--bus", "--no-baseline",
+                          "--listen", run.listen, "--record", run.path("childhood.mcap")], log)
     return {"train_success": float(train["success"]),
             "lem_speedup": float(train.get("lem_speedup", "nan")),
             "lem_speedup_hardest": speedup,
             "pixels_success": float(px["success"]),
             "random_success": float(px["random_success"]),
-            "bus_success": sum(e["contact"] for e in eps) / len(eps),
-            "bus_episodes": len(eps)}
+            "bus_success": float(_line(bus_text, "EVAL")["success"]),
+            "bus_episodes": s.bus_episodes,
+            "bus_equal_pixels": _same_episodes(bus_text, px_text)}
+
+
+def _same_episodes(bus_text: str, px_text: str) -> float:
+    """The share of the bus run's episodes equal to the same pixel episodes (EPISODE lines:
+    outcome and frames)."""
+    bus = [ln for ln in bus_text.splitlines() if ln.startswith("EPISODE ")]
+    px = [ln for ln in px_text.splitlines() if ln.startswith("EPISODE ")][:len(bus)]
+    if not bus or len(px) < len(bus):
+        raise StageError("no EPISODE lines to compare the bus with the pixels")
+    return sum(a == b for a, b in zip(bus, px, strict=True)) / len(bus)
 
 
 def avoid(run: Run) -> dict:
@@ -202,18 +176,17 @@ def avoid(run: Run) -> dict:
 def youth(run: Run) -> dict:
     """§5: coordination through pixels (with Figs. 11-13) and on the bus."""
     s = run.sizes
-    text = _cli(["eval", "youth", "--policy", run.path("youth.npz"), "--model",
-                 run.path("sensorimotor.npz"), "--pixels", "--episodes", str(s.youth_rooms),
-                 "--seed", str(100 + run.seed), "--figures", run.path("figures")], run.log)
+    ev = ["eval", "youth", "--policy", run.path("youth.npz"), "--model",
+          run.path("sensorimotor.npz"), "--seed", str(100 + run.seed), "--list"]
+    text = _cli(ev + ["--pixels", "--episodes", str(s.youth_rooms), "--figures",
+                      run.path("figures")], run.log)
     y = _line(text, "YOUTH")
-    eps = bus_episodes("youth", run, {"learner": ["--policy", run.path("youth.npz")],
-                                      "tracker": ["--model", run.path("sensorimotor.npz")]},
-                       s.bus_rooms,
-                       run.path("youth.mcap"), run.log, timeout=120 * s.bus_rooms + 60)
+    bus_text = _cli(ev + ["--bus", "--no-baseline", "--episodes", str(s.bus_rooms), "--listen",
+                          run.listen, "--record", run.path("youth.mcap")], run.log)
+    bus = _line(bus_text, "YOUTH")
     out = {k: float(v) for k, v in y.items() if k not in ("episodes", "world")}
-    out.update(bus_success=sum(e["contact"] for e in eps) / len(eps),
-               bus_collisions=sum(e["collision"] for e in eps) / len(eps),
-               bus_episodes=len(eps))
+    out.update(bus_success=float(bus["success"]), bus_collisions=float(bus["collisions"]),
+               bus_episodes=s.bus_rooms, bus_equal_pixels=_same_episodes(bus_text, text))
     return out
 
 

@@ -80,20 +80,22 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
 
 
 def run_pursuit(policy: str, starts: list[tuple[int, float, float]], env: str, max_steps: int,
-                listen: str, log: io.TextIOBase, timeout: float) -> list[tuple[bool, int]]:
+                listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
+                ) -> list[tuple[bool, int]]:
     """(success, frames) per start (seed, distance, bearing), through `up childhood`."""
     from roboinfant.learner.core import format_starts
     extra = {"learner": ["--policy", policy, "--env", env, "--starts", format_starts(starts)],
              "world_sim": ["--env", env]}
-    eps = episodes_on_bus("childhood", extra, len(starts), listen, log, timeout)
+    eps = episodes_on_bus("childhood", extra, len(starts), listen, log, timeout, record=record)
     return [(hit, frames) for hit, _c, frames in (e.outcome(max_steps) for e in eps)]
 
 
 def run_youth(policy: str, model: str, rooms: list[int], env: str, max_steps: int,
-              listen: str, log: io.TextIOBase, timeout: float) -> list[tuple[bool, bool, int]]:
+              listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
+              ) -> list[tuple[bool, bool, int]]:
     """(success, collided, frames) per room seed, through `up youth`."""
     extra = {"learner": ["--policy", policy, "--env", env,
                          "--rooms", ",".join(str(r) for r in rooms)],
              "world_sim": ["--env", env], "tracker": ["--model", model]}
-    eps = episodes_on_bus("youth", extra, len(rooms), listen, log, timeout)
+    eps = episodes_on_bus("youth", extra, len(rooms), listen, log, timeout, record=record)
     return [e.outcome(max_steps) for e in eps]

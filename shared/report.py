@@ -34,6 +34,8 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
      "well above random"),
     ("childhood", "random_success", "a random policy, same starts", ""),
     ("childhood", "bus_success", "the same policy through the five processes", ""),
+    ("childhood", "bus_equal_pixels", "bus episodes equal to the same pixel episodes "
+     "(outcome and frames)", "1"),
     ("childhood", "lem_speedup", "Learning from Easy Missions shortens learning (§4.1)", "> 1"),
     ("childhood", "lem_speedup_hardest", "LEM: learning time about linear in the task size, "
      "uniform's growing faster (the study, hardest task)", ">= 3"),
@@ -45,6 +47,7 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("youth", "pursuit_only_collisions", "pursuit alone collides more", "> collisions"),
     ("youth", "bus_success", "coordination on the bus", "within 0.05 of pixels"),
     ("youth", "bus_collisions", "", ""),
+    ("youth", "bus_equal_pixels", "bus episodes equal to the same pixel episodes", "1"),
 )
 
 
@@ -58,18 +61,24 @@ def _video(path: str) -> str:
         return "data:video/mp4;base64," + base64.b64encode(fh.read()).decode()
 
 
+MIN_EPISODE = 30  # frames
+
+
 def _episode_media(run, mcap: str, stem: str, frames: int = 150) -> tuple[str | None, str]:
-    """An MP4 of the recording's first episode (at most ``frames``), and for pursuit the Fig. 9
-    strip; (video path or None, a note)."""
+    """An MP4 of the recording's first episode of at least MIN_EPISODE frames (an evaluation's
+    recording opens with world_sim's own few frames before the first start it asks for), at
+    most ``frames``; for pursuit also the Fig. 9 strip; (video path or None, a note)."""
     from roboinfant import record, video
     path = run.path(mcap)
     if not os.path.isfile(path):
         return None, f"{mcap} missing"
     try:
-        first = []
+        first: list = []
         for v in video.views(path):
-            if v.frame.episode != (first[0].frame.episode if first else v.frame.episode):
-                break
+            if first and v.frame.episode != first[0].frame.episode:
+                if len(first) >= MIN_EPISODE:
+                    break
+                first = []  # too short to show: the next episode
             first.append(v)
             if len(first) >= frames:
                 break

@@ -73,10 +73,15 @@ def curve_figure(path: str, curves: dict[str, pursuit.Curve]) -> None:
 def eval_starts(cfg: PursuitConfig, episodes: int, env: str, seed: int
                 ) -> list[tuple[int, float, float]]:
     """The seeded hard in-view starts of an evaluation: (world seed, distance, bearing) per
-    episode, episode i in a world seeded ``seed + i`` (as the pixel pipeline seeds it)."""
-    d, b = pursuit.in_view_starts(cfg, geometric_maker(cfg, env, noise=0.0),
-                                  np.random.default_rng(seed), episodes, cfg.lem_levels - 1)
-    return [(seed + i, float(d[i]), float(b[i])) for i in range(episodes)]
+    episode, episode i in a world seeded ``seed + i`` (as the pixel pipeline seeds it) and its
+    start drawn from its own seed, so the first k episodes of any evaluation are the same."""
+    maker = geometric_maker(cfg, env, noise=0.0)
+    out = []
+    for i in range(episodes):
+        d, b = pursuit.in_view_starts(cfg, maker, np.random.default_rng([seed, i]), 1,
+                                      cfg.lem_levels - 1)
+        out.append((seed + i, float(d[0]), float(b[0])))
+    return out
 
 
 def outcomes(q: np.ndarray | None, cfg: PursuitConfig, starts: list[tuple[int, float, float]],

@@ -192,10 +192,11 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
              max_steps: int, seed: int = 0, reference: bool = False,
-             skip_youth: bool = False) -> dict[str, Outcome]:
+             skip_youth: bool = False, baseline: bool = True) -> dict[str, Outcome]:
     """The coordinated behaviour (unless ``skip_youth``: measured elsewhere), pursuit alone and
-    a random policy (and, if asked, the hand-made reference) on the same seeded rooms."""
-    modes = (() if skip_youth else ("youth",)) + ("pursuit", "random") + (
+    a random policy (unless not ``baseline``), and, if asked, the hand-made reference, on the
+    same seeded rooms."""
+    modes = (() if skip_youth else ("youth",)) + (("pursuit", "random") if baseline else ()) + (
         ("reference",) if reference else ())
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
 

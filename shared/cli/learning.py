@@ -106,7 +106,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         else:
             succ, steps = childhood.outcomes(q, cfg, starts, args.pixels, args.env, args.seed)
         rnd = childhood.summary(*childhood.outcomes(None, cfg, starts, args.pixels or args.bus,
-                                                    args.env, args.seed))
+                                                    args.env, args.seed)) if args.baseline \
+            else (float("nan"), float("nan"))
     except ValueError as exc:
         raise CliError(str(exc)) from None
     ours = childhood.summary(succ, steps)
@@ -135,7 +136,7 @@ def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
     try:
         got = bus_eval.run_pursuit(os.path.abspath(args.policy), starts, args.env,
                                    cfg.max_steps, args.listen, log,
-                                   timeout=60 + 30 * len(starts))
+                                   timeout=60 + 30 * len(starts), record=args.record)
     except RuntimeError as exc:
         raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
                                            "; --bus-log FILE keeps the services' output")
@@ -176,6 +177,11 @@ def add_parsers(sub) -> None:
                     help="--bus: the embedded router's endpoint")
     ev.add_argument("--bus-log", default=None, metavar="FILE",
                     help="--bus: write the services' output here")
+    ev.add_argument("--record", default=None, metavar="FILE.mcap",
+                    help="--bus: record every stream of the run")
+    ev.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True,
+                    help="also run the random policy (and for youth pursuit alone) on the same "
+                         "episodes")
     ev.add_argument("--env", default=None,
                     help="pursuit: target or moving-target; youth: youth or youth-moving")
     ev.add_argument("--seed", type=int, default=100)

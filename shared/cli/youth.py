@@ -116,7 +116,7 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         make = geometric_youth(args.env, table)
     t0 = time.perf_counter()
     out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
-                         reference=args.reference, skip_youth=bus)
+                         reference=args.reference, skip_youth=bus, baseline=args.baseline)
     if bus:
         out["youth"] = _bus_youth(args, policy, seeds)
     world = "bus" if bus else "pixels" if args.pixels else "geometric"
@@ -146,7 +146,9 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         print(f"figure: {os.path.join(d, 'fig12b_avoidance.png')}")
         if args.model:
             print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
-    y, p, r = out["youth"], out["pursuit"], out["random"]
+    y = out["youth"]
+    nan = youth.Outcome(np.full(1, np.nan), np.full(1, np.nan), np.zeros(1), float("nan"), [])
+    p, r = out.get("pursuit", nan), out.get("random", nan)
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
           f"{time.perf_counter() - t0:.0f} s)")
     print(f"YOUTH success={y.success.mean():.3f} collisions={y.collided.mean():.3f} "
@@ -173,7 +175,7 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
     try:
         got = bus_eval.run_youth(os.path.abspath(args.policy), os.path.abspath(args.model),
                                  seeds, args.env, policy.cfg.max_steps, args.listen, log,
-                                 timeout=60 + 40 * len(seeds))
+                                 timeout=60 + 40 * len(seeds), record=args.record)
     except RuntimeError as exc:
         raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
                                            "; --bus-log FILE keeps the services' output")

@@ -7,6 +7,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 CLI = [sys.executable, "-m", "roboinfant.cli"]
 OUTPUTS = ["babyhood.mcap", "sensorimotor.npz", "pursuit.npz", "childhood.mcap", "youth.npz",
            "youth.mcap", "numbers.json", "report.html", "pursuit.mp4", "youth.mp4"]
@@ -19,6 +21,7 @@ def bringup(out, *extra) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=900)
 
 
+@pytest.mark.timeout(420)
 def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     out = tmp_path / "run"
     r = bringup(out)
@@ -28,6 +31,10 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     stages = re.findall(r"^\[bringup\] \[\d/4\] (\w+)\s+done in", r.stdout, re.M)
     assert stages == ["babyhood", "childhood", "avoid", "youth"]
     assert len(re.findall(r"^BRINGUP stage=", r.stdout, re.M)) == 4
+    import json
+    numbers = json.loads((out / "numbers.json").read_text())["stages"]
+    for stage in ("childhood", "youth"):  # the bus episodes are the pixel episodes
+        assert numbers[stage]["bus_equal_pixels"] == 1.0, numbers[stage]
     page = (out / "report.html").read_text()
     from roboinfant import report
     for name, _caption in report.FIGURES:
