@@ -39,11 +39,11 @@ class Sizes:
 
     babble_frames: int = 4000
     pursuit_steps: int = 2_000_000
-    avoid_steps: int = 1_500_000
-    pixel_episodes: int = 30
-    bus_episodes: int = 10
-    youth_rooms: int = 16  # through pixels, each run three ways (youth, pursuit, random)
-    bus_rooms: int = 6
+    avoid_steps: int = 1_000_000
+    pixel_episodes: int = 8  # through pixels, each twice (the policy, random): ~20 s a pair
+    bus_episodes: int = 4  # the first pixel episodes again, through the five processes
+    youth_rooms: int = 4  # through pixels, each run three ways (youth, pursuit, random): ~35 s
+    bus_rooms: int = 2
     study_seeds: int = 1  # the LEM study: seeds per task size and method
     study_budget: int = 2_000_000
 
@@ -217,12 +217,12 @@ def _inputs_ok(stage: Stage, run: Run) -> None:
 
 
 STAGES = (
-    Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 70),
-    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 170),
+    Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 60),
+    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 230),
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
-          avoid, 60),
+          avoid, 80),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},
-          youth, 200),
+          youth, 180),
 )
 
 
