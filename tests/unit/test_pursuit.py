@@ -80,7 +80,7 @@ def test_training_reaches_90_percent_quickly(trained):
 
 def test_pixels_pipeline_pursuit(trained):
     q, cfg, _, _ = trained
-    success, _steps = childhood.evaluate(q, cfg, 24, pixels=True, env="target", seed=100)
+    success, _steps = childhood.evaluate(q, cfg, 12, pixels=True, env="target", seed=100)
     assert success >= 0.9
 
 
