@@ -117,3 +117,19 @@ def loopback(endpoint: str) -> bool:
     """True for an endpoint on the loopback (127.x, localhost, ::1)."""
     host = endpoint.partition("/")[2].rpartition(":")[0].strip("[]")
     return host in ("localhost", "::1") or host.startswith("127.")
+
+
+def on_bus(args: argparse.Namespace, run: Callable) -> list:
+    """``run(log)`` for `eval --bus`: the router kept on the loopback, the services' output to
+    ``--bus-log`` (or nowhere), a run that ends early as one CliError line."""
+    if not loopback(args.listen):
+        raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
+    log = open(args.bus_log or os.devnull, "w")  # noqa: SIM115
+    try:
+        return run(log)
+    except RuntimeError as exc:
+        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
+                                           "; --bus-log FILE keeps the services' output")
+                       ) from None
+    finally:
+        log.close()

@@ -129,20 +129,10 @@ def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
     import numpy as np
 
     from roboinfant import bus_eval
-    from roboinfant.cli.common import loopback
-    if not loopback(args.listen):
-        raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
-    log = open(os.devnull, "w") if not args.bus_log else open(args.bus_log, "w")  # noqa: SIM115
-    try:
-        got = bus_eval.run_pursuit(os.path.abspath(args.policy), starts, args.env,
-                                   cfg.max_steps, args.listen, log,
-                                   timeout=60 + 30 * len(starts), record=args.record)
-    except RuntimeError as exc:
-        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
-                                           "; --bus-log FILE keeps the services' output")
-                       ) from None
-    finally:
-        log.close()
+    from roboinfant.cli.common import on_bus
+    got = on_bus(args, lambda log: bus_eval.run_pursuit(
+        os.path.abspath(args.policy), starts, args.env, cfg.max_steps, args.listen, log,
+        timeout=60 + 30 * len(starts), record=args.record))
     return np.array([g[0] for g in got]), np.array([g[1] for g in got])
 
 

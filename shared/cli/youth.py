@@ -167,21 +167,12 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
     import numpy as np
 
     from roboinfant import bus_eval
-    from roboinfant.cli.common import loopback
+    from roboinfant.cli.common import on_bus
     from roboinfant.learner import youth
-    if not loopback(args.listen):
-        raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
-    log = open(args.bus_log or os.devnull, "w")  # noqa: SIM115
-    try:
-        got = bus_eval.run_youth(os.path.abspath(args.policy), os.path.abspath(args.model),
-                                 seeds, args.env, policy.cfg.max_steps, args.listen, log,
-                                 timeout=60 + 40 * len(seeds), record=args.record)
-    except RuntimeError as exc:
-        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
-                                           "; --bus-log FILE keeps the services' output")
-                       ) from None
-    finally:
-        log.close()
+    got = on_bus(args, lambda log: bus_eval.run_youth(
+        os.path.abspath(args.policy), os.path.abspath(args.model), seeds, args.env,
+        policy.cfg.max_steps, args.listen, log, timeout=60 + 40 * len(seeds),
+        record=args.record))
     return youth.Outcome(np.array([g[0] for g in got]), np.array([g[1] for g in got]),
                          np.array([g[2] for g in got]), float("nan"), [[] for _ in got])
 
