@@ -58,7 +58,7 @@ def _img(path: str) -> str:
 
 def _video(path: str) -> str:
     with open(path, "rb") as fh:
-        return "data:video/mp4;base64," + base64.b64encode(fh.read()).decode()
+        return "data:video/webm;base64," + base64.b64encode(fh.read()).decode()
 
 
 MIN_EPISODE = 30  # frames
@@ -89,7 +89,7 @@ def _episode_media(run, mcap: str, stem: str, frames: int = 150) -> tuple[str | 
     if stem == "pursuit":
         video.strip([v for v in first if v.target is not None and v.target.found] or first,
                     run.path("figures/fig9_pursuit.png"))
-    out = run.path(f"{stem}.mp4")
+    out = run.path(f"{stem}.webm")
     n = video.write_video(out, (video.annotate(v, scale=1) for v in first))
     return out, f"{n} frames of episode {first[0].frame.episode} from {mcap}"
 
@@ -126,7 +126,7 @@ def write(run, timings: dict[str, float], total: float) -> str:
     vids = []
     for stem, (path, note) in media.items():
         if path:
-            vids.append(f'<figure id="{stem}.mp4"><video controls src="{_video(path)}"></video>'
+            vids.append(f'<figure id="{stem}.webm"><video controls src="{_video(path)}"></video>'
                         f"<figcaption>{stem}: {html.escape(note)} (robot's eye, flow, boxes)"
                         "</figcaption></figure>")
         else:

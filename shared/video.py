@@ -1,9 +1,13 @@
 """The robot's-eye view from a recording: each camera frame with the tracker's flow arrows, the
-target box and the obstacle candidates drawn; as a strip of stills (Fig. 9) or an MP4 (OpenCV).
+target box and the obstacle candidates drawn; as a strip of stills (Fig. 9) or a video (OpenCV):
+MP4 for desktop players, WebM for browsers.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -82,15 +86,47 @@ def annotate(v: View, scale: int = 2) -> np.ndarray:
     return img
 
 
+# The container names the codec. Browsers play VP8 in WebM but not OpenCV's mp4v (MPEG-4
+# Part 2), and opencv-python-headless's FFmpeg has no H.264 encoder; VP9 in MP4 plays too but
+# encodes 5x slower than VP8 here. So: .webm for the report (browsers), .mp4 for desktop players.
+CODECS = {".mp4": "mp4v", ".webm": "VP80"}
+
+
+def codec_for(path: str) -> str:
+    """The OpenCV fourcc for a video file's suffix; ValueError naming the file otherwise."""
+    suffix = os.path.splitext(path)[1].lower()
+    if suffix not in CODECS:
+        raise ValueError(f"{path}: a video is .mp4 (mp4v, desktop players) or .webm (VP8, "
+                         "browsers)")
+    return CODECS[suffix]
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Silence file descriptor 2 (OpenCV's FFmpeg prints there, below Python) for a moment."""
+    sys.stderr.flush()
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
+
+
 def write_video(path: str, pictures: Iterator[np.ndarray], fps: float = 30.0) -> int:
-    """Write BGR pictures of one size as an MP4 (OpenCV's mp4v); the number of frames."""
+    """Write BGR pictures of one size as MP4 (mp4v) or WebM (VP8), by ``path``'s suffix; the
+    number of frames."""
+    codec = codec_for(path)
     writer = None
     n = 0
     try:
         for pic in pictures:
             if writer is None:
                 h, w = pic.shape[:2]
-                writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+                with _quiet_stderr():  # FFmpeg's note that WebM ignores codec tags
+                    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*codec), fps, (w, h))
                 if not writer.isOpened():
                     raise OSError(f"OpenCV cannot write {path}")
             writer.write(pic)

@@ -30,6 +30,9 @@ class LearnerConfig:
     starts: str = doc("pursuit: evaluate on these episodes, 'seed,distance,bearing;...' (each "
                       "its own seeded world, the ball at distance m and bearing rad), then idle",
                       "")
+    resets: str = doc("pursuit: who starts the next episode: learner (asks world_sim's "
+                      "sim/reset for the parents' next start) or parents (world_sim runs them "
+                      "on its own, --parents; the learner only follows)", "learner")
     rooms: str = doc("youth: evaluate on these rooms, their seeds 's1,s2,...', then idle", "")
 
     def validate(self) -> None:
@@ -40,6 +43,10 @@ class LearnerConfig:
             raise ValueError("--hold must be >= 1")
         if not 0 <= self.epsilon <= 1:
             raise ValueError("--epsilon must be in [0, 1]")
+        if self.resets not in ("learner", "parents"):
+            raise ValueError(f"--resets must be learner or parents, not {self.resets!r}")
+        if self.starts and self.resets == "parents":
+            raise ValueError("--starts asks for its own episodes: it needs --resets learner")
         if self.starts:
             parse_starts(self.starts)
         if self.rooms:

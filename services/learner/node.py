@@ -92,7 +92,7 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
 def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
     from roboinfant.learner import policy_file, pursuit
-    from roboinfant.learner.online import PursuitAgent
+    from roboinfant.learner.online import EpisodeEnd, PursuitAgent
 
     if cfg.policy:
         q, pcfg = policy_file.load_policy(cfg.policy)
@@ -116,12 +116,23 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
         elif todo is not None:  # all asked for: end the last one, then idle
             resets(reset_request(cfg.env))
             ours["next"] = False
-        else:  # the next start is the parents' choice (LEM is the environment's doing, §4.1)
+        elif cfg.resets == "learner":  # the parents' choice (LEM is the environment's, §4.1)
             resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
+        # else the parents start the next episode on their own
+
+    def ended(end: EpisodeEnd) -> None:
+        done = agent.results
+        rate = np.mean([r.success for r in done[-20:]])
+        node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
+                      len(done), "contact" if end.success else "timeout", end.frames,
+                      min(len(done), 20), rate)
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
             if ours["next"]:
+                end = agent.close()  # the world ended it first (the parents on their own)
+                if end is not None:
+                    ended(end)
                 agent.begin(ev.frame_seq)
             elif todo:  # world_sim's own first episode: ask for the first of ours
                 next_episode()
@@ -136,11 +147,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
         if agent.decided is not None:
             publish_state(states, obs.t, obs.frame_seq, "pursuit", *agent.decided)
         if end is not None:
-            done = agent.results
-            rate = np.mean([r.success for r in done[-20:]])
-            node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
-                          len(done), "contact" if end.success else "timeout", end.frames,
-                          min(len(done), 20), rate)
+            ended(end)
             next_episode()
 
     def save() -> None:

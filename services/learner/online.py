@@ -38,6 +38,7 @@ class PursuitAgent:
     rng: np.random.Generator = field(init=False)
     memory: pursuit.Tracker = field(init=False)
     start_frame: int | None = None  # first frame of the running episode, None: between
+    last_frame: int = 0  # the running episode's latest observed frame
     contact_frame: int | None = None
     action: int = STOP
     last: tuple[int, int] | None = None  # (state, action) of the last decision
@@ -53,9 +54,27 @@ class PursuitAgent:
 
     def begin(self, frame_seq: int) -> None:
         """A new episode starts at ``frame_seq`` (the operator has pointed at the target)."""
-        self.start_frame, self.contact_frame = frame_seq, None
+        self.start_frame, self.contact_frame, self.last_frame = frame_seq, None, frame_seq
         self.memory.reset(np.array([0]))
         self.action, self.last = STOP, None
+
+    def close(self) -> EpisodeEnd | None:
+        """The world ended the running episode on its own (the parents started the next): a
+        success, with its reward, if its contact came; else a timeout. None if none ran."""
+        if self.start_frame is None:
+            return None
+        if self.contact_frame is not None:
+            self._reward()
+            return self._end(True, self.contact_frame - self.start_frame)[1]
+        return self._end(False, self.last_frame - self.start_frame)[1]
+
+    def _reward(self) -> None:
+        """Eq. (6) for the last decision with the contact's reward 1, ending the episode."""
+        if self.learn and self.last is not None:
+            s, a = self.last
+            pursuit.q_update(self.q, np.array([s]), np.array([a]), np.array([1.0]),
+                             np.array([s]), np.array([True]), self.cfg.alpha_min,
+                             self.cfg.gamma)
 
     def contact(self, frame_seq: int) -> None:
         """The contact event for ``frame_seq`` (the reward)."""
@@ -69,13 +88,9 @@ class PursuitAgent:
         if self.start_frame is None or frame_seq < self.start_frame:
             return STOP, None
         k = frame_seq - self.start_frame
+        self.last_frame = frame_seq
         if self.contact_frame is not None and frame_seq >= self.contact_frame:
-            if self.learn and self.last is not None:
-                s, a = self.last
-                pursuit.q_update(self.q, np.array([s]), np.array([a]), np.array([1.0]),
-                                 np.array([s]), np.array([True]), self.cfg.alpha_min,
-                                 self.cfg.gamma)
-            # the contact's reward ends the episode
+            self._reward()  # the contact's reward ends the episode
             self.decided = (-1, self.last[1] if self.last else -1, 1.0, STOP)
             return self._end(True, k)
         if k >= self.cfg.max_steps:

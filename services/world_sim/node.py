@@ -24,6 +24,8 @@ class SimNode:
     def __init__(self, node: bus.Node, cfg: WorldSimConfig) -> None:
         self.node, self.cfg = node, cfg
         self.world = World(envs.load(cfg.env), seed=cfg.seed, dt=1.0 / cfg.rate)
+        if cfg.parents and self.world.env.target_spec() is None:
+            raise ValueError(f"--parents {cfg.parents}: environment {cfg.env} has no ball")
         self.frames = node.publisher("camera/frame")
         self.truth = node.publisher("sim/truth")
         self.events = node.publisher("sim/event")
@@ -38,12 +40,21 @@ class SimNode:
         self.parents: Parents | None = None  # LEM, when a reset asks for it
         self.parents_started = False  # the current episode's start was the parents' choice
         self.collisions = 0
+        self.episode_start_seq = 0  # frame_seq of the running episode's first frame
         self.select_target = self.world.target_spec is not None
         node.subscribe("motor/wheels", self.on_wheels)
         node.queryable("sim/reset", self.on_reset)
 
     def start(self) -> None:
-        """Announce the episode and publish the first frame."""
+        """Announce the episode and publish the first frame (with the parents on their own,
+        the first episode is already theirs)."""
+        if self.cfg.parents and not self.started:
+            env = self.world.env
+            self.parents = Parents(self.world.camera, env.target_radius,
+                                   lem=self.cfg.parents == "lem", seed=self.cfg.seed)
+            d, b = self.parents.start()
+            self.world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
+            self.parents_started = True
         self.started = True
         self.next_due = time.monotonic() + self.world.dt
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
@@ -98,7 +109,11 @@ class SimNode:
         self.sent_at = time.monotonic()
 
     def step(self) -> None:
-        """Advance the world one step with the held command and publish the next frame."""
+        """Advance the world one step with the held command and publish the next frame; with
+        the parents on their own, a finished episode is followed by their next one instead."""
+        if self.own_episode_over():
+            self.parents_next("contact" if self.touched else "timeout")
+            return
         self.world.step(*self.command)
         self.publish_frame()
 
@@ -156,11 +171,20 @@ class SimNode:
                               env.target_radius)
         except (ValueError, TypeError, KeyError, OverflowError) as exc:
             return refuse(str(exc))
+        self.switch(world, parents, bool(req.parents), "reset", env.name)
+        return msgs.encode(msgs.ResetReply(
+            t=self.world.state.t, seq=0, frame_seq=-1, ok=True, episode=self.episode,
+            env=env.name, error="", level=self.parents.level if self.parents_started else -1))
+
+    def switch(self, world: World, parents: Parents | None, theirs: bool, why: str,
+               detail: str) -> None:
+        """End the running episode (the parents hear how it went if it was theirs) and start
+        ``world`` as the next one."""
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
-                                      kind="episode_end", episode=self.episode, detail="reset"))
+                                      kind="episode_end", episode=self.episode, detail=why))
         if self.parents_started and self.parents is not None:
             self.parents.ended(self.touched)  # the episode they chose is over
-        self.parents, self.parents_started = parents, bool(req.parents)
+        self.parents, self.parents_started = parents, theirs
         t = self.world.state.t
         self.world = world
         self.touched = False
@@ -168,13 +192,34 @@ class SimNode:
         self.select_target = self.world.target_spec is not None
         self.world.state.t = self.world.t0 = t  # sim time runs on; motion starts anew
         self.episode += 1
+        self.episode_start_seq = self.frames.seq
         self.command = (0.0, 0.0)
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
-                                      episode=self.episode, detail=env.name))
+                                      episode=self.episode, detail=detail))
         self.start()
-        return msgs.encode(msgs.ResetReply(
-            t=t, seq=0, frame_seq=-1, ok=True, episode=self.episode, env=env.name, error="",
-            level=self.parents.level if self.parents_started else -1))
+
+    def own_episode_over(self) -> bool:
+        """Parents on their own: the running episode is over once the robot has touched the
+        ball (the contact frame was seen) or after ``episode_frames`` frames."""
+        return bool(self.cfg.parents) and (
+            self.touched or self.frames.seq - self.episode_start_seq >= self.cfg.episode_frames)
+
+    def parents_next(self, why: str) -> None:
+        """Parents on their own (§4.1): they choose the next start for their current level
+        and begin it, with no reset request."""
+        env = self.world.env
+        if self.parents is None or self.parents.lem != (self.cfg.parents == "lem"):
+            self.parents = Parents(self.world.camera, env.target_radius,
+                                   lem=self.cfg.parents == "lem", seed=self.cfg.seed)
+        d, b = self.parents.start()
+        world = World(env, seed=self.cfg.seed + self.episode + 1, dt=1.0 / self.cfg.rate)
+        world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
+        level = self.parents.level
+        self.switch(world, self.parents, True, why,
+                    f"{env.name}; parents {self.cfg.parents} level {level}")
+        if self.parents.level != level:
+            self.node.log.info("parents: level %d after episode %d", self.parents.level,
+                               self.episode - 1)
 
     def tick(self) -> None:
         """Lockstep: hold the last command when none came in time. Realtime: step on time."""

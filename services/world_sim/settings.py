@@ -21,6 +21,11 @@ class WorldSimConfig:
     wait_for: tuple[str, ...] = doc("lockstep: services whose liveliness to await before frame 0",
                                     tuple(s for s in SERVICES if s != "world_sim"))
     max_frames: int = doc("stop stepping after this many frames (0: never)", 0)
+    parents: str = doc("the parents run the curriculum on their own (§4.1): lem (easy starts "
+                       "first) or whole (the whole task); they end each episode at contact or "
+                       "after --episode-frames and start the next, with no reset request. Empty: "
+                       "episodes change only on sim/reset", "")
+    episode_frames: int = doc("--parents: frames before an episode without contact ends", 300)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -32,3 +37,7 @@ class WorldSimConfig:
             raise ValueError("--lockstep-timeout must be positive")
         if self.max_frames < 0:
             raise ValueError("--max-frames must be >= 0")
+        if self.parents not in ("", "lem", "whole"):
+            raise ValueError(f"--parents must be lem or whole, not {self.parents!r}")
+        if self.episode_frames < 1:
+            raise ValueError("--episode-frames must be >= 1")

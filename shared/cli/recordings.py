@@ -182,8 +182,13 @@ def cmd_cat(args: argparse.Namespace) -> int:
 
 
 def cmd_video(args: argparse.Namespace) -> int:
-    """The robot's-eye view of a recording as an MP4: flow arrows, target box, candidates."""
+    """The robot's-eye view of a recording as an MP4 or WebM: flow arrows, target box,
+    candidates."""
     from roboinfant import record, video
+    try:
+        video.codec_for(args.output)  # a bad suffix before the recording is read
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     try:
         n = video.write_video(args.output, (video.annotate(v) for v in video.views(
             existing_file(args.file), args.robot, args.start, args.end)), fps=args.fps)

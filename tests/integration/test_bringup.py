@@ -11,7 +11,7 @@ import pytest
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
 OUTPUTS = ["babyhood.mcap", "sensorimotor.npz", "pursuit.npz", "childhood.mcap", "youth.npz",
-           "youth.mcap", "numbers.json", "report.html", "pursuit.mp4", "youth.mp4"]
+           "youth.mcap", "numbers.json", "report.html", "pursuit.webm", "youth.webm"]
 
 
 def bringup(out, *extra) -> subprocess.CompletedProcess:
@@ -40,11 +40,12 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     for name, _caption in report.FIGURES:
         assert f'<figure id="{name}"><img src="data:image/png;base64,' in page, name
     for stem in ("pursuit", "youth"):
-        assert f'<figure id="{stem}.mp4"><video controls src="data:video/mp4;base64,' in page
+        assert f'<figure id="{stem}.webm"><video controls src="data:video/webm;base64,' in page
     import cv2
-    cap = cv2.VideoCapture(str(out / "pursuit.mp4"))
-    assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) > 10
+    cap = cv2.VideoCapture(str(out / "pursuit.webm"))
+    assert cap.isOpened() and sum(1 for _ in iter(lambda: cap.read()[0], False)) > 10
     cap.release()
+    shown_in_a_browser(out)
 
     again = bringup(out)  # everything is there: every stage is skipped
     assert again.returncode == 0, again.stderr
@@ -58,3 +59,23 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     msg = bad.stderr.strip().splitlines()[-1]
     assert "stage avoid" in msg and "sensorimotor.npz" in msg and "stage babyhood" in msg
     assert (out / "pursuit.npz").is_file()  # what earlier stages wrote is kept
+
+
+def shown_in_a_browser(out) -> None:
+    """Where Chromium is installed, the report as a person sees it: every figure's picture
+    decoded and both videos playable (not just present in the file)."""
+    from tests.integration import browser
+    try:
+        browser.chromium()
+    except pytest.skip.Exception:
+        return  # checked in the file above; the browser half where a browser is
+    from roboinfant import report
+    seen = browser.render(str(out / "report.html"), screenshot=str(out / "report.png"))
+    widths = {i["id"]: i["width"] for i in seen["imgs"]}
+    for name, _caption in report.FIGURES:
+        assert widths.get(name, 0) > 100, (name, widths)
+    vids = {v["id"]: v for v in seen["vids"]}
+    for stem in ("pursuit", "youth"):
+        v = vids[f"{stem}.webm"]
+        assert v["error"] == 0 and v["width"] == 320 and v["duration"] > 1, v
+    assert (out / "report.png").stat().st_size > 10_000

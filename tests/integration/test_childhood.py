@@ -81,3 +81,21 @@ def test_pursuit_deployed_on_the_bus(policy):
     rewarded = [s for s in states if s.reward == 1.0]
     assert rewarded and all(s.state == -1 for s in rewarded)
     assert len(rewarded) <= contacts
+
+
+def test_the_parents_run_the_curriculum_on_their_own(policy):
+    """`up childhood-lem`: world_sim's parents end each episode and choose the next start; the
+    learner follows and asks for no reset (a requested reset's event names only the env)."""
+    with Up("childhood-lem", "--policy", policy, "--duration", "600") as up:
+        col = Collector(up.session(), ["sim/event", "tracker/target"])
+        col.wait(lambda m: sum(e.kind == "contact" for e in m["sim/event"]) >= 4, timeout=150)
+        events = col.snapshot("sim/event")
+        col.close()
+        assert up.stop() == 0
+    resets = [e for e in events if e.kind == "reset"]  # (the first episode needs none)
+    assert len(resets) >= 3
+    assert all(e.detail.startswith("target; parents lem level ") for e in resets)
+    ended = [e.detail for e in events if e.kind == "episode_end"]
+    assert set(ended) <= {"contact", "timeout"} and ended.count("contact") >= 3
+    ends = [line for line in up.lines if "learner: episode" in line]
+    assert sum("contact" in line for line in ends) >= 3  # the learner counted the world's ends

@@ -51,6 +51,9 @@ def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
     assert "cannot write the run" in capsys.readouterr().err
     assert cli.main(["video", str(tmp_path / "missing.mcap"), "-o", "v.mp4"]) == 1
     assert "missing.mcap" in capsys.readouterr().err
+    assert cli.main(["video", str(bad), "-o", str(tmp_path / "v.avi")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "v.avi" in err and ".webm" in err
     g = tmp_path / "g.toml"
     g.write_text("[bus]\nrouter = 'tcp/127.0.0.1:7000'\nrouter_host = 'a'\n"
                  "[services.world_sim]\nhost = 'a'\n[services.tracker]\nhost = 'b'\n")

@@ -169,15 +169,19 @@ def test_video_has_one_picture_per_frame_in_the_window(tmp_path):
     import cv2
     src = tmp_path / "run.mcap"
     _record(src, _run(12))
-    for extra, want in (([], 12), (["--start", "0.1", "--end", "0.25"], 5)):
-        out = tmp_path / f"v{want}.mp4"
+    for extra, want, kind in (([], 12, "mp4"), (["--start", "0.1", "--end", "0.25"], 5, "mp4"),
+                              ([], 12, "webm")):
+        out = tmp_path / f"v{want}.{kind}"
         r = subprocess.run(CLI + ["video", str(src), "-o", str(out), *extra],
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 0 and f"wrote {want} frames" in r.stdout, r.stderr
         cap = cv2.VideoCapture(str(out))
         try:
-            assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == want
-            ok, pic = cap.read()
-            assert ok and pic.shape == (480, 640, 3)  # twice the camera's size
+            assert cap.isOpened()
+            pics = []
+            while (got := cap.read())[0]:
+                pics.append(got[1])
+            assert len(pics) == want  # decoded back, one by one
+            assert pics[0].shape == (480, 640, 3)  # twice the camera's size
         finally:
             cap.release()
