@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean browser
+.PHONY: demo test bench soak lint clean browser
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,7 +22,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q tests
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "bench: dora-rs could not be installed; its lines will be skipped"
 	$(BIN)/python benchmarks/run_all.py
+
+# Ten minutes of realtime childhood with recording: losses, memory, latency, restarts.
+soak: $(STAMP)
+	$(BIN)/python -m benchmarks.soak --minutes 10
 
 # Debian's Chromium for the report's browser check (root, apt); without it that check skips.
 browser:

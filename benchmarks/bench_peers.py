@@ -1,0 +1,128 @@
+"""peer-dora-frame, peer-dora-64, bus-hop: ping-pong round trips between two processes.
+
+Three ways, in one run, interleaved repeat by repeat:
+- roboinfant's bus as ``up`` runs it: an embedded router, two client nodes (world_sim's
+  ``camera/frame`` out, tracker's ``tracker/flow`` back), typed and checked;
+- dora-rs: two Python nodes under ``dora run`` (no daemon to start), pyarrow uint8 arrays;
+- raw zenoh: the same Frame bytes through two plain client sessions on the same router.
+Each repeat times ROUNDS round trips after a warm-up and keeps the median; the line reports
+the median of the repeats. If dora-rs is not installed (``pip install -e '.[bench]'``, which
+``make bench`` does), its lines say so and are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+
+from benchmarks.common import report
+from roboinfant import bus
+from tests.integration.harness import free_endpoint
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SIZES = {"frame": 76_800, "64": 64}
+NODE = [sys.executable, "-m", "benchmarks.peers.ping_pong"]
+
+
+def env() -> dict[str, str]:
+    """This interpreter's scripts first on PATH (dora starts ``python``), the repo importable."""
+    bindir = os.path.dirname(sys.executable)
+    return {**os.environ, "PATH": bindir + os.pathsep + os.environ.get("PATH", ""),
+            "PYTHONPATH": ROOT + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def bus_pair(kind: str, endpoint: str, size: int, rounds: int) -> float:
+    """Median round trip, µs, of ``kind`` (ours or raw) between two processes."""
+    pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0"], env=env(),
+                            cwd=ROOT, stdout=subprocess.DEVNULL)
+    try:
+        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds)], env=env(),
+                             cwd=ROOT, capture_output=True, text=True, timeout=300, check=True)
+    finally:
+        pong.terminate()
+        try:
+            pong.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pong.kill()
+            pong.wait()
+    return statistics.median(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def dora_cli() -> str | None:
+    """The dora command beside this interpreter, or on PATH; None when not installed."""
+    here = os.path.join(os.path.dirname(sys.executable), "dora")
+    if os.path.exists(here):
+        return here
+    return shutil.which("dora")
+
+
+def dora_pair(dora: str, size: int, rounds: int) -> float:
+    """Median round trip, µs, between two dora-rs Python nodes (``dora run``)."""
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "times.json")
+        flow = os.path.join(d, "dataflow.yml")
+        peers = os.path.join(ROOT, "benchmarks", "peers")
+        with open(flow, "w") as fh:
+            fh.write(f"""nodes:
+  - id: ping
+    path: {peers}/dora_ping.py
+    inputs:
+      tick: dora/timer/millis/100
+      pong: pong/pong
+    outputs:
+      - ping
+    env:
+      SIZE: "{size}"
+      ROUNDS: "{rounds}"
+      OUT: "{out}"
+  - id: pong
+    path: {peers}/dora_pong.py
+    inputs:
+      ping: ping/ping
+    outputs:
+      - pong
+""")
+        subprocess.run([dora, "run", flow, "--stop-after", "300s"], env=env(), cwd=d,
+                       capture_output=True, text=True, timeout=330, check=True)
+        with open(out) as fh:
+            return statistics.median(json.load(fh))
+
+
+def main(repeats: int = 3, rounds: int = 500) -> int:
+    dora = dora_cli()
+    endpoint = free_endpoint()
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint,)))
+    res: dict[tuple[str, str], list[float]] = {}
+    try:
+        for _ in range(repeats):
+            for name, size in SIZES.items():
+                res.setdefault(("ours", name), []).append(
+                    bus_pair("ours", endpoint, size, rounds))
+                res.setdefault(("raw", name), []).append(bus_pair("raw", endpoint, size, rounds))
+                if dora:
+                    res.setdefault(("dora", name), []).append(dora_pair(dora, size, rounds))
+    finally:
+        router.close()
+    med = {k: statistics.median(v) for k, v in res.items()}
+    for name in SIZES:
+        print(f"peers {name}: ours {med['ours', name]:.0f} us, raw zenoh "
+              f"{med['raw', name]:.0f} us" + (f", dora {med['dora', name]:.0f} us" if dora
+                                               else "") + f" (median of {repeats} x {rounds})")
+    for name in SIZES:
+        if dora:
+            report(f"peer-dora-{name}", med["ours", name], med["dora", name], "us",
+                   higher_is_better=False)
+        else:
+            print(f"peer-dora-{name}: skipped (dora-rs is not installed: "
+                  "pip install -e '.[bench]')")
+    report("bus-hop", med["ours", "frame"], med["raw", "frame"], "us", higher_is_better=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""target-local and target-search: the target tracking routine (§4.2.1) per frame against
+OpenCV matchTemplate over all its 33 reference images (3 scales x 11 rotations, masked
+normalised correlation) in the same window.
+
+Frames of a drive at the ball (the ``target`` world). Local: our routine (inner squares at the
+current size, then the best rotation, then 3 scales at it) against the 33 masked matches in
+the same search window around the last position. Search (the target lost): our half-size
+whole-image search and refinement against the 33 masked matches over the whole image at the
+true size (the baseline is told the size; ours is not). The found centres are asserted equal
+within 1.5 px in every frame.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from benchmarks.common import report
+from roboinfant.tracker.target import TargetConfig, TargetTracker
+from roboinfant.world_sim.core import World
+from roboinfant.world_sim.envs import PRESETS
+
+TOLERANCE = 1.5  # px
+
+
+def frames(n: int = 40) -> tuple[list[np.ndarray], tuple[float, float, float, float]]:
+    """Frames of a slow turning approach to the ball, and the ball's box in the first."""
+    world = World(PRESETS["target"], seed=0)
+    world.reset((0.0, 0.0, 0.0), (0.55, 0.05))
+    u, v, d, vis = world.target_image()
+    assert vis
+    box = (u - d / 2, v - d / 2, d, d)
+    out = []
+    for _ in range(n):
+        world.step(2.2, 1.8)
+        out.append(world.render())
+    return out, box
+
+
+def exhaustive(tr: TargetTracker, image: np.ndarray, region: tuple[int, int, int, int],
+               size: float) -> tuple[float, float, float]:
+    """Baseline: every one of the 33 references, masked TM_CCOEFF_NORMED, in ``region``."""
+    x0, y0, x1, y1 = region
+    sub = image[y0:y1, x0:x1]
+    best = (-2.0, 0.0, 0.0)
+    for _d, tpl, mask in tr.templates(size):
+        th, tw = tpl.shape
+        if th > sub.shape[0] or tw > sub.shape[1]:
+            continue
+        res = cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask)
+        res[~np.isfinite(res)] = -1.0
+        _, mx, _, loc = cv2.minMaxLoc(res)
+        if mx > best[0]:
+            best = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2)
+    return best
+
+
+def window(tr: TargetTracker, image: np.ndarray) -> tuple[int, int, int, int]:
+    """The local search window of the routine around its last position."""
+    h, w = image.shape
+    r = tr.size * (0.5 + tr.cfg.margin)
+    return (max(int(tr.x - r), 0), max(int(tr.y - r), 0), min(int(tr.x + r) + 1, w),
+            min(int(tr.y + r) + 1, h))
+
+
+def timed(fn, repeat: int = 3) -> float:
+    """Best of ``repeat`` wall times of ``fn()``, seconds."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> int:
+    pics, box = frames()
+    cfg = TargetConfig()
+    tr = TargetTracker(cfg)
+    tr.select(pics[0], box)
+    states = []  # (x, y, size) before each frame, as the routine had them
+    for img in pics:
+        states.append((tr.x, tr.y, tr.size))
+        seen = tr.update(img)
+        assert seen.found, "the routine lost the ball in the benchmark's drive"
+        reg = window(TargetTracker(cfg, reference=tr.reference, x=states[-1][0],
+                                   y=states[-1][1], size=states[-1][2], found=True), img)
+        _, bx, by = exhaustive(tr, img, reg, states[-1][2])
+        assert abs(bx - seen.x) <= TOLERANCE and abs(by - seen.y) <= TOLERANCE, (
+            (seen.x, seen.y), (bx, by))
+
+    def ours_local() -> None:
+        for img, (x, y, s) in zip(pics, states, strict=True):
+            tr.x, tr.y, tr.size, tr.found = x, y, s, True
+            tr.update(img)
+
+    def base_local() -> None:
+        for img, (x, y, s) in zip(pics, states, strict=True):
+            tr.x, tr.y, tr.size = x, y, s
+            exhaustive(tr, img, window(tr, img), s)
+
+    t_ours, t_base = timed(ours_local), timed(base_local)
+    report("target-local", t_ours / len(pics) * 1e3, t_base / len(pics) * 1e3, "ms/frame",
+           higher_is_better=False)
+
+    some = list(zip(pics, states, strict=True))[::8]
+    truth = []
+    for img, (x, y, s) in some:  # lost: the whole image, found where the exhaustive one is
+        tr.x, tr.y, tr.size, tr.found = x, y, s, False
+        seen = tr.update(img)
+        _, bx, by = exhaustive(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
+        assert seen.found and abs(bx - seen.x) <= TOLERANCE and abs(by - seen.y) <= TOLERANCE
+        truth.append(s)
+
+    def ours_search() -> None:
+        for img, (x, y, s) in some:
+            tr.x, tr.y, tr.size, tr.found = x, y, s, False
+            tr.update(img)
+
+    def base_search() -> None:
+        for img, (_x, _y, s) in some:
+            exhaustive(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
+
+    t_ours, t_base = timed(ours_search, 2), timed(base_search, 2)
+    report("target-search", t_ours / len(some) * 1e3, t_base / len(some) * 1e3, "ms/frame",
+           higher_is_better=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
