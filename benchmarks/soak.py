@@ -73,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             subprocess.run(CLI + ["train", "pursuit", "-o", policy], check=True,
                            stdout=subprocess.DEVNULL)
         rec = os.path.join(where, "soak.mcap")
+        if os.path.exists(rec):  # an earlier soak's (the recorder would not overwrite it)
+            os.remove(rec)
         seconds = args.minutes * 60
         print(f"soak: realtime childhood for {args.minutes:g} min, recording {rec}", flush=True)
         with Up("childhood", "--policy", policy, "--clock", "realtime", "--record", rec,

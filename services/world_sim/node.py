@@ -246,7 +246,9 @@ def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
 
     def tick() -> None:
         if state["waiting"]:
-            missing = live.missing(cfg.wait_for) if cfg.clock == "lockstep" else set()
+            # both clocks: frame 0 carries the operator's one pointing at the target, which
+            # a tracker not yet listening would never see (realtime pursuit never began)
+            missing = live.missing(cfg.wait_for)
             if missing and time.monotonic() - state["since"] < 60.0:
                 return
             if missing:

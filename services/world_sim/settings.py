@@ -18,7 +18,8 @@ class WorldSimConfig:
     rate: float = doc("frames per second (the sim step is 1/rate)", 30.0)
     lockstep_timeout: float = doc("lockstep: seconds to wait for a wheel command before holding "
                                   "the last one and stepping", 0.5)
-    wait_for: tuple[str, ...] = doc("lockstep: services whose liveliness to await before frame 0",
+    wait_for: tuple[str, ...] = doc("services whose liveliness to await before frame 0 (both "
+                                    "clocks)",
                                     tuple(s for s in SERVICES if s != "world_sim"))
     max_frames: int = doc("stop stepping after this many frames (0: never)", 0)
     parents: str = doc("the parents run the curriculum on their own (§4.1): lem (easy starts "

@@ -99,3 +99,15 @@ def test_the_parents_run_the_curriculum_on_their_own(policy):
     assert set(ended) <= {"contact", "timeout"} and ended.count("contact") >= 3
     ends = [line for line in up.lines if "learner: episode" in line]
     assert sum("contact" in line for line in ends) >= 3  # the learner counted the world's ends
+
+
+def test_pursuit_on_the_realtime_clock(policy):
+    """Realtime: world_sim waits for the services before frame 0 too, so the tracker hears the
+    operator point at the target (it used to start at once, and the pursuit never began)."""
+    with Up("childhood", "--policy", policy, "--clock", "realtime", "--duration", "600") as up:
+        col = Collector(up.session(), ["sim/event", "tracker/target"])
+        col.wait(lambda m: sum(e.kind == "contact" for e in m["sim/event"]) >= 2, timeout=150)
+        targets = col.snapshot("tracker/target")
+        col.close()
+        assert up.stop() == 0
+    assert sum(t.found for t in targets) > 0.5 * len(targets)
