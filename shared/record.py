@@ -80,9 +80,10 @@ class SeqCheck:
 class RecordingWriter:
     """Writes bus messages to an MCAP file, buffered until ``flush``.
 
-    On each flush every stream goes into chunks of its own, so a reader of a few streams
-    (babyhood fit: flow, wheels, truth) decompresses and parses only theirs through the index,
-    never the camera frames. A crash loses at most what came since the last flush.
+    On each flush the camera frames go into chunks of their own and everything else into one
+    more, so a reader of the small streams (babyhood fit: flow, wheels, truth) never
+    decompresses a frame through the index. A crash loses at most what came since the last
+    flush.
     """
 
     def __init__(self, path: str, metadata: dict[str, str] | None = None) -> None:
@@ -95,6 +96,7 @@ class RecordingWriter:
         self.count = 0
         self.seqs = SeqCheck()
         self._pending: dict[int, list] = {}  # channel -> [(time, data, pub time, seq)]
+        self._frame_channels: set[int] = set()  # camera frames: chunks of their own
         if metadata:
             self._w.add_metadata("roboinfant.run", metadata)
         self._w.flush()
@@ -114,6 +116,8 @@ class RecordingWriter:
         cid = self._w.register_channel(key, "msgpack", schema_id,
                                        {"type": type_name or "unknown"})
         self._channels[key] = cid
+        if type_name == msgs.Frame.TYPE:
+            self._frame_channels.add(cid)
         return cid
 
     def write(self, key: str, data: bytes, log_time_ns: int) -> None:
@@ -126,14 +130,22 @@ class RecordingWriter:
         self.count += 1
 
     def flush(self) -> None:
-        """Write what is queued, each stream in chunks of its own."""
+        """Write what is queued: the camera frames in chunks of their own, everything else
+        together in time order. (A chunk per stream per flush made a ChunkIndex of about 600
+        bytes every few messages, which the writer holds until ``close``: +8.8 % of the
+        recorder's memory in a ten-minute soak.)"""
+        frames, rest = [], []
         for cid, group in self._pending.items():
-            if not group:
+            (frames if cid in self._frame_channels else rest).extend(
+                (log_time, cid, data, pub_time, seq) for log_time, data, pub_time, seq in group)
+            group.clear()
+        for batch in (frames, rest):
+            if not batch:
                 continue
-            for log_time, data, pub_time, seq in group:
+            batch.sort(key=lambda item: item[0])
+            for log_time, cid, data, pub_time, seq in batch:
                 self._w.add_message(cid, log_time=log_time, data=data, publish_time=pub_time,
                                     sequence=seq)
-            group.clear()
             self._w.flush()
 
     def close(self, summary: dict[str, str] | None = None) -> None:

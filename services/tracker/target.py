@@ -101,10 +101,17 @@ class TargetTracker:
     def _match(self, image: np.ndarray, region: tuple[int, int, int, int],
                cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True
                ) -> tuple[float, float, float, float]:
+        return self._best(image, region, cands, masked)[0]
+
+    def _best(self, image: np.ndarray, region: tuple[int, int, int, int],
+              cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True
+              ) -> tuple[tuple[float, float, float, float], int]:
+        """The best (correlation, x, y, diameter) of the candidates in ``region``, and which
+        candidate gave it (-1: none fitted)."""
         x0, y0, x1, y1 = region
         sub = image[y0:y1, x0:x1]
-        best = (-2.0, 0.0, 0.0, 0.0)
-        for d, tpl, mask in cands:
+        best, which = (-2.0, 0.0, 0.0, 0.0), -1
+        for k, (d, tpl, mask) in enumerate(cands):
             th, tw = tpl.shape
             if th > sub.shape[0] or tw > sub.shape[1]:
                 continue
@@ -113,8 +120,8 @@ class TargetTracker:
             res[~np.isfinite(res)] = -1.0
             _, mx, _, loc = cv2.minMaxLoc(res)
             if mx > best[0]:
-                best = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2, d)
-        return best
+                best, which = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2, d), k
+        return best, which
 
     def _inner(self, cands: list[tuple[float, np.ndarray, np.ndarray]]
                ) -> list[tuple[float, np.ndarray, np.ndarray]]:
@@ -139,15 +146,12 @@ class TargetTracker:
         full = self.templates(size)
         mid = len(self.cfg.scales) // 2
         at_size = full[mid * n_rot:(mid + 1) * n_rot]
-        corr, x1, y1, _ = self._match(image, region, self._inner(at_size), masked=False)
+        # the rotation that matched best is the one that found the position (matching each
+        # rotation again around that position, as this once did, picks the same one)
+        (corr, x1, y1, _), best_rot = self._best(image, region, self._inner(at_size),
+                                                 masked=False)
         if corr < self.cfg.min_corr:
             return corr, x1, y1, size
-        best_rot = int(np.argmax([self._match(image, (max(int(x1 - size / 2) - 1, 0),
-                                                      max(int(y1 - size / 2) - 1, 0),
-                                                      min(int(x1 + size / 2) + 2, w),
-                                                      min(int(y1 + size / 2) + 2, h)),
-                                               [c], masked=False)[0]
-                                  for c in self._inner(at_size)]))
         scaled = [full[k * n_rot + best_rot] for k in range(len(self.cfg.scales))]
         rr = size * 0.5 * max(self.cfg.scales) + 3
         local = (max(int(x1 - rr), 0), max(int(y1 - rr), 0), min(int(x1 + rr) + 1, w),
