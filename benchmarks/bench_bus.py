@@ -1,4 +1,4 @@
-"""bus-hop: our typed publish-to-handler time for a frame against raw zenoh put/subscribe.
+"""bus-hop-local: our typed publish-to-handler time for a frame against raw zenoh put/subscribe.
 
 One router, two client sessions, all in this process; ping-pong one message at a time and take
 the median over many hops, ours and raw interleaved round by round.
@@ -57,7 +57,7 @@ def main(rounds: int = 5, hops: int = 200) -> int:
             raw_pub.undeclare()
     finally:
         router.close()
-    report("bus-hop", statistics.median(ours) * 1e6, statistics.median(raw) * 1e6, "us",
+    report("bus-hop-local", statistics.median(ours) * 1e6, statistics.median(raw) * 1e6, "us",
            higher_is_better=False)
     return 0
 

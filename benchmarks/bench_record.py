@@ -36,7 +36,8 @@ def step_messages(k: int, image: np.ndarray) -> list[tuple[str, bytes]]:
         ("sim/truth", msgs.encode(msgs.SimTruth(
             t=k / 30, seq=k, frame_seq=k, episode=0, pose=np.zeros(3),
             velocity=np.array([0.1, 0.2]) * ((k // 8) % 5), wheels=np.zeros(2), env="empty",
-            target=np.zeros(0), target_box=np.zeros(0, np.float32)))),
+            target=np.zeros(0), target_box=np.zeros(0, np.float32), obstacles=np.zeros((0, 4)),
+            obstacle_boxes=np.zeros((0, 4), np.float32), collisions=0))),
         ("tracker/flow", msgs.encode(msgs.FlowField(
             t=k / 30, seq=k, frame_seq=k, vectors=np.full((7, 7, 2), (k // 8) % 5, np.float32),
             sad=z7, valid=np.ones((7, 7), bool), centers=np.zeros((7, 7, 2), np.float32)))),
