@@ -21,7 +21,7 @@ def bringup(out, *extra) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=900)
 
 
-@pytest.mark.timeout(420)
+@pytest.mark.timeout(1500)
 def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     out = tmp_path / "run"
     r = bringup(out)

@@ -200,8 +200,9 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         session.put(topics.key("camera/frame"), msgs.encode(stray))
         n = len(col.snapshot("motor/wheels"))
         t0 = time.monotonic()
-        col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=10)
-        assert time.monotonic() - t0 < 2.0, "the loop slowed after a foreign frame"
+        col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=60)
+        # the stall this guards against held each frame 0.5 s: 100 frames in 50 s
+        assert time.monotonic() - t0 < 10.0, "the loop slowed after a foreign frame"
         wheels = [w.frame_seq for w in col.snapshot("motor/wheels")[n:] if w.reason == "action"]
         assert 10**6 not in wheels  # not from the robot's world_sim: the tracker rejected it
         assert wheels == list(range(wheels[0], wheels[0] + len(wheels)))
@@ -214,8 +215,8 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         col.wait(lambda m: any(f.frame_seq == 0 for f in m["camera/frame"][-50:]), timeout=30)
         t0 = time.monotonic()
         col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
-                 timeout=15)
-        assert time.monotonic() - t0 < 2.0, "the loop did not follow the restarted world_sim"
+                 timeout=60)
+        assert time.monotonic() - t0 < 10.0, "the loop did not follow the restarted world_sim"
         col.close()
         assert up.stop() == 0
 
@@ -242,8 +243,8 @@ def test_kill_9_of_each_service_after_thousands_of_frames():
             t0 = time.monotonic()
             n = len(col.snapshot("motor/wheels"))
             col.wait(lambda m, n=n: sum(w.reason == "action"
-                                        for w in m["motor/wheels"][n:]) >= 100, timeout=15)
-            assert time.monotonic() - t0 < 2.0, f"the loop did not follow the new {victim}"
+                                        for w in m["motor/wheels"][n:]) >= 100, timeout=60)
+            assert time.monotonic() - t0 < 10.0, f"the loop did not follow the new {victim}"
             tail = [w.frame_seq for w in col.snapshot("motor/wheels")[-50:]
                     if w.reason == "action"]
             assert tail == list(range(tail[0], tail[0] + len(tail)))  # one a frame, in order

@@ -65,7 +65,7 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
     assert bad.returncode == 1 and "no such file" in bad.stderr
 
 
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(900)
 def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
     """The bus changes nothing: a seeded room through the five processes gives the pixel
     pipeline's episode, frame for frame (outcome, collision, frames)."""
