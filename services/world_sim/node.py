@@ -49,9 +49,7 @@ class SimNode:
         """Announce the episode and publish the first frame (with the parents on their own,
         the first episode is already theirs)."""
         if self.cfg.parents and not self.started:
-            env = self.world.env
-            self.parents = Parents(self.world.camera, env.target_radius,
-                                   lem=self.cfg.parents == "lem", seed=self.cfg.seed)
+            self.parents = self.parents_of(self.cfg.parents)
             d, b = self.parents.start()
             self.world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
             self.parents_started = True
@@ -149,9 +147,7 @@ class SimNode:
             if req.parents:
                 if env.target_spec() is None:
                     raise ValueError(f"environment {env.name} has no ball for the parents")
-                if parents is None or parents.lem != (req.parents == "lem"):
-                    parents = Parents(self.world.camera, env.target_radius,
-                                      lem=req.parents == "lem", seed=self.cfg.seed)
+                parents = self.parents_of(req.parents, env.target_radius)
                 d, b = parents.start()
                 pose, target = (0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b))
             elif req.start.size:
@@ -198,6 +194,14 @@ class SimNode:
                                       episode=self.episode, detail=detail))
         self.start()
 
+    def parents_of(self, kind: str, radius: float | None = None) -> Parents:
+        """The parents running curriculum ``kind`` (lem or whole): the current ones if they
+        run it, else new ones (for a ball of ``radius``, default this world's)."""
+        if self.parents is not None and self.parents.lem == (kind == "lem"):
+            return self.parents
+        return Parents(self.world.camera, self.world.env.target_radius if radius is None
+                       else radius, lem=kind == "lem", seed=self.cfg.seed)
+
     def own_episode_over(self) -> bool:
         """Parents on their own: the running episode is over once the robot has touched the
         ball (the contact frame was seen) or after ``episode_frames`` frames."""
@@ -208,9 +212,7 @@ class SimNode:
         """Parents on their own (§4.1): they choose the next start for their current level
         and begin it, with no reset request."""
         env = self.world.env
-        if self.parents is None or self.parents.lem != (self.cfg.parents == "lem"):
-            self.parents = Parents(self.world.camera, env.target_radius,
-                                   lem=self.cfg.parents == "lem", seed=self.cfg.seed)
+        self.parents = self.parents_of(self.cfg.parents)
         d, b = self.parents.start()
         world = World(env, seed=self.cfg.seed + self.episode + 1, dt=1.0 / self.cfg.rate)
         world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
