@@ -58,12 +58,13 @@ def exhaustive(tr: TargetTracker, image: np.ndarray, region: tuple[int, int, int
     return best
 
 
-def window(tr: TargetTracker, image: np.ndarray) -> tuple[int, int, int, int]:
-    """The local search window of the routine around its last position."""
+def window(cfg: TargetConfig, x: float, y: float, size: float, image: np.ndarray
+           ) -> tuple[int, int, int, int]:
+    """The routine's local search window around a last position (x, y) of ``size``."""
     h, w = image.shape
-    r = tr.size * (0.5 + tr.cfg.margin)
-    return (max(int(tr.x - r), 0), max(int(tr.y - r), 0), min(int(tr.x + r) + 1, w),
-            min(int(tr.y + r) + 1, h))
+    r = size * (0.5 + cfg.margin)
+    return (max(int(x - r), 0), max(int(y - r), 0), min(int(x + r) + 1, w),
+            min(int(y + r) + 1, h))
 
 
 def timed(fn, repeat: int = 3) -> float:
@@ -86,9 +87,7 @@ def main() -> int:
         states.append((tr.x, tr.y, tr.size))
         seen = tr.update(img)
         assert seen.found, "the routine lost the ball in the benchmark's drive"
-        reg = window(TargetTracker(cfg, reference=tr.reference, x=states[-1][0],
-                                   y=states[-1][1], size=states[-1][2], found=True), img)
-        _, bx, by = exhaustive(tr, img, reg, states[-1][2])
+        _, bx, by = exhaustive(tr, img, window(cfg, *states[-1], img), states[-1][2])
         assert abs(bx - seen.x) <= TOLERANCE and abs(by - seen.y) <= TOLERANCE, (
             (seen.x, seen.y), (bx, by))
 
@@ -99,21 +98,18 @@ def main() -> int:
 
     def base_local() -> None:
         for img, (x, y, s) in zip(pics, states, strict=True):
-            tr.x, tr.y, tr.size = x, y, s
-            exhaustive(tr, img, window(tr, img), s)
+            exhaustive(tr, img, window(cfg, x, y, s, img), s)
 
     t_ours, t_base = timed(ours_local), timed(base_local)
     report("target-local", t_ours / len(pics) * 1e3, t_base / len(pics) * 1e3, "ms/frame",
            higher_is_better=False)
 
     some = list(zip(pics, states, strict=True))[::8]
-    truth = []
     for img, (x, y, s) in some:  # lost: the whole image, found where the exhaustive one is
         tr.x, tr.y, tr.size, tr.found = x, y, s, False
         seen = tr.update(img)
         _, bx, by = exhaustive(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
         assert seen.found and abs(bx - seen.x) <= TOLERANCE and abs(by - seen.y) <= TOLERANCE
-        truth.append(s)
 
     def ours_search() -> None:
         for img, (x, y, s) in some:

@@ -95,8 +95,10 @@ class RecordingWriter:
         self._channels: dict[str, int] = {}
         self.count = 0
         self.seqs = SeqCheck()
-        self._pending: dict[int, list] = {}  # channel -> [(time, data, pub time, seq)]
-        self._frame_channels: set[int] = set()  # camera frames: chunks of their own
+        # queued for the next flush, camera frames apart: [(time, channel, data, pub time, seq)]
+        self._frames: list[tuple] = []
+        self._rest: list[tuple] = []
+        self._frame_channels: set[int] = set()
         if metadata:
             self._w.add_metadata("roboinfant.run", metadata)
         self._w.flush()
@@ -125,8 +127,8 @@ class RecordingWriter:
         type_name, seq, t = header_fields(data)
         self.seqs.see(key, seq)
         cid = self._channel(key, type_name)
-        self._pending.setdefault(cid, []).append((log_time_ns, data, max(0, int(t * 1e9)),
-                                                  max(0, seq)))
+        queue = self._frames if cid in self._frame_channels else self._rest
+        queue.append((log_time_ns, cid, data, max(0, int(t * 1e9)), max(0, seq)))
         self.count += 1
 
     def flush(self) -> None:
@@ -134,18 +136,14 @@ class RecordingWriter:
         together in time order. (A chunk per stream per flush made a ChunkIndex of about 600
         bytes every few messages, which the writer holds until ``close``: +8.8 % of the
         recorder's memory in a ten-minute soak.)"""
-        frames, rest = [], []
-        for cid, group in self._pending.items():
-            (frames if cid in self._frame_channels else rest).extend(
-                (log_time, cid, data, pub_time, seq) for log_time, data, pub_time, seq in group)
-            group.clear()
-        for batch in (frames, rest):
+        for batch in (self._frames, self._rest):
             if not batch:
                 continue
             batch.sort(key=lambda item: item[0])
             for log_time, cid, data, pub_time, seq in batch:
                 self._w.add_message(cid, log_time=log_time, data=data, publish_time=pub_time,
                                     sequence=seq)
+            batch.clear()
             self._w.flush()
 
     def close(self, summary: dict[str, str] | None = None) -> None:
