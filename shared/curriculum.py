@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-HARD_DISTANCE = (0.32, 0.8)  # the task: the ball anywhere in view, m
+HARD_DISTANCE = (0.32, 0.8)  # the task: the ball anywhere in view, m (touching is at 0.27)
+NEAR_DISTANCE = 0.36  # LEM level 0: the ball at most this far
 HARD_BEARING = 0.5  # rad either side
 
 
@@ -18,7 +19,7 @@ def start_ranges(level: int, levels: int, far: float = HARD_DISTANCE[1],
     """(distance range, bearing half-range) of a LEM level: level 0 is near and centred (the
     target seen large), the last level is the whole task (up to ``far`` m, ``wide`` rad)."""
     f = level / max(levels - 1, 1)
-    d_hi = 0.36 + f * (far - 0.36)
+    d_hi = NEAR_DISTANCE + f * (far - NEAR_DISTANCE)
     return (HARD_DISTANCE[0], d_hi), 0.05 + f * (wide - 0.05)
 
 

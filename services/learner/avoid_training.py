@@ -9,6 +9,7 @@ import numpy as np
 
 from roboinfant.world_sim.envs import Obstacle
 from roboinfant.world_sim.geometric import GeometricWorld, Observation
+from roboinfant.world_sim.physics import ROBOT_RADIUS
 
 
 @dataclass
@@ -29,7 +30,7 @@ class ObstacleTask:
         for i, d, b in zip(np.atleast_1d(idx), np.atleast_1d(distance), np.atleast_1d(bearing),
                            strict=True):
             r = float(self.rng.uniform(0.04, 0.08))
-            d = max(float(d), 0.21 + r + 0.06)
+            d = max(float(d), ROBOT_RADIUS + r + 0.06)
             self.world.place(int(i), None, (Obstacle(d * np.cos(b), d * np.sin(b), r,
                                                      float(self.rng.uniform(0.1, 0.4))),))
 

@@ -21,7 +21,7 @@ from roboinfant.actions import (
     TARGET_SMALL_PX,
 )
 from roboinfant.config import doc
-from roboinfant.curriculum import LemSchedule, draw_starts
+from roboinfant.curriculum import NEAR_DISTANCE, LemSchedule, draw_starts
 
 N_SITUATIONS = 92
 N_STATES = N_SITUATIONS * N_ACTIONS  # 2300
@@ -83,9 +83,9 @@ class PursuitConfig:
             raise ValueError("--frames-per-action must be >= 1")
         if self.envs < 1 or self.total_steps < 1 or self.max_steps < 1:
             raise ValueError("--envs, --total-steps and --max-steps must be >= 1")
-        if self.task_distance < 0.36 or not 0.05 <= self.task_bearing <= 3.1:
-            raise ValueError("--task-distance must be >= 0.36 m and --task-bearing in "
-                             "[0.05, 3.1] rad")
+        if self.task_distance < NEAR_DISTANCE or not 0.05 <= self.task_bearing <= 3.1:
+            raise ValueError(f"--task-distance must be >= {NEAR_DISTANCE} m and --task-bearing "
+                             "in [0.05, 3.1] rad")
         if self.target_motion not in ("still", "circle"):
             raise ValueError("--target-motion must be still or circle")
 

@@ -62,6 +62,7 @@ class YouthPolicy:
     coeffs: np.ndarray  # (25, 2) babyhood's (a1, a2)
     avoid: np.ndarray  # (2300,) avoidance action per obstacle state
     cfg: YouthConfig
+    visits: np.ndarray | None = None  # (2300, 25) obstacle tracking's updates per Q(s, a)
 
     @classmethod
     def build(cls, q_pursuit: np.ndarray, pursuit_cfg: PursuitConfig, q_track: np.ndarray,
@@ -71,7 +72,7 @@ class YouthPolicy:
         ``visits`` only the learned ones) and babyhood's coefficients."""
         labels = avoid.categories(coeffs)
         return cls(q_pursuit, pursuit_cfg, q_track, track_cfg, labels, coeffs[:, :2],
-                   avoid.avoid_table(q_track, labels, coeffs, visits), cfg)
+                   avoid.avoid_table(q_track, labels, coeffs, visits), cfg, visits)
 
     def switch(self, target_found: np.ndarray, target_size: np.ndarray,
                obstacle_found: np.ndarray, obstacle_size: np.ndarray) -> np.ndarray:
@@ -94,9 +95,11 @@ class YouthPolicy:
 
 
 def save(path: str, policy: YouthPolicy) -> None:
-    """Write a youth policy file (both tables, their settings, the categories)."""
-    np.savez(path, q_pursuit=policy.q_pursuit, q_track=policy.q_track, coeffs=policy.coeffs,
-             labels=policy.labels, avoid=policy.avoid,
+    """Write a youth policy file (both tables, their settings, the categories, and the
+    tracking visits when known)."""
+    extra = {} if policy.visits is None else {"visits": policy.visits}
+    np.savez(path, **extra, q_pursuit=policy.q_pursuit, q_track=policy.q_track,
+             coeffs=policy.coeffs, labels=policy.labels, avoid=policy.avoid,
              pursuit_config=json.dumps(dataclasses.asdict(policy.pursuit_cfg)),
              track_config=json.dumps(dataclasses.asdict(policy.track_cfg)),
              youth_config=json.dumps(dataclasses.asdict(policy.cfg)))
@@ -110,6 +113,7 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
     try:
         with np.load(path, allow_pickle=False) as z:
             parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
+            visits = z["visits"] if "visits" in z.files else None
             pcfg = PursuitConfig(**json.loads(str(z["pursuit_config"])))
             tcfg = PursuitConfig(**json.loads(str(z["track_config"])))
             ycfg = cfg or YouthConfig(**json.loads(str(z["youth_config"])))
@@ -122,8 +126,11 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
     if (parts["avoid"].shape != (pursuit.N_STATES,) or parts["labels"].shape != (N_ACTIONS,)
             or not ((0 <= parts["avoid"]) & (parts["avoid"] < N_ACTIONS)).all()):
         raise ValueError(f"{path}: bad avoidance table or categories")
+    if visits is not None and (visits.shape != (pursuit.N_STATES, N_ACTIONS)
+                               or not (visits >= 0).all()):
+        raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25)")
     return YouthPolicy(parts["q_pursuit"], pcfg, parts["q_track"], tcfg, parts["labels"],
-                       parts["coeffs"], parts["avoid"], ycfg)
+                       parts["coeffs"], parts["avoid"], ycfg, visits)
 
 
 @dataclass

@@ -1,6 +1,7 @@
 """Avoidance derived from obstacle tracking and the action categories (§4.3(b))."""
 
 import numpy as np
+import pytest
 
 from roboinfant.learner import avoid
 
@@ -101,3 +102,17 @@ def test_avoid_table_backs_off_to_the_situation_of_a_rarely_seen_state():
     assert table[rich] == 20
     assert table[poor] == 20  # from the situation: 0.1 stays the lowest learned value
     assert table[0] == avoid.STOP_ACTION  # nothing learned at all
+
+
+def test_youth_file_keeps_the_tracking_visits_and_refuses_bad_ones(youth_policy_file, tmp_path):
+    import dataclasses
+
+    from roboinfant.learner import youth
+    pol = youth.load(youth_policy_file)
+    assert pol.visits is not None and pol.visits.shape == (2300, 25)
+    again = youth.load(youth_policy_file)
+    assert np.array_equal(again.visits, pol.visits)
+    bad = tmp_path / "bad.npz"
+    youth.save(str(bad), dataclasses.replace(pol, visits=np.zeros((3, 25), np.int64)))
+    with pytest.raises(ValueError, match="bad.npz: visits of shape"):
+        youth.load(str(bad))

@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 
 from roboinfant.learner import childhood
+from roboinfant.motor.core import MotorConfig
 from roboinfant.world_sim import envs, layouts, physics
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.envs import Obstacle
 from roboinfant.world_sim.geometric import GeometricWorld
+
+QUICK = MotorConfig().quick  # the motor's quick forward, rad/s
 
 
 def test_integrate_straight_and_turn_many():
@@ -84,15 +87,15 @@ def test_collision_stops_the_robot_and_is_counted_once():
     env = envs.Environment(name="wall", obstacles=(Obstacle(0.6, 0.0, 0.08, 0.3),))
     w = World(env)
     for _ in range(150):
-        w.step(4.0, 4.0)  # straight at it
+        w.step(QUICK, QUICK)  # straight at it
     reach = physics.ROBOT_RADIUS + 0.08
     assert math.hypot(w.state.pose[0] - 0.6, w.state.pose[1]) == pytest.approx(reach, abs=2e-3)
     assert w.state.collisions == 1 and w.state.colliding[0]
     for _ in range(60):
-        w.step(-4.0, -4.0)  # back off, then again
+        w.step(-QUICK, -QUICK)  # back off, then again
     assert not w.state.colliding[0]
     for _ in range(90):
-        w.step(4.0, 4.0)
+        w.step(QUICK, QUICK)
     assert w.state.collisions == 2
 
 
@@ -105,3 +108,20 @@ def test_moving_obstacle_shuttles():
     for _ in range(30):
         w.step(0.0, 0.0)
     assert np.abs(w.state.obstacles - start).max() > 0.01
+
+
+def test_the_robot_is_one_consistent_body():
+    """The wheels sit inside the bumper, and every LEM start of the pursuit task leaves the ball
+    beyond touching reach and whole in view straight ahead."""
+    from roboinfant import curriculum
+    from roboinfant.world_sim.camera import Camera
+    from roboinfant.world_sim.physics import TrueParams
+    from roboinfant.world_sim.target import TargetSpec
+    assert TrueParams().wheel_base / 2 < physics.ROBOT_RADIUS
+    reach = physics.ROBOT_RADIUS + TargetSpec().radius
+    for level in range(5):
+        (lo, hi), _ = curriculum.start_ranges(level, 5)
+        assert reach < lo < hi
+    near = np.array([[curriculum.HARD_DISTANCE[0], 0.0]])
+    *_, visible = physics.ball_image(Camera(), np.zeros((1, 3)), near, TargetSpec().radius)
+    assert visible[0]
