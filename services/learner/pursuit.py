@@ -169,8 +169,15 @@ def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.
              terminal: np.ndarray, alpha: float, gamma: float) -> None:
     """Eq. (6): Q(s,a) <- (1 - alpha) Q(s,a) + alpha (r + gamma max_a' Q(s',a'))."""
     target = r + gamma * np.where(terminal, 0.0, q[s2].max(axis=1))
-    for i in range(len(s)):  # sequential, as in one-step Q-learning
-        q[s[i], a[i]] = (1 - alpha) * q[s[i], a[i]] + alpha * target[i]
+    # sequential, as in one-step Q-learning: each pair's first update at once (they touch
+    # different entries), then the repeats of a pair in order
+    _, first = np.unique(np.asarray(s) * N_ACTIONS + np.asarray(a), return_index=True)
+    q[s[first], a[first]] = (1 - alpha) * q[s[first], a[first]] + alpha * target[first]
+    if len(first) < len(s):
+        again = np.ones(len(s), bool)
+        again[first] = False
+        for i in np.flatnonzero(again):
+            q[s[i], a[i]] = (1 - alpha) * q[s[i], a[i]] + alpha * target[i]
 
 
 def linear(start: float, end: float, steps: int, t: int) -> float:

@@ -48,8 +48,11 @@ def integrate(poses: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> np.
     poses = np.asarray(poses, float)
     mid = poses[:, 2] + w * dt / 2
     th = poses[:, 2] + w * dt
-    return np.c_[poses[:, 0] + v * dt * np.cos(mid), poses[:, 1] + v * dt * np.sin(mid),
-                 np.arctan2(np.sin(th), np.cos(th))]
+    out = np.empty((len(poses), 3))
+    out[:, 0] = poses[:, 0] + v * dt * np.cos(mid)
+    out[:, 1] = poses[:, 1] + v * dt * np.sin(mid)
+    out[:, 2] = np.arctan2(np.sin(th), np.cos(th))
+    return out
 
 
 def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
@@ -59,6 +62,8 @@ def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
     ±path_radius. ``motion`` holds indices into MOTIONS; every argument broadcasts."""
     start = np.asarray(start, float)
     motion = np.asarray(motion)
+    if not motion.any():  # all still (index 0): no path to compute
+        return start + np.zeros(np.broadcast_shapes(motion.shape, np.shape(t)) + (1,))
     r = np.maximum(np.asarray(path_radius, float), 1e-9)
     phase = np.asarray(speed, float) / r * np.asarray(t, float)
     circle = np.stack([start[..., 0] - r + r * np.cos(phase),
@@ -95,7 +100,8 @@ def ball_image(cam: Camera, poses: np.ndarray, centres: np.ndarray, radius: floa
     """(u, v, diameter px, visible), each (E,), of a ball of ``radius`` resting at centres
     (E, 2): its centre's projection and apparent diameter 2 f r / depth; visible when the whole
     ball is in the image."""
-    pts = np.c_[centres, np.full(len(centres), radius)][:, None, :]
+    pts = np.empty((len(centres), 1, 3))
+    pts[:, 0, :2], pts[:, 0, 2] = centres, radius
     uv, z = project(cam, poses, pts)
     u, v, z = uv[:, 0, 0], uv[:, 0, 1], z[:, 0]
     front = z > radius

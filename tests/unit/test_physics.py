@@ -125,3 +125,14 @@ def test_the_robot_is_one_consistent_body():
     near = np.array([[curriculum.HARD_DISTANCE[0], 0.0]])
     *_, visible = physics.ball_image(Camera(), np.zeros((1, 3)), near, TargetSpec().radius)
     assert visible[0]
+
+
+def test_still_things_stay_where_they_started_in_every_shape():
+    """path_positions' shortcut for still balls and obstacles keeps the general shapes."""
+    start = np.random.default_rng(0).random((4, 3, 2))
+    out = physics.path_positions(start, np.zeros((4, 3), int), 0.05, 0.1, np.ones((4, 1)))
+    assert out.shape == (4, 3, 2) and np.array_equal(out, start)
+    out[0, 0] = 9.0  # a copy, not a view of the start
+    assert start[0, 0, 0] != 9.0
+    one = physics.path_positions(np.array([[0.5, 0.1]]), 0, 0.03, 0.15, np.array([2.0]))
+    assert one.shape == (1, 2) and np.array_equal(one, [[0.5, 0.1]])

@@ -114,3 +114,19 @@ def test_moving_target():
     q, _curve = pursuit.train(cfg, childhood.geometric_maker(cfg, env="moving-target"))
     success, _ = childhood.evaluate(q, cfg, 100, pixels=False, env="moving-target", seed=100)
     assert success >= 0.8
+
+
+def test_q_update_of_a_batch_equals_one_update_after_another():
+    """Eq. (6) over a batch with repeated (s, a) pairs: the same table as updating in order."""
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        n = int(rng.integers(1, 80))
+        q = rng.random((40, 25))
+        want = q.copy()
+        s, a = rng.integers(0, 5, n), rng.integers(0, 3, n)  # few pairs: many repeats
+        r, s2, term = rng.random(n), rng.integers(0, 40, n), rng.random(n) < 0.3
+        target = r + 0.9 * np.where(term, 0.0, q[s2].max(axis=1))
+        for i in range(n):
+            want[s[i], a[i]] = 0.9 * want[s[i], a[i]] + 0.1 * target[i]
+        pursuit.q_update(q, s, a, r, s2, term, 0.1, 0.9)
+        assert np.array_equal(q, want)
