@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import types
 from typing import Any, TypeVar, get_args, get_origin, get_type_hints
 
@@ -30,6 +31,14 @@ def _base_type(tp: Any) -> Any:
     return tp
 
 
+def number(text: str) -> float:
+    """An argparse type for float flags: a finite number (nan and inf are refused)."""
+    value = float(text)  # argparse reports a ValueError as an invalid value
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
     """Add one flag per field of a config dataclass."""
     hints = get_type_hints(cls)
@@ -47,7 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
             parser.add_argument(_flag(f.name), dest=f.name, default=None, nargs="+", type=inner,
                                 help=f"{help_text} (default: {' '.join(map(str, default))})")
         else:
-            parser.add_argument(_flag(f.name), dest=f.name, default=None, type=tp,
+            parser.add_argument(_flag(f.name), dest=f.name, default=None,
+                                type=number if tp is float else tp,
                                 metavar=f.name.upper(), help=f"{help_text} (default: {default})")
 
 

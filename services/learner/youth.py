@@ -46,7 +46,7 @@ class YouthConfig:
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
-        if self.switch_px <= 0 or self.max_steps < 1:
+        if not 0 < self.switch_px < float("inf") or self.max_steps < 1:
             raise ValueError("--switch-px and --max-steps must be positive")
 
 

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 from roboinfant.cli import learning, live, network, recordings, up
 from roboinfant.cli.common import CliError
+from roboinfant.cli.errors import check_outputs
 from roboinfant.topics import SERVICES
 
 __all__ = ["CliError", "main", "build_parser"]
@@ -48,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     for family in FAMILIES:
         handlers.update(family.HANDLERS)
     try:
+        check_outputs(args)
         if args.command == "run":
             return up.cmd_run(args, rest)
         if args.command == "record":

@@ -1,5 +1,40 @@
-"""The one exception the CLI's commands raise for a user's mistake."""
+"""The one exception the CLI's commands raise for a user's mistake, and the up-front check of
+the files a command will write."""
+
+import argparse
+import os
 
 
 class CliError(Exception):
     """A user-facing error: printed as one line, exit code 1."""
+
+
+OUTPUTS = ("output", "figure", "record", "bus_log")  # the flags that name a file to write
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """CliError naming the flag when a file a command will write has no directory to go in, or
+    names a directory: checked before the command spends any time."""
+    for name in OUTPUTS:
+        path = getattr(args, name, None)
+        if not isinstance(path, str) or not path:
+            continue
+        flag = "--" + name.replace("_", "-")
+        folder = os.path.dirname(os.path.abspath(path))
+        if os.path.isdir(path):
+            raise CliError(f"{flag} {path}: is a directory, not a file")
+        if not os.path.isdir(folder):
+            raise CliError(f"{flag} {path}: no directory {folder} to write it in")
+        if not os.access(folder, os.W_OK):
+            raise CliError(f"{flag} {path}: directory {folder} is not writable")
+
+
+def positive(text: str) -> float:
+    """An argparse type: a number above 0 (argparse names the flag when it is not)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number above 0")
+    return value

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from roboinfant.cli.errors import CliError
+from roboinfant.cli.errors import CliError, positive
 
 
 def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +90,7 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         env = envs.load(args.env)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.switch_px:
+    if args.switch_px is not None:
         policy.cfg.switch_px = args.switch_px
     if env.target == "none":
         raise CliError(f"--env {args.env}: has no ball")
@@ -211,7 +211,7 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
                        help="avoid: babyhood's model (its (a1, a2) give the categories)")
     train.add_argument("--pursuit", default="pursuit.npz",
                        help="avoid: the pursuit policy the youth policy file carries")
-    train.add_argument("--switch-px", type=float, default=65.0,
+    train.add_argument("--switch-px", type=positive, default=65.0,
                        help="avoid: the switching condition's box width, px")
     evaluate.add_argument("--model", default=None,
                           help="youth --pixels: babyhood's model for obstacle detection")
@@ -220,5 +220,5 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
     evaluate.add_argument("--reference", action="store_true",
                           help="youth: also run the hand-made avoidance over the same "
                                "observations (a yardstick, not the paper's rule)")
-    evaluate.add_argument("--switch-px", type=float, default=0.0,
+    evaluate.add_argument("--switch-px", type=positive, default=None,
                           help="youth: override the policy's switching width, px")

@@ -74,3 +74,34 @@ def test_lem_study_lines(tmp_path, capsys):
         assert 0 < float(kv["lem_steps"]) <= 61000 and 0 < float(kv["uniform_steps"]) <= 61000
     assert lines[-1].startswith("LEMSTUDY lem_speedup_hardest=") and fig.stat().st_size > 0
     assert cli.main(["train", "pursuit", "--study", "lem", "--study-seeds", "0"]) == 1
+
+
+def test_outputs_are_checked_before_any_work(tmp_path, capsys):
+    """A file a command would write, with no directory to go in (or naming a directory), is one
+    line naming the flag, before training or fitting begins."""
+    missing = str(tmp_path / "no-such-dir" / "out.npz")
+    for argv in (["train", "pursuit", "-o", missing, "--total-steps", "10000000"],
+                 ["train", "avoid", "-o", missing],
+                 ["train", "pursuit", "--study", "lem", "--figure", missing],
+                 ["babyhood", "fit", "x.mcap", "-o", missing],
+                 ["up", "babyhood", "--record", missing]):
+        assert cli.main(argv) == 1
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "no directory" in err and missing in err
+    assert cli.main(["train", "pursuit", "-o", str(tmp_path)]) == 1
+    assert "is a directory" in capsys.readouterr().err
+    assert not (tmp_path / "no-such-dir").exists()
+
+
+def test_number_flags_refuse_nan_and_nonpositive_widths(capsys):
+    import pytest
+    for argv in (["eval", "youth", "--policy", "p.npz", "--switch-px", "-5"],
+                 ["eval", "youth", "--policy", "p.npz", "--switch-px", "nan"],
+                 ["run", "motor", "--quick", "nan"], ["run", "world_sim", "--rate", "inf"]):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(argv)
+        assert exc.value.code == 2
+        assert "--switch-px" in capsys.readouterr().err or argv[0] == "run"
+    from roboinfant.learner.youth import YouthConfig
+    with pytest.raises(ValueError, match="--switch-px"):
+        YouthConfig(switch_px=float("nan")).validate()
