@@ -210,6 +210,8 @@ Handler = Callable[[Any], None]
 class Node:
     """One service on the bus: session, subscriptions handled on one thread, token, health."""
 
+    CLOSE_WAIT = 2.0  # seconds close waits for a handler that is running
+
     def __init__(self, service: str, cfg: BusConfig, health_period: float = 1.0) -> None:
         self.service, self.cfg, self.robot = service, cfg, cfg.robot
         self.health_period = health_period
@@ -260,6 +262,10 @@ class Node:
         for fn in self._on_close:
             fn()
         self._on_close.clear()
+        # a handler running now finishes first (up to CLOSE_WAIT: one blocked on a cut link must
+        # not keep the node from closing); later ones see the stop and return
+        if self._lock.acquire(timeout=self.CLOSE_WAIT):
+            self._lock.release()
         if self.session is not None:
             for ent in reversed(self._entities):
                 try:
@@ -474,6 +480,8 @@ class Node:
     def _dispatch(self, stream: str, data: bytes) -> None:
         cls, handler = self._handlers[stream]
         with self._lock:
+            if self.stop_event.is_set():  # closing: its publishers are being undeclared
+                return
             self.received[stream] += 1
             try:
                 msg = msgs.decode(data, cls)

@@ -66,3 +66,33 @@ def test_a_sender_that_never_shows_a_token_is_rejected_after_the_wait():
     node._release("motor", z)
     node._expire(node._parked[z][0][0] + node.PARK_SECONDS + 0.1)
     assert got == [] and node.rejected["camera/frame"] == 1
+
+
+def test_close_waits_for_a_running_handler_and_later_messages_are_not_handled():
+    """Closing while a handler runs: the handler finishes before anything is undeclared (its
+    publishers are still there), and a message dispatched after the stop is not handled."""
+    import threading
+
+    node = bus.Node("tracker", bus.BusConfig())
+    inside, release, done = threading.Event(), threading.Event(), []
+
+    def slow(m: msgs.Message) -> None:
+        inside.set()
+        release.wait(5)
+        done.append(("undeclared before the handler ended", closed.is_set()))
+
+    closed = threading.Event()
+    node._handlers["camera/frame"] = (msgs.Frame, slow)
+    worker = threading.Thread(target=node._dispatch, args=("camera/frame", frame(0)))
+    worker.start()
+    assert inside.wait(5)
+    closer = threading.Thread(target=lambda: (node.close(), closed.set()))
+    closer.start()
+    assert not closed.wait(0.2)  # close waits for the handler
+    release.set()
+    worker.join(5)
+    closer.join(5)
+    assert done == [("undeclared before the handler ended", False)] and closed.is_set()
+    node._handlers["camera/frame"] = (msgs.Frame, lambda m: done.append("late"))
+    node._dispatch("camera/frame", frame(1))
+    assert "late" not in done and not node.rejected
