@@ -4,6 +4,8 @@ the files a command will write."""
 import argparse
 import os
 
+from roboinfant.config import number
+
 
 class CliError(Exception):
     """A user-facing error: printed as one line, exit code 1."""
@@ -30,11 +32,7 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def positive(text: str) -> float:
-    """An argparse type: a number above 0 (argparse names the flag when it is not)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or value == float("inf"):
+    """An argparse type: a finite number above 0 (argparse names the flag when it is not)."""
+    if not number(text) > 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be a number above 0")
-    return value
+    return float(text)
