@@ -443,8 +443,8 @@ class Node:
         assert self.session is not None
 
         def _on_sample(sample: zenoh.Sample) -> None:
-            if not self.stop_event.is_set():
-                with self._lock:
+            with self._lock:
+                if not self.stop_event.is_set():  # as _dispatch: none once closing
                     handler(str(sample.key_expr), sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(key_expr, _on_sample))

@@ -128,7 +128,8 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
         raise ValueError(f"{path}: bad avoidance table or categories")
     if visits is not None and (visits.shape != (pursuit.N_STATES, N_ACTIONS)
                                or not (visits >= 0).all()):
-        raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25)")
+        raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25) counts "
+                         ">= 0")
     return YouthPolicy(parts["q_pursuit"], pcfg, parts["q_track"], tcfg, parts["labels"],
                        parts["coeffs"], parts["avoid"], ycfg, visits)
 

@@ -33,6 +33,7 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 def positive(text: str) -> float:
     """An argparse type: a finite number above 0 (argparse names the flag when it is not)."""
-    if not number(text) > 0:
+    value = number(text)
+    if not value > 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be a number above 0")
-    return float(text)
+    return value
