@@ -61,8 +61,8 @@ def add_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
                                 metavar=f.name.upper(), help=f"{help_text} (default: {default})")
 
 
-def from_args(cls: type[T], args: argparse.Namespace, **overrides: Any) -> T:
-    """Build a config from parsed flags; unset flags keep the dataclass defaults."""
+def given(cls: type, args: argparse.Namespace) -> dict[str, Any]:
+    """The fields of config dataclass ``cls`` that the parsed flags set (unset flags are None)."""
     hints = get_type_hints(cls)
     values: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
@@ -70,6 +70,12 @@ def from_args(cls: type[T], args: argparse.Namespace, **overrides: Any) -> T:
         if v is not None:
             tp = _base_type(hints[f.name])
             values[f.name] = tuple(v) if get_origin(tp) is tuple else v
+    return values
+
+
+def from_args(cls: type[T], args: argparse.Namespace, **overrides: Any) -> T:
+    """Build a config from parsed flags; unset flags keep the dataclass defaults."""
+    values = given(cls, args)
     values.update(overrides)
     cfg = cls(**values)
     check = getattr(cfg, "validate", None)

@@ -18,7 +18,12 @@ def cmd_train(args: argparse.Namespace) -> int:
         from roboinfant.cli.youth import cmd_train_avoid
         args.output = args.output or "youth.npz"
         return cmd_train_avoid(args)
+    for flag, value in (("--model", args.model), ("--pursuit", args.pursuit),
+                        ("--switch-px", args.switch_px)):
+        if value is not None:
+            raise CliError(f"{flag}: a flag of `train avoid`, not of `train pursuit`")
     args.output = args.output or "pursuit.npz"
+    args.env = args.env or "target"
     from roboinfant import config as cfgmod
     from roboinfant.learner import childhood, policy_file
     from roboinfant.learner.pursuit import PursuitConfig, timed_train
@@ -146,7 +151,7 @@ def add_parsers(sub) -> None:
     tr.add_argument("-o", "--output", default=None,
                     help="policy file (default pursuit.npz, or youth.npz for avoid)")
     tr.add_argument("--figure", default=None, help="learning-curve PNG (default: beside -o)")
-    tr.add_argument("--env", default="target", help="target or moving-target")
+    tr.add_argument("--env", default=None, help="pursuit: target (default) or moving-target")
     tr.add_argument("--compare-uniform", action="store_true",
                     help="also train from uniform starts and print lem_speedup")
     tr.add_argument("--study", choices=["lem"], default=None,

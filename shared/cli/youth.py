@@ -28,6 +28,7 @@ def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 def cmd_train_avoid(args: argparse.Namespace) -> int:
     """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
+    from roboinfant import config as cfgmod
     from roboinfant.learner import (
         avoid,
         avoid_training,
@@ -37,19 +38,23 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
         youth,
         youth_figures,
     )
+    from roboinfant.learner.pursuit import PursuitConfig
     from roboinfant.world_sim.geometric import GeometricWorld
-    coeffs, _ = _load_babyhood(args.model)
+    for flag, value in (("--env", args.env), ("--compare-uniform", args.compare_uniform or None),
+                        ("--study", args.study)):
+        if value is not None:
+            raise CliError(f"{flag}: a flag of `train pursuit`, not of `train avoid`")
+    try:  # every learning flag given applies to obstacle tracking, on its own defaults
+        t_cfg = avoid.tracking_config(**cfgmod.given(PursuitConfig, args))
+        t_cfg.validate()
+    except (ValueError, TypeError) as exc:
+        raise CliError(str(exc)) from None
+    coeffs, _ = _load_babyhood(args.model or "sensorimotor.npz")
+    pursuit_file = args.pursuit or "pursuit.npz"
     try:
-        q_p, p_cfg = policy_file.load_policy(args.pursuit)
+        q_p, p_cfg = policy_file.load_policy(pursuit_file)
     except ValueError as exc:
         raise CliError(f"--pursuit {exc}") from None
-    given = {k: getattr(args, k) for k in ("total_steps", "seed", "envs", "eval_every")
-             if getattr(args, k, None) is not None}
-    try:
-        t_cfg = avoid.tracking_config(**given)
-        t_cfg.validate()
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
     table = childhood.wheel_table()
 
     def make(n: int) -> avoid_training.ObstacleTask:
@@ -62,17 +67,19 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     visits = np.zeros((pursuit.N_STATES, 25), np.int64)
     q_t, curve = pursuit.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps), visits)
     secs = time.perf_counter() - t0
-    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs,
-                                     youth.YouthConfig(switch_px=args.switch_px), visits)
+    ycfg = youth.YouthConfig() if args.switch_px is None else youth.YouthConfig(
+        switch_px=args.switch_px)
+    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits)
     print(f"obstacle tracking tried {100 * (visits > 0).mean():.0f} % of the (state, action) "
           f"pairs; the avoidance rule reads those with >= {avoid.MIN_VISITS} updates")
     youth.save(args.output, policy)
     base = os.path.splitext(args.output)[0]
-    childhood.curve_figure(base + "_curve.png", {"obstacle tracking": curve})
+    curve_png = args.figure or base + "_curve.png"
+    childhood.curve_figure(curve_png, {"obstacle tracking": curve})
     fig = youth_figures.fig12a(base + "_fig12a_categories.png", coeffs, policy.labels)
     sizes = np.bincount(policy.labels, minlength=4).tolist()
     print(f"action categories (k-means of (a1, a2)): sizes {sizes}; figure {fig}")
-    print(f"youth policy written to {args.output}; learning curve {base}_curve.png")
+    print(f"youth policy written to {args.output}; learning curve {curve_png}")
     print(f"TRAIN task=avoid steps={curve.steps[-1]} seconds={secs:.2f} "
           f"tracking_success={max(curve.success):.3f}")
     return 0
@@ -207,12 +214,16 @@ def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed:
 
 def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParser) -> None:
     """The youth flags of `train` and `eval` (their task argument selects them)."""
-    train.add_argument("--model", default="sensorimotor.npz",
-                       help="avoid: babyhood's model (its (a1, a2) give the categories)")
-    train.add_argument("--pursuit", default="pursuit.npz",
-                       help="avoid: the pursuit policy the youth policy file carries")
-    train.add_argument("--switch-px", type=positive, default=65.0,
-                       help="avoid: the switching condition's box width, px")
+    from roboinfant.learner.youth import YouthConfig
+    train.add_argument("--model", default=None,
+                       help="avoid: babyhood's model (its (a1, a2) give the categories; "
+                            "default sensorimotor.npz)")
+    train.add_argument("--pursuit", default=None,
+                       help="avoid: the pursuit policy the youth policy file carries "
+                            "(default pursuit.npz)")
+    train.add_argument("--switch-px", type=positive, default=None,
+                       help="avoid: the switching condition's box width, px (default "
+                            f"{YouthConfig().switch_px:g})")
     evaluate.add_argument("--model", default=None,
                           help="youth --pixels: babyhood's model for obstacle detection")
     evaluate.add_argument("--figures", default=None, metavar="DIR",
