@@ -10,10 +10,13 @@ import tomllib
 from dataclasses import dataclass
 from typing import Any
 
-from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS
+import numpy as np
+
+from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS, path_positions
 
 LAYOUTS = ("fixed", "youth", "clutter")
 MAX_OBSTACLES = 32
+SWEEP_DT, SWEEP_PERIODS, SWEEP_MAX_S = 0.05, 4, 600.0  # how moving paths are checked, s
 
 
 @dataclass(frozen=True)
@@ -92,13 +95,28 @@ class Environment:
             raise ValueError(f"environment {self.name}: obstacle_motion must be one of "
                              f"{', '.join(MOTIONS)}")
         ball = self.target_start if self.target != "none" else None
-        check_layout(self.name, self.obstacles, self.start_pose[:2], ball, self.target_radius)
+        spec = self.target_spec()
+        check_layout(self.name, self.obstacles, self.start_pose[:2], ball, self.target_radius,
+                     None if spec is None else (spec.motion, spec.speed, spec.path_radius))
+
+
+def _paths(things: list[tuple[float, float, str, float, float]]) -> tuple[np.ndarray,
+                                                                           np.ndarray]:
+    """Times (T,) and centres (K, T, 2) of (x, y, motion, speed, path_radius) things over a few
+    periods of the slowest moving one (physics.path_positions)."""
+    periods = [2 * math.pi * r / v for _x, _y, m, v, r in things if m != "still" and v > 0]
+    t = np.arange(0.0, min(SWEEP_PERIODS * max(periods, default=0.0), SWEEP_MAX_S), SWEEP_DT)
+    return t, np.stack([path_positions(np.array([x, y]), MOTIONS.index(m), v, r, t)
+                        for x, y, m, v, r in things])
 
 
 def check_layout(name: str, obstacles: tuple[Obstacle, ...], start: tuple[float, ...],
-                 ball: tuple[float, ...] | None, ball_radius: float) -> None:
-    """Raise ValueError on an impossible layout: a bad obstacle, two obstacles overlapping, the
-    robot's start inside one, or the ball inside one (all at t = 0)."""
+                 ball: tuple[float, ...] | None, ball_radius: float,
+                 ball_path: tuple[str, float, float] | None = None) -> None:
+    """Raise ValueError on an impossible layout: a bad obstacle, the robot's start inside one
+    (at t = 0), two obstacles overlapping or the ball inside one, at t = 0 or anywhere on their
+    paths when they move (``ball_path``: the ball's motion, speed and path radius). A moving
+    obstacle may run into the robot: that is a collision, not an impossible room."""
     if len(obstacles) > MAX_OBSTACLES:
         raise ValueError(f"environment {name}: {len(obstacles)} obstacles, at most "
                          f"{MAX_OBSTACLES}")
@@ -116,6 +134,22 @@ def check_layout(name: str, obstacles: tuple[Obstacle, ...], start: tuple[float,
         if ball is not None and math.hypot(a.x - ball[0], a.y - ball[1]) < a.radius + ball_radius:
             raise ValueError(f"environment {name}: the ball at ({ball[0]:g}, {ball[1]:g}) is "
                              f"inside obstacle {i}")
+    things = [(o.x, o.y, o.motion, o.speed, o.path_radius) for o in obstacles]
+    radii = [o.radius for o in obstacles]
+    if ball is not None:
+        things.append((ball[0], ball[1], *(ball_path or ("still", 0.0, 0.1))))
+        radii.append(ball_radius)
+    if not any(m != "still" and v > 0 for _x, _y, m, v, _r in things):
+        return
+    t, xy = _paths(things)
+    for i in range(len(obstacles)):
+        for j in range(i + 1, len(things)):
+            gap = np.hypot(*(xy[i] - xy[j]).T) - radii[i] - radii[j]
+            if (gap < 0).any():
+                what = (f"the ball and obstacle {i}" if j == len(obstacles)
+                        else f"obstacles {i} and {j}")
+                raise ValueError(f"environment {name}: {what} run into each other on their "
+                                 f"paths (at t = {t[int(np.argmax(gap < 0))]:.1f} s)")
 
 
 PRESETS: dict[str, Environment] = {

@@ -70,7 +70,9 @@ def _youth(env: Environment, rng: np.random.Generator) -> Layout:
         if math.hypot(px, py) - r - ROBOT_RADIUS < 0.08:
             continue
         try:
-            check_layout(env.name, tuple(obs), (0.0, 0.0), ball, env.target_radius)
+            spec = env.target_spec()
+            check_layout(env.name, tuple(obs), (0.0, 0.0), ball, env.target_radius,
+                         None if spec is None else (spec.motion, spec.speed, spec.path_radius))
         except ValueError:
             continue
         return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
@@ -85,7 +87,12 @@ def _clutter(env: Environment, rng: np.random.Generator) -> Layout:
         cand = Obstacle(d * math.cos(b), d * math.sin(b), float(rng.uniform(0.04, 0.1)),
                         float(rng.uniform(0.1, 0.4)))
         if _clear(obs, cand, 0.1):
-            obs.append(_moving(env, rng, cand))
+            moved = _moving(env, rng, cand)
+            try:  # moving obstacles must not run into each other on their paths
+                check_layout(env.name, (*obs, moved), (0.0, 0.0), None, 0.0)
+            except ValueError:
+                continue
+            obs.append(moved)
     return Layout((0.0, 0.0, 0.0), None, tuple(obs))
 
 

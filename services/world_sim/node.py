@@ -163,8 +163,11 @@ class SimNode:
             world.reset(pose, target)
             st = world.state
             ball = None if st.target is None else tuple(st.target)
+            spec = env.target_spec()
             envs.check_layout(env.name, world.obstacle_list, tuple(st.pose[:2]), ball,
-                              env.target_radius)
+                              env.target_radius,
+                              None if spec is None else (spec.motion, spec.speed,
+                                                         spec.path_radius))
         except (ValueError, TypeError, KeyError, OverflowError) as exc:
             return refuse(str(exc))
         self.switch(world, parents, bool(req.parents), "reset", env.name)

@@ -103,6 +103,11 @@ def test_environment_files(tmp_path):
     ("[[obstacles]]\nx = 0.5\n", "needs x and y"),
     ("[[obstacles]]\nx = 0.5\ny = 0.0\ncolour = 3\n", "unknown fields colour"),
     ('obstacles = "many"\n', "list of tables"),
+    ('[[obstacles]]\nx = 0.6\ny = 0.0\nmotion = "shuttle"\nspeed = 0.05\npath_radius = 0.3\n'
+     "[[obstacles]]\nx = 0.6\ny = 0.25\nradius = 0.05\n",
+     r"obstacles 0 and 1 run into each other on their paths \(at t = \d"),
+    ('target = "circle"\ntarget_start = [0.6, 0.0]\n[[obstacles]]\nx = 0.45\ny = 0.15\n',
+     "the ball and obstacle 0 run into each other on their paths"),
 ])
 def test_bad_obstacle_files_are_named(tmp_path, body, message):
     p = tmp_path / "room.toml"
