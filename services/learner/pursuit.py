@@ -203,7 +203,12 @@ class Curve:
 def hold(world, actions: np.ndarray, frames: int, active: np.ndarray) -> tuple[np.ndarray,
                                                                             np.ndarray]:
     """Step every world ``frames`` times with ``actions`` (stopped once touching); (touched,
-    frames taken) per robot."""
+    frames taken) per robot. A world with its own ``hold`` (the geometric world on an open
+    floor: one compiled call) does it itself."""
+    fast = getattr(world, "hold", None)
+    done = fast(actions, frames, active) if fast is not None else None
+    if done is not None:
+        return done
     touched = np.zeros(len(actions), bool)
     taken = np.zeros(len(actions), int)
     for _ in range(frames):
@@ -214,13 +219,18 @@ def hold(world, actions: np.ndarray, frames: int, active: np.ndarray) -> tuple[n
 
 
 def in_view_starts(cfg: PursuitConfig, make_world: Callable[[int], object],
-                   rng: np.random.Generator, n: int, level: int) -> tuple[np.ndarray, np.ndarray]:
+                   rng: np.random.Generator, n: int, level: int,
+                   probes: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Start (distance, bearing) pairs of a level of the task, where the target is wholly in
-    view unless ``cfg.in_view`` is off."""
+    view unless ``cfg.in_view`` is off. ``probes`` keeps the worlds that try the starts, by
+    size, for the next call (a world is reset before each try, so reusing one changes nothing)."""
     d = np.zeros(n)
     b = np.zeros(n)
     todo = np.arange(n)
-    probe = make_world(n)
+    probes = {} if probes is None else probes
+    probe = probes.get(n)
+    if probe is None:
+        probe = probes[n] = make_world(n)
     while len(todo):
         dd, bb = draw_starts(rng, len(todo), level, cfg.lem_levels, cfg.task_distance,
                              cfg.task_bearing)
@@ -291,8 +301,10 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         if progress is not None:
             progress(step, curve.success[-1], sched.level)
 
+    probes: dict = {}
+
     def reset(idx: np.ndarray) -> None:
-        d, b = in_view_starts(cfg, make_world, rng, len(idx), sched.level)
+        d, b = in_view_starts(cfg, make_world, rng, len(idx), sched.level, probes)
         world.reset(idx, d, b)
         trk.reset(idx)
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant.actions import STOP_ACTION
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.camera import Camera
 from roboinfant.world_sim.envs import Obstacle
@@ -163,6 +164,27 @@ class GeometricWorld:
     def touching(self) -> np.ndarray:
         """Contact with the ball per robot (within reach, in front)."""
         return physics.touching(self.pose, self.target_xy(), self.target.radius)
+
+    def hold(self, actions: np.ndarray, frames: int, active: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``frames`` steps with ``actions`` held (robots not ``active``, or touching the ball,
+        stopped), in one compiled call (``physics.drive``) when no obstacle stands in any
+        world; (touched, frames taken) per robot, or None when there are obstacles (step them
+        frame by frame)."""
+        if self.obs_active.any():
+            return None
+        times = self.t[:, None] + self.dt * np.arange(1, frames + 1)
+        balls = np.ascontiguousarray(physics.path_positions(
+            self.target_start[:, None], self.target.motion_code, self.target.speed,
+            self.target.path_radius, times))
+        p = self.params
+        touched, taken = physics.drive(
+            self.pose, self.wheels, np.ascontiguousarray(self.wheel_table[actions], float),
+            np.ascontiguousarray(active, bool), balls, float(self.target.radius),
+            physics.lag_gain(p, self.dt), p.radius_r, p.radius_l, p.wheel_base, self.dt,
+            np.ascontiguousarray(self.wheel_table[STOP_ACTION], float))
+        self.t += frames * self.dt
+        return touched, taken
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """One dt for every robot: motor lag, eq. (1), midpoint integration, the ball and the

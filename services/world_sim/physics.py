@@ -2,7 +2,9 @@
 integration, ball and obstacle motion, camera projection, contact and collision.
 
 The pixel world calls every function here with E = 1; the geometric world (the paper's computer
-simulation) with E robots at once. Pure numpy, no I/O.
+simulation) with E robots at once. Eq. (1), the pose step and the contact test are compiled
+(numba) scalar functions: the per-robot loops here call them, and so does ``drive``, the
+geometric learner's frames on an open floor in one call. Pure numpy and numba, no I/O.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from roboinfant.world_sim.camera import Camera
@@ -28,31 +31,98 @@ class TrueParams:
     motor_lag: float = 0.06  # first-order motor time constant, s
 
 
+@nb.njit(cache=True)
+def eq1(rr, rl, base, omega_r, omega_l):
+    """Eq. (1) itself: (v, omega) from the wheel radii, the wheel base and the wheels' angular
+    velocities (floats or arrays; compiled, so the learner's kernel calls it too)."""
+    return rr / 2 * omega_r + rl / 2 * omega_l, rr / base * omega_r - rl / base * omega_l
+
+
 def pws_velocity(params: TrueParams, omega_r, omega_l):
     """Eq. (1): translation v and rotation omega from the wheels' angular velocities (floats,
     or numpy arrays for many robots at once)."""
-    rr, rl, base = params.radius_r, params.radius_l, params.wheel_base
-    v = rr / 2 * omega_r + rl / 2 * omega_l
-    w = rr / base * omega_r - rl / base * omega_l
-    return v, w
+    return eq1(params.radius_r, params.radius_l, params.wheel_base, omega_r, omega_l)
+
+
+def lag_gain(params: TrueParams, dt: float) -> float:
+    """The share of the gap to the commanded wheel speed closed in dt (first-order lag)."""
+    return 1.0 - math.exp(-dt / params.motor_lag)
 
 
 def motor_lag(params: TrueParams, wheels: np.ndarray, command: np.ndarray, dt: float
               ) -> np.ndarray:
     """The wheels' speeds after dt of first-order lag towards the commanded ones."""
-    return wheels + (1.0 - math.exp(-dt / params.motor_lag)) * (command - wheels)
+    return wheels + lag_gain(params, dt) * (command - wheels)
+
+
+@nb.njit(cache=True)
+def _pose_step(x: float, y: float, th: float, v: float, w: float, dt: float
+               ) -> tuple[float, float, float]:
+    mid = th + w * dt / 2
+    t2 = th + w * dt
+    return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), math.atan2(math.sin(t2),
+                                                                              math.cos(t2))
+
+
+@nb.njit(cache=True)
+def _integrate(poses: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
+    out = np.empty((poses.shape[0], 3))
+    for i in range(poses.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = _pose_step(poses[i, 0], poses[i, 1], poses[i, 2],
+                                                     v[i], w[i], dt)
+    return out
 
 
 def integrate(poses: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
     """Advance poses (E, 3) = (x, y, theta) by v, omega (E,) for dt (midpoint rule)."""
-    poses = np.asarray(poses, float)
-    mid = poses[:, 2] + w * dt / 2
-    th = poses[:, 2] + w * dt
-    out = np.empty((len(poses), 3))
-    out[:, 0] = poses[:, 0] + v * dt * np.cos(mid)
-    out[:, 1] = poses[:, 1] + v * dt * np.sin(mid)
-    out[:, 2] = np.arctan2(np.sin(th), np.cos(th))
+    poses = np.ascontiguousarray(poses, float)
+    n = len(poses)
+    return _integrate(poses, np.broadcast_to(np.asarray(v, float), (n,)),
+                      np.broadcast_to(np.asarray(w, float), (n,)), float(dt))
+
+
+@nb.njit(cache=True)
+def _touch(px: float, py: float, th: float, bx: float, by: float, radius: float) -> bool:
+    dx, dy = bx - px, by - py
+    return (math.hypot(dx, dy) <= ROBOT_RADIUS + radius) and (
+        dx * math.cos(th) + dy * math.sin(th) > 0)
+
+
+@nb.njit(cache=True)
+def _touching(poses: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
+    out = np.empty(poses.shape[0], np.bool_)
+    for i in range(poses.shape[0]):
+        out[i] = _touch(poses[i, 0], poses[i, 1], poses[i, 2], centres[i, 0], centres[i, 1],
+                        radius)
     return out
+
+
+@nb.njit(cache=True, nogil=True)
+def drive(poses: np.ndarray, wheels: np.ndarray, commands: np.ndarray, active: np.ndarray,
+          balls: np.ndarray, radius: float, gain: float, rr: float, rl: float, base: float,
+          dt: float, stop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """F frames of E robots on an open floor, in place: motor lag, eq. (1), integration, and
+    contact with the ball at ``balls`` (E, F, 2) after each frame. A robot holds its command
+    (E, 2) while ``active`` and until it touches the ball, then gets ``stop``; (touched, frames
+    taken) per robot, as stepping frame by frame gives."""
+    n, frames = poses.shape[0], balls.shape[1]
+    touched = np.zeros(n, np.bool_)
+    taken = np.zeros(n, np.int64)
+    for i in range(n):
+        x, y, th = poses[i, 0], poses[i, 1], poses[i, 2]
+        wr, wl = wheels[i, 0], wheels[i, 1]
+        for f in range(frames):
+            going = active[i] and not touched[i]
+            cr, cl = (commands[i, 0], commands[i, 1]) if going else (stop[0], stop[1])
+            wr, wl = wr + gain * (cr - wr), wl + gain * (cl - wl)
+            v, w = eq1(rr, rl, base, wr, wl)
+            x, y, th = _pose_step(x, y, th, v, w, dt)
+            if going:
+                taken[i] += 1
+                touched[i] = _touch(x, y, th, balls[i, f, 0], balls[i, f, 1], radius)
+        poses[i, 0], poses[i, 1], poses[i, 2] = x, y, th
+        wheels[i, 0], wheels[i, 1] = wr, wl
+    return touched, taken
 
 
 def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
@@ -73,26 +143,37 @@ def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
     return np.where((motion == 2)[..., None], shuttle, out)
 
 
+@nb.njit(cache=True)
+def _project(poses: np.ndarray, points: np.ndarray, focal: float, cx: float, cy: float,
+             height: float, forward: float, tilt: float) -> tuple[np.ndarray, np.ndarray]:
+    e, m = points.shape[0], points.shape[1]
+    uv, depth = np.empty((e, m, 2)), np.empty((e, m))
+    st, ct = math.sin(tilt), math.cos(tilt)
+    for i in range(e):
+        c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
+        ox, oy = poses[i, 0] + forward * c, poses[i, 1] + forward * s
+        for j in range(m):
+            rx, ry, up = points[i, j, 0] - ox, points[i, j, 1] - oy, points[i, j, 2] - height
+            fwd = rx * c + ry * s  # along the heading
+            xc = rx * s - ry * c  # to the right
+            yc = -(st * fwd + ct * up)
+            zc = ct * fwd - st * up
+            depth[i, j] = zc
+            if zc != 0.0:
+                uv[i, j, 0], uv[i, j, 1] = xc / zc * focal + cx, yc / zc * focal + cy
+            else:  # on the camera's plane: as numpy's division gives
+                uv[i, j, 0] = math.copysign(math.inf, xc) if xc != 0.0 else math.nan
+                uv[i, j, 1] = math.copysign(math.inf, yc) if yc != 0.0 else math.nan
+    return uv, depth
+
+
 def project(cam: Camera, poses: np.ndarray, points: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray]:
     """The camera projection: pixels (E, M, 2) and depths (E, M) of world points (E, M, 3)
     seen from robot poses (E, 3). Points behind the camera get depth <= 0."""
-    poses = np.asarray(poses, float)
-    points = np.asarray(points, float)
-    th = poses[:, 2][:, None]
-    c, s = np.cos(th), np.sin(th)
-    st, ct = math.sin(cam.tilt), math.cos(cam.tilt)
-    rx = points[..., 0] - (poses[:, 0][:, None] + cam.forward * c)
-    ry = points[..., 1] - (poses[:, 1][:, None] + cam.forward * s)
-    up = points[..., 2] - cam.height_m
-    fwd = rx * c + ry * s  # along the heading
-    xc = rx * s - ry * c  # to the right
-    yc = -(st * fwd + ct * up)
-    zc = ct * fwd - st * up
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = xc / zc * cam.focal + (cam.width - 1) / 2
-        v = yc / zc * cam.focal + (cam.height - 1) / 2
-    return np.stack([u, v], axis=-1), zc
+    return _project(np.ascontiguousarray(poses, float), np.ascontiguousarray(points, float),
+                    float(cam.focal), (cam.width - 1) / 2, (cam.height - 1) / 2,
+                    float(cam.height_m), float(cam.forward), float(cam.tilt))
 
 
 def ball_image(cam: Camera, poses: np.ndarray, centres: np.ndarray, radius: float
@@ -114,9 +195,8 @@ def ball_image(cam: Camera, poses: np.ndarray, centres: np.ndarray, radius: floa
 
 def touching(poses: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
     """Contact with the ball (E,): within the bumper's reach of the robot centre, in front."""
-    dx, dy = centres[:, 0] - poses[:, 0], centres[:, 1] - poses[:, 1]
-    ahead = dx * np.cos(poses[:, 2]) + dy * np.sin(poses[:, 2])
-    return (np.hypot(dx, dy) <= ROBOT_RADIUS + radius) & (ahead > 0)
+    return _touching(np.ascontiguousarray(poses, float), np.ascontiguousarray(centres, float),
+                     float(radius))
 
 
 def collide(poses: np.ndarray, obs_xy: np.ndarray, obs_r: np.ndarray, active: np.ndarray
