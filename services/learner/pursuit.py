@@ -7,10 +7,12 @@ Q-learning, eq. (6), gamma = 0.9, reward 1 on touching the target, 0 otherwise.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from roboinfant.actions import (
@@ -91,20 +93,33 @@ class PursuitConfig:
 
 
 # -- the state (§4.2.2) ------------------------------------------------------------------------
+@nb.njit(cache=True)
+def _situations(found, x, size, prev_found, prev_x, prev_size, last_x, width: float,
+                small: float, large: float, move_px: float, grow_px: float) -> np.ndarray:
+    out = np.empty(len(found), np.int64)
+    for i in range(len(found)):
+        if not found[i]:
+            out[i] = LOST_LEFT if last_x[i] < width / 2 else LOST_RIGHT
+            continue
+        third = x[i] * 3 // width
+        pos = min(max(int(third), 0), 2) if math.isfinite(third) else 0  # as numpy's cast
+        sz = 0 if size[i] < small else 2 if size[i] > large else 1
+        dx, ds = x[i] - prev_x[i], size[i] - prev_size[i]
+        move = 0 if dx < -move_px else 2 if dx > move_px else 1
+        grow = 0 if ds > grow_px else 2 if ds < -grow_px else 1
+        out[i] = (pos * 3 + sz) * 10 + (move * 3 + grow if prev_found[i] else 9)
+    return out
+
+
 def situation(cfg: PursuitConfig, found: np.ndarray, x: np.ndarray, size: np.ndarray,
               prev_found: np.ndarray, prev_x: np.ndarray, prev_size: np.ndarray,
               last_x: np.ndarray) -> np.ndarray:
-    """The 92 visual situations: (position, size) x (change or just appeared), or lost L/R."""
-    pos = np.clip((x * 3 // cfg.width).astype(int), 0, 2)
-    sz = np.where(size < cfg.size_small, 0, np.where(size > cfg.size_large, 2, 1))
-    dx = x - prev_x
-    ds = size - prev_size
-    move = np.where(dx < -cfg.move_px, 0, np.where(dx > cfg.move_px, 2, 1))
-    grow = np.where(ds > cfg.grow_px, 0, np.where(ds < -cfg.grow_px, 2, 1))
-    change = np.where(prev_found, move * 3 + grow, 9)
-    seen = (pos * 3 + sz) * 10 + change
-    lost = np.where(last_x < cfg.width / 2, LOST_LEFT, LOST_RIGHT)
-    return np.where(found, seen, lost)
+    """The 92 visual situations (§4.2.2): (position thirds, size) x (change or just
+    appeared), or lost to the left or right (compiled; arrays of one robot or many)."""
+    f = lambda a, dt=float: np.ascontiguousarray(a, dt)  # noqa: E731
+    return _situations(f(found, bool), f(x), f(size), f(prev_found, bool), f(prev_x),
+                       f(prev_size), f(last_x), float(cfg.width), float(cfg.size_small),
+                       float(cfg.size_large), float(cfg.move_px), float(cfg.grow_px))
 
 
 def state_index(sit: np.ndarray, prev_action: np.ndarray) -> np.ndarray:
@@ -156,28 +171,42 @@ class Tracker:
 _TIES = np.random.default_rng(0x7E5).random((N_STATES, N_ACTIONS)) + 1e-9
 
 
+@nb.njit(cache=True)
+def _greedy(q: np.ndarray, states: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    out = np.empty(len(states), np.int64)
+    for i in range(len(states)):
+        row = q[states[i]]
+        best, pick, top = row.max(), 0, -1.0
+        for a in range(len(row)):
+            if row[a] == best and noise[i, a] > top:
+                pick, top = a, noise[i, a]
+        out[i] = pick
+    return out
+
+
 def greedy(q: np.ndarray, states: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
     """argmax_a Q(s, a), ties broken at random with ``rng``, or, with None, by the state's
     fixed order (deterministic: evaluation)."""
-    rows = q[states]
-    best = rows.max(axis=1, keepdims=True)
-    noise = _TIES[states] if rng is None else rng.random(rows.shape)
-    return (noise * (rows == best)).argmax(axis=1)
+    states = np.asarray(states, np.int64)
+    noise = _TIES[states] if rng is None else rng.random((len(states), q.shape[1]))
+    return _greedy(q, states, noise)
+
+
+@nb.njit(cache=True)
+def _q_update(q, s, a, r, s2, terminal, alpha: float, gamma: float) -> None:
+    target = np.empty(len(s))
+    for i in range(len(s)):  # every target from the table before this batch's updates
+        target[i] = r[i] + (0.0 if terminal[i] else gamma * q[s2[i]].max())
+    for i in range(len(s)):  # then one update after another, as one-step Q-learning
+        q[s[i], a[i]] = (1 - alpha) * q[s[i], a[i]] + alpha * target[i]
 
 
 def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray,
              terminal: np.ndarray, alpha: float, gamma: float) -> None:
     """Eq. (6): Q(s,a) <- (1 - alpha) Q(s,a) + alpha (r + gamma max_a' Q(s',a'))."""
-    target = r + gamma * np.where(terminal, 0.0, q[s2].max(axis=1))
-    # sequential, as in one-step Q-learning: each pair's first update at once (they touch
-    # different entries), then the repeats of a pair in order
-    _, first = np.unique(np.asarray(s) * N_ACTIONS + np.asarray(a), return_index=True)
-    q[s[first], a[first]] = (1 - alpha) * q[s[first], a[first]] + alpha * target[first]
-    if len(first) < len(s):
-        again = np.ones(len(s), bool)
-        again[first] = False
-        for i in np.flatnonzero(again):
-            q[s[i], a[i]] = (1 - alpha) * q[s[i], a[i]] + alpha * target[i]
+    i64 = lambda v: np.ascontiguousarray(v, np.int64)  # noqa: E731
+    _q_update(q, i64(s), i64(a), np.ascontiguousarray(r, float), i64(s2),
+              np.ascontiguousarray(terminal, bool), float(alpha), float(gamma))
 
 
 def linear(start: float, end: float, steps: int, t: int) -> float:

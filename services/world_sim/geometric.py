@@ -82,7 +82,8 @@ class GeometricWorld:
         self.pose[idx] = 0.0
         self.wheels[idx] = 0.0
         self.t[idx] = 0.0
-        self.target_start[idx] = np.c_[distance * np.cos(bearing), distance * np.sin(bearing)]
+        self.target_start[idx, 0] = distance * np.cos(bearing)
+        self.target_start[idx, 1] = distance * np.sin(bearing)
         self.obs_active[idx] = False
         self.colliding[idx] = False
         self.collisions[idx] = 0

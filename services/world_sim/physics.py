@@ -131,6 +131,8 @@ def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
     the start centred path_radius to its -x side; ``shuttle``, back and forth along y by
     ±path_radius. ``motion`` holds indices into MOTIONS; every argument broadcasts."""
     start = np.asarray(start, float)
+    if np.ndim(motion) == 0 and motion == 0 and np.shape(t) == start.shape[:-1]:
+        return start.copy()  # one still thing per time: where it started
     motion = np.asarray(motion)
     if not motion.any():  # all still (index 0): no path to compute
         return start + np.zeros(np.broadcast_shapes(motion.shape, np.shape(t)) + (1,))
@@ -176,6 +178,19 @@ def project(cam: Camera, poses: np.ndarray, points: np.ndarray
                     float(cam.height_m), float(cam.forward), float(cam.tilt))
 
 
+@nb.njit(cache=True)
+def _ball_disc(uv: np.ndarray, z: np.ndarray, radius: float, focal: float, width: int,
+               height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    e = z.shape[0]
+    u, v, d, visible = np.zeros(e), np.zeros(e), np.zeros(e), np.zeros(e, np.bool_)
+    for i in range(e):
+        if z[i, 0] > radius:  # in front of the camera
+            u[i], v[i], d[i] = uv[i, 0, 0], uv[i, 0, 1], 2 * focal * radius / z[i, 0]
+            r = d[i] / 2
+            visible[i] = r <= u[i] <= width - 1 - r and r <= v[i] <= height - 1 - r
+    return u, v, d, visible
+
+
 def ball_image(cam: Camera, poses: np.ndarray, centres: np.ndarray, radius: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(u, v, diameter px, visible), each (E,), of a ball of ``radius`` resting at centres
@@ -184,13 +199,7 @@ def ball_image(cam: Camera, poses: np.ndarray, centres: np.ndarray, radius: floa
     pts = np.empty((len(centres), 1, 3))
     pts[:, 0, :2], pts[:, 0, 2] = centres, radius
     uv, z = project(cam, poses, pts)
-    u, v, z = uv[:, 0, 0], uv[:, 0, 1], z[:, 0]
-    front = z > radius
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d = np.where(front, 2 * cam.focal * radius / z, 0.0)
-    r = d / 2
-    visible = front & (u >= r) & (u <= cam.width - 1 - r) & (v >= r) & (v <= cam.height - 1 - r)
-    return np.where(front, u, 0.0), np.where(front, v, 0.0), d, visible
+    return _ball_disc(uv, z, float(radius), float(cam.focal), int(cam.width), int(cam.height))
 
 
 def touching(poses: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
