@@ -18,6 +18,9 @@ ZERO_VALUES = np.zeros(25, np.float32)
 
 def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     """Declare the mode's streams."""
+    if cfg.mode in ("pursuit", "youth"):
+        from roboinfant.learner import pursuit
+        pursuit.warm_up()  # a late first decision would make a lockstep world hold a command
     if cfg.mode == "pursuit":
         setup_pursuit(node, cfg)
         return

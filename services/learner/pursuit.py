@@ -209,6 +209,18 @@ def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.
               np.ascontiguousarray(terminal, bool), float(alpha), float(gamma))
 
 
+def warm_up() -> None:
+    """Load the compiled kernels (situations, greedy choice, eq. (6)) once, so that a service's
+    first decision is as quick as the others (the first call of each loads or compiles it)."""
+    one, zero = np.ones(1, bool), np.zeros(1)
+    situation(PursuitConfig(), one, zero, zero, one, zero, zero, zero)
+    q = np.zeros((N_STATES, N_ACTIONS))
+    s = np.zeros(1, np.int64)
+    greedy(q, s, None)
+    greedy(q, s, np.random.default_rng(0))
+    q_update(q, s, s, zero, s, one, 0.1, 0.9)
+
+
 def linear(start: float, end: float, steps: int, t: int) -> float:
     """Linear schedule from ``start`` to ``end`` over ``steps``."""
     return end + (start - end) * max(0.0, 1.0 - t / max(steps, 1))

@@ -266,3 +266,14 @@ def obstacle_boxes(cam: Camera, poses: np.ndarray, obs_xy: np.ndarray, obs_r: np
     seen = active & front.any(-1) & (cx1 > cx0) & (cy1 > cy0)
     boxes = np.stack([cx0, cy0, cx1 - cx0, cy1 - cy0], -1)
     return np.where(seen[..., None], np.nan_to_num(boxes, posinf=0.0, neginf=0.0), 0.0), seen
+
+
+def warm_up() -> None:
+    """Load the compiled kernels once (eq. (1), poses, contact, projection, the ball's disc),
+    so that a service's first step is as quick as the others."""
+    poses, one = np.zeros((1, 3)), np.ones(1)
+    pws_velocity(TrueParams(), one, one)
+    pws_velocity(TrueParams(), 1.0, 1.0)
+    integrate(poses, one, one, 0.1)
+    touching(poses, np.ones((1, 2)), 0.05)
+    ball_image(Camera(), poses, np.ones((1, 2)), 0.05)

@@ -136,3 +136,29 @@ def test_still_things_stay_where_they_started_in_every_shape():
     assert start[0, 0, 0] != 9.0
     one = physics.path_positions(np.array([[0.5, 0.1]]), 0, 0.03, 0.15, np.array([2.0]))
     assert one.shape == (1, 2) and np.array_equal(one, [[0.5, 0.1]])
+
+
+def test_warm_up_loads_every_compiled_kernel_of_the_services():
+    """A service's first step or decision must not load kernels: a lockstep world holds the
+    last command when a frame's command is late (a 0.5 s first decision did that)."""
+    import subprocess
+    import sys
+    code = (
+        "import numba\n"
+        "from roboinfant.learner import pursuit\n"
+        "from roboinfant.world_sim import physics\n"
+        "pursuit.warm_up(); physics.warm_up()\n"
+        "for mod in (pursuit, physics):\n"
+        "    for name, f in vars(mod).items():\n"
+        "        if isinstance(f, numba.core.registry.CPUDispatcher):\n"
+        "            print(name, bool(f.signatures))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    loaded = dict(line.split() for line in out.stdout.splitlines())
+    # called from Python by the services' code: loaded by the warm-ups
+    services = {"_situations", "_greedy", "_q_update", "eq1", "_integrate", "_touching",
+                "_project", "_ball_disc"}
+    inner = {"_pose_step", "_touch", "drive"}  # only inside kernels, or only by the trainer
+    assert set(loaded) == services | inner, "a new kernel: add it to a warm-up and here"
+    assert all(loaded[name] == "True" for name in services), loaded
