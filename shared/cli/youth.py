@@ -108,6 +108,9 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
     if bus and args.figures:
         raise CliError("--figures: drawn in one process; leave out --bus")
+    if args.planner and (bus or args.pixels):
+        raise CliError("--planner: it reads the geometric world's true state; leave out "
+                       f"--{'bus' if bus else 'pixels'}")
     if args.pixels or bus:
         if not args.model:
             raise CliError(f"--{'bus' if bus else 'pixels'} needs --model sensorimotor.npz (the "
@@ -166,6 +169,12 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         ref = out["reference"]
         print(f"YOUTH_REFERENCE success={ref.success.mean():.3f} "
               f"collisions={ref.collided.mean():.3f} episodes={args.episodes} world={world}")
+    if args.planner:
+        from roboinfant.world_sim import planner
+        ok, hit, _ = planner.run(geometric_youth(args.env, table)(seeds), policy.cfg.max_steps,
+                                 policy.pursuit_cfg.frames_per_action)
+        print(f"YOUTH_PLANNER success={ok.mean():.3f} collisions={hit.mean():.3f} "
+              f"episodes={args.episodes} world={world}")
     return 0
 
 
@@ -231,5 +240,8 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
     evaluate.add_argument("--reference", action="store_true",
                           help="youth: also run the hand-made avoidance over the same "
                                "observations (a yardstick, not the paper's rule)")
+    evaluate.add_argument("--planner", action="store_true",
+                          help="youth: also run a planner that knows the room (the true "
+                               "state; how solvable the rooms are, not a behaviour)")
     evaluate.add_argument("--switch-px", type=positive, default=None,
                           help="youth: override the policy's switching width, px")

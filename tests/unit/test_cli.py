@@ -136,3 +136,11 @@ def test_train_avoid_applies_every_learning_flag_and_refuses_the_other_tasks(
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and flag in err, (argv, err)
     assert not (tmp_path / "never.npz").exists()
+
+
+def test_the_planner_runs_only_in_the_geometric_world(capsys, youth_policy_file,
+                                                      sensorimotor_file):
+    assert cli.main(["eval", "youth", "--policy", youth_policy_file, "--planner", "--pixels",
+                     "--model", sensorimotor_file, "--episodes", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "--planner" in err and "--pixels" in err and err.count("\n") == 1

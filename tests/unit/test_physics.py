@@ -162,3 +162,21 @@ def test_warm_up_loads_every_compiled_kernel_of_the_services():
     inner = {"_pose_step", "_touch", "drive"}  # only inside kernels, or only by the trainer
     assert set(loaded) == services | inner, "a new kernel: add it to a warm-up and here"
     assert all(loaded[name] == "True" for name in services), loaded
+
+
+def test_the_planner_goes_around_a_blocker_that_a_straight_drive_hits():
+    from roboinfant.world_sim import planner
+
+    def rooms() -> GeometricWorld:
+        w = GeometricWorld(2, childhood.wheel_table(), max_obstacles=1)
+        w.place(0, (0.7, 0.1), (Obstacle(0.35, 0.2, 0.05, 0.3),))  # beside the straight line
+        w.place(1, (0.6, 0.1), ())
+        return w
+
+    straight, hit = rooms(), np.zeros(2, bool)
+    for _ in range(300):
+        hit |= straight.step(np.zeros(2, int))  # both wheels quick forward
+    assert hit.tolist() == [True, False]
+    success, collided, frames = planner.run(rooms(), 300)
+    assert success.all() and not collided.any()
+    assert frames[0] > frames[1]  # the detour is longer
