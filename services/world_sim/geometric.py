@@ -174,7 +174,11 @@ class GeometricWorld:
         frame by frame)."""
         if self.obs_active.any():
             return None
-        times = self.t[:, None] + self.dt * np.arange(1, frames + 1)
+        times = np.empty((self.n, frames))
+        now = self.t
+        for f in range(frames):  # summed frame by frame, as ``step`` does
+            now = now + self.dt
+            times[:, f] = now
         balls = np.ascontiguousarray(physics.path_positions(
             self.target_start[:, None], self.target.motion_code, self.target.speed,
             self.target.path_radius, times))
@@ -184,7 +188,7 @@ class GeometricWorld:
             np.ascontiguousarray(active, bool), balls, float(self.target.radius),
             physics.lag_gain(p, self.dt), p.radius_r, p.radius_l, p.wheel_base, self.dt,
             np.ascontiguousarray(self.wheel_table[STOP_ACTION], float))
-        self.t += frames * self.dt
+        self.t = now
         return touched, taken
 
     def step(self, actions: np.ndarray) -> np.ndarray:

@@ -180,3 +180,31 @@ def test_the_planner_goes_around_a_blocker_that_a_straight_drive_hits():
     success, collided, frames = planner.run(rooms(), 300)
     assert success.all() and not collided.any()
     assert frames[0] > frames[1]  # the detour is longer
+
+
+def test_holding_an_action_in_one_call_equals_stepping_frame_by_frame():
+    from roboinfant.learner import pursuit
+    from roboinfant.world_sim.target import TargetSpec
+    rng = np.random.default_rng(4)
+
+    def world() -> GeometricWorld:
+        w = GeometricWorld(64, childhood.wheel_table(), target=TargetSpec(motion="circle"))
+        w.reset(np.arange(64), rng_start.uniform(0.3, 0.8, 64), rng_start.uniform(-0.5, 0.5, 64))
+        return w
+
+    rng_start = np.random.default_rng(1)
+    fast = world()
+    rng_start = np.random.default_rng(1)
+    slow = world()
+    slow.hold = None  # no compiled hold: pursuit.hold steps it frame by frame
+    touches = 0
+    for _ in range(40):
+        actions, active = rng.integers(0, 25, 64), rng.random(64) < 0.9
+        actions[:16] = 0  # a quarter drive straight at the ball's side of the room
+        a = pursuit.hold(fast, actions, 4, active)
+        touches += int(a[0].sum())
+        b = pursuit.hold(slow, actions, 4, active)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+        assert np.array_equal(fast.pose, slow.pose) and np.array_equal(fast.t, slow.t)
+        assert np.array_equal(fast.wheels, slow.wheels)
+    assert touches > 0  # contact within a hold was compared too
