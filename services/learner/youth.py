@@ -87,9 +87,10 @@ class YouthPolicy:
         last seen very large (``now``); ints or arrays."""
         return np.where(now, self.cfg.latch + 1, np.maximum(latched - 1, 0))
 
-    def decide(self, s_pursuit: np.ndarray, s_obstacle: np.ndarray, active: np.ndarray,
-               rng: np.random.Generator) -> np.ndarray:
-        """Actions: avoidance where ``active``, else the greedy pursuit action."""
+    def decide(self, s_pursuit: np.ndarray, s_obstacle: np.ndarray, active: np.ndarray
+               ) -> np.ndarray:
+        """Actions: avoidance where ``active``, else the greedy pursuit action (ties broken
+        by the state's fixed order, as on the bus)."""
         chase = pursuit.greedy(self.q_pursuit, s_pursuit, None)
         return np.where(active, self.avoid[s_obstacle], chase)
 
@@ -181,7 +182,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
                    else oo.found if mode == "avoid" else np.zeros(n, bool))
             latched = policy.relatch(latched, now)
             active = latched > 0
-            a = policy.decide(s_p, s_o, active, rng)
+            a = policy.decide(s_p, s_o, active)
             avoided += int((active & ~done).sum())
         decisions += int((~done).sum())
         for i in np.flatnonzero(~done):
