@@ -49,10 +49,17 @@ def lag_gain(params: TrueParams, dt: float) -> float:
     return 1.0 - math.exp(-dt / params.motor_lag)
 
 
+@nb.njit(cache=True)
+def lag(wheels, command, gain: float):
+    """First-order lag: the wheels' speeds ``gain`` of the way to the commanded ones (floats or
+    arrays; compiled, so the learner's kernel calls it too)."""
+    return wheels + gain * (command - wheels)
+
+
 def motor_lag(params: TrueParams, wheels: np.ndarray, command: np.ndarray, dt: float
               ) -> np.ndarray:
     """The wheels' speeds after dt of first-order lag towards the commanded ones."""
-    return wheels + lag_gain(params, dt) * (command - wheels)
+    return lag(np.asarray(wheels, float), np.asarray(command, float), lag_gain(params, dt))
 
 
 @nb.njit(cache=True)
@@ -114,7 +121,7 @@ def drive(poses: np.ndarray, wheels: np.ndarray, commands: np.ndarray, active: n
         for f in range(frames):
             going = active[i] and not touched[i]
             cr, cl = (commands[i, 0], commands[i, 1]) if going else (stop[0], stop[1])
-            wr, wl = wr + gain * (cr - wr), wl + gain * (cl - wl)
+            wr, wl = lag(wr, cr, gain), lag(wl, cl, gain)
             v, w = eq1(rr, rl, base, wr, wl)
             x, y, th = _pose_step(x, y, th, v, w, dt)
             if going:
@@ -274,6 +281,8 @@ def warm_up() -> None:
     poses, one = np.zeros((1, 3)), np.ones(1)
     pws_velocity(TrueParams(), one, one)
     pws_velocity(TrueParams(), 1.0, 1.0)
+    motor_lag(TrueParams(), np.zeros(2), np.ones(2), 0.1)
+    motor_lag(TrueParams(), np.zeros((1, 2)), np.ones((1, 2)), 0.1)
     integrate(poses, one, one, 0.1)
     touching(poses, np.ones((1, 2)), 0.05)
     ball_image(Camera(), poses, np.ones((1, 2)), 0.05)

@@ -157,7 +157,7 @@ def test_warm_up_loads_every_compiled_kernel_of_the_services():
     assert out.returncode == 0, out.stderr
     loaded = dict(line.split() for line in out.stdout.splitlines())
     # called from Python by the services' code: loaded by the warm-ups
-    services = {"_situations", "_greedy", "_q_update", "eq1", "_integrate", "_touching",
+    services = {"_situations", "_greedy", "_q_update", "eq1", "lag", "_integrate", "_touching",
                 "_project", "_ball_disc"}
     inner = {"_pose_step", "_touch", "drive"}  # only inside kernels, or only by the trainer
     assert set(loaded) == services | inner, "a new kernel: add it to a warm-up and here"
