@@ -2,9 +2,10 @@
 integration, ball and obstacle motion, camera projection, contact and collision.
 
 The pixel world calls every function here with E = 1; the geometric world (the paper's computer
-simulation) with E robots at once. Eq. (1), the pose step and the contact test are compiled
-(numba) scalar functions: the per-robot loops here call them, and so does ``drive``, the
-geometric learner's frames on an open floor in one call. Pure numpy and numba, no I/O.
+simulation) with E robots at once. Eq. (1), the motor lag, the pose step, contact, the
+projection and the ball's disc are compiled (numba): the per-robot loops here call the scalar
+ones, and so does ``drive``, the geometric learner's frames on an open floor in one call.
+``warm_up`` loads them before a service's first step. Pure numpy and numba, no I/O.
 """
 
 from __future__ import annotations

@@ -187,15 +187,13 @@ def test_holding_an_action_in_one_call_equals_stepping_frame_by_frame():
     from roboinfant.world_sim.target import TargetSpec
     rng = np.random.default_rng(4)
 
-    def world() -> GeometricWorld:
+    def world() -> GeometricWorld:  # the same 64 starts each time
+        starts = np.random.default_rng(1)
         w = GeometricWorld(64, childhood.wheel_table(), target=TargetSpec(motion="circle"))
-        w.reset(np.arange(64), rng_start.uniform(0.3, 0.8, 64), rng_start.uniform(-0.5, 0.5, 64))
+        w.reset(np.arange(64), starts.uniform(0.3, 0.8, 64), starts.uniform(-0.5, 0.5, 64))
         return w
 
-    rng_start = np.random.default_rng(1)
-    fast = world()
-    rng_start = np.random.default_rng(1)
-    slow = world()
+    fast, slow = world(), world()
     slow.hold = None  # no compiled hold: pursuit.hold steps it frame by frame
     touches = 0
     for _ in range(40):
