@@ -621,6 +621,12 @@ class Liveliness:
         with self._cond:
             return set(services) - self.alive
 
+    def gone(self, services: list[str] | tuple[str, ...]) -> set[str]:
+        """The services that were alive once and are not now (a service never seen, e.g. one
+        its graph lacks, is not gone)."""
+        with self._cond:
+            return (set(services) & self.seen) - self.alive
+
     def wait(self, services: list[str] | tuple[str, ...], timeout: float,
              stop: threading.Event | None = None) -> set[str]:
         """Wait until every service is alive; return the ones still missing at the timeout."""

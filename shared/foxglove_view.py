@@ -157,7 +157,7 @@ def scene(truth: msgs.SimTruth) -> fm.SceneUpdate:
 
 def event_log(ev: msgs.SimEvent) -> fm.Log:
     """A sim/event as a Log line (collisions as warnings)."""
-    level = fm.LogLevel.Warning if ev.kind == "collision" else fm.LogLevel.Info
+    level = fm.LogLevel.Warning if ev.kind in ("collision", "held") else fm.LogLevel.Info
     text = f"{ev.kind} (episode {ev.episode}, frame {ev.frame_seq})"
     return fm.Log(timestamp=stamp(ev.t), level=level, name="world_sim",
                   message=f"{text}: {ev.detail}" if ev.detail else text, file="", line=0)

@@ -28,7 +28,7 @@ from roboinfant.graph import Graph, ServiceSpec
 from roboinfant.service import EXIT_REPLACED
 
 SEEDED = {"world_sim", "learner"}
-CLOCKED = {"world_sim", "motor"}
+CLOCKED = {"world_sim", "motor", "tracker"}
 STOP_GRACE = 2.5  # seconds between SIGTERM and SIGKILL (the whole stop stays under 3 s)
 
 

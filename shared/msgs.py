@@ -147,7 +147,7 @@ class SimEvent(Message):
     TYPE: ClassVar[str] = "SimEvent"
     kind: str = _f("str", "event kind",
                    choices=("episode_start", "episode_end", "contact", "collision", "reset",
-                            "operator"))
+                            "operator", "held"))
     episode: int = _f("int", "episode number", lo=0, hi=MAX_INT)
     detail: str = _f("str", "free text")
     box: np.ndarray = _f("array", "operator: the target's image box x, y, w, h (px); empty when "

@@ -39,6 +39,10 @@ class AllAlive:
         """Nothing is missing."""
         return set()
 
+    def gone(self, services: Any) -> set[str]:
+        """Nothing is gone."""
+        return set()
+
     def on_return(self, service: str, fn: Any) -> None:
         """Nothing ever restarts here."""
 

@@ -14,7 +14,7 @@ from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, em
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 
-COMMAND_WAIT = 0.25  # s a frame's obstacle detection waits for the command that moved it
+COMMAND_WAIT = 0.25  # realtime: s a frame's obstacle detection waits for the command that moved it
 
 
 def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
@@ -28,8 +28,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
     target_pub = node.publisher("tracker/target")
     # waiting: (frame, flow, box, since) of a frame whose detection waits for the command that
     # moved the robot into it (motor/wheels and camera/frame come from different processes,
-    # so a frame can arrive first); it goes ahead with what is known on the next frame or
-    # after COMMAND_WAIT seconds
+    # so a frame can arrive first); it goes ahead with what is known on the next frame, when
+    # world_sim says it held that command (lockstep), or after COMMAND_WAIT seconds (realtime)
     state: dict = {"pending": None, "episode": -1, "pointed": False, "waiting": None}
     detector = None
     commands: dict[int, int] = {}  # frame_seq -> the action commanded for it
@@ -61,6 +61,14 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
             node.bad_log.warning("select", f"cannot select the target: {exc}")
 
     def on_event(ev: msgs.SimEvent) -> None:
+        if ev.kind == "held" and detector is not None:
+            # no command came for frame ev.frame_seq: the world stepped with the last one
+            if ev.frame_seq - 1 in commands:
+                commands.setdefault(ev.frame_seq, commands[ev.frame_seq - 1])
+            waiting = state["waiting"]
+            if waiting is not None and waiting[0].frame_seq - 1 == ev.frame_seq:
+                detect(*waiting)
+            return
         if ev.kind != "operator":
             return
         if ev.box.size not in (0, 4):
@@ -117,7 +125,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
 
     def tick() -> None:
         waiting = state["waiting"]
-        if waiting is not None and time.monotonic() - waiting[3] > COMMAND_WAIT:
+        if (cfg.clock == "realtime" and waiting is not None
+                and time.monotonic() - waiting[3] > COMMAND_WAIT):
             detect(*waiting)
 
     def report(frame: msgs.Frame):

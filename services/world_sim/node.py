@@ -36,6 +36,10 @@ class SimNode:
         self.next_due = 0.0  # realtime: when the next step is due
         self.started = False
         self.held = 0  # lockstep steps taken without the frame's own command
+        self.late_logged = -1  # the frame whose late command was last logged
+        # the awaited services that are not alive now (set by setup from the liveliness watch)
+        self.gone: Callable[[], set[str]] = set
+        self.returned: tuple[str, float] = ("", -1.0)  # the last awaited service back, and when
         self.touched = False
         self.parents: Parents | None = None  # LEM, when a reset asks for it
         self.parents_started = False  # the current episode's start was the parents' choice
@@ -232,15 +236,35 @@ class SimNode:
         if not self.started or self.frame_seq == -2:
             return
         if self.cfg.clock == "lockstep":
-            if now - self.sent_at > self.cfg.lockstep_timeout:
-                self.held += 1
-                self.node.bad_log.warning("lockstep", f"no wheel command for frame "
-                                          f"{self.frame_seq} in {self.cfg.lockstep_timeout} s; "
-                                          "holding the last one")
-                self.step()
+            late = now - self.sent_at
+            if late <= self.cfg.lockstep_timeout:
+                return
+            gone = self.gone()
+            back, when = self.returned
+            if gone:
+                self.hold(f"{', '.join(sorted(gone))} not alive")
+            elif when >= self.sent_at:  # restarted after the frame went out: it never saw it
+                self.hold(f"{back} restarted since the frame went out")
+            elif late > self.cfg.lockstep_patience:
+                self.hold(f"waited {late:.1f} s with every service alive")
+            elif self.late_logged != self.frame_seq:  # a slow service: wait, not overtake it
+                self.late_logged = self.frame_seq
+                self.node.log.warning("the wheel command for frame %d is late; waiting for "
+                                      "it (every awaited service is alive)", self.frame_seq)
         elif now >= self.next_due:  # fixed rate on absolute deadlines: no drift
             self.next_due = max(self.next_due + self.world.dt, now - self.world.dt)
             self.step()
+
+
+    def hold(self, why: str) -> None:
+        """Lockstep without the frame's command: step with the last one, and say so on
+        sim/event (kind held) so the tracker need not wait for a command that never comes."""
+        self.held += 1
+        self.node.bad_log.warning("lockstep", f"no wheel command for frame {self.frame_seq} "
+                                  f"({why}); holding the last one")
+        self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
+                                      kind="held", episode=self.episode, detail=why))
+        self.step()
 
 
 def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
@@ -249,6 +273,10 @@ def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
     sim = SimNode(node, cfg)
     live = node.watch_liveliness()
     state = {"waiting": True, "since": time.monotonic()}
+    # the command path: the awaited services that were alive once (a graph may lack some)
+    sim.gone = lambda: live.gone(cfg.wait_for)
+    for name in cfg.wait_for:
+        live.on_return(name, lambda name=name: setattr(sim, "returned", (name, time.monotonic())))
 
     def tick() -> None:
         if state["waiting"]:

@@ -17,7 +17,11 @@ class WorldSimConfig:
     clock: str = doc("lockstep (wait for each frame's wheel command) or realtime", "lockstep")
     rate: float = doc("frames per second (the sim step is 1/rate)", 30.0)
     lockstep_timeout: float = doc("lockstep: seconds to wait for a wheel command before holding "
-                                  "the last one and stepping", 0.5)
+                                  "the last one and stepping, when a service it awaited is not "
+                                  "alive", 0.5)
+    lockstep_patience: float = doc("lockstep: seconds to wait for a wheel command while every "
+                                   "awaited service is alive (a slow service is waited for, not "
+                                   "overtaken), before holding the last one", 10.0)
     wait_for: tuple[str, ...] = doc("services whose liveliness to await before frame 0 (both "
                                     "clocks)",
                                     tuple(s for s in SERVICES if s != "world_sim"))
@@ -34,8 +38,8 @@ class WorldSimConfig:
             raise ValueError(f"--clock must be lockstep or realtime, not {self.clock!r}")
         if not 1 <= self.rate <= 1000:
             raise ValueError("--rate must be in 1..1000 frames per second")
-        if self.lockstep_timeout <= 0:
-            raise ValueError("--lockstep-timeout must be positive")
+        if not 0 < self.lockstep_timeout <= self.lockstep_patience:
+            raise ValueError("need 0 < --lockstep-timeout <= --lockstep-patience")
         if self.max_frames < 0:
             raise ValueError("--max-frames must be >= 0")
         if self.parents not in ("", "lem", "whole"):

@@ -1,6 +1,7 @@
 """`roboinfant up` through real processes on a real bus."""
 
 import json
+import os
 import signal
 import socket
 import subprocess
@@ -217,6 +218,42 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
                  timeout=60)
         assert time.monotonic() - t0 < 10.0, "the loop did not follow the restarted world_sim"
+        col.close()
+        assert up.stop() == 0
+
+
+def test_a_stalled_service_is_waited_for_not_overtaken():
+    """Lockstep: a service that stalls (SIGSTOP for 2 s, four times the 0.5 s a gone one is
+    given) but stays alive is waited for: every frame still gets its own wheel command and
+    world_sim holds none. A killed one is not waited for: world_sim holds and says so."""
+    with Up("--duration", "600", "--seed", "7") as up:
+        col = Collector(up.session(), ["motor/wheels", "sim/event"])
+        col.wait(lambda m: len(m["motor/wheels"]) >= 100, timeout=60)
+        for victim in ("learner", "tracker"):
+            pid = up.pids()[victim][-1]
+            start = len(up.lines)
+            os.kill(pid, signal.SIGSTOP)
+            try:
+                up.wait_line(r"world_sim: the wheel command for frame \d+ is late; waiting", 10,
+                             start)
+                time.sleep(2.0)  # the stall being tested: no readiness signal to wait for
+            finally:
+                os.kill(pid, signal.SIGCONT)
+            n = len(col.snapshot("motor/wheels"))
+            col.wait(lambda m, n=n: len(m["motor/wheels"]) >= n + 50, timeout=30)
+            assert up.pids()[victim][-1] == pid, f"{victim} was restarted, not waited for"
+        wheels = [w.frame_seq for w in col.snapshot("motor/wheels")]
+        assert wheels == list(range(wheels[0], wheels[0] + len(wheels)))  # one a frame, none held
+        assert not [e for e in col.snapshot("sim/event") if e.kind == "held"]
+        assert not [ln for ln in up.lines if "holding the last one" in ln]
+
+        old = up.pids()["learner"][-1]
+        start = len(up.lines)
+        subprocess.run(["kill", "-9", str(old)], check=True)
+        up.wait_line(r"world_sim: no wheel command for frame \d+ \(learner not alive\); "
+                     "holding the last one", 30, start)
+        col.wait(lambda m: any(e.kind == "held" and "learner" in e.detail
+                               for e in m["sim/event"]), timeout=10)
         col.close()
         assert up.stop() == 0
 

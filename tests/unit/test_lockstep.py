@@ -1,0 +1,146 @@
+"""Lockstep's waiting rules: world_sim waits for a live, slow service and holds for a gone or
+restarted one; the tracker's parked detection waits for the command or world_sim's word."""
+
+import types
+
+import numpy as np
+import pytest
+
+from roboinfant import msgs
+from roboinfant.testing import FakeNode
+from roboinfant.tracker import node as tracker_node
+from roboinfant.tracker.core import TrackerConfig
+from roboinfant.world_sim import node as sim_node
+from roboinfant.world_sim.settings import WorldSimConfig
+
+
+class Watch:
+    """A liveliness watcher the test sets: who is gone, and who came back."""
+
+    def __init__(self) -> None:
+        self.gone_now: set[str] = set()
+        self.returns: dict[str, list] = {}
+
+    def missing(self, services) -> set[str]:
+        return set(self.gone_now)
+
+    def gone(self, services) -> set[str]:
+        return set(self.gone_now) & set(services)
+
+    def on_return(self, service, fn) -> None:
+        self.returns.setdefault(service, []).append(fn)
+
+
+def _sim(cfg: WorldSimConfig, monkeypatch):
+    """world_sim on a fake node, liveliness watch and clock; frame 0 out. The clock is a list
+    whose first item the test moves on."""
+    now = [1000.0]
+    monkeypatch.setattr(sim_node, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
+    node, watch = FakeNode("world_sim"), Watch()
+    node.watch_liveliness = lambda: watch  # type: ignore[method-assign]
+    tick = sim_node.setup(node, cfg)
+    tick()  # everything alive: frame 0 goes out
+    return node, watch, tick, now
+
+
+def _frames(node) -> list[int]:
+    return [f.frame_seq for f in node.sent["camera/frame"]]
+
+
+def _held(node) -> list[msgs.SimEvent]:
+    return [e for e in node.sent["sim/event"] if e.kind == "held"]
+
+
+def test_a_live_slow_service_is_waited_for_until_the_patience_runs_out(monkeypatch):
+    node, _, tick, now = _sim(WorldSimConfig(lockstep_timeout=0.5, lockstep_patience=10.0),
+                              monkeypatch)
+    for _ in range(30):  # 3 s of ticks
+        now[0] += 0.1
+        tick()
+    assert _frames(node) == [0] and not _held(node)  # every service alive: wait
+    cmd = msgs.WheelCommand(t=0, seq=0, frame_seq=0, action=0, omega_r=4.0, omega_l=4.0,
+                            reason="action")
+    node.feed("motor/wheels", cmd)  # the slow command, 3 s late, still counts
+    assert _frames(node) == [0, 1] and not _held(node)
+    now[0] += 11.0
+    tick()
+    assert _frames(node) == [0, 1, 2]
+    (ev,) = _held(node)
+    assert ev.frame_seq == 1 and "every service alive" in ev.detail
+
+
+def test_a_gone_or_restarted_service_is_not_waited_for(monkeypatch):
+    node, watch, tick, now = _sim(WorldSimConfig(lockstep_timeout=0.5, lockstep_patience=10.0),
+                                  monkeypatch)
+    watch.gone_now = {"learner"}
+    now[0] += 0.3
+    tick()
+    assert _frames(node) == [0]  # not late yet
+    now[0] += 0.3
+    tick()
+    assert _frames(node) == [0, 1]
+    assert [(e.frame_seq, e.detail) for e in _held(node)] == [(0, "learner not alive")]
+    watch.gone_now = set()
+    for fn in watch.returns["learner"]:  # back, after frame 1 went out: it never saw it
+        fn()
+    now[0] += 0.6
+    tick()
+    assert _frames(node) == [0, 1, 2]
+    assert _held(node)[-1].detail == "learner restarted since the frame went out"
+    now[0] += 3.0  # frame 2 went out after the restart: wait for its command again
+    tick()
+    assert _frames(node) == [0, 1, 2]
+
+
+def test_patience_below_the_timeout_is_refused():
+    with pytest.raises(ValueError, match="lockstep-patience"):
+        WorldSimConfig(lockstep_timeout=2.0, lockstep_patience=1.0).validate()
+
+
+@pytest.mark.parametrize("clock", ["lockstep", "realtime"])
+def test_a_parked_detection_waits_for_its_command_or_for_world_sim_holding_it(
+        sensorimotor_file, monkeypatch, clock):
+    from roboinfant.world_sim import envs
+    from roboinfant.world_sim.core import World
+
+    w = World(envs.load("obstacles-fixed"), seed=0)
+    images = []
+    for _ in range(4):
+        images.append(w.render())
+        w.step(4.0, 4.0)
+    now = [0.0]
+    monkeypatch.setattr(tracker_node, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
+    node = FakeNode("tracker")
+    tick = tracker_node.setup(node, TrackerConfig(model=sensorimotor_file, clock=clock))
+
+    def frame(k: int) -> None:
+        node.feed("camera/frame", msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
+                                             image=images[k]))
+
+    def wheels(k: int) -> None:
+        node.feed("motor/wheels", msgs.WheelCommand(t=k / 30, seq=k, frame_seq=k, action=0,
+                                                    omega_r=4.0, omega_l=4.0, reason="action"))
+
+    def detected() -> list[int]:
+        return [c.frame_seq for c in node.sent["tracker/obstacles"]]
+
+    frame(0)
+    wheels(0)
+    frame(1)
+    assert detected() == [0, 1]
+    frame(2)  # before the command for frame 1: parked
+    tick()
+    assert detected() == [0, 1]
+    wheels(1)  # the command comes: its detection goes ahead
+    assert detected() == [0, 1, 2]
+    frame(3)  # no command for frame 2 ever comes: world_sim held it
+    now[0] += 60.0
+    tick()
+    if clock == "realtime":  # at most 0.25 s
+        assert detected() == [0, 1, 2, 3]
+        return
+    assert detected() == [0, 1, 2]  # lockstep has no timer
+    node.feed("sim/event", msgs.SimEvent(t=0.1, seq=0, frame_seq=2, kind="held", episode=0,
+                                         detail="learner not alive"))
+    assert detected() == [0, 1, 2, 3]
+    assert np.all(np.isfinite(node.sent["tracker/obstacles"][-1].boxes))
