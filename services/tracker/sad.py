@@ -1,7 +1,9 @@
 """Full-search SAD block matching, the paper's D[i, j] (§2(c)), compiled with numba.
 
 Windows are laid out along the last (contiguous) axis so the inner loop is one long SIMD loop
-over windows; uint8 absolute differences accumulate in uint16 (64 * 255 < 65536).
+over windows, which adds a block row's 8 uint8 absolute differences at a time into uint16
+(64 * 255 < 65536). That axis is padded with zero windows to a multiple of LANES, so the loop
+has no scalar remainder.
 """
 
 from __future__ import annotations
@@ -12,14 +14,21 @@ import numpy as np
 BLOCK = 8
 SEARCH = 16
 HALF = SEARCH // 2  # displacements -HALF .. SEARCH - HALF - 1
+LANES = 16  # the window axis is padded to a multiple of this (uint16 lanes of a 256-bit vector)
+
+
+@nb.njit(cache=True, inline="always")
+def _ad(a: np.uint8, b: np.uint8) -> np.uint16:
+    return np.uint16(max(a, b) - min(a, b))
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _sad_surfaces(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarray,
                   oy: np.ndarray, ox: np.ndarray, out: np.ndarray) -> None:
     n = ys.shape[0]
-    ref = np.empty((BLOCK, BLOCK, n), np.uint8)
-    reg = np.empty((BLOCK + SEARCH - 1, BLOCK + SEARCH - 1, n), np.uint8)
+    m = (n + LANES - 1) // LANES * LANES  # padded: zero windows beyond n
+    ref = np.zeros((BLOCK, BLOCK, m), np.uint8)
+    reg = np.zeros((BLOCK + SEARCH - 1, BLOCK + SEARCH - 1, m), np.uint8)
     for w in range(n):
         y0 = ys[w]
         x0 = xs[w]
@@ -29,24 +38,30 @@ def _sad_surfaces(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndar
         for a in range(BLOCK + SEARCH - 1):
             for b in range(BLOCK + SEARCH - 1):
                 reg[a, b, w] = cur[y0 + oy[w] - HALF + a, x0 + ox[w] - HALF + b]
-    s = np.empty(n, np.uint16)
+    s = np.empty(m, np.uint16)
     for i in range(SEARCH):
         for j in range(SEARCH):
             s[:] = 0
-            for k in range(BLOCK):
-                for l in range(BLOCK):
-                    r = ref[k, l]
-                    m = reg[i + k, j + l]
-                    for w in range(n):
-                        a = r[w]
-                        b = m[w]
-                        s[w] += np.uint16(max(a, b) - min(a, b))
-            out[i * SEARCH + j] = s
+            for k in range(BLOCK):  # one block row (8 pixels) per pass over the windows
+                r0, r1, r2, r3 = ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3]
+                r4, r5, r6, r7 = ref[k, 4], ref[k, 5], ref[k, 6], ref[k, 7]
+                q = reg[i + k]
+                q0, q1, q2, q3 = q[j], q[j + 1], q[j + 2], q[j + 3]
+                q4, q5, q6, q7 = q[j + 4], q[j + 5], q[j + 6], q[j + 7]
+                for w in range(m):
+                    s[w] += (_ad(r0[w], q0[w]) + _ad(r1[w], q1[w]) + _ad(r2[w], q2[w])
+                             + _ad(r3[w], q3[w]) + _ad(r4[w], q4[w]) + _ad(r5[w], q5[w])
+                             + _ad(r6[w], q6[w]) + _ad(r7[w], q7[w]))
+            row = out[i * SEARCH + j]
+            for w in range(n):
+                row[w] = s[w]
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _best(out: np.ndarray, best: np.ndarray, second: np.ndarray, arg: np.ndarray) -> None:
-    """Per window: minimum SAD, its index, and the minimum outside its 3x3 neighbourhood.
+def _best(out: np.ndarray, best: np.ndarray, second: np.ndarray, arg: np.ndarray,
+          oy: np.ndarray, ox: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> None:
+    """Per window: minimum SAD, its index, the minimum outside its 3x3 neighbourhood, and the
+    displacement (dy, dx) of the minimum, the search centre (oy, ox) included.
 
     Loops run displacement-outer, window-inner so the compiler vectorises over windows.
     """
@@ -73,6 +88,21 @@ def _best(out: np.ndarray, best: np.ndarray, second: np.ndarray, arg: np.ndarray
             v = np.int64(row[w])
             if not near and v < second[w]:
                 second[w] = v
+    for w in range(n):
+        dy[w] = arg[w] // SEARCH - HALF + oy[w]
+        dx[w] = arg[w] % SEARCH - HALF + ox[w]
+
+
+@nb.njit(cache=True, nogil=True)
+def _inside(ys: np.ndarray, xs: np.ndarray, h: int, w: int) -> bool:
+    """Every block's search area inside an h x w image."""
+    if ys.shape[0] != xs.shape[0]:
+        return False
+    for k in range(ys.shape[0]):
+        if (ys[k] < HALF or xs[k] < HALF or ys[k] + BLOCK + SEARCH - HALF - 1 > h
+                or xs[k] + BLOCK + SEARCH - HALF - 1 > w):
+            return False
+    return True
 
 
 def match_blocks(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarray,
@@ -93,25 +123,23 @@ def match_blocks(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarr
     ys = np.ascontiguousarray(ys, dtype=np.int64)
     xs = np.ascontiguousarray(xs, dtype=np.int64)
     h, w = prev.shape
-    if (ys.min() < HALF or xs.min() < HALF or ys.max() + BLOCK + SEARCH - HALF - 1 > h
-            or xs.max() + BLOCK + SEARCH - HALF - 1 > w):
+    if not _inside(ys, xs, h, w):
         raise ValueError("a block's search area leaves the image")
     n = ys.shape[0]
     if offsets is None:
         oy = ox = np.zeros(n, np.int64)
     else:
-        oy = np.clip(np.asarray(offsets[:, 0], np.int64), HALF - ys,
-                     h - (BLOCK + SEARCH - HALF - 1) - ys)
-        ox = np.clip(np.asarray(offsets[:, 1], np.int64), HALF - xs,
-                     w - (BLOCK + SEARCH - HALF - 1) - xs)
+        oy = np.ascontiguousarray(np.clip(np.asarray(offsets[:, 0], np.int64), HALF - ys,
+                                          h - (BLOCK + SEARCH - HALF - 1) - ys))
+        ox = np.ascontiguousarray(np.clip(np.asarray(offsets[:, 1], np.int64), HALF - xs,
+                                          w - (BLOCK + SEARCH - HALF - 1) - xs))
     out = np.empty((SEARCH * SEARCH, n), np.uint16)
-    _sad_surfaces(np.ascontiguousarray(prev), np.ascontiguousarray(cur), ys, xs,
-                  np.ascontiguousarray(oy), np.ascontiguousarray(ox), out)
-    best = np.empty(n, np.int64)
-    second = np.empty(n, np.int64)
-    arg = np.empty(n, np.int64)
-    _best(out, best, second, arg)
-    dy, dx = arg // SEARCH - HALF + oy, arg % SEARCH - HALF + ox
+    _sad_surfaces(np.ascontiguousarray(prev), np.ascontiguousarray(cur), ys, xs, oy, ox, out)
+    best, second, arg = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    dy, dx = np.empty(n, np.int64), np.empty(n, np.int64)
+    # dy, dx and the bounds check are compiled too: a numpy vector op between two calls made
+    # the next call's SAD about a third slower on this (AVX-512) machine
+    _best(out, best, second, arg, oy, ox, dy, dx)
     if subpixel:
         surf = out.reshape(SEARCH, SEARCH, n).astype(np.float32)
         i, j = arg // SEARCH, arg % SEARCH

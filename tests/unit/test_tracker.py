@@ -27,19 +27,26 @@ def test_integer_shift_is_exact(dy, dx):
     assert (best == 0).all()
 
 
-def test_sad_matches_brute_force():
-    rng = np.random.default_rng(1)
-    prev = rng.integers(0, 256, (60, 60), dtype=np.uint8)
-    cur = rng.integers(0, 256, (60, 60), dtype=np.uint8)
-    ys, xs = np.array([10, 20, 30]), np.array([12, 25, 30])
-    dy, dx, best, second = match_blocks(prev, cur, ys, xs)
-    for w in range(3):
+@pytest.mark.parametrize("n, shifted", [(3, False), (16, False), (17, True), (37, True)])
+def test_sad_matches_brute_force(n, shifted):
+    """Every window, whether or not n fills the kernel's padded lanes, with and without
+    search centres moved by offsets."""
+    rng = np.random.default_rng(n)
+    prev = rng.integers(0, 256, (80, 90), dtype=np.uint8)
+    cur = rng.integers(0, 256, (80, 90), dtype=np.uint8)
+    ys, xs = rng.integers(8, 80 - 16, n), rng.integers(8, 90 - 16, n)
+    offsets = rng.integers(-4, 5, (n, 2)) if shifted else None
+    dy, dx, best, second = match_blocks(prev, cur, ys, xs, offsets=offsets)
+    for w in range(n):
+        oy, ox = (0, 0) if offsets is None else (
+            int(np.clip(offsets[w, 0], 8 - ys[w], 80 - 15 - ys[w])),
+            int(np.clip(offsets[w, 1], 8 - xs[w], 90 - 15 - xs[w])))
         ref = prev[ys[w]:ys[w] + 8, xs[w]:xs[w] + 8].astype(int)
-        d = np.array([[np.abs(ref - cur[ys[w] - 8 + i:ys[w] - 8 + i + 8,
-                                         xs[w] - 8 + j:xs[w] - 8 + j + 8].astype(int)).sum()
+        y0, x0 = ys[w] + oy - 8, xs[w] + ox - 8
+        d = np.array([[np.abs(ref - cur[y0 + i:y0 + i + 8, x0 + j:x0 + j + 8].astype(int)).sum()
                        for j in range(16)] for i in range(16)])
         i, j = np.unravel_index(d.argmin(), d.shape)
-        assert (dy[w], dx[w], best[w]) == (i - 8, j - 8, d.min())
+        assert (dy[w], dx[w], best[w]) == (i - 8 + oy, j - 8 + ox, d.min())
         mask = np.ones_like(d, bool)
         mask[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2] = False
         assert second[w] == d[mask].min()
