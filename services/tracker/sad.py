@@ -141,23 +141,35 @@ def match_blocks(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarr
     # the next call's SAD about a third slower on this (AVX-512) machine
     _best(out, best, second, arg, oy, ox, dy, dx)
     if subpixel:
-        surf = out.reshape(SEARCH, SEARCH, n).astype(np.float32)
-        i, j = arg // SEARCH, arg % SEARCH
-        return (dy + _vfit(surf, i, j, n, axis=0), dx + _vfit(surf, i, j, n, axis=1), best,
-                second)
+        fy, fx = np.empty(n), np.empty(n)
+        _refine(out, arg, dy, dx, fy, fx)
+        return fy, fx, best, second
     return dy, dx, best, second
 
 
-def _vfit(surf: np.ndarray, i: np.ndarray, j: np.ndarray, n: int, axis: int) -> np.ndarray:
-    """Sub-pixel offset of the minimum along one axis from the equiangular line fit
-    (SAD grows about linearly away from a textured match); 0 at the search area's edge."""
-    w = np.arange(n)
-    lo_i, hi_i = (i - 1, i + 1) if axis == 0 else (i, i)
-    lo_j, hi_j = (j, j) if axis == 0 else (j - 1, j + 1)
-    edge = (np.minimum(lo_i, lo_j) < 0) | (np.maximum(hi_i, hi_j) > SEARCH - 1)
-    a = surf[np.clip(lo_i, 0, SEARCH - 1), np.clip(lo_j, 0, SEARCH - 1), w]
-    b = surf[i, j, w]
-    c = surf[np.clip(hi_i, 0, SEARCH - 1), np.clip(hi_j, 0, SEARCH - 1), w]
-    den = 2.0 * (np.maximum(a, c) - b)
-    off = np.where(den > 0, (a - c) / np.maximum(den, 1e-9), 0.0)
-    return np.where(edge, 0.0, np.clip(off, -0.5, 0.5))
+@nb.njit(cache=True, nogil=True, inline="always")
+def _vfit(a: np.float32, b: np.float32, c: np.float32) -> np.float32:
+    """Sub-pixel offset of a minimum b between its neighbours a and c, from the equiangular
+    line fit (SAD grows about linearly away from a textured match), within +-0.5."""
+    den = np.float32(2.0) * (max(a, c) - b)
+    if not den > 0:
+        return np.float32(0.0)
+    return min(max((a - c) / den, np.float32(-0.5)), np.float32(0.5))
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _refine(out: np.ndarray, arg: np.ndarray, dy: np.ndarray, dx: np.ndarray, fy: np.ndarray,
+            fx: np.ndarray) -> None:
+    """fy, fx: dy, dx refined along each axis by ``_vfit`` through the minimum and its two
+    neighbours (float32, as the SAD surface is read); 0 at the search area's edge."""
+    for w in range(arg.shape[0]):
+        i, j = arg[w] // SEARCH, arg[w] % SEARCH
+        b = np.float32(out[arg[w], w])
+        oy = ox = np.float32(0.0)
+        if 0 < i < SEARCH - 1:
+            oy = _vfit(np.float32(out[arg[w] - SEARCH, w]), b,
+                       np.float32(out[arg[w] + SEARCH, w]))
+        if 0 < j < SEARCH - 1:
+            ox = _vfit(np.float32(out[arg[w] - 1, w]), b, np.float32(out[arg[w] + 1, w]))
+        fy[w] = np.float64(dy[w]) + np.float64(oy)
+        fx[w] = np.float64(dx[w]) + np.float64(ox)
