@@ -37,6 +37,13 @@ def test_sad_matches_brute_force(n, shifted):
     ys, xs = rng.integers(8, 80 - 16, n), rng.integers(8, 90 - 16, n)
     offsets = rng.integers(-4, 5, (n, 2)) if shifted else None
     dy, dx, best, second = match_blocks(prev, cur, ys, xs, offsets=offsets)
+    fy, fx, _, _ = match_blocks(prev, cur, ys, xs, offsets=offsets, subpixel=True)
+
+    def vfit(a, b, c):  # the equiangular fit in float32, as the surface is read
+        a, b, c = np.float32(a), np.float32(b), np.float32(c)
+        den = np.float32(2) * (max(a, c) - b)
+        return float(np.clip((a - c) / den, -0.5, 0.5)) if den > 0 else 0.0
+
     for w in range(n):
         oy, ox = (0, 0) if offsets is None else (
             int(np.clip(offsets[w, 0], 8 - ys[w], 80 - 15 - ys[w])),
@@ -50,6 +57,9 @@ def test_sad_matches_brute_force(n, shifted):
         mask = np.ones_like(d, bool)
         mask[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2] = False
         assert second[w] == d[mask].min()
+        sy = vfit(d[i - 1, j], d[i, j], d[i + 1, j]) if 0 < i < 15 else 0.0
+        sx = vfit(d[i, j - 1], d[i, j], d[i, j + 1]) if 0 < j < 15 else 0.0
+        assert (fy[w], fx[w]) == (dy[w] + sy, dx[w] + sx)
 
 
 def test_search_area_must_fit():
