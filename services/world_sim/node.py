@@ -255,7 +255,6 @@ class SimNode:
             self.next_due = max(self.next_due + self.world.dt, now - self.world.dt)
             self.step()
 
-
     def hold(self, why: str) -> None:
         """Lockstep without the frame's command: step with the last one, and say so on
         sim/event (kind held) so the tracker need not wait for a command that never comes."""
