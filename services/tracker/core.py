@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roboinfant.config import doc
-from roboinfant.tracker.sad import BLOCK, HALF, SEARCH, match_blocks
+from roboinfant.tracker.sad import BLOCK, HALF, SEARCH, block_std, match_blocks
 
 
 @dataclass
@@ -59,10 +59,8 @@ class Flow:
 
 
 def block_texture(img: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """Grey-level standard deviation of each 8x8 block."""
-    idx_y = ys[:, None, None] + np.arange(BLOCK)[None, :, None]
-    idx_x = xs[:, None, None] + np.arange(BLOCK)[None, None, :]
-    return img[idx_y, idx_x].reshape(len(ys), -1).astype(np.float32).std(axis=1)
+    """Grey-level standard deviation of each 8x8 block (compiled; equal to numpy's ``std``)."""
+    return block_std(img, ys, xs)
 
 
 def flow_at(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray, ys: np.ndarray,

@@ -173,3 +173,53 @@ def _refine(out: np.ndarray, arg: np.ndarray, dy: np.ndarray, dx: np.ndarray, fy
             ox = _vfit(np.float32(out[arg[w] - 1, w]), b, np.float32(out[arg[w] + 1, w]))
         fy[w] = np.float64(dy[w]) + np.float64(oy)
         fx[w] = np.float64(dx[w]) + np.float64(ox)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _pairwise(a: np.ndarray, n: int) -> np.float32:
+    """numpy's float32 sum of a[:n] for 8 <= n <= 128 (its pairwise sum: eight running sums,
+    added in a tree, then the remainder), so the compiled texture equals ``np.std`` bit for
+    bit."""
+    r0, r1, r2, r3 = a[0], a[1], a[2], a[3]
+    r4, r5, r6, r7 = a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - n % 8:
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return np.float32(0.0) + res
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _block_std(img: np.ndarray, ys: np.ndarray, xs: np.ndarray, out: np.ndarray) -> None:
+    n = BLOCK * BLOCK
+    px = np.empty(n, np.float32)
+    sq = np.empty(n, np.float32)
+    for w in range(ys.shape[0]):
+        for k in range(BLOCK):
+            for l in range(BLOCK):
+                px[k * BLOCK + l] = np.float32(img[ys[w] + k, xs[w] + l])
+        mean = _pairwise(px, n) / np.float32(n)
+        for i in range(n):
+            d = px[i] - mean
+            sq[i] = d * d
+        out[w] = np.sqrt(_pairwise(sq, n) / np.float32(n))
+
+
+def block_std(img: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """Grey-level standard deviation (float32) of each 8x8 block of ``img`` at (ys, xs), equal
+    to numpy's ``std`` of the block."""
+    out = np.empty(len(ys), np.float32)
+    _block_std(np.ascontiguousarray(img), np.ascontiguousarray(ys, dtype=np.int64),
+               np.ascontiguousarray(xs, dtype=np.int64), out)
+    return out

@@ -158,3 +158,18 @@ def test_operator_without_a_box_means_lost_reports():
     (seen,) = node.sent["tracker/target"]
     assert not seen.found
     assert node.rejected == {}  # a box of three numbers is logged, not a rejected message
+
+
+def test_compiled_block_texture_equals_numpys_std():
+    """The validity threshold reads it, so it must be numpy's float32 std bit for bit."""
+    from roboinfant.tracker.core import block_texture
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        img = rng.integers(0, 256, (60, 70), dtype=np.uint8)
+        img[:30] //= np.uint8(rng.integers(1, 60))  # low-texture parts near the threshold too
+        ys, xs = rng.integers(0, 52, 40), rng.integers(0, 62, 40)
+        blocks = img[ys[:, None, None] + np.arange(8)[None, :, None],
+                     xs[:, None, None] + np.arange(8)[None, None, :]]
+        want = blocks.reshape(40, -1).astype(np.float32).std(axis=1)
+        got = block_texture(img, ys, xs)
+        assert got.dtype == np.float32 and np.array_equal(got, want)
