@@ -116,7 +116,13 @@ class Up:
         assert self.proc is not None
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
-        return self.proc.wait(timeout=timeout)
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:  # say what it was doing, then let __exit__ clean up
+            with self.cond:
+                tail = "\n".join(self.lines[-30:])
+            raise AssertionError(f"up did not exit within {timeout} s of signal {sig}; last "
+                                 f"lines:\n{tail}") from None
 
     def __exit__(self, *exc: object) -> None:
         for s in self.sessions:
