@@ -58,11 +58,6 @@ class Flow:
     centers: np.ndarray
 
 
-def block_texture(img: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """Grey-level standard deviation of each 8x8 block (compiled; equal to numpy's ``std``)."""
-    return block_std(img, ys, xs)
-
-
 def flow_at(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray, ys: np.ndarray,
             xs: np.ndarray, offsets: np.ndarray | None = None
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -70,7 +65,7 @@ def flow_at(cfg: TrackerConfig, prev: np.ndarray, cur: np.ndarray, ys: np.ndarra
     flattened; valid when the block is textured, its match unique and inside the search area.
     With ``offsets`` (n, 2) = (dy, dx), each search area is centred on that prediction."""
     dy, dx, best, second = match_blocks(prev, cur, ys, xs, cfg.subpixel, offsets)
-    texture = block_texture(prev, ys, xs)
+    texture = block_std(prev, ys, xs)
     unique = second > best * (1.0 + cfg.uniqueness) + 32
     ry, rx = (dy, dx) if offsets is None else (dy - np.round(offsets[:, 0]),
                                                dx - np.round(offsets[:, 1]))

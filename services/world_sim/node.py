@@ -255,6 +255,10 @@ class SimNode:
             self.next_due = max(self.next_due + self.world.dt, now - self.world.dt)
             self.step()
 
+    def came_back(self, service: str) -> None:
+        """An awaited service is alive again after it was gone (a restart)."""
+        self.returned = (service, time.monotonic())
+
     def hold(self, why: str) -> None:
         """Lockstep without the frame's command: step with the last one, and say so on
         sim/event (kind held) so the tracker need not wait for a command that never comes."""
@@ -275,7 +279,7 @@ def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
     # the command path: the awaited services that were alive once (a graph may lack some)
     sim.gone = lambda: live.gone(cfg.wait_for)
     for name in cfg.wait_for:
-        live.on_return(name, lambda name=name: setattr(sim, "returned", (name, time.monotonic())))
+        live.on_return(name, lambda name=name: sim.came_back(name))
 
     def tick() -> None:
         if state["waiting"]:

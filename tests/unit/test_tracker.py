@@ -162,7 +162,7 @@ def test_operator_without_a_box_means_lost_reports():
 
 def test_compiled_block_texture_equals_numpys_std():
     """The validity threshold reads it, so it must be numpy's float32 std bit for bit."""
-    from roboinfant.tracker.core import block_texture
+    from roboinfant.tracker.sad import block_std
     rng = np.random.default_rng(3)
     for _ in range(20):
         img = rng.integers(0, 256, (60, 70), dtype=np.uint8)
@@ -171,5 +171,5 @@ def test_compiled_block_texture_equals_numpys_std():
         blocks = img[ys[:, None, None] + np.arange(8)[None, :, None],
                      xs[:, None, None] + np.arange(8)[None, None, :]]
         want = blocks.reshape(40, -1).astype(np.float32).std(axis=1)
-        got = block_texture(img, ys, xs)
+        got = block_std(img, ys, xs)
         assert got.dtype == np.float32 and np.array_equal(got, want)
