@@ -76,6 +76,31 @@ def far_weights(camera: Camera) -> np.ndarray:
     return np.clip((step - 1.0) / 2.0, 0.0, 1.0).astype(np.float32)[:, None]
 
 
+@functools.lru_cache(maxsize=8)
+def view_margin(camera: Camera, size: int = 1024) -> int | None:
+    """Texture pixels from the robot to the farthest floor point the image samples, plus the
+    bilinear margin; None when the image reaches the horizon or farther than ``size``."""
+    rot, centre = camera.extrinsics(np.zeros(3))
+    w, h = camera.width, camera.height
+    corners = np.array([[-1.0, -1.0, 1.0], [w, -1.0, 1.0], [-1.0, h, 1.0], [w, h, 1.0]])
+    rays = corners @ np.linalg.inv(camera.intrinsics()).T @ rot  # rows: world directions
+    if np.any(rays[:, 2] >= 0):
+        return None
+    floor = centre[:2] + rays[:, :2] * (-centre[2] / rays[:, 2])[:, None]
+    margin = int(math.ceil(float(np.hypot(*floor.T).max()) / FLOOR_RES)) + 3
+    return margin if margin <= size else None
+
+
+@functools.lru_cache(maxsize=8)
+def padded_floor(seed: int, margin: int, blurred: bool) -> np.ndarray:
+    """The floor texture (or its blurred copy) with ``margin`` pixels of its own wrap around it,
+    so the warp reads inside it with a constant border, 8x faster than BORDER_WRAP."""
+    tex = blurred_floor_texture(seed) if blurred else make_floor_texture(seed)
+    out = np.pad(tex, margin, mode="wrap")
+    out.flags.writeable = False
+    return out
+
+
 @dataclass
 class WorldState:
     """Everything that changes as the world steps."""
@@ -105,6 +130,12 @@ class World:
     def __post_init__(self) -> None:
         self.texture = make_floor_texture(self.env.floor_seed)
         self._blurred = blurred_floor_texture(self.env.floor_seed)
+        self._margin = view_margin(self.camera, self.texture.shape[0])
+        self._border = cv2.BORDER_WRAP
+        if self._margin is not None:  # the view fits in the padded floor: no wrap to compute
+            self.texture = padded_floor(self.env.floor_seed, self._margin, False)
+            self._blurred = padded_floor(self.env.floor_seed, self._margin, True)
+            self._border = cv2.BORDER_CONSTANT
         self.reset()
 
     def reset(self, pose: tuple[float, float, float] | None = None,
@@ -195,25 +226,30 @@ class World:
         return pws_velocity(self.params, float(self.state.wheels[0]),
                             float(self.state.wheels[1]))
 
+    @property
+    def floor_period(self) -> float:
+        """Metres after which the endless floor repeats."""
+        return (self.texture.shape[0] - 2 * (self._margin or 0)) * FLOOR_RES
+
     def render(self) -> np.ndarray:
         """The camera image (uint8, height x width) at the current pose: the floor, then the
         ball and the obstacles by depth. ``self.labels`` then says what each pixel shows
         (LABEL_FLOOR, LABEL_BALL or the obstacle's index), for evaluation only."""
-        period = self.texture.shape[0] * FLOOR_RES
+        pad, period = self._margin or 0, self.floor_period
         x, y, th = self.state.pose
         pose = np.array([x % period, y % period, th])  # the floor repeats: stay near the origin
-        to_tex = np.diag([1 / FLOOR_RES, 1 / FLOOR_RES, 1.0])
+        to_tex = np.array([[1 / FLOOR_RES, 0.0, pad], [0.0, 1 / FLOOR_RES, pad], [0.0, 0.0, 1.0]])
         m = to_tex @ np.linalg.inv(self.camera.floor_homography(pose))
         size = (self.camera.width, self.camera.height)
         img = cv2.warpPerspective(self.texture, m, size,
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                                  borderMode=cv2.BORDER_WRAP)
+                                  borderMode=self._border)
         far = far_weights(self.camera)
         top = int(np.count_nonzero(far[:, 0] > 0))  # the far rows are the top ones
         if top:
             blur = cv2.warpPerspective(self._blurred, m, (size[0], top),
                                        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                                       borderMode=cv2.BORDER_WRAP)
+                                       borderMode=self._border)
             wgt = far[:top]
             img[:top] = (img[:top] * (1 - wgt) + blur * wgt + 0.5).astype(np.uint8)
         self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)

@@ -1,12 +1,13 @@
 import math
 
+import cv2
 import numpy as np
 import pytest
 
 from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
-from roboinfant.world_sim import envs, physics
+from roboinfant.world_sim import core, envs, physics
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -49,7 +50,7 @@ def test_floor_is_textured_and_seamless():
     w = World(envs.load("empty-clean"))
     img = w.render()
     assert img.std() > 15
-    period = w.texture.shape[0] * 0.004
+    period = w.floor_period
     w.state.pose = np.array([period * 3, -period * 2, 0.0])
     assert np.array_equal(w.render(), img)  # the endless floor repeats exactly
 
@@ -144,3 +145,26 @@ def test_too_many_obstacles_are_named(tmp_path):
                          for i in range(40)))
     with pytest.raises(ValueError, match="40 obstacles, at most 32"):
         envs.load(str(p))
+
+
+def test_padded_floor_renders_as_the_wrapped_floor():
+    """The constant-border warp on the padded floor equals BORDER_WRAP on the plain one (to
+    one grey level in a few pixels: the shifted map rounds differently), at any pose."""
+    fast = World(envs.load("empty-clean"))
+    slow = World(envs.load("empty-clean"))
+    slow.texture = core.make_floor_texture(slow.env.floor_seed)
+    slow._blurred = core.blurred_floor_texture(slow.env.floor_seed)
+    slow._margin, slow._border = None, cv2.BORDER_WRAP
+    assert fast._margin is not None and fast.floor_period == slow.floor_period
+    rng = np.random.default_rng(0)
+    for pose in rng.uniform([-30, -30, -7], [30, 30, 7], (40, 3)):
+        fast.state.pose, slow.state.pose = pose.copy(), pose.copy()
+        d = np.abs(fast.render().astype(int) - slow.render())
+        assert d.max() <= 1 and np.count_nonzero(d) < 0.005 * d.size
+
+
+def test_a_camera_that_sees_the_horizon_wraps_the_floor():
+    cam = Camera(tilt=math.radians(20.0))  # the top rows look above the horizon
+    assert core.view_margin(cam) is None
+    w = World(envs.load("empty-clean"), camera=cam)
+    assert w.render().shape == (cam.height, cam.width)
