@@ -304,7 +304,7 @@ def _check_number(name: str, spec: Spec, value: float) -> None:
         raise MessageError(f"field {name!r}={value} above {spec.hi}")
 
 
-def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
+def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.ndarray:
     if type(raw) is not dict or len(raw) != 3:
         raise MessageError(f"field {name!r} is not an array map")
     try:
@@ -327,15 +327,15 @@ def _decode_array(name: str, spec: Spec, raw: Any) -> np.ndarray:
     if type(data) is not bytes or len(data) != n * dtype.itemsize:
         raise MessageError(f"field {name!r} data length does not match shape {shape}")
     arr = np.frombuffer(data, dtype=dtype).reshape(shape)
-    if dtype.kind == "f" and not np.isfinite(arr).all():
+    if finite and dtype.kind == "f" and not np.isfinite(arr).all():
         raise MessageError(f"field {name!r} holds non-finite values")
     return arr
 
 
-def _decode_value(name: str, spec: Spec, raw: Any) -> Any:
+def _decode_value(name: str, spec: Spec, raw: Any, finite: bool = True) -> Any:
     kind = spec.kind
     if kind == "array":
-        return _decode_array(name, spec, raw)
+        return _decode_array(name, spec, raw, finite)
     if kind == "bool":
         if not isinstance(raw, bool):
             raise MessageError(f"field {name!r} is not a bool")
@@ -408,9 +408,11 @@ def _added(cls: type[Message]) -> frozenset[str]:
     return frozenset(f.name for f in fields(cls) if f.default_factory is not MISSING)
 
 
-def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...]) -> dict[str, Any]:
+def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...],
+                  finite: bool = True) -> dict[str, Any]:
     """Validate and return only some fields of a message of type ``cls`` (a fast path for
-    readers of many messages); MessageError as ``decode``."""
+    readers of many messages); MessageError as ``decode``. With ``finite`` off, float arrays
+    are not checked for NaN and infinity: the caller checks them, many messages at once."""
     raw = _unpack(data)
     if raw.get("_type") != cls.TYPE:
         raise MessageError(f"not a {cls.TYPE}")
@@ -421,7 +423,7 @@ def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...]) -> di
     for name in names:
         if name not in raw:
             raise MessageError(f"{cls.TYPE}: missing field {name!r}")
-        out[name] = _decode_value(name, fspecs[name], raw[name])
+        out[name] = _decode_value(name, fspecs[name], raw[name], finite)
     return out
 
 

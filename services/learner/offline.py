@@ -26,6 +26,17 @@ class FitResult:
     problem: str | None
 
 
+def _finite_only(seq: list, values: list, extra: list | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, int]:
+    """The messages whose float ``values`` are all finite (as ``msgs.decode`` demands of
+    every float array), checked at once: their seqs, values and ``extra``, and how many were
+    dropped."""
+    vals = np.array(values) if values else np.zeros((0, 2))
+    ok = np.isfinite(vals.reshape(len(vals), -1)).all(axis=1)
+    keep = np.array(extra)[ok] if extra is not None else None
+    return np.array(seq, int)[ok], vals[ok], keep, int((~ok).sum())
+
+
 def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
                ) -> tuple[babyhood.Pairs, np.ndarray, tuple[int, int], str | None]:
     """Flow fields paired with actions (and true speeds when sim/truth was recorded)."""
@@ -47,7 +58,7 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     for topic, _log_time, data in payloads:
         cls, names = wanted[topic]  # pairing goes by frame_seq: file order will do
         try:
-            f = msgs.decode_fields(data, cls, names)
+            f = msgs.decode_fields(data, cls, names, finite=False)  # checked below, at once
         except msgs.MessageError:
             bad += 1
             continue
@@ -65,12 +76,15 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
         else:
             truth_seq.append(f["frame_seq"])
             truth_vel.append(f["velocity"])
-    if not flows or not wheel_seq:
+    flow_seq, flows, valid, dropped = _finite_only(flow_seq, flows, valid)
+    truth_seq, truth_vel, _, dropped_truth = _finite_only(truth_seq, truth_vel)
+    bad += dropped + dropped_truth
+    if not len(flows) or not wheel_seq:
         raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages")
     pairs = babyhood.pair_flows(
-        np.array(flow_seq), np.array(flows), np.array(valid), np.array(wheel_seq),
-        np.array(wheel_act), np.array(truth_seq) if truth_seq else None,
-        np.array(truth_vel) if truth_vel else None, settle=settle)
+        flow_seq, flows, valid, np.array(wheel_seq), np.array(wheel_act),
+        truth_seq if len(truth_seq) else None, truth_vel if len(truth_vel) else None,
+        settle=settle)
     problem = rec.problem
     if bad:
         problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"

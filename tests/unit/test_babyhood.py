@@ -1,6 +1,9 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
+from roboinfant import msgs
 from roboinfant.learner import babyhood
 
 
@@ -53,3 +56,41 @@ def test_missing_action_is_a_clear_error():
                        actions=np.array([0, 1, 2]), velocity=np.zeros((3, 2)))
     with pytest.raises(ValueError, match="no settled flow samples for actions"):
         babyhood.fit(p)
+
+
+def test_non_finite_flows_and_speeds_are_skipped_and_counted(tmp_path):
+    """read_pairs checks float arrays for NaN and infinity many messages at once: a bad flow
+    or truth message is dropped and counted, and every good one is kept, as decode would."""
+    from benchmarks.bench_record import step_messages
+    from roboinfant import record, topics
+    from roboinfant.learner import offline
+
+    def poisoned(path, bad_flow: int | None, bad_truth: int | None, drop: bool = False
+                 ) -> None:
+        w = record.RecordingWriter(str(path))
+        image = np.zeros((24, 32), np.uint8)
+        for k in range(160):
+            for stream, data in step_messages(k, image):
+                if drop and (stream, k) in (("tracker/flow", bad_flow), ("sim/truth", bad_truth)):
+                    continue
+                if stream == "tracker/flow" and k == bad_flow:
+                    m = msgs.decode(data)
+                    vectors = m.vectors.copy()
+                    vectors[3, 4, 1] = np.nan
+                    data = msgs.encode(dataclasses.replace(m, vectors=vectors))
+                if stream == "sim/truth" and k == bad_truth:
+                    data = msgs.encode(dataclasses.replace(msgs.decode(data),
+                                                           velocity=np.array([np.inf, 0.0])))
+                w.write(topics.key(stream), data, k * 33_333_333)
+        w.close()
+
+    poisoned(tmp_path / "without.mcap", 85, 100, drop=True)
+    want, *_, problem = offline.read_pairs(str(tmp_path / "without.mcap"))
+    assert problem is None
+    poisoned(tmp_path / "bad.mcap", 85, 100)
+    pairs, *_, problem = offline.read_pairs(str(tmp_path / "bad.mcap"))
+    assert problem == "2 undecodable messages skipped"
+    for name in ("vectors", "valid", "actions", "velocity"):  # as if they were never sent
+        assert np.array_equal(getattr(pairs, name), getattr(want, name), equal_nan=True)
+    poisoned(tmp_path / "good.mcap", None, None)
+    assert len(offline.read_pairs(str(tmp_path / "good.mcap"))[0].actions) > len(want.actions)
