@@ -1,8 +1,12 @@
-"""record-rate and fit-indexed.
+"""record-rate, record-mbps and fit-indexed.
 
 record-rate: the highest message rate (frames included, the babyhood mix of six messages per
 step) at which the recorder process keeps every message, against the rate the lockstep loop
 produces (ratio >= 1: the recorder keeps up).
+
+record-mbps: the highest rate in MB/s of that mix (every frame a different, incompressible
+image) that the recorder process keeps without loss over the bus, against the mcap library's
+plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bus.
 
 fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against a full scan
 of the same file (>= 100,000 messages), same run.
@@ -52,8 +56,18 @@ def step_messages(k: int, image: np.ndarray) -> list[tuple[str, bytes]]:
     ]
 
 
-def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]:
-    """Publish the mix at a rate to a recorder process; (no loss, messages per second)."""
+def image_pool(n: int = 256) -> list[np.ndarray]:
+    """``n`` different camera-size random images (incompressible; cycled, far apart enough
+    that no zstd chunk holds one twice)."""
+    rng = np.random.default_rng(2)
+    return [rng.integers(0, 256, (240, 320), dtype=np.uint8) for _ in range(n)]
+
+
+def keeps_up(steps_per_s: float, seconds: float, tmp: str,
+             images: list[np.ndarray] | None = None) -> tuple[bool, float, float]:
+    """Publish the mix at a rate to a recorder process (one image, or ``images`` in turn);
+    (no loss, messages per second offered, MB per second written: the bytes over the time
+    from the first message to the recorder's exit with everything on disk)."""
     ep = free_endpoint()
     path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
@@ -66,7 +80,8 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]
         live.close()
         if missing:
             raise RuntimeError("recorder did not come up")
-        image = np.random.default_rng(0).integers(0, 256, (240, 320), dtype=np.uint8)
+        images = images or [np.random.default_rng(0).integers(0, 256, (240, 320), np.uint8)]
+        nbytes = 0
         block = zenoh.CongestionControl.BLOCK  # as the services publish data streams
         pubs = {s: router.declare_publisher(topics.key(s), congestion_control=block) for s in
                 ("camera/frame", "sim/truth", "tracker/flow", "behavior/babble",
@@ -77,11 +92,13 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]
             delay = t0 + k / steps_per_s - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)  # pacing the offered rate (not waiting for readiness)
-            for stream, data in step_messages(k, image):
+            for stream, data in step_messages(k, images[k % len(images)]):
                 pubs[stream].put(data)
+                nbytes += len(data)
         elapsed = time.perf_counter() - t0
         rec.send_signal(signal.SIGTERM)  # the recorder drains until the bus is quiet
-        rec.wait(timeout=30)
+        rec.wait(timeout=60)
+        written = time.perf_counter() - t0
         for p in pubs.values():
             p.undeclare()
     finally:
@@ -92,7 +109,42 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str) -> tuple[bool, float]
     _, stats = record.info(path)
     got = sum(stats[topics.key(s)].count for s in pubs if topics.key(s) in stats)
     os.unlink(path)
-    return got == 6 * n_steps, 6 * n_steps / elapsed
+    return got == 6 * n_steps, 6 * n_steps / elapsed, nbytes / written / 1e6
+
+
+def plain_writer_mbps(images: list[np.ndarray], steps: int = 2000) -> float:
+    """MB/s of the mcap library's Writer (its defaults) writing the same mix to a file."""
+    from mcap.writer import Writer
+    mix = [step_messages(k, images[k % len(images)]) for k in range(len(images))]
+    with tempfile.TemporaryDirectory() as tmp, open(os.path.join(tmp, "plain.mcap"), "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        schema = w.register_schema("roboinfant", "jsonschema", b"{}")
+        channels = {s: w.register_channel(topics.key(s), "msgpack", schema) for s, _ in mix[0]}
+        nbytes, t0 = 0, time.perf_counter()
+        for k in range(steps):
+            for stream, data in mix[k % len(mix)]:
+                w.add_message(channels[stream], log_time=k, data=data, publish_time=k)
+                nbytes += len(data)
+        w.finish()
+        fh.flush()
+        os.fsync(fh.fileno())
+        return nbytes / (time.perf_counter() - t0) / 1e6
+
+
+def record_mbps() -> None:
+    images = image_pool()
+    baseline = plain_writer_mbps(images)
+    best = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        for steps in (300, 600, 900, 1200, 1600, 2000):
+            ok, _, mbps = keeps_up(steps, 4.0, tmp, images)
+            print(f"record-mbps: {steps} steps/s offered -> {mbps:.0f} MB/s written, "
+                  f"{'no loss' if ok else 'LOSS'}", flush=True)
+            if not ok:
+                break
+            best = max(best, mbps)
+    report("record-mbps", best, baseline, "MB/s", higher_is_better=True)
 
 
 def record_rate() -> None:
@@ -100,7 +152,7 @@ def record_rate() -> None:
     best = 0.0
     with tempfile.TemporaryDirectory() as tmp:
         for steps in (100, 150, 200, 250, 300, 400, 600):
-            ok, rate = keeps_up(steps, 3.0, tmp)
+            ok, rate, _ = keeps_up(steps, 3.0, tmp)
             print(f"record-rate: {rate:.0f} msg/s offered -> {'no loss' if ok else 'LOSS'}",
                   flush=True)
             if not ok:
@@ -147,6 +199,7 @@ def fit_indexed(n_messages: int = 102_000) -> None:
 def main() -> int:
     fit_indexed()
     record_rate()
+    record_mbps()
     return 0
 
 

@@ -7,7 +7,8 @@ import subprocess
 import sys
 
 BENCHES = ["benchmarks.bench_tracker", "benchmarks.bench_target", "benchmarks.bench_peers",
-           "benchmarks.bench_bus", "benchmarks.bench_loop", "benchmarks.bench_record",
+           "benchmarks.bench_bus", "benchmarks.bench_loop", "benchmarks.bench_childhood",
+           "benchmarks.bench_record",
            "benchmarks.bench_learn", "benchmarks.bench_hosts"]
 
 

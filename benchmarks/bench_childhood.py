@@ -1,0 +1,98 @@
+"""loop-childhood: closed-loop steps per second of childhood with a trained pursuit policy
+deployed, five services as processes on the bus (`up childhood --policy`, lockstep), against
+the same cores composed in one process without the bus, over the same seeded episodes.
+
+Per frame both run world_sim's step and render, the tracker's flow and target routine (§4.2.1),
+the learner's greedy pursuit (the deployed table), the arbiter and the motor map. The policy is
+trained first in the geometric world (about 10 s), as `train pursuit` does.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from benchmarks.common import report
+from roboinfant.arbiter.core import Subsumption
+from roboinfant.learner import childhood, policy_file, pursuit
+from roboinfant.learner.core import format_starts
+from roboinfant.learner.online import PursuitAgent
+from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.tracker.core import FlowTracker, TrackerConfig
+from roboinfant.tracker.target import TargetConfig, TargetTracker
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.core import World
+from tests.integration.harness import Collector, Up
+
+ENV = "target"
+
+
+def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) -> float:
+    """Frames per second of world -> flow + target -> pursuit -> subsumption -> motor, one
+    process, episode after episode over ``starts`` (each ended by contact or the step limit)."""
+    arb, mc = Subsumption(("pursuit",)), MotorConfig()
+    agent = PursuitAgent(cfg, q.copy(), learn=False, epsilon=0.0)
+    env = envs.load(ENV)
+    k, episode, t0 = 0, 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        seed, d, b = starts[episode % len(starts)]
+        world = World(env, seed=seed)
+        world.reset((0.0, 0.0, 0.0), (d * math.cos(b), d * math.sin(b)))
+        flow, target = FlowTracker(TrackerConfig()), TargetTracker(TargetConfig())
+        img = world.render()
+        u, v, dia, _ = world.target_image()
+        target.select(img, (u - dia / 2, v - dia / 2, dia, dia))
+        agent.begin(k)
+        end = None
+        while end is None and time.perf_counter() - t0 < seconds:
+            flow.update(img, episode, k)
+            seen = target.update(img)
+            if world.state.touched:
+                agent.contact(k)
+            action, end = agent.observe(k, seen.found, seen.x if seen.found else 0.0,
+                                        seen.size if seen.found else 0.0)
+            dec = arb.propose("pursuit", k, action, True, world.state.t)
+            world.step(*wheel_velocities(mc, dec.action if dec is not None else action))
+            img = world.render()
+            k += 1
+        episode += 1
+    return k / (time.perf_counter() - t0)
+
+
+def over_bus(policy: str, starts: list, seconds: float) -> float:
+    """Steps per second of `up childhood --policy` over the same starts, from motor/wheels."""
+    learner = f"--learner-args=--policy {policy} --env {ENV} --starts {format_starts(starts)}"
+    with Up("childhood", "--duration", "600", learner, f"--world-sim-args=--env {ENV}") as up:
+        col = Collector(up.session(), ["motor/wheels"])
+        col.wait(lambda m: len(m["motor/wheels"]) >= 100, timeout=120.0)  # warmed up
+        n0, t0 = len(col.snapshot("motor/wheels")), time.perf_counter()
+        time.sleep(seconds)  # the measurement window itself
+        n1, t1 = len(col.snapshot("motor/wheels")), time.perf_counter()
+        col.close()
+        up.stop()
+    return (n1 - n0) / (t1 - t0)
+
+
+def main(seconds: float = 8.0) -> int:
+    cfg = PursuitConfig()
+    q, _ = pursuit.train(cfg, childhood.geometric_maker(cfg))
+    starts = childhood.eval_starts(cfg, 60, ENV, seed=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "pursuit.npz")
+        policy_file.save_policy(path, q, cfg, pursuit.Curve())
+        bus_rate = over_bus(path, starts, seconds)
+    base = in_process(q, cfg, starts, seconds)
+    report("loop-childhood", bus_rate, base, "steps/s", higher_is_better=True)
+    print(f"loop-childhood: {bus_rate:.0f} steps/s over the bus (target >= 250), "
+          f"{base:.0f} steps/s in one process", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
