@@ -45,7 +45,7 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     flow_seq, flows, valid = [], [], []
     wheel_seq, wheel_act, truth_seq, truth_vel = [], [], [], []
     centers, shape = None, None
-    bad = 0
+    bad = other_grid = 0
     wanted = {
         keys["tracker/flow"]: (msgs.FlowField, ("frame_seq", "vectors", "valid")),
         keys["motor/wheels"]: (msgs.WheelCommand, ("frame_seq", "action", "reason")),
@@ -63,9 +63,20 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
             bad += 1
             continue
         if cls is msgs.FlowField:
-            shape = f["vectors"].shape[:2]
-            if centers is None:
-                centers = msgs.decode_fields(data, cls, ("centers",))["centers"]
+            grid = f["vectors"].shape[:2]
+            if f["valid"].shape != grid:
+                bad += 1
+                continue
+            if shape is None:  # the first flow's grid is the recording's
+                try:
+                    centers = msgs.decode_fields(data, cls, ("centers",))["centers"]
+                except msgs.MessageError:
+                    bad += 1
+                    continue
+                shape = grid
+            elif grid != shape:  # a tracker restarted with another grid: not this model's
+                other_grid += 1
+                continue
             flow_seq.append(f["frame_seq"])
             flows.append(f["vectors"].reshape(-1, 2))
             valid.append(f["valid"].reshape(-1))
@@ -88,6 +99,9 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     problem = rec.problem
     if bad:
         problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"
+    if other_grid:
+        problem = ((problem + "; " if problem else "") + f"{other_grid} flow fields of another "
+                   f"grid than the first ({shape[0]}x{shape[1]}) skipped")
     return pairs, centers, shape, problem
 
 

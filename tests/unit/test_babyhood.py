@@ -94,3 +94,36 @@ def test_non_finite_flows_and_speeds_are_skipped_and_counted(tmp_path):
         assert np.array_equal(getattr(pairs, name), getattr(want, name), equal_nan=True)
     poisoned(tmp_path / "good.mcap", None, None)
     assert len(offline.read_pairs(str(tmp_path / "good.mcap"))[0].actions) > len(want.actions)
+
+
+def test_flows_of_another_grid_are_skipped_and_named(tmp_path):
+    """A recording whose tracker changed its flow grid half-way (a restart with other flags)
+    fits on the first grid's flows and says how many of the other it skipped, instead of
+    failing on arrays of two shapes."""
+    from benchmarks.bench_record import step_messages
+    from roboinfant import record, topics
+    from roboinfant.learner import offline
+
+    def recording(path, others: bool) -> None:
+        """200 steps; from frame 120 on the flows are 13x13 (``others``) or absent."""
+        w = record.RecordingWriter(str(path))
+        for k in range(200):
+            for stream, data in step_messages(k, np.zeros((24, 32), np.uint8)):
+                if stream == "tracker/flow" and k >= 120:
+                    if not others:
+                        continue
+                    data = msgs.encode(dataclasses.replace(
+                        msgs.decode(data), vectors=np.zeros((13, 13, 2), np.float32),
+                        sad=np.zeros((13, 13), np.int32), valid=np.ones((13, 13), bool),
+                        centers=np.zeros((13, 13, 2), np.float32)))
+                w.write(topics.key(stream), data, k * 33_333_333)
+        w.close()
+
+    recording(tmp_path / "first.mcap", others=False)
+    recording(tmp_path / "mixed.mcap", others=True)
+    want, *_ = offline.read_pairs(str(tmp_path / "first.mcap"))
+    pairs, centers, shape, problem = offline.read_pairs(str(tmp_path / "mixed.mcap"))
+    assert shape == (7, 7) and centers.shape == (7, 7, 2)
+    assert problem == "80 flow fields of another grid than the first (7x7) skipped"
+    assert np.array_equal(pairs.vectors, want.vectors)
+    assert np.array_equal(pairs.actions, want.actions)
