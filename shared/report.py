@@ -90,7 +90,7 @@ def _episode_media(run, mcap: str, stem: str, frames: int = 150) -> tuple[str | 
         video.strip([v for v in first if v.target is not None and v.target.found] or first,
                     run.path("figures/fig9_pursuit.png"))
     out = run.path(f"{stem}.webm")
-    n = video.write_video(out, (video.annotate(v, scale=1) for v in first))
+    n, _ = video.write_video(out, (video.annotate(v, scale=1) for v in first))
     return out, f"{n} frames of episode {first[0].frame.episode} from {mcap}"
 
 

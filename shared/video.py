@@ -115,12 +115,25 @@ def _quiet_stderr() -> Iterator[None]:
         os.close(null)
 
 
-def write_video(path: str, pictures: Iterator[np.ndarray], fps: float = 30.0) -> int:
-    """Write BGR pictures of one size as MP4 (mp4v) or WebM (VP8), by ``path``'s suffix; the
-    number of frames."""
+def fit_into(pic: np.ndarray, w: int, h: int) -> np.ndarray:
+    """``pic`` scaled to fit inside w x h, its aspect kept, centred on black."""
+    ph, pw = pic.shape[:2]
+    k = min(w / pw, h / ph)
+    nw, nh = max(int(round(pw * k)), 1), max(int(round(ph * k)), 1)
+    out = np.zeros((h, w) + pic.shape[2:], pic.dtype)
+    x0, y0 = (w - nw) // 2, (h - nh) // 2
+    out[y0:y0 + nh, x0:x0 + nw] = cv2.resize(pic, (nw, nh), interpolation=cv2.INTER_AREA)
+    return out
+
+
+def write_video(path: str, pictures: Iterator[np.ndarray], fps: float = 30.0
+                ) -> tuple[int, int]:
+    """Write BGR pictures as MP4 (mp4v) or WebM (VP8), by ``path``'s suffix, at the first
+    picture's size (a video has one: pictures of another size are fitted into it); the number
+    of frames, and how many of them were fitted."""
     codec = codec_for(path)
     writer = None
-    n = 0
+    n = fitted = 0
     try:
         for pic in pictures:
             if writer is None:
@@ -129,12 +142,15 @@ def write_video(path: str, pictures: Iterator[np.ndarray], fps: float = 30.0) ->
                     writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*codec), fps, (w, h))
                 if not writer.isOpened():
                     raise OSError(f"OpenCV cannot write {path}")
+            if pic.shape[:2] != (h, w):
+                pic = fit_into(pic, w, h)
+                fitted += 1
             writer.write(pic)
             n += 1
     finally:
         if writer is not None:
             writer.release()
-    return n
+    return n, fitted
 
 
 def strip(vs: list[View], path: str, count: int = 4) -> str:

@@ -190,7 +190,7 @@ def cmd_video(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     try:
-        n = video.write_video(args.output, (video.annotate(v) for v in video.views(
+        n, fitted = video.write_video(args.output, (video.annotate(v) for v in video.views(
             existing_file(args.file), args.robot, args.start, args.end)), fps=args.fps)
     except record.RecordingError as exc:
         raise CliError(str(exc)) from None
@@ -198,7 +198,9 @@ def cmd_video(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     if n == 0:
         raise CliError(f"{args.file}: no camera frames between {args.start} and {args.end} s")
-    print(f"wrote {n} frames to {args.output}")
+    note = (f" ({fitted} frames of another size than the first were fitted into its size)"
+            if fitted else "")
+    print(f"wrote {n} frames to {args.output}{note}")
     return 0
 
 

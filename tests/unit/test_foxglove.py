@@ -185,3 +185,27 @@ def test_video_has_one_picture_per_frame_in_the_window(tmp_path):
             assert pics[0].shape == (480, 640, 3)  # twice the camera's size
         finally:
             cap.release()
+
+
+def test_video_fits_frames_of_another_size_into_the_first(tmp_path):
+    """A video has one size: pictures of another size are fitted into it (aspect kept) and
+    counted, not handed to the encoder to be dropped with a warning."""
+    import cv2
+
+    from roboinfant import video
+    wide = np.full((48, 64, 3), 200, np.uint8)
+    tall = np.full((40, 20, 3), 90, np.uint8)
+    out = tmp_path / "mixed.mp4"
+    assert video.write_video(str(out), iter([wide] * 6 + [tall] * 4)) == (10, 4)
+    cap = cv2.VideoCapture(str(out))
+    try:
+        pics = []
+        while (got := cap.read())[0]:
+            pics.append(got[1])
+    finally:
+        cap.release()
+    assert len(pics) == 10 and all(p.shape == (48, 64, 3) for p in pics)
+    last = pics[-1][:, :, 0].astype(int)
+    assert abs(last[24, 32] - 90) < 20 and last[24, 2] < 20  # centred, black beside it
+    fitted = video.fit_into(tall, 64, 48)
+    assert fitted.shape == (48, 64, 3) and (fitted[:, 20:44] == 90).all()
