@@ -24,6 +24,9 @@ class TargetConfig:
     min_corr: float = doc("normalised correlation needed to call the target found", 0.85)
     reacquire_corr: float = doc("correlation needed to re-find a lost target anywhere", 0.92)
     margin: float = doc("search window margin around the last box, in target sizes", 0.4)
+    rotation_window: int = doc("px around the last rotation's best position where every "
+                               "rotation is matched (0: every rotation over the whole window)",
+                               3)
     min_size: float = doc("smallest target diameter searched when lost, px", 26.0)
     max_size: float = doc("largest target diameter searched when lost, px", 90.0)
     small: float = doc("diameter below which the size level is small (far), px", TARGET_SMALL_PX)
@@ -58,6 +61,7 @@ class TargetTracker:
     y: float = 0.0
     size: float = 0.0
     found: bool = False
+    rotation: int | None = None  # the rotation that matched last (None: the unrotated one)
     _cache: dict = field(default_factory=dict)
 
     def select(self, image: np.ndarray, box: tuple[float, float, float, float]) -> None:
@@ -70,6 +74,7 @@ class TargetTracker:
             raise ValueError(f"target box {box} is not wholly inside the image")
         self.reference = image[y0:y0 + side, x0:x0 + side].copy()
         self.x, self.y, self.size, self.found = bx + bw / 2, by + bh / 2, float(side), True
+        self.rotation = None
         self._cache.clear()
 
     def templates(self, size: float, rotations: bool = True
@@ -148,8 +153,7 @@ class TargetTracker:
         at_size = full[mid * n_rot:(mid + 1) * n_rot]
         # the rotation that matched best is the one that found the position (matching each
         # rotation again around that position, as this once did, picks the same one)
-        (corr, x1, y1, _), best_rot = self._best(image, region, self._inner(at_size),
-                                                 masked=False)
+        (corr, x1, y1, _), best_rot = self._position(image, region, self._inner(at_size))
         if corr < self.cfg.min_corr:
             return corr, x1, y1, size
         scaled = [full[k * n_rot + best_rot] for k in range(len(self.cfg.scales))]
@@ -168,6 +172,32 @@ class TargetTracker:
             lo, hi = fits[k - 1][3], fits[k + 1][3]
             d2 = d2 + float(np.clip(off, -1, 1)) * (hi - lo) / 2
         return c2, x2, y2, d2
+
+    def _position(self, image: np.ndarray, region: tuple[int, int, int, int],
+                  inner: list[tuple[float, np.ndarray, np.ndarray]]
+                  ) -> tuple[tuple[float, float, float, float], int]:
+        """The best (correlation, x, y, diameter) of the rotations' inner squares in
+        ``region``, and its rotation. Coarse to fine: the rotation that matched last over the
+        whole window, then every rotation within ``rotation_window`` px of its best position
+        (the ball's pattern turns a few degrees a frame). If that finds no match good enough,
+        every rotation over the whole window, as with ``rotation_window`` 0."""
+        near = self.cfg.rotation_window
+        if near > 0:
+            last = len(inner) // 2 if self.rotation is None else self.rotation
+            (_, xa, ya, _), got = self._best(image, region, [inner[last]], masked=False)
+            if got >= 0:
+                k = inner[last][1].shape[0]
+                x0, y0 = int(round(xa - (k - 1) / 2)), int(round(ya - (k - 1) / 2))
+                window = (max(x0 - near, region[0]), max(y0 - near, region[1]),
+                          min(x0 + k + near, region[2]), min(y0 + k + near, region[3]))
+                best, rot = self._best(image, window, inner, masked=False)
+                if best[0] >= self.cfg.min_corr:
+                    self.rotation = rot
+                    return best, rot
+        best, rot = self._best(image, region, inner, masked=False)
+        if rot >= 0:
+            self.rotation = rot
+        return best, rot
 
     def update(self, image: np.ndarray) -> Seen:
         """Find the target in a new frame: near the last position, else in the whole image."""

@@ -34,3 +34,32 @@ def test_found_accurate_lost_on_the_right_side_and_found_again():
     assert e[:, :2].max() <= 3.0 and e[:, 2].max() <= 4.0  # within a few pixels
     assert lost_sides and set(lost_sides) == {"right"}
     assert refound  # the whole-image search found it again when it came back
+
+
+def test_coarse_to_fine_rotation_search_finds_what_the_whole_search_finds():
+    """The last rotation over the window, then every rotation near its peak, gives the same
+    position, size and verdict as every rotation over the whole window, frame by frame,
+    through approaches, turns, losses and whole-image searches."""
+    mc = MotorConfig()
+    frames = 0
+    for seed, ball, actions in ((0, (0.6, 0.15), [0] * 30 + [4] * 60 + [20] * 60),
+                                (1, (0.5, -0.1), [23] * 40 + [21] * 50 + [3] * 40),
+                                (2, (0.7, 0.05), [24] * 120)):
+        w = World(envs.load("target"), seed=seed)
+        w.reset((0, 0, 0), ball)
+        img = w.render()
+        u, v, d, _ = w.target_image()
+        whole = TargetTracker(TargetConfig(rotation_window=0))
+        fine = TargetTracker(TargetConfig())
+        for tr in (whole, fine):
+            tr.select(img, (u - d / 2, v - d / 2, d, d))
+        for a in actions:
+            w.step(*wheel_velocities(mc, a))
+            img = w.render()
+            a_seen, b_seen = whole.update(img), fine.update(img)
+            assert (a_seen.found, a_seen.lost_side) == (b_seen.found, b_seen.lost_side)
+            if a_seen.found:
+                assert (a_seen.x, a_seen.y, a_seen.size) == (b_seen.x, b_seen.y, b_seen.size)
+            frames += 1
+        assert fine.rotation is not None
+    assert frames == 400
