@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from benchmarks.bench_loop import over_bus
 from benchmarks.common import report
 from roboinfant.arbiter.core import Subsumption
 from roboinfant.learner import childhood, policy_file, pursuit
@@ -28,7 +29,6 @@ from roboinfant.tracker.core import FlowTracker, TrackerConfig
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
-from tests.integration.harness import Collector, Up
 
 ENV = "target"
 
@@ -65,20 +65,6 @@ def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) 
     return k / (time.perf_counter() - t0)
 
 
-def over_bus(policy: str, starts: list, seconds: float) -> float:
-    """Steps per second of `up childhood --policy` over the same starts, from motor/wheels."""
-    learner = f"--learner-args=--policy {policy} --env {ENV} --starts {format_starts(starts)}"
-    with Up("childhood", "--duration", "600", learner, f"--world-sim-args=--env {ENV}") as up:
-        col = Collector(up.session(), ["motor/wheels"])
-        col.wait(lambda m: len(m["motor/wheels"]) >= 100, timeout=120.0)  # warmed up
-        n0, t0 = len(col.snapshot("motor/wheels")), time.perf_counter()
-        time.sleep(seconds)  # the measurement window itself
-        n1, t1 = len(col.snapshot("motor/wheels")), time.perf_counter()
-        col.close()
-        up.stop()
-    return (n1 - n0) / (t1 - t0)
-
-
 def main(seconds: float = 8.0) -> int:
     cfg = PursuitConfig()
     q, _ = pursuit.train(cfg, childhood.geometric_maker(cfg))
@@ -86,7 +72,8 @@ def main(seconds: float = 8.0) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "pursuit.npz")
         policy_file.save_policy(path, q, cfg, pursuit.Curve())
-        bus_rate = over_bus(path, starts, seconds)
+        learner = f"--learner-args=--policy {path} --env {ENV} --starts {format_starts(starts)}"
+        bus_rate = over_bus(seconds, "childhood", learner, f"--world-sim-args=--env {ENV}")
     base = in_process(q, cfg, starts, seconds)
     report("loop-childhood", bus_rate, base, "steps/s", higher_is_better=True)
     print(f"loop-childhood: {bus_rate:.0f} steps/s over the bus (target >= 250), "

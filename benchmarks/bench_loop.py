@@ -29,11 +29,12 @@ def in_process(seconds: float) -> float:
     return k / (time.perf_counter() - t0)
 
 
-def over_bus(seconds: float) -> float:
-    """Steps per second of `roboinfant up` (babyhood, lockstep), counted from motor/wheels."""
-    with Up("--duration", "600") as up:
+def over_bus(seconds: float, *up_args: str) -> float:
+    """Steps per second of `roboinfant up` (babyhood, or the graph and flags of ``up_args``;
+    lockstep), counted from motor/wheels after 100 of them."""
+    with Up(*up_args, "--duration", "600") as up:
         col = Collector(up.session(), ["motor/wheels"])
-        col.wait(lambda m: len(m["motor/wheels"]) >= 100)  # warmed up
+        col.wait(lambda m: len(m["motor/wheels"]) >= 100, timeout=120.0)  # warmed up
         n0, t0 = len(col.snapshot("motor/wheels")), time.perf_counter()
         time.sleep(seconds)  # the measurement window itself
         n1, t1 = len(col.snapshot("motor/wheels")), time.perf_counter()
