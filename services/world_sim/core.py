@@ -94,7 +94,7 @@ def view_margin(camera: Camera, size: int = 1024) -> int | None:
 @functools.lru_cache(maxsize=8)
 def padded_floor(seed: int, margin: int, blurred: bool) -> np.ndarray:
     """The floor texture (or its blurred copy) with ``margin`` pixels of its own wrap around it,
-    so the warp reads inside it with a constant border, 8x faster than BORDER_WRAP."""
+    so the warp reads inside it with a constant border, about 5x faster than BORDER_WRAP."""
     tex = blurred_floor_texture(seed) if blurred else make_floor_texture(seed)
     out = np.pad(tex, margin, mode="wrap")
     out.flags.writeable = False
