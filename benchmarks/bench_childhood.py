@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from benchmarks.bench_loop import over_bus
-from benchmarks.common import report
+from benchmarks.common import report_loop
 from roboinfant.arbiter.core import Subsumption
 from roboinfant.learner import childhood, policy_file, pursuit
 from roboinfant.learner.core import format_starts
@@ -75,9 +75,7 @@ def main(seconds: float = 8.0) -> int:
         learner = f"--learner-args=--policy {path} --env {ENV} --starts {format_starts(starts)}"
         bus_rate = over_bus(seconds, "childhood", learner, f"--world-sim-args=--env {ENV}")
     base = in_process(q, cfg, starts, seconds)
-    report("loop-childhood", bus_rate, base, "steps/s", higher_is_better=True)
-    print(f"loop-childhood: {bus_rate:.0f} steps/s over the bus (target >= 250), "
-          f"{base:.0f} steps/s in one process", flush=True)
+    report_loop("loop-childhood", bus_rate, base, target=250)
     return 0
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 import time
 
-from benchmarks.common import report
+from benchmarks.common import report_loop
 from roboinfant.arbiter.core import Subsumption
 from roboinfant.learner.babble import Babbler
 from roboinfant.motor.core import MotorConfig, wheel_velocities
@@ -46,9 +46,7 @@ def over_bus(seconds: float, *up_args: str) -> float:
 def main(seconds: float = 5.0) -> int:
     bus_rate = over_bus(seconds)
     base = in_process(seconds)
-    report("loop-lockstep", bus_rate, base, "steps/s", higher_is_better=True)
-    print(f"loop-lockstep: {bus_rate:.0f} steps/s over the bus (target >= 250), "
-          f"{base:.0f} steps/s in one process", flush=True)
+    report_loop("loop-lockstep", bus_rate, base, target=400)
     return 0
 
 

@@ -27,3 +27,12 @@ def report(name: str, ours: float, baseline: float, unit: str, higher_is_better:
             f"ratio={ratio:.3f}")
     print(line, flush=True)
     return line
+
+
+def report_loop(name: str, bus_rate: float, in_process: float, target: float) -> str:
+    """The BENCH line of a closed loop over the bus against its cores in one process, and the
+    two rates in words."""
+    line = report(name, bus_rate, in_process, "steps/s", higher_is_better=True)
+    print(f"{name}: {bus_rate:.0f} steps/s over the bus (target >= {target:.0f}), "
+          f"{in_process:.0f} steps/s in one process", flush=True)
+    return line
