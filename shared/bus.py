@@ -15,7 +15,6 @@ import json
 import logging
 import os
 import re
-import signal
 import socket
 import threading
 import time
@@ -27,6 +26,7 @@ from typing import Any
 import zenoh
 
 from roboinfant import msgs, topics
+from roboinfant.signals import StopSignals
 
 log = logging.getLogger("roboinfant.bus")
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -233,6 +233,7 @@ class Node:
         self._on_close: list[Callable[[], None]] = []
         # messages from a session whose token has not been heard yet: (arrival, stream, data)
         self._parked: dict[str, list[tuple[float, str, bytes]]] = {}
+        self._signals: StopSignals | None = None
 
     def on_close(self, fn: Callable[[], None]) -> None:
         """Run ``fn`` when the node closes, before its session does."""
@@ -275,14 +276,18 @@ class Node:
             self._entities.clear()
             self.session.close()
             self.session = None
+        if self._signals is not None:
+            self._signals.close()
+            self._signals = None
 
     def install_signal_handlers(self) -> None:
-        """SIGINT/SIGTERM stop ``spin`` so the session is closed on the way out."""
-        def _stop(signum: int, _frame: object) -> None:
+        """SIGINT/SIGTERM stop ``spin`` so the session is closed on the way out (the handlers
+        are put back once the node has closed)."""
+        def _stop(signum: int) -> None:
             self.log.info("signal %d: stopping", signum)
             self.stop_event.set()
-        signal.signal(signal.SIGINT, _stop)
-        signal.signal(signal.SIGTERM, _stop)
+        if self._signals is None:
+            self._signals = StopSignals(_stop).start()
 
     def others(self) -> list[tuple[str, int]]:
         """(host, pid) of every other live instance of this service of this robot (asked of

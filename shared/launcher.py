@@ -26,6 +26,7 @@ import zenoh
 from roboinfant import bus
 from roboinfant.graph import Graph, ServiceSpec
 from roboinfant.service import EXIT_REPLACED
+from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
 CLOCKED = {"world_sim", "motor", "tracker"}
@@ -209,10 +210,10 @@ class Launcher:
             on_ready: Callable[[object], None] | None = None,
             before_stop: Callable[[], object] | None = None) -> int:
         """Run the graph until stopped or ``duration`` seconds after ready; the exit code."""
-        def _stop(signum: int, _frame: object) -> None:
+        def _stop(signum: int) -> None:
             self.say(f"signal {signum}: stopping")
             self.stop_event.set()
-        old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        stop_signals = StopSignals(_stop).start()
         zenoh.init_log_from_env_or("error")  # RUST_LOG shows the router's own log, denials too
         if self.router:
             cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,),
@@ -245,8 +246,7 @@ class Launcher:
             self.stop_children()
             if self.session is not None:
                 self.session.close()
-            for s, h in old.items():
-                signal.signal(s, h)
+            stop_signals.close()
 
     def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
         live = bus.Liveliness(self.session, self.robot)

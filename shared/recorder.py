@@ -11,7 +11,6 @@ import json
 import os
 import platform
 import queue
-import signal
 import socket
 import sys
 import threading
@@ -21,6 +20,7 @@ from dataclasses import dataclass
 from roboinfant import bus, config, topics
 from roboinfant.config import doc
 from roboinfant.record import RecordingWriter, stream_key
+from roboinfant.signals import StopSignals
 
 
 @dataclass
@@ -96,11 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     node = bus.Node("recorder", bus_cfg)
     stop = threading.Event()
 
-    def _on_signal(signum: int, _frame: object) -> None:
+    def _on_signal(signum: int) -> None:
         node.log.info("signal %d: draining and finishing the file", signum)
         stop.set()
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
+    stop_signals = StopSignals(_on_signal).start()
     node.log.info("config %s", config.describe(cfg))
     out = cfg.output if cfg.overwrite else free_path(cfg.output)
     if out != cfg.output:
@@ -152,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         restarts = sum(writer.seqs.restarts.values())
         writer.close({"messages": str(writer.count), "lost": str(lost),
                       "restarts": str(restarts), "lost_by_stream": json.dumps(writer.seqs.lost)})
+        stop_signals.close()
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
           f"{out}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
     return 0

@@ -56,5 +56,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     except ConnectionError as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return 1
+    finally:
+        node.close()  # also when the session never opened: the signal handlers go back
     node.log.info("stopped")
     return EXIT_REPLACED if node.replaced else 0

@@ -7,7 +7,6 @@ import argparse
 import json
 import os
 import queue
-import signal
 import sys
 import threading
 import time
@@ -15,15 +14,14 @@ from collections.abc import Callable
 
 from roboinfant import bus, msgs, topics
 from roboinfant.cli.errors import CliError
+from roboinfant.signals import StopSignals
 
 __all__ = ["CliError"]
 
 
-def interruptible(stop: threading.Event) -> None:
-    def _h(_s: int, _f: object) -> None:
-        stop.set()
-    signal.signal(signal.SIGINT, _h)
-    signal.signal(signal.SIGTERM, _h)
+def interruptible(stop: threading.Event) -> StopSignals:
+    """SIGINT/SIGTERM set ``stop`` while the returned (started) handlers are not closed."""
+    return StopSignals(lambda _signum: stop.set()).start()
 
 
 def open_client(args: argparse.Namespace, identity: str = "observer"):
@@ -43,9 +41,9 @@ def collect(args: argparse.Namespace, key: str, seconds: float | None, count: in
              each: Callable[[str, bytes], None]) -> int:
     """Subscribe to ``key`` and feed (key, payload) to ``each`` on this thread until done."""
     stop = threading.Event()
-    interruptible(stop)
     inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
     session = open_client(args)
+    stop_signals = interruptible(stop)
     n = 0
     try:
         sub = session.declare_subscriber(
@@ -63,6 +61,7 @@ def collect(args: argparse.Namespace, key: str, seconds: float | None, count: in
         sub.undeclare()
     finally:
         session.close()
+        stop_signals.close()
     return n
 
 

@@ -52,13 +52,14 @@ def cmd_router(args: argparse.Namespace) -> int:
     except (ValueError, ConnectionError) as exc:
         raise CliError(str(exc)) from None
     stop = threading.Event()
-    interruptible(stop)
+    stop_signals = interruptible(stop)
     try:
         print(f"router {session.zid()} listening on {', '.join(cfg.listen)}"
               + (f" (config {cfg.zenoh_config})" if cfg.zenoh_config else ""), flush=True)
         stop.wait()
     finally:
         session.close()
+        stop_signals.close()
     print("router stopped", flush=True)
     return 0
 

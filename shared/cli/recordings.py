@@ -81,8 +81,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
         if args.streams else None, replace=tuple(args.replace), robot=args.robot)
     stop = threading.Event()
-    interruptible(stop)
     session = open_client(args, identity="replay")
+    stop_signals = interruptible(stop)
     total = 0
     tokens = replay.stand_in(session, plan)
     try:
@@ -101,6 +101,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         for tok in tokens:
             tok.undeclare()
         session.close()
+        stop_signals.close()
     print(f"replayed {total} messages from {args.file}")
     return 0
 
