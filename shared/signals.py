@@ -65,7 +65,8 @@ class StopSignals:
         """Put the previous handlers back, stop and join the watcher (idempotent)."""
         if threading.current_thread() is threading.main_thread():
             for s, h in self._old.items():
-                signal.signal(s, h)
+                # None: the handler before was not set from Python (put back the default)
+                signal.signal(s, h if h is not None else signal.SIG_DFL)
             self._old.clear()
         if self._w >= 0:
             os.close(self._w)
