@@ -213,7 +213,6 @@ class Launcher:
         def _stop(signum: int) -> None:
             self.say(f"signal {signum}: stopping")
             self.stop_event.set()
-        stop_signals = StopSignals(_stop).start()
         zenoh.init_log_from_env_or("error")  # RUST_LOG shows the router's own log, denials too
         if self.router:
             cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,),
@@ -224,6 +223,7 @@ class Launcher:
                                 zenoh_config=self.zenoh_config, certs=self.certs,
                                 identity="launcher")
         where = f" on host {self.host}" if self.host else ""
+        stop_signals = StopSignals(_stop).start()  # closed by the finally below
         try:
             deadline = time.monotonic() + (0 if self.router else self.ready_timeout)
             while True:  # a host may come up before the router's host: keep knocking
