@@ -1,5 +1,13 @@
-"""learn-steps: environment steps per second of the vectorised geometric learner (64 worlds
-stepped together) against the same learner stepping one world at a time, same run."""
+"""Pursuit training's environment steps per second in the geometric worlds, same run:
+
+- ``learn-steps``: 64 worlds stepped together against one world at a time, both as ``train``
+  runs by default (compiled, ``pursuit_compiled``);
+- ``learn-compiled``: those 64 worlds compiled against the same training in its Python loop
+  (``--no-compiled``), which gives the same table bit for bit.
+
+Each rate is timed after one short training of the same shape in the same process, so that the
+compiled kernels' one-time load (about 0.7 s here, from numba's cache) is not in it.
+"""
 
 from __future__ import annotations
 
@@ -13,16 +21,20 @@ from roboinfant.learner.pursuit import PursuitConfig
 
 
 def rate(cfg: PursuitConfig) -> float:
+    """Environment frames per second of one ``pursuit.train`` of ``cfg``, after a short one."""
+    pursuit.train(dataclasses.replace(cfg, total_steps=2_000), childhood.geometric_maker(cfg))
     t0 = time.perf_counter()
     _, curve = pursuit.train(cfg, childhood.geometric_maker(cfg))
     return curve.steps[-1] / (time.perf_counter() - t0)
 
 
 def main() -> int:
-    base = PursuitConfig(eval_every=10**12, total_steps=400_000)  # no evaluations in the timing
-    ours = rate(dataclasses.replace(base, envs=64))
-    single = rate(dataclasses.replace(base, envs=1, total_steps=40_000))
+    base = PursuitConfig(eval_every=10**12, envs=64, total_steps=2_000_000)  # no evaluations
+    ours = rate(base)
+    single = rate(dataclasses.replace(base, envs=1, total_steps=200_000))
+    loop = rate(dataclasses.replace(base, compiled=False, total_steps=400_000))
     report("learn-steps", ours, single, "steps/s", higher_is_better=True)
+    report("learn-compiled", ours, loop, "steps/s", higher_is_better=True)
     return 0
 
 

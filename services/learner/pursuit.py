@@ -70,6 +70,9 @@ class PursuitConfig:
     task_bearing: float = doc("the task: widest start bearing either side, rad", 0.5)
     in_view: bool = doc("starts only where the whole ball is in view (else the ball may start "
                         "out of view, and the lost states matter)", True)
+    compiled: bool = doc("train in one compiled call per evaluation where the worlds allow it "
+                         "(geometric, no obstacles): the same table as the loop in Python, bit "
+                         "for bit, some 5 times faster", True)
     stop_at: float = doc("stop training once greedy success reaches this (0: train the whole "
                          "budget)", 0.0)
 
@@ -94,20 +97,27 @@ class PursuitConfig:
 
 # -- the state (§4.2.2) ------------------------------------------------------------------------
 @nb.njit(cache=True)
+def _situation(found: bool, x: float, size: float, prev_found: bool, prev_x: float,
+               prev_size: float, last_x: float, width: float, small: float, large: float,
+               move_px: float, grow_px: float) -> int:
+    if not found:
+        return LOST_LEFT if last_x < width / 2 else LOST_RIGHT
+    third = x * 3 // width
+    pos = min(max(int(third), 0), 2) if math.isfinite(third) else 0  # as numpy's cast
+    sz = 0 if size < small else 2 if size > large else 1
+    dx, ds = x - prev_x, size - prev_size
+    move = 0 if dx < -move_px else 2 if dx > move_px else 1
+    grow = 0 if ds > grow_px else 2 if ds < -grow_px else 1
+    return (pos * 3 + sz) * 10 + (move * 3 + grow if prev_found else 9)
+
+
+@nb.njit(cache=True)
 def _situations(found, x, size, prev_found, prev_x, prev_size, last_x, width: float,
                 small: float, large: float, move_px: float, grow_px: float) -> np.ndarray:
     out = np.empty(len(found), np.int64)
     for i in range(len(found)):
-        if not found[i]:
-            out[i] = LOST_LEFT if last_x[i] < width / 2 else LOST_RIGHT
-            continue
-        third = x[i] * 3 // width
-        pos = min(max(int(third), 0), 2) if math.isfinite(third) else 0  # as numpy's cast
-        sz = 0 if size[i] < small else 2 if size[i] > large else 1
-        dx, ds = x[i] - prev_x[i], size[i] - prev_size[i]
-        move = 0 if dx < -move_px else 2 if dx > move_px else 1
-        grow = 0 if ds > grow_px else 2 if ds < -grow_px else 1
-        out[i] = (pos * 3 + sz) * 10 + (move * 3 + grow if prev_found[i] else 9)
+        out[i] = _situation(found[i], x[i], size[i], prev_found[i], prev_x[i], prev_size[i],
+                            last_x[i], width, small, large, move_px, grow_px)
     return out
 
 
@@ -172,15 +182,19 @@ _TIES = np.random.default_rng(0x7E5).random((N_STATES, N_ACTIONS)) + 1e-9
 
 
 @nb.njit(cache=True)
+def _greedy_row(row: np.ndarray, noise: np.ndarray) -> int:
+    best, pick, top = row.max(), 0, -1.0
+    for a in range(len(row)):
+        if row[a] == best and noise[a] > top:
+            pick, top = a, noise[a]
+    return pick
+
+
+@nb.njit(cache=True)
 def _greedy(q: np.ndarray, states: np.ndarray, noise: np.ndarray) -> np.ndarray:
     out = np.empty(len(states), np.int64)
     for i in range(len(states)):
-        row = q[states[i]]
-        best, pick, top = row.max(), 0, -1.0
-        for a in range(len(row)):
-            if row[a] == best and noise[i, a] > top:
-                pick, top = a, noise[i, a]
-        out[i] = pick
+        out[i] = _greedy_row(q[states[i]], noise[i])
     return out
 
 
@@ -349,6 +363,10 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         world.reset(idx, d, b)
         trk.reset(idx)
 
+    fast = None
+    from roboinfant.learner import pursuit_compiled  # it builds on this module
+    if pursuit_compiled.suited(cfg, world, make_world):  # the loop below, compiled
+        fast = pursuit_compiled.Trainer(cfg, world, trk, rng, sched)
     everyone = np.ones(n, bool)
     reset(np.arange(n))
     ep_len = np.zeros(n, int)
@@ -361,6 +379,9 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
             next_eval += cfg.eval_every
             if cfg.stop_at and curve.success[-1] >= cfg.stop_at:
                 return result(), curve
+        if fast is not None:
+            step = fast.run(q, count, s, ep_len, step, min(next_eval, cfg.total_steps))
+            continue
         eps = linear(cfg.epsilon, cfg.epsilon_min, cfg.epsilon_decay_steps, step)
         alpha = linear(cfg.alpha, cfg.alpha_min, cfg.alpha_decay_steps, step)
         a = np.where(rng.random(n) < eps, rng.integers(0, N_ACTIONS, n), greedy(q, s, rng))

@@ -154,26 +154,34 @@ def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
 
 
 @nb.njit(cache=True)
+def _point_image(px: float, py: float, th: float, x: float, y: float, z: float, focal: float,
+                 cx: float, cy: float, height: float, forward: float, tilt: float
+                 ) -> tuple[float, float, float]:
+    c, s = math.cos(th), math.sin(th)
+    st, ct = math.sin(tilt), math.cos(tilt)
+    ox, oy = px + forward * c, py + forward * s
+    rx, ry, up = x - ox, y - oy, z - height
+    fwd = rx * c + ry * s  # along the heading
+    xc = rx * s - ry * c  # to the right
+    yc = -(st * fwd + ct * up)
+    zc = ct * fwd - st * up
+    if zc != 0.0:
+        return xc / zc * focal + cx, yc / zc * focal + cy, zc
+    # on the camera's plane: as numpy's division gives
+    return (math.copysign(math.inf, xc) if xc != 0.0 else math.nan,
+            math.copysign(math.inf, yc) if yc != 0.0 else math.nan, zc)
+
+
+@nb.njit(cache=True)
 def _project(poses: np.ndarray, points: np.ndarray, focal: float, cx: float, cy: float,
              height: float, forward: float, tilt: float) -> tuple[np.ndarray, np.ndarray]:
     e, m = points.shape[0], points.shape[1]
     uv, depth = np.empty((e, m, 2)), np.empty((e, m))
-    st, ct = math.sin(tilt), math.cos(tilt)
     for i in range(e):
-        c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
-        ox, oy = poses[i, 0] + forward * c, poses[i, 1] + forward * s
         for j in range(m):
-            rx, ry, up = points[i, j, 0] - ox, points[i, j, 1] - oy, points[i, j, 2] - height
-            fwd = rx * c + ry * s  # along the heading
-            xc = rx * s - ry * c  # to the right
-            yc = -(st * fwd + ct * up)
-            zc = ct * fwd - st * up
-            depth[i, j] = zc
-            if zc != 0.0:
-                uv[i, j, 0], uv[i, j, 1] = xc / zc * focal + cx, yc / zc * focal + cy
-            else:  # on the camera's plane: as numpy's division gives
-                uv[i, j, 0] = math.copysign(math.inf, xc) if xc != 0.0 else math.nan
-                uv[i, j, 1] = math.copysign(math.inf, yc) if yc != 0.0 else math.nan
+            uv[i, j, 0], uv[i, j, 1], depth[i, j] = _point_image(
+                poses[i, 0], poses[i, 1], poses[i, 2], points[i, j, 0], points[i, j, 1],
+                points[i, j, 2], focal, cx, cy, height, forward, tilt)
     return uv, depth
 
 
@@ -187,15 +195,23 @@ def project(cam: Camera, poses: np.ndarray, points: np.ndarray
 
 
 @nb.njit(cache=True)
+def _disc(u: float, v: float, z: float, radius: float, focal: float, width: int, height: int
+          ) -> tuple[float, float, float, bool]:
+    if not z > radius:  # not in front of the camera
+        return 0.0, 0.0, 0.0, False
+    d = 2 * focal * radius / z
+    r = d / 2
+    return u, v, d, r <= u <= width - 1 - r and r <= v <= height - 1 - r
+
+
+@nb.njit(cache=True)
 def _ball_disc(uv: np.ndarray, z: np.ndarray, radius: float, focal: float, width: int,
                height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     e = z.shape[0]
     u, v, d, visible = np.zeros(e), np.zeros(e), np.zeros(e), np.zeros(e, np.bool_)
     for i in range(e):
-        if z[i, 0] > radius:  # in front of the camera
-            u[i], v[i], d[i] = uv[i, 0, 0], uv[i, 0, 1], 2 * focal * radius / z[i, 0]
-            r = d[i] / 2
-            visible[i] = r <= u[i] <= width - 1 - r and r <= v[i] <= height - 1 - r
+        u[i], v[i], d[i], visible[i] = _disc(uv[i, 0, 0], uv[i, 0, 1], z[i, 0], radius, focal,
+                                             width, height)
     return u, v, d, visible
 
 

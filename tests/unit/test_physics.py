@@ -159,7 +159,9 @@ def test_warm_up_loads_every_compiled_kernel_of_the_services():
     # called from Python by the services' code: loaded by the warm-ups
     services = {"_situations", "_greedy", "_q_update", "eq1", "lag", "_integrate", "_touching",
                 "_project", "_ball_disc"}
-    inner = {"_pose_step", "_touch", "drive"}  # only inside kernels, or only by the trainer
+    # only inside kernels, or only by the trainer
+    inner = {"_pose_step", "_touch", "drive", "_point_image", "_disc", "_situation",
+             "_greedy_row"}
     assert set(loaded) == services | inner, "a new kernel: add it to a warm-up and here"
     assert all(loaded[name] == "True" for name in services), loaded
 

@@ -130,3 +130,52 @@ def test_q_update_of_a_batch_equals_one_update_after_another():
             want[s[i], a[i]] = 0.9 * want[s[i], a[i]] + 0.1 * target[i]
         pursuit.q_update(q, s, a, r, s2, term, 0.1, 0.9)
         assert np.array_equal(q, want)
+
+
+@pytest.mark.parametrize("env, envs, window, in_view, noise", [
+    ("target", 64, 20, True, 1.0),  # LEM moves through its levels in this budget
+    ("moving-target", 64, 20, True, 1.0),  # the ball circling
+    ("target", 1, 5, False, 0.0),  # one world; starts out of view; no tracker noise
+])
+def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, window, in_view,
+                                                     noise):
+    """The compiled chunk (``pursuit_compiled``) replaces ``train``'s Python loop: the same
+    draws from the same generators give the same table, visits and curve, bit for bit."""
+    from roboinfant.learner import pursuit_compiled
+    chunks = []
+    real_run = pursuit_compiled.Trainer.run
+
+    def counted(self, *a):
+        chunks.append(a[-1])
+        return real_run(self, *a)
+
+    monkeypatch.setattr(pursuit_compiled.Trainer, "run", counted)
+    cfg = PursuitConfig(envs=envs, total_steps=60_000, eval_every=20_000, eval_episodes=40,
+                        lem_window=window, in_view=in_view, noise_px=noise, seed=3)
+    out = {}
+    for compiled in (True, False):
+        c = PursuitConfig(**{**cfg.__dict__, "compiled": compiled})
+        visits = np.zeros((pursuit.N_STATES, 25), np.int64)
+        q, curve = pursuit.train(c, childhood.geometric_maker(c, env), visits=visits)
+        out[compiled] = q, visits, curve
+        assert len(chunks) == 3, "one compiled chunk per evaluation, none without --compiled"
+    (qc, vc, cc), (qp, vp, cp) = out[True], out[False]
+    assert vc.sum() > 0 and np.abs(qc).sum() > 0
+    assert np.array_equal(qc, qp) and np.array_equal(vc, vp)
+    assert (cc.steps, cc.success, cc.levels) == (cp.steps, cp.success, cp.levels)
+    if window == 20:
+        assert cc.levels[-1] > 0  # the schedule advanced inside the chunks
+
+
+def test_worlds_with_obstacles_train_in_python():
+    from roboinfant.learner import avoid_training, pursuit_compiled
+    from roboinfant.world_sim.envs import Obstacle
+    cfg = PursuitConfig(envs=4)
+    world = childhood.geometric_maker(cfg)(4)
+    assert pursuit_compiled.suited(cfg, world, childhood.geometric_maker(cfg))
+    assert not pursuit_compiled.suited(PursuitConfig(envs=4, compiled=False), world,
+                                       childhood.geometric_maker(cfg))
+    world.place(0, (0.5, 0.0), (Obstacle(0.3, 0.1, 0.05, 0.2),))
+    assert not pursuit_compiled.suited(cfg, world, childhood.geometric_maker(cfg))
+    task = avoid_training.ObstacleTask(GeometricWorld(4, childhood.wheel_table()))
+    assert not pursuit_compiled.suited(cfg, task, lambda n: task)  # obstacle tracking's
