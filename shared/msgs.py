@@ -317,7 +317,7 @@ def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.nd
     if type(shape) is not list or len(shape) != len(want_shape):
         raise MessageError(f"field {name!r} has a bad shape {shape!r}")
     n = 1
-    for got, want in zip(shape, want_shape, strict=True):
+    for got, want in zip(shape, want_shape):  # noqa: B905 (lengths checked above)
         if type(got) is not int or not 0 <= got <= 1 << 24:
             raise MessageError(f"field {name!r} has a bad shape {shape!r}")
         if want is not None and got != want:
@@ -326,8 +326,8 @@ def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.nd
     dtype = _dtype(spec.dtype)
     if type(data) is not bytes or len(data) != n * dtype.itemsize:
         raise MessageError(f"field {name!r} data length does not match shape {shape}")
-    arr = np.frombuffer(data, dtype=dtype).reshape(shape)
-    if finite and dtype.kind == "f" and not np.isfinite(arr).all():
+    arr = np.ndarray(shape, dtype, data)  # read-only, over the message's bytes
+    if finite and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
         raise MessageError(f"field {name!r} holds non-finite values")
     return arr
 
@@ -400,7 +400,11 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
                 continue
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
-    return cls(**values)
+    if len(values) != len(fspecs):  # a field added later left out: its default
+        return cls(**values)
+    msg = object.__new__(cls)  # what the frozen dataclass's __init__ does, five times quicker
+    msg.__dict__.update(values)
+    return msg
 
 
 def _added(cls: type[Message]) -> frozenset[str]:
