@@ -70,9 +70,9 @@ class PursuitConfig:
     task_bearing: float = doc("the task: widest start bearing either side, rad", 0.5)
     in_view: bool = doc("starts only where the whole ball is in view (else the ball may start "
                         "out of view, and the lost states matter)", True)
-    compiled: bool = doc("train in one compiled call per evaluation where the worlds allow it "
-                         "(geometric, no obstacles): the same table as the loop in Python, bit "
-                         "for bit, some 5 times faster", True)
+    compiled: bool = doc("train and evaluate in compiled loops where the worlds allow it "
+                         "(geometric, no obstacles): the same table and curve as the loops in "
+                         "Python, bit for bit, 4-5 times sooner", True)
     stop_at: float = doc("stop training once greedy success reaches this (0: train the whole "
                          "budget)", 0.0)
 
@@ -338,6 +338,10 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
     ev_d, ev_b = in_view_starts(cfg, make_world, np.random.default_rng(cfg.seed + 1),
                                 cfg.eval_episodes, cfg.lem_levels - 1)
     curve = Curve()
+    fast = None
+    from roboinfant.learner import pursuit_compiled  # it builds on this module
+    if pursuit_compiled.suited(cfg, world, make_world):  # the loops below, compiled
+        fast = pursuit_compiled.Trainer(cfg, world, trk, rng, sched)
     best = {"success": -1.0, "q": q.copy(), "count": count.copy()}
 
     def result() -> np.ndarray:
@@ -346,8 +350,11 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         return best["q"] if cfg.keep_best else q
 
     def evaluate(step: int) -> None:
-        succ, _ = run_episodes(cfg, make_world, lambda st, r: greedy(q, st, r), ev_d, ev_b,
-                               cfg.seed + 2)
+        if fast is not None:
+            succ, _ = fast.evaluate(q, make_world, ev_d, ev_b, cfg.seed + 2)
+        else:
+            succ, _ = run_episodes(cfg, make_world, lambda st, r: greedy(q, st, r), ev_d,
+                                   ev_b, cfg.seed + 2)
         curve.steps.append(step)
         curve.success.append(float(succ.mean()))
         curve.levels.append(sched.level)
@@ -363,10 +370,6 @@ def train(cfg: PursuitConfig, make_world: Callable[[int], object],
         world.reset(idx, d, b)
         trk.reset(idx)
 
-    fast = None
-    from roboinfant.learner import pursuit_compiled  # it builds on this module
-    if pursuit_compiled.suited(cfg, world, make_world):  # the loop below, compiled
-        fast = pursuit_compiled.Trainer(cfg, world, trk, rng, sched)
     everyone = np.ones(n, bool)
     reset(np.arange(n))
     ep_len = np.zeros(n, int)

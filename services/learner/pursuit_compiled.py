@@ -218,6 +218,41 @@ def chunk(q, count, s, ep_len, pose, wheels, t, start, prev_found, prev_x, prev_
     return step
 
 
+@nb.njit(cache=True)
+def episodes(q, pose, wheels, t, start, prev_found, prev_x, prev_size, last_x, prev_action,
+             rng, wrng, table, c, w) -> tuple[np.ndarray, np.ndarray]:
+    """``pursuit.run_episodes`` of the greedy policy, ties broken by ``rng``: every world from
+    its start until contact or ``max_steps`` frames; (success, frames) per world."""
+    n, frames = len(t), int(c[8])
+    success, steps, done = np.zeros(n, np.bool_), np.zeros(n, np.int64), np.zeros(n, np.bool_)
+    a = np.empty(n, np.int64)
+    commands = np.empty((n, 2))
+    balls = np.empty((n, frames, 2))
+    found, x, size = np.zeros(n, np.bool_), np.zeros(n), np.zeros(n)
+    stop = table[STOP_ACTION].copy()
+    while not done.all():
+        _observe(w, pose, t, start, wrng, found, x, size)
+        noise = rng.random((n, N_ACTIONS))
+        for i in range(n):
+            s = _remember(c, i, found, x, size, prev_found, prev_x, prev_size, last_x,
+                          prev_action)
+            a[i] = _greedy_row(q[s], noise[i])
+            commands[i, 0], commands[i, 1] = table[a[i], 0], table[a[i], 1]
+            now = t[i]
+            for f in range(frames):
+                now = now + w[12]
+                balls[i, f, 0], balls[i, f, 1] = _ball_at(start[i, 0], start[i, 1], now,
+                                                          w[14], w[15], w[16])
+            t[i] = now
+        hit, taken = physics.drive(pose, wheels, commands, ~done, balls, w[13], w[11], w[8],
+                                   w[9], w[10], w[12], stop)
+        prev_action[:] = a
+        steps += taken
+        success |= hit & (steps <= c[7])
+        done |= hit | (steps >= c[7])
+    return success, steps
+
+
 class Trainer:
     """The compiled chunk bound to one training's world, memory, generator and schedule."""
 
@@ -227,6 +262,20 @@ class Trainer:
         values = _settings(cfg, world)
         self.c, self.w = values[:len(_SETTINGS)], values[len(_SETTINGS):]
         self.table = np.ascontiguousarray(world.wheel_table, float)
+
+    def evaluate(self, q: np.ndarray, make_world: Callable[[int], object],
+                 distances: np.ndarray, bearings: np.ndarray, seed: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """``pursuit.run_episodes`` of ``q``'s greedy policy (ties by a generator seeded
+        ``seed``), compiled; (success, frames to contact) per start."""
+        n = len(distances)
+        wd = make_world(n)
+        wd.reset(np.arange(n), distances, bearings)
+        trk = Tracker(n, self.cfg.width)
+        return episodes(q, wd.pose, wd.wheels, wd.t, wd.target_start, trk.prev_found,
+                        trk.prev_x, trk.prev_size, trk.last_x,
+                        np.ascontiguousarray(trk.prev_action, np.int64),
+                        np.random.default_rng(seed), wd.rng, self.table, self.c, self.w)
 
     def run(self, q: np.ndarray, count: np.ndarray, s: np.ndarray, ep_len: np.ndarray,
             step: int, until: int) -> int:

@@ -139,17 +139,23 @@ def test_q_update_of_a_batch_equals_one_update_after_another():
 ])
 def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, window, in_view,
                                                      noise):
-    """The compiled chunk (``pursuit_compiled``) replaces ``train``'s Python loop: the same
-    draws from the same generators give the same table, visits and curve, bit for bit."""
+    """The compiled chunks and evaluations (``pursuit_compiled``) replace ``train``'s Python
+    loops: the same draws from the same generators give the same table, visits and curve (the
+    evaluations' greedy success), bit for bit."""
     from roboinfant.learner import pursuit_compiled
-    chunks = []
-    real_run = pursuit_compiled.Trainer.run
+    chunks, evaluations = [], []
+    real_run, real_evaluate = pursuit_compiled.Trainer.run, pursuit_compiled.Trainer.evaluate
 
     def counted(self, *a):
         chunks.append(a[-1])
         return real_run(self, *a)
 
+    def counted_evaluation(self, *a):
+        evaluations.append(a[-1])
+        return real_evaluate(self, *a)
+
     monkeypatch.setattr(pursuit_compiled.Trainer, "run", counted)
+    monkeypatch.setattr(pursuit_compiled.Trainer, "evaluate", counted_evaluation)
     cfg = PursuitConfig(envs=envs, total_steps=60_000, eval_every=20_000, eval_episodes=40,
                         lem_window=window, in_view=in_view, noise_px=noise, seed=3)
     out = {}
@@ -159,6 +165,7 @@ def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, win
         q, curve = pursuit.train(c, childhood.geometric_maker(c, env), visits=visits)
         out[compiled] = q, visits, curve
         assert len(chunks) == 3, "one compiled chunk per evaluation, none without --compiled"
+        assert len(evaluations) == 4, "every evaluation compiled, none without --compiled"
     (qc, vc, cc), (qp, vp, cp) = out[True], out[False]
     assert vc.sum() > 0 and np.abs(qc).sum() > 0
     assert np.array_equal(qc, qp) and np.array_equal(vc, vp)
