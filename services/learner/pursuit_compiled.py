@@ -12,15 +12,20 @@ Q table, the visit counts and the curve are the same bit for bit
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import sys
 from collections import deque
 from collections.abc import Callable
 
 import numba as nb
 import numpy as np
 
+from roboinfant import actions, curriculum
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.curriculum import HARD_DISTANCE, NEAR_DISTANCE, LemSchedule
+from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import (
     PursuitConfig,
     Tracker,
@@ -253,12 +258,45 @@ def episodes(q, pose, wheels, t, start, prev_found, prev_x, prev_size, last_x, p
     return success, steps
 
 
+_BUILDS_ON = (physics, pursuit, curriculum, actions)  # modules whose code the kernels hold
+
+
+def forget_stale_kernels(stamp_dir: str | None = None) -> bool:
+    """Drop this module's cached kernels when a module they build on (physics, pursuit,
+    curriculum, actions) changed since they were compiled: numba's cache checks a kernel's own
+    file only, and would go on running the old code of a changed ``physics._point_image``.
+    True when they were dropped (they compile again on their first call). The digest of those
+    modules is kept in ``stamp_dir`` (default: numba's cache folder of this module)."""
+    kernels = [f for f in vars(sys.modules[__name__]).values()
+               if isinstance(f, nb.core.registry.CPUDispatcher)]
+    digest = hashlib.sha256()
+    for mod in _BUILDS_ON:
+        with open(mod.__file__, "rb") as fh:
+            digest.update(fh.read())
+    stamp = os.path.join(stamp_dir or chunk._cache.cache_path, "pursuit_compiled.deps")
+    try:
+        with open(stamp) as fh:
+            if fh.read() == digest.hexdigest():
+                return False
+    except OSError:
+        pass
+    for f in kernels:
+        f._cache.flush()
+    try:
+        with open(stamp, "w") as fh:
+            fh.write(digest.hexdigest())
+    except OSError:  # a read-only checkout: compiled again next time too
+        pass
+    return True
+
+
 class Trainer:
     """The compiled chunk bound to one training's world, memory, generator and schedule."""
 
     def __init__(self, cfg: PursuitConfig, world: GeometricWorld, trk: Tracker,
                  rng: np.random.Generator, sched: LemSchedule) -> None:
         self.cfg, self.world, self.trk, self.rng, self.sched = cfg, world, trk, rng, sched
+        forget_stale_kernels()
         values = _settings(cfg, world)
         self.c, self.w = values[:len(_SETTINGS)], values[len(_SETTINGS):]
         self.table = np.ascontiguousarray(world.wheel_table, float)

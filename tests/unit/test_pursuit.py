@@ -186,3 +186,33 @@ def test_worlds_with_obstacles_train_in_python():
     assert not pursuit_compiled.suited(cfg, world, childhood.geometric_maker(cfg))
     task = avoid_training.ObstacleTask(GeometricWorld(4, childhood.wheel_table()))
     assert not pursuit_compiled.suited(cfg, task, lambda n: task)  # obstacle tracking's
+
+
+def test_cached_kernels_are_dropped_when_a_module_they_build_on_changes(monkeypatch,
+                                                                         tmp_path):
+    """numba's cache checks a kernel's own file only; the compiled trainer's kernels hold
+    physics' and pursuit's code too, so a change there must drop them."""
+    import types
+
+    import numba
+
+    from roboinfant.learner import pursuit_compiled
+    flushed = []
+    kernels = [f for f in vars(pursuit_compiled).values()
+               if isinstance(f, numba.core.registry.CPUDispatcher)]
+    assert pursuit_compiled.chunk in kernels and pursuit_compiled.episodes in kernels
+    for f in kernels:  # counted, not done: the real cache stays as it is
+        monkeypatch.setattr(f._cache, "flush", lambda f=f: flushed.append(f))
+    source = tmp_path / "physics.py"
+    source.write_text("x = 1\n")
+    monkeypatch.setattr(pursuit_compiled, "_BUILDS_ON", (types.SimpleNamespace(
+        __file__=str(source)),))
+    stamps = tmp_path / "cache"
+    stamps.mkdir()
+    assert pursuit_compiled.forget_stale_kernels(str(stamps))  # never stamped
+    assert len(flushed) == len(kernels)
+    assert not pursuit_compiled.forget_stale_kernels(str(stamps))  # unchanged
+    assert len(flushed) == len(kernels)
+    source.write_text("x = 2\n")
+    assert pursuit_compiled.forget_stale_kernels(str(stamps))  # changed
+    assert len(flushed) == 2 * len(kernels)
