@@ -10,6 +10,7 @@ import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, STOP_ACTION
+from roboinfant.tracker import correlation
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, empty_flow
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
@@ -23,7 +24,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
     tracker = FlowTracker(cfg)
     target = TargetTracker(TargetConfig())
     warm = np.zeros((CAMERA_HEIGHT, CAMERA_WIDTH), np.uint8)
-    compute_flow(cfg, warm, warm)  # load the compiled kernel before the first frame arrives
+    compute_flow(cfg, warm, warm)  # load the compiled kernels before the first frame arrives
+    correlation.warm_up()
     flow_pub = node.publisher("tracker/flow")
     target_pub = node.publisher("tracker/target")
     # waiting: (frame, flow, box, since) of a frame whose detection waits for the command that

@@ -12,6 +12,7 @@ import numpy as np
 
 from roboinfant.actions import TARGET_LARGE_PX, TARGET_SMALL_PX
 from roboinfant.config import doc
+from roboinfant.tracker import correlation
 
 
 @dataclass
@@ -120,8 +121,11 @@ class TargetTracker:
             th, tw = tpl.shape
             if th > sub.shape[0] or tw > sub.shape[1]:
                 continue
-            res = (cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask) if masked
-                   else cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED))
+            if masked and correlation.direct(sub.shape, tpl.shape):  # few positions
+                res = correlation.ccoeff_normed(sub, tpl, mask)
+            else:
+                res = (cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask) if masked
+                       else cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED))
             res[~np.isfinite(res)] = -1.0
             _, mx, _, loc = cv2.minMaxLoc(res)
             if mx > best[0]:

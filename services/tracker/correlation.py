@@ -1,0 +1,77 @@
+"""Masked normalised correlation (OpenCV's ``TM_CCOEFF_NORMED`` with a binary mask) computed
+directly, compiled: for the target routine's size fit, a few dozen positions of one disc, where
+OpenCV's masked matching (several transform-based correlations) costs 2-4 times more than the
+sums themselves. Unmasked, OpenCV is quicker at every size the routine uses. Pure.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+DIRECT_WORK = 400_000  # positions x template pixels up to which the direct sums are used
+
+
+@nb.njit(cache=True)
+def _spread(s: float, ss: float, n: float) -> float:
+    return ss - s * s / n  # n times the variance
+
+
+@nb.njit(cache=True)
+def _score(si: float, sii: float, sti: float, st: float, t_var: float, n: float) -> float:
+    den = math.sqrt(max(_spread(si, sii, n), 0.0) * t_var)
+    return (sti - st * si / n) / den if den > 1e-6 else -1.0
+
+
+@nb.njit(cache=True, fastmath={"reassoc"})
+def _ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    th, tw = tpl.shape
+    rows, cols = image.shape[0] - th + 1, image.shape[1] - tw + 1
+    m = mask.astype(np.float64)  # 0 or 1
+    mt = m * tpl.astype(np.float64)
+    n = max(m.sum(), 1.0)
+    st, stt = mt.sum(), (mt * mt).sum()
+    t_var = _spread(st, stt, n)
+    img = image.astype(np.float64)
+    out = np.empty((rows, cols), np.float32)
+    for y in range(rows):
+        for x in range(cols):
+            # sums of products of integers below 2^53: exact in any order (``reassoc``
+            # lets them be summed in vector lanes); the score's own arithmetic is not reordered
+            si = sii = sti = 0.0
+            for i in range(th):
+                r, mr, tr = img[y + i, x:x + tw], m[i], mt[i]
+                for j in range(tw):
+                    v = r[j]
+                    w = mr[j] * v
+                    si += w
+                    sii += w * v
+                    sti += tr[j] * v
+            out[y, x] = _score(si, sii, sti, st, t_var, n)
+    return out
+
+
+def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray | None = None
+                  ) -> np.ndarray:
+    """(rows - th + 1, cols - tw + 1) Pearson correlations of the uint8 template with each
+    window of the uint8 image, over the template's ``mask`` (non-zero: used) or all of it;
+    -1 where the window or the template is flat. OpenCV's ``TM_CCOEFF_NORMED`` (binary mask)."""
+    keep = np.ones(tpl.shape, np.bool_) if mask is None else np.ascontiguousarray(mask != 0)
+    return _ccoeff_normed(np.ascontiguousarray(image, np.uint8),
+                          np.ascontiguousarray(tpl, np.uint8), keep)
+
+
+def direct(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
+    """Whether the direct sums are the quicker way for this masked search (few positions)."""
+    positions = (image_shape[0] - tpl_shape[0] + 1) * (image_shape[1] - tpl_shape[1] + 1)
+    fits = image_shape[0] >= tpl_shape[0] and image_shape[1] >= tpl_shape[1]
+    return fits and positions * tpl_shape[0] * tpl_shape[1] <= DIRECT_WORK
+
+
+def warm_up() -> None:
+    """Load the compiled kernel once, so that a service's first frame is as quick as the
+    others."""
+    tpl = np.arange(64, dtype=np.uint8).reshape(8, 8)
+    ccoeff_normed(np.zeros((9, 9), np.uint8), tpl, tpl > 8)

@@ -1,0 +1,51 @@
+import cv2
+import numpy as np
+
+from roboinfant.tracker import correlation
+from roboinfant.tracker.target import TargetConfig, TargetTracker
+
+
+def _disc(d: int) -> np.ndarray:
+    mask = np.zeros((d, d), np.uint8)
+    cv2.circle(mask, (d // 2, d // 2), max(d // 2 - 1, 2), 255, -1)
+    return mask
+
+
+def test_masked_correlation_equals_opencv():
+    """The direct sums give OpenCV's masked TM_CCOEFF_NORMED, random and real templates."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        d = int(rng.integers(8, 60))
+        image = rng.integers(0, 256, (d + int(rng.integers(0, 12)), d + int(rng.integers(0, 12))),
+                             dtype=np.uint8)
+        tpl = rng.integers(0, 256, (d, d), dtype=np.uint8)
+        ours = correlation.ccoeff_normed(image, tpl, _disc(d))
+        theirs = cv2.matchTemplate(image, tpl, cv2.TM_CCOEFF_NORMED, mask=_disc(d))
+        assert ours.shape == theirs.shape
+        assert np.abs(ours - theirs).max() < 1e-5
+    # the ball's own references over a frame's window (not contiguous: a view)
+    tr = TargetTracker(TargetConfig())
+    frame = rng.integers(0, 256, (240, 320), dtype=np.uint8)
+    frame[100:150, 140:190] = cv2.resize(np.tile(np.arange(0, 250, 25, np.uint8), (10, 1)),
+                                         (50, 50))
+    tr.select(frame, (140, 100, 50, 50))
+    for _d, tpl, mask in tr.templates(50.0):
+        window = frame[96:160, 136:200]
+        ours = correlation.ccoeff_normed(window, tpl, mask)
+        theirs = cv2.matchTemplate(window, tpl, cv2.TM_CCOEFF_NORMED, mask=mask)
+        assert np.abs(ours - theirs).max() < 1e-5
+        assert np.unravel_index(ours.argmax(), ours.shape) == np.unravel_index(
+            theirs.argmax(), theirs.shape)
+
+
+def test_a_flat_window_or_template_scores_minus_one():
+    tpl = np.arange(100, dtype=np.uint8).reshape(10, 10)
+    flat = np.full((12, 12), 7, np.uint8)
+    assert (correlation.ccoeff_normed(flat, tpl, _disc(10)) == -1).all()
+    assert (correlation.ccoeff_normed(tpl, np.full((10, 10), 3, np.uint8), _disc(10)) == -1).all()
+
+
+def test_direct_only_for_small_searches():
+    assert correlation.direct((57, 57), (49, 49))  # 81 positions
+    assert not correlation.direct((89, 89), (49, 49))  # the whole window: OpenCV
+    assert not correlation.direct((40, 40), (49, 49))  # no position at all
