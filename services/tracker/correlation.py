@@ -12,6 +12,7 @@ import numba as nb
 import numpy as np
 
 DIRECT_WORK = 400_000  # positions x template pixels up to which the direct sums are used
+DIRECT_MANY_WORK = 100_000  # the same, unmasked, several templates at once
 
 
 @nb.njit(cache=True)
@@ -42,15 +43,59 @@ def _ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.n
             # lets them be summed in vector lanes); the score's own arithmetic is not reordered
             si = sii = sti = 0.0
             for i in range(th):
-                r, mr, tr = img[y + i, x:x + tw], m[i], mt[i]
                 for j in range(tw):
-                    v = r[j]
-                    w = mr[j] * v
+                    v = img[y + i, x + j]
+                    w = m[i, j] * v
                     si += w
                     sii += w * v
-                    sti += tr[j] * v
+                    sti += mt[i, j] * v
             out[y, x] = _score(si, sii, sti, st, t_var, n)
     return out
+
+
+@nb.njit(cache=True, fastmath={"reassoc"})
+def _ccoeff_many(image: np.ndarray, tpls: np.ndarray) -> np.ndarray:
+    count, th, tw = tpls.shape
+    h, w = image.shape
+    rows, cols = h - th + 1, w - tw + 1
+    img = image.astype(np.float64)
+    box = np.zeros((h + 1, w + 1))  # integral images of I and I^2: window sums in 4 reads
+    box2 = np.zeros((h + 1, w + 1))
+    for y in range(h):
+        for x in range(w):
+            v = img[y, x]
+            box[y + 1, x + 1] = box[y, x + 1] + box[y + 1, x] - box[y, x] + v
+            box2[y + 1, x + 1] = box2[y, x + 1] + box2[y + 1, x] - box2[y, x] + v * v
+    n = float(th * tw)
+    out = np.empty((count, rows, cols), np.float32)
+    for k in range(count):
+        t = tpls[k].astype(np.float64)
+        st, stt = t.sum(), (t * t).sum()
+        t_var = _spread(st, stt, n)
+        for y in range(rows):
+            for x in range(cols):
+                sti = 0.0
+                for i in range(th):
+                    for j in range(tw):
+                        sti += t[i, j] * img[y + i, x + j]
+                si = box[y + th, x + tw] - box[y, x + tw] - box[y + th, x] + box[y, x]
+                sii = box2[y + th, x + tw] - box2[y, x + tw] - box2[y + th, x] + box2[y, x]
+                out[k, y, x] = _score(si, sii, sti, st, t_var, n)
+    return out
+
+
+def ccoeff_normed_many(image: np.ndarray, tpls: list[np.ndarray]) -> np.ndarray:
+    """(len(tpls), rows, cols): ``ccoeff_normed`` of each of several templates of one size,
+    unmasked, over the same image (its window sums computed once)."""
+    return _ccoeff_many(np.ascontiguousarray(image, np.uint8), np.ascontiguousarray(
+        np.stack(tpls), np.uint8))
+
+
+def direct_many(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
+    """Whether ``ccoeff_normed_many`` is the quicker way for these unmasked searches."""
+    positions = (image_shape[0] - tpl_shape[0] + 1) * (image_shape[1] - tpl_shape[1] + 1)
+    fits = image_shape[0] >= tpl_shape[0] and image_shape[1] >= tpl_shape[1]
+    return fits and positions * tpl_shape[0] * tpl_shape[1] <= DIRECT_MANY_WORK
 
 
 def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray | None = None

@@ -117,11 +117,17 @@ class TargetTracker:
         x0, y0, x1, y1 = region
         sub = image[y0:y1, x0:x1]
         best, which = (-2.0, 0.0, 0.0, 0.0), -1
+        together = None  # the rotations of one size, few positions: all in one call
+        if (not masked and len(cands) > 1 and len({c[1].shape for c in cands}) == 1
+                and correlation.direct_many(sub.shape, cands[0][1].shape)):
+            together = correlation.ccoeff_normed_many(sub, [c[1] for c in cands])
         for k, (d, tpl, mask) in enumerate(cands):
             th, tw = tpl.shape
             if th > sub.shape[0] or tw > sub.shape[1]:
                 continue
-            if masked and correlation.direct(sub.shape, tpl.shape):  # few positions
+            if together is not None:
+                res = together[k]
+            elif masked and correlation.direct(sub.shape, tpl.shape):  # few positions
                 res = correlation.ccoeff_normed(sub, tpl, mask)
             else:
                 res = (cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask) if masked

@@ -49,3 +49,25 @@ def test_direct_only_for_small_searches():
     assert correlation.direct((57, 57), (49, 49))  # 81 positions
     assert not correlation.direct((89, 89), (49, 49))  # the whole window: OpenCV
     assert not correlation.direct((40, 40), (49, 49))  # no position at all
+
+
+def test_many_templates_at_once_equal_opencv_one_by_one():
+    """The rotations' unmasked search in one call (window sums from integral images) gives
+    OpenCV's TM_CCOEFF_NORMED of each, and the same best position."""
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        k = int(rng.integers(6, 40))
+        image = rng.integers(0, 256, (k + 1 + int(rng.integers(0, 9)),
+                                      k + 1 + int(rng.integers(0, 9))), dtype=np.uint8)
+        tpls = [rng.integers(0, 256, (k, k), dtype=np.uint8) for _ in range(11)]
+        tpls[3][:] = 9  # a flat template scores -1 everywhere (OpenCV: not finite, or 0)
+        ours = correlation.ccoeff_normed_many(image[1:, 1:], tpls)  # a view, not contiguous
+        for t, got in zip(tpls, ours, strict=True):
+            theirs = cv2.matchTemplate(image[1:, 1:], t, cv2.TM_CCOEFF_NORMED)
+            if t.std() == 0:
+                assert (got == -1).all()
+                continue
+            assert np.abs(got - theirs).max() < 1e-5
+            assert got.argmax() == theirs.argmax()
+    assert correlation.direct_many((39, 39), (33, 33))  # the rotation window: 49 positions
+    assert not correlation.direct_many((89, 89), (33, 33))  # the whole window: OpenCV
