@@ -116,7 +116,8 @@ def direct(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
 
 
 def warm_up() -> None:
-    """Load the compiled kernel once, so that a service's first frame is as quick as the
+    """Load the compiled kernels once, so that a service's first frame is as quick as the
     others."""
     tpl = np.arange(64, dtype=np.uint8).reshape(8, 8)
     ccoeff_normed(np.zeros((9, 9), np.uint8), tpl, tpl > 8)
+    ccoeff_normed_many(np.zeros((9, 9), np.uint8), [tpl, tpl])
