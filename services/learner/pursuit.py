@@ -72,7 +72,7 @@ class PursuitConfig:
                         "out of view, and the lost states matter)", True)
     compiled: bool = doc("train and evaluate in compiled loops where the worlds allow it "
                          "(geometric, no obstacles): the same table and curve as the loops in "
-                         "Python, bit for bit, 4-5 times sooner", True)
+                         "Python, bit for bit, 3-4 times sooner", True)
     stop_at: float = doc("stop training once greedy success reaches this (0: train the whole "
                          "budget)", 0.0)
 

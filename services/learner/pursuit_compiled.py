@@ -1,5 +1,5 @@
 """Pursuit training (§4, eq. (6), LEM) on the geometric open floor, compiled: ``pursuit.train``'s
-decisions between two evaluations in one numba call.
+decisions between two evaluations in one numba call, and each evaluation's episodes in another.
 
 Each decision does what ``pursuit.train`` does step by step in Python, in the same order and
 with the same random draws from the same generators (numba's ``np.random.Generator`` methods
@@ -7,7 +7,7 @@ give numpy's streams): epsilon-greedy choice, the action held ``frames_per_actio
 (``physics.drive``), the ball's image (``physics._point_image``, ``_disc``), the state
 (§4.2.2), eq. (6), the LEM schedule, and new in-view starts for the episodes that ended. The
 Q table, the visit counts and the curve are the same bit for bit
-(``tests/unit/test_pursuit.py``). Pure; no I/O.
+(``tests/unit/test_pursuit.py``). Pure, but for ``forget_stale_kernels`` (numba's cache).
 """
 
 from __future__ import annotations
@@ -41,10 +41,10 @@ _SETTINGS = ("epsilon", "epsilon_min", "epsilon_decay_steps", "alpha", "alpha_mi
              "alpha_decay_steps", "gamma", "max_steps", "frames_per_action", "width",
              "size_small", "size_large", "move_px", "grow_px", "in_view")
 # The world's, after them: camera, body, ball.
-_CLOSEST, _NEAR = HARD_DISTANCE[0], NEAR_DISTANCE  # LEM's start distances (``curriculum``)
 _WORLD = ("focal", "cx", "cy", "height_m", "forward", "tilt", "img_w", "img_h", "radius_r",
           "radius_l", "wheel_base", "gain", "dt", "ball_radius", "motion", "speed",
           "path_radius", "noise_px")
+_CLOSEST, _NEAR = HARD_DISTANCE[0], NEAR_DISTANCE  # LEM's start distances (``curriculum``)
 
 
 def suited(cfg: PursuitConfig, world: object, make_world: Callable[[int], object]) -> bool:
