@@ -24,7 +24,7 @@ import numpy as np
 
 from roboinfant import actions, curriculum
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.curriculum import HARD_DISTANCE, NEAR_DISTANCE, LemSchedule
+from roboinfant.curriculum import LemSchedule
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import (
     PursuitConfig,
@@ -44,14 +44,15 @@ _SETTINGS = ("epsilon", "epsilon_min", "epsilon_decay_steps", "alpha", "alpha_mi
 _WORLD = ("focal", "cx", "cy", "height_m", "forward", "tilt", "img_w", "img_h", "radius_r",
           "radius_l", "wheel_base", "gain", "dt", "ball_radius", "motion", "speed",
           "path_radius", "noise_px")
-_CLOSEST, _NEAR = HARD_DISTANCE[0], NEAR_DISTANCE  # LEM's start distances (``curriculum``)
 
 
 def suited(cfg: PursuitConfig, world: object, make_world: Callable[[int], object]) -> bool:
     """Whether training in ``world`` (from ``make_world``, which also makes the worlds that try
     the starts) can run compiled: geometric worlds alike, no obstacle in any slot, the ball
-    still or circling, a success window of at least one episode, and ``cfg.compiled``."""
-    if not cfg.compiled or type(world) is not GeometricWorld or cfg.lem_window < 1:
+    still or circling, at least one LEM level and a success window of at least one episode,
+    and ``cfg.compiled``."""
+    if (not cfg.compiled or type(world) is not GeometricWorld or cfg.lem_window < 1
+            or cfg.lem_levels < 1):
         return False
     probe = make_world(1)
     if type(probe) is not GeometricWorld:
@@ -142,12 +143,11 @@ def _record(lem: np.ndarray, recent: np.ndarray, success: bool, levels: int, adv
 
 
 @nb.njit(cache=True)
-def _starts(rng, w: np.ndarray, m: int, level: int, levels: int, far: float, wide: float,
-            in_view: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``pursuit.in_view_starts``: m starts of the level, redrawn until the ball is in view."""
-    f = level / max(levels - 1, 1)  # ``curriculum.start_ranges``
-    lo, hi = _CLOSEST, _NEAR + f * (far - _NEAR)
-    b = 0.05 + f * (wide - 0.05)
+def _starts(rng, w: np.ndarray, m: int, ranges: np.ndarray, in_view: bool
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """``pursuit.in_view_starts``: m starts in ``ranges`` (closest, farthest, widest bearing:
+    the level's ``curriculum.start_ranges``), redrawn until the ball is in view."""
+    lo, hi, b = ranges[0], ranges[1], ranges[2]
     d_out, b_out = np.zeros(m), np.zeros(m)
     todo = np.arange(m)
     while len(todo):
@@ -165,10 +165,11 @@ def _starts(rng, w: np.ndarray, m: int, level: int, levels: int, far: float, wid
 
 @nb.njit(cache=True)
 def chunk(q, count, s, ep_len, pose, wheels, t, start, prev_found, prev_x, prev_size, last_x,
-          prev_action, rng, wrng, lem, recent, table, c, w, levels: int, advance: float,
-          far: float, wide: float, step: int, until: int) -> int:
+          prev_action, rng, wrng, lem, recent, table, c, w, ranges: np.ndarray,
+          advance: float, step: int, until: int) -> int:
     """``pursuit.train``'s decisions from ``step`` until ``until`` frames, every array updated
-    in place; the frame count reached."""
+    in place; the frame count reached. ``ranges`` (levels, 3): each LEM level's starts."""
+    levels = len(ranges)
     n, frames = len(s), int(c[8])
     a = np.empty(n, np.int64)
     commands = np.empty((n, 2))
@@ -208,7 +209,7 @@ def chunk(q, count, s, ep_len, pose, wheels, t, start, prev_found, prev_x, prev_
         for i in ended:
             _record(lem, recent, hit[i], levels, advance)
         if len(ended):
-            d, b = _starts(rng, w, len(ended), lem[0], levels, far, wide, c[14] != 0)
+            d, b = _starts(rng, w, len(ended), ranges[lem[0]], c[14] != 0)
             for j in range(len(ended)):  # ``GeometricWorld.reset`` and ``Tracker.reset``
                 i = ended[j]
                 pose[i, :], wheels[i, :], t[i] = 0.0, 0.0, 0.0
@@ -300,6 +301,9 @@ class Trainer:
         values = _settings(cfg, world)
         self.c, self.w = values[:len(_SETTINGS)], values[len(_SETTINGS):]
         self.table = np.ascontiguousarray(world.wheel_table, float)
+        ranges = [curriculum.start_ranges(k, cfg.lem_levels, cfg.task_distance,
+                                          cfg.task_bearing) for k in range(cfg.lem_levels)]
+        self.ranges = np.array([(lo, hi, b) for (lo, hi), b in ranges], float)
 
     def evaluate(self, q: np.ndarray, make_world: Callable[[int], object],
                  distances: np.ndarray, bearings: np.ndarray, seed: int
@@ -329,10 +333,8 @@ class Trainer:
         trk.prev_action = np.ascontiguousarray(trk.prev_action, np.int64)
         step = chunk(q, count, s, ep_len, wd.pose, wd.wheels, wd.t, wd.target_start,
                      trk.prev_found, trk.prev_x, trk.prev_size, trk.last_x, trk.prev_action,
-                     self.rng, wd.rng, lem, recent, self.table, self.c, self.w,
-                     self.cfg.lem_levels, float(self.cfg.lem_advance),
-                     float(self.cfg.task_distance), float(self.cfg.task_bearing), int(step),
-                     int(until))
+                     self.rng, wd.rng, lem, recent, self.table, self.c, self.w, self.ranges,
+                     float(self.cfg.lem_advance), int(step), int(until))
         sched.level = int(lem[0])
         order = [(int(lem[1]) + k) % window for k in range(int(lem[2]))]
         sched.recent = deque(bool(recent[k]) for k in order)
