@@ -40,10 +40,8 @@ from roboinfant.world_sim.geometric import GeometricWorld
 _SETTINGS = ("epsilon", "epsilon_min", "epsilon_decay_steps", "alpha", "alpha_min",
              "alpha_decay_steps", "gamma", "max_steps", "frames_per_action", "width",
              "size_small", "size_large", "move_px", "grow_px", "in_view")
-# The world's, after them: camera, body, ball.
-_WORLD = ("focal", "cx", "cy", "height_m", "forward", "tilt", "img_w", "img_h", "radius_r",
-          "radius_l", "wheel_base", "gain", "dt", "ball_radius", "motion", "speed",
-          "path_radius", "noise_px")
+# The world's, after them (``_settings``): focal, cx, cy, height_m, forward, tilt, img_w, img_h,
+# radius_r, radius_l, wheel_base, gain, dt, ball_radius, motion, speed, path_radius, noise_px.
 
 
 def suited(cfg: PursuitConfig, world: object, make_world: Callable[[int], object]) -> bool:
@@ -92,8 +90,8 @@ def _ball_at(sx: float, sy: float, t: float, motion: float, speed: float, path_r
 def _sees(w: np.ndarray, px: float, py: float, th: float, bx: float, by: float
           ) -> tuple[float, float, bool]:
     """(x, diameter, wholly in view) of the ball at bx, by from pose px, py, th."""
-    u, v, z = physics._point_image(px, py, th, bx, by, w[13], w[0], w[1], w[2], w[3], w[4],
-                                   w[5])
+    u, v, z = physics._point_image(px, py, math.cos(th), math.sin(th), bx, by, w[13], w[0],
+                                   w[1], w[2], w[3], w[4], math.sin(w[5]), math.cos(w[5]))
     u, v, d, visible = physics._disc(u, v, z, w[13], w[0], int(w[6]), int(w[7]))
     return u, d, visible
 
@@ -262,6 +260,9 @@ def episodes(q, pose, wheels, t, start, prev_found, prev_x, prev_size, last_x, p
 _BUILDS_ON = (physics, pursuit, curriculum, actions)  # modules whose code the kernels hold
 
 
+_FRESH: list[bool] = []  # the check below has run in this process
+
+
 def forget_stale_kernels(stamp_dir: str | None = None) -> bool:
     """Drop this module's cached kernels when a module they build on (physics, pursuit,
     curriculum, actions) changed since they were compiled: numba's cache checks a kernel's own
@@ -297,7 +298,9 @@ class Trainer:
     def __init__(self, cfg: PursuitConfig, world: GeometricWorld, trk: Tracker,
                  rng: np.random.Generator, sched: LemSchedule) -> None:
         self.cfg, self.world, self.trk, self.rng, self.sched = cfg, world, trk, rng, sched
-        forget_stale_kernels()
+        if not _FRESH:  # once a process: its kernels load from the cache on their first call
+            forget_stale_kernels()
+            _FRESH.append(True)
         values = _settings(cfg, world)
         self.c, self.w = values[:len(_SETTINGS)], values[len(_SETTINGS):]
         self.table = np.ascontiguousarray(world.wheel_table, float)

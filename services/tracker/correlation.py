@@ -1,7 +1,8 @@
-"""Masked normalised correlation (OpenCV's ``TM_CCOEFF_NORMED`` with a binary mask) computed
-directly, compiled: for the target routine's size fit, a few dozen positions of one disc, where
+"""Normalised correlation (OpenCV's ``TM_CCOEFF_NORMED``) computed directly, compiled, for the
+target routine's small searches: the size fit's masked discs, a few dozen positions each, where
 OpenCV's masked matching (several transform-based correlations) costs 2-4 times more than the
-sums themselves. Unmasked, OpenCV is quicker at every size the routine uses. Pure.
+sums themselves; and the rotations of one size together, unmasked, their window sums shared.
+One unmasked template at a time, OpenCV is as quick. Pure.
 """
 
 from __future__ import annotations
@@ -91,28 +92,28 @@ def ccoeff_normed_many(image: np.ndarray, tpls: list[np.ndarray]) -> np.ndarray:
         np.stack(tpls), np.uint8))
 
 
-def direct_many(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
-    """Whether ``ccoeff_normed_many`` is the quicker way for these unmasked searches."""
+def _small(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...], work: int) -> bool:
     positions = (image_shape[0] - tpl_shape[0] + 1) * (image_shape[1] - tpl_shape[1] + 1)
     fits = image_shape[0] >= tpl_shape[0] and image_shape[1] >= tpl_shape[1]
-    return fits and positions * tpl_shape[0] * tpl_shape[1] <= DIRECT_MANY_WORK
+    return fits and positions * tpl_shape[0] * tpl_shape[1] <= work
 
 
-def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray | None = None
-                  ) -> np.ndarray:
+def direct_many(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
+    """Whether ``ccoeff_normed_many`` is the quicker way for these unmasked searches."""
+    return _small(image_shape, tpl_shape, DIRECT_MANY_WORK)
+
+
+def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(rows - th + 1, cols - tw + 1) Pearson correlations of the uint8 template with each
-    window of the uint8 image, over the template's ``mask`` (non-zero: used) or all of it;
-    -1 where the window or the template is flat. OpenCV's ``TM_CCOEFF_NORMED`` (binary mask)."""
-    keep = np.ones(tpl.shape, np.bool_) if mask is None else np.ascontiguousarray(mask != 0)
+    window of the uint8 image, over the template's ``mask`` (non-zero: used); -1 where the
+    window or the template is flat. OpenCV's ``TM_CCOEFF_NORMED`` with a binary mask."""
     return _ccoeff_normed(np.ascontiguousarray(image, np.uint8),
-                          np.ascontiguousarray(tpl, np.uint8), keep)
+                          np.ascontiguousarray(tpl, np.uint8), np.ascontiguousarray(mask != 0))
 
 
 def direct(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
     """Whether the direct sums are the quicker way for this masked search (few positions)."""
-    positions = (image_shape[0] - tpl_shape[0] + 1) * (image_shape[1] - tpl_shape[1] + 1)
-    fits = image_shape[0] >= tpl_shape[0] and image_shape[1] >= tpl_shape[1]
-    return fits and positions * tpl_shape[0] * tpl_shape[1] <= DIRECT_WORK
+    return _small(image_shape, tpl_shape, DIRECT_WORK)
 
 
 def warm_up() -> None:

@@ -154,11 +154,11 @@ def path_positions(start: np.ndarray, motion: np.ndarray, speed: np.ndarray,
 
 
 @nb.njit(cache=True)
-def _point_image(px: float, py: float, th: float, x: float, y: float, z: float, focal: float,
-                 cx: float, cy: float, height: float, forward: float, tilt: float
-                 ) -> tuple[float, float, float]:
-    c, s = math.cos(th), math.sin(th)
-    st, ct = math.sin(tilt), math.cos(tilt)
+def _point_image(px: float, py: float, c: float, s: float, x: float, y: float, z: float,
+                 focal: float, cx: float, cy: float, height: float, forward: float, st: float,
+                 ct: float) -> tuple[float, float, float]:
+    """(u, v, depth) of world point (x, y, z) from the robot at (px, py) heading (c, s) =
+    (cos, sin) of theta, the camera tilted by (st, ct) = (sin, cos) of its tilt."""
     ox, oy = px + forward * c, py + forward * s
     rx, ry, up = x - ox, y - oy, z - height
     fwd = rx * c + ry * s  # along the heading
@@ -177,11 +177,13 @@ def _project(poses: np.ndarray, points: np.ndarray, focal: float, cx: float, cy:
              height: float, forward: float, tilt: float) -> tuple[np.ndarray, np.ndarray]:
     e, m = points.shape[0], points.shape[1]
     uv, depth = np.empty((e, m, 2)), np.empty((e, m))
+    st, ct = math.sin(tilt), math.cos(tilt)
     for i in range(e):
+        c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         for j in range(m):
             uv[i, j, 0], uv[i, j, 1], depth[i, j] = _point_image(
-                poses[i, 0], poses[i, 1], poses[i, 2], points[i, j, 0], points[i, j, 1],
-                points[i, j, 2], focal, cx, cy, height, forward, tilt)
+                poses[i, 0], poses[i, 1], c, s, points[i, j, 0], points[i, j, 1],
+                points[i, j, 2], focal, cx, cy, height, forward, st, ct)
     return uv, depth
 
 
