@@ -13,8 +13,10 @@ from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
 import msgpack
+import msgspec
 import numpy as np
 
+from roboinfant import wire
 from roboinfant.actions import N_ACTIONS
 
 SCHEMA_VERSION = 1
@@ -272,8 +274,10 @@ def _dtype(name: str) -> np.dtype:
 
 def _encode_value(spec: Spec, value: Any) -> Any:
     if spec.kind == "array":
-        arr = np.ascontiguousarray(value, dtype=_dtype(spec.dtype))
-        return {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
+        dtype = _dtype(spec.dtype)
+        arr = np.ascontiguousarray(value, dtype=dtype)
+        # the array's own buffer, not a copy of it (msgspec writes it as msgpack bin)
+        return {"dtype": dtype.str, "shape": list(arr.shape), "data": arr.data}
     if spec.kind == "float":
         return float(value)
     if spec.kind == "int":
@@ -292,7 +296,7 @@ def encode(msg: Message, seq: int | None = None) -> bytes:
         out[name] = _encode_value(spec, getattr(msg, name))
     if seq is not None:
         out["seq"] = int(seq)
-    return msgpack.packb(out, use_bin_type=True)
+    return wire.ENCODER.encode(out)
 
 
 def _check_number(name: str, spec: Spec, value: float) -> None:
@@ -377,8 +381,87 @@ def _unpack(data: bytes) -> dict:
     return raw
 
 
+class _Fast:
+    """One message type's typed wire decoding (``wire``) and what to do with what it gives:
+    the whole message, or (``only``) some of its fields, all of them checked."""
+
+    def __init__(self, cls: type[Message], only: tuple[str, ...] | None = None) -> None:
+        fspecs = specs(cls)
+        self.struct = wire.struct(cls.TYPE, SCHEMA_VERSION, fspecs, _added(cls),
+                                  tagged=only is None)
+        self.decoder = msgspec.msgpack.Decoder(self.struct)  # decode_fields' (untagged)
+        self.cls = cls
+        # per field: name, may it be missing, and an array's dtype (None: not an array)
+        optional = _added(cls) if only is None else frozenset()  # decode_fields: all needed
+        self.fields = [(n, n in optional, _dtype(fspecs[n].dtype)
+                        if fspecs[n].kind == "array" else None) for n in only or fspecs]
+
+
+_FAST: dict[tuple[type[Message], tuple[str, ...] | None], _Fast] = {}
+
+
+def _fast(cls: type[Message], only: tuple[str, ...] | None = None) -> _Fast:
+    found = _FAST.get((cls, only))
+    if found is None:
+        found = _FAST[cls, only] = _Fast(cls, only)
+    return found
+
+
+def _fast_values(fast: _Fast, st: Any, finite: bool) -> dict[str, Any]:
+    """The fields of a decoded wire struct, its arrays built and checked (MessageError)."""
+    values = {}
+    for name, optional, dtype in fast.fields:
+        v = getattr(st, name)
+        if v is msgspec.UNSET:
+            if optional:
+                continue
+            raise MessageError(f"missing field {name!r}")
+        if dtype is None:
+            values[name] = v
+            continue
+        n = math.prod(v.shape)
+        if len(v.data) != n * dtype.itemsize:
+            raise MessageError(f"field {name!r} data length does not match shape {v.shape}")
+        arr = np.ndarray(v.shape, dtype, v.data)  # read-only, over the message's bytes
+        if finite and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
+            raise MessageError(f"field {name!r} holds non-finite values")
+        values[name] = arr
+    return values
+
+
 def decode(data: bytes, expected: type[Message] | None = None) -> Message:
     """Parse and validate wire bytes; raise MessageError on anything wrong."""
+    if type(data) is not bytes:  # arrays are views of it: never of a buffer that may change
+        data = bytes(data)
+    try:
+        decoder, by_struct = _any()  # a union: its tag must be there
+        st = decoder.decode(data)
+        fast = by_struct[type(st)]
+        if expected is not None and fast.cls is not expected:
+            raise MessageError("another type")
+        values = _fast_values(fast, st, True)
+    except (msgspec.MsgspecError, MessageError):
+        return _decode_checked(data, expected)  # it names what is wrong
+    cls = fast.cls
+    if len(values) != len(fast.fields):  # a field added later left out: its default
+        return cls(**values)
+    msg = object.__new__(cls)  # what the frozen dataclass's __init__ does, five times quicker
+    msg.__dict__.update(values)
+    return msg
+
+
+_ANY: list = []  # (decoder of any message type, its wire struct -> _Fast), made on first use
+
+
+def _any() -> tuple[msgspec.msgpack.Decoder, dict[type, _Fast]]:
+    if not _ANY:
+        by_struct = {f.struct: f for f in map(_fast, MESSAGE_TYPES.values())}
+        _ANY.extend((wire.union_decoder(tuple(by_struct)), by_struct))
+    return _ANY[0], _ANY[1]
+
+
+def _decode_checked(data: bytes, expected: type[Message] | None = None) -> Message:
+    """``decode`` in Python, field by field: the path that names what is wrong."""
     raw = _unpack(data)
     name = raw.get("_type")
     cls = MESSAGE_TYPES.get(name) if isinstance(name, str) else None
@@ -400,9 +483,9 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
                 continue
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
-    if len(values) != len(fspecs):  # a field added later left out: its default
+    if len(values) != len(fspecs):
         return cls(**values)
-    msg = object.__new__(cls)  # what the frozen dataclass's __init__ does, five times quicker
+    msg = object.__new__(cls)
     msg.__dict__.update(values)
     return msg
 
@@ -417,6 +500,19 @@ def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...],
     """Validate and return only some fields of a message of type ``cls`` (a fast path for
     readers of many messages); MessageError as ``decode``. With ``finite`` off, float arrays
     are not checked for NaN and infinity: the caller checks them, many messages at once."""
+    if type(data) is not bytes:  # arrays are views of it: never of a buffer that may change
+        data = bytes(data)
+    try:
+        fast = _fast(cls, names)
+        return _fast_values(fast, fast.decoder.decode(data), finite)
+    except (msgspec.MsgspecError, MessageError):
+        pass  # the checks below name what is wrong (the others are checked too: stricter)
+    return _decode_fields_checked(data, cls, names, finite)
+
+
+def _decode_fields_checked(data: bytes, cls: type[Message], names: tuple[str, ...],
+                           finite: bool = True) -> dict[str, Any]:
+    """``decode_fields`` in Python, field by field: the path that names what is wrong."""
     raw = _unpack(data)
     if raw.get("_type") != cls.TYPE:
         raise MessageError(f"not a {cls.TYPE}")

@@ -62,7 +62,7 @@ def versions() -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
     out = {"python": platform.python_version()}
     for pkg in ("roboinfant", "eclipse-zenoh", "numpy", "opencv-python-headless", "mcap",
-                "msgpack", "numba"):
+                "msgpack", "msgspec", "numba"):
         try:
             out[pkg] = version(pkg)
         except PackageNotFoundError:
