@@ -377,10 +377,11 @@ class Node:
                 self._reject_foreign(_s, _by, "unknown")
                 return
             with self._lock:
-                if self._waits(zid, _by) or not self._live.speaks_for(_by, zid):
+                if (self._parked and self._waits(zid, _by)) or not self._live.speaks_for(_by,
+                                                                                        zid):
                     self._park(zid, _s, sample.payload.to_bytes())
                     return
-            self._dispatch(_s, sample.payload.to_bytes())
+                self._dispatch(_s, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
@@ -548,6 +549,9 @@ class Liveliness:
         self.alive: set[str] = set()
         self.seen: set[str] = set()  # ever alive
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
+        # service -> the sessions (last key part) holding its live tokens: replaced whole on a
+        # token's change, so a callback thread reads it without the lock
+        self._holders: dict[str, frozenset[str]] = {}
         self._gone: dict[str, float] = {}  # token key -> when it went (monotonic)
         self._returns: dict[str, list] = {}
         self._listeners: list = []
@@ -575,6 +579,7 @@ class Liveliness:
                 self.alive.add(name)
             else:
                 self.alive.discard(name)
+            self._holders[name] = frozenset(k.rsplit("/", 1)[-1] for k in live)
             self._cond.notify_all()
             calls = list(self._returns.get(name, ())) if back else []
             heard = list(self._listeners) if sample.kind == zenoh.SampleKind.PUT else []
@@ -612,8 +617,7 @@ class Liveliness:
             return list(self.tokens.get(service, ()))
 
     def _holds(self, service: str, zid: str) -> bool:
-        with self._cond:
-            return any(k.endswith("/" + zid) for k in self.tokens.get(service, ()))
+        return zid in self._holders.get(service, ())
 
     def on_return(self, service: str, fn) -> None:
         """Call ``fn()`` whenever ``service`` comes alive again after it was alive before (a

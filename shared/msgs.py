@@ -273,11 +273,7 @@ def _dtype(name: str) -> np.dtype:
 
 
 def _encode_value(spec: Spec, value: Any) -> Any:
-    if spec.kind == "array":
-        dtype = _dtype(spec.dtype)
-        arr = np.ascontiguousarray(value, dtype=dtype)
-        # the array's own buffer, not a copy of it (msgspec writes it as msgpack bin)
-        return {"dtype": dtype.str, "shape": list(arr.shape), "data": arr.data}
+    """A scalar field's wire value (arrays are ``encode``'s)."""
     if spec.kind == "float":
         return float(value)
     if spec.kind == "int":
@@ -292,11 +288,31 @@ def _encode_value(spec: Spec, value: Any) -> Any:
 def encode(msg: Message, seq: int | None = None) -> bytes:
     """Serialise a message to msgpack wire bytes (``seq``, if given, replaces ``msg.seq``)."""
     out: dict[str, Any] = {"_type": msg.TYPE, "_v": SCHEMA_VERSION}
-    for name, spec in specs(type(msg)).items():
-        out[name] = _encode_value(spec, getattr(msg, name))
+    values = msg.__dict__
+    for name, spec, dtype in _plan(type(msg)):
+        value = values[name]
+        if dtype is None:
+            out[name] = _encode_value(spec, value)
+        else:  # an array: its own buffer, not a copy of it (msgspec writes it as msgpack bin)
+            if (type(value) is not np.ndarray or value.dtype != dtype or not value.ndim
+                    or not value.flags.c_contiguous):
+                value = np.ascontiguousarray(value, dtype=dtype)
+            out[name] = {"dtype": dtype.str, "shape": value.shape, "data": value.data}
     if seq is not None:
         out["seq"] = int(seq)
     return wire.ENCODER.encode(out)
+
+
+_PLANS: dict[type, tuple[tuple[str, Spec, np.dtype | None], ...]] = {}
+
+
+def _plan(cls: type[Message]) -> tuple[tuple[str, Spec, np.dtype | None], ...]:
+    """A type's fields for ``encode``: name, spec and (an array's) dtype."""
+    found = _PLANS.get(cls)
+    if found is None:
+        found = _PLANS[cls] = tuple((n, sp, _dtype(sp.dtype) if sp.kind == "array" else None)
+                                    for n, sp in specs(cls).items())
+    return found
 
 
 def _check_number(name: str, spec: Spec, value: float) -> None:

@@ -90,13 +90,25 @@ def test_good_messages_take_the_typed_path(monkeypatch):
         msgs.decode_fields(msgs.encode(msg), type(msg), ("t", "frame_seq"))
 
 
+def _array_variants(msg):
+    """The message, and with each array given otherwise: a strided view, another dtype, a
+    list, a 0-d array (encode converts them as np.ascontiguousarray does)."""
+    yield msg
+    for f in dataclasses.fields(msg):
+        value = getattr(msg, f.name)
+        if isinstance(value, np.ndarray) and value.size:
+            twice = np.repeat(value, 2, axis=0)[::2]
+            for other in (twice, value.astype(np.float64), value.tolist(), value.ravel()[0]):
+                yield dataclasses.replace(msg, **{f.name: other})
+
+
 def test_encoding_writes_the_bytes_msgpack_wrote():
-    for msg in samples():
+    for msg in (v for m in samples() for v in _array_variants(m)):
         out = {"_type": msg.TYPE, "_v": msgs.SCHEMA_VERSION}
         for name, spec in msgs.specs(type(msg)).items():
             value = getattr(msg, name)
             if spec.kind == "array":
-                arr = np.ascontiguousarray(value, dtype=spec.dtype)
+                arr = np.ascontiguousarray(np.asarray(value), dtype=spec.dtype)
                 value = {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
             out[name] = value
         assert msgs.encode(msg) == msgpack.packb(out, use_bin_type=True), msg.TYPE
