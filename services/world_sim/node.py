@@ -81,15 +81,6 @@ class SimNode:
         if ball is not None and ball[3]:
             u, v, d, _ = ball
             box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
-        w = self.world
-        obs = w.obstacle_table()
-        boxes, seen = w.obstacle_boxes() if len(obs) else (NO_OBSTACLES, np.zeros(0, bool))
-        self.truth.put(msgs.SimTruth(
-            t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
-            pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
-            wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box,
-            obstacles=obs, obstacle_boxes=np.where(seen[:, None], boxes, 0.0).astype(np.float32),
-            collisions=st.collisions))
         if st.collisions > self.collisions:
             self.collisions = st.collisions
             hit = np.flatnonzero(st.colliding).tolist()
@@ -108,6 +99,16 @@ class SimNode:
                 detail="target box", box=np.asarray(box, np.float32).reshape(-1)))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
                                    episode=self.episode, image=self.world.render()))
+        # the rest of the ground truth after the frame: the tracker starts on it meanwhile
+        w = self.world
+        obs = w.obstacle_table()
+        boxes, seen = w.obstacle_boxes() if len(obs) else (NO_OBSTACLES, np.zeros(0, bool))
+        self.truth.put(msgs.SimTruth(
+            t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
+            pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
+            wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box,
+            obstacles=obs, obstacle_boxes=np.where(seen[:, None], boxes, 0.0).astype(np.float32),
+            collisions=st.collisions))
         self.sent_at = time.monotonic()
 
     def step(self) -> None:
