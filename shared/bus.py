@@ -233,6 +233,7 @@ class Node:
         self._on_close: list[Callable[[], None]] = []
         # messages from a session whose token has not been heard yet: (arrival, stream, data)
         self._parked: dict[str, list[tuple[float, str, bytes]]] = {}
+        self._last_sn: dict[tuple[str, int], int] = {}  # (session, publisher) -> its last seq
         self._signals: StopSignals | None = None
 
     def on_close(self, fn: Callable[[], None]) -> None:
@@ -372,11 +373,14 @@ class Node:
             if self.stop_event.is_set():
                 return
             src = sample.source_info
-            zid = str(src.source_id.zid) if src is not None else None
-            if zid is None:
+            if src is None:
                 self._reject_foreign(_s, _by, "unknown")
                 return
+            sid = src.source_id
+            zid = str(sid.zid)
             with self._lock:
+                if self._repeated((zid, sid.eid), src.source_sn, _s):
+                    return
                 if (self._parked and self._waits(zid, _by)) or not self._live.speaks_for(_by,
                                                                                         zid):
                     self._park(zid, _s, sample.payload.to_bytes())
@@ -385,6 +389,20 @@ class Node:
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
+
+    def _repeated(self, publisher: tuple[str, int], sn: int, stream: str) -> bool:
+        """True (counted, logged) for a message whose publisher sent a later one already, or
+        this one: a second copy or one overtaken on another path (peers that meet directly
+        and through the router). ``sn`` is the publisher's sequence number, modulo 2**32."""
+        last = self._last_sn.get(publisher)
+        if last is not None and not 0 < (sn - last) % 2**32 < 2**31:
+            self.received[stream] += 1
+            self.rejected[stream] += 1
+            self.bad_log.warning("repeated:" + stream, f"dropped a message on {stream}: its "
+                                 f"publisher's message {last} came already (this is {sn})")
+            return True
+        self._last_sn[publisher] = sn
+        return False
 
     PARK_SECONDS = 1.0  # how long a message waits for its sender's token
 

@@ -72,13 +72,23 @@ class Launcher:
                  out: IO[str] | None = None, extra: dict[str, list[str]] | None = None,
                  record: str | None = None, router: bool = True,
                  everyone: tuple[str, ...] | None = None, host: str | None = None,
-                 zenoh_config: str | None = None, certs: str | None = None) -> None:
+                 zenoh_config: str | None = None, certs: str | None = None,
+                 peers: bool | None = None) -> None:
         """``graph`` is this host's share; ``router``: run the embedded router listening on
         ``endpoint`` (else join the router there); ``everyone``: the services of the whole
-        graph, on every host (a recording's world_sim waits for them all)."""
+        graph, on every host (a recording's world_sim waits for them all); ``peers``: the
+        services meet as zenoh peers, directly, not through the router (None: when this host
+        runs the router and the bus is neither secured nor configured by a file)."""
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
         self.router, self.host, self.zenoh_config = router, host, zenoh_config
         self.certs = certs  # a secured bus: mutual TLS, the router enforcing access control
+        if peers is None:
+            peers = router and not certs and not zenoh_config
+        elif peers and (certs or not router):
+            raise ValueError("services meet as peers only on the router's host of an unsecured "
+                             "bus: the router's access control sees only what passes it, and "
+                             "peers tell each other loopback addresses")
+        self.peers = peers
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.out = out or sys.stdout
         self.stop_event = threading.Event()
@@ -103,6 +113,8 @@ class Launcher:
     def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
         argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
                 "--connect", local_endpoint(self.endpoint), "--robot", self.robot]
+        if self.peers:  # connected to the router, and to each other as the router tells them
+            argv += ["--zenoh-mode", "peer"]
         if self.zenoh_config:
             argv += ["--zenoh-config", self.zenoh_config]
         if self.certs:

@@ -39,6 +39,10 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                         "control (default: the graph's [bus] certs)")
     p.add_argument("--insecure", action="store_true",
                    help="listen beyond the loopback without certificates")
+    p.add_argument("--service-mode", choices=("peer", "client"), default=None,
+                   help="how the router's host's services meet: peer, directly (the default "
+                        "on an unsecured bus), or client, through the router (always with "
+                        "certificates: the router's access control sees only what passes it)")
     p.add_argument("--monitor", action=argparse.BooleanOptionalAction, default=True,
                    help="print stream rates and the flow field every 2 s")
     p.add_argument("--clock", choices=("lockstep", "realtime"), default=None,
@@ -146,11 +150,17 @@ def cmd_up(args: argparse.Namespace) -> int:
         parent = os.path.dirname(os.path.abspath(args.record))
         if not os.path.isdir(parent):
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
+    mode = getattr(args, "service_mode", None)
+    if mode == "peer" and (certs or not runs_router):
+        raise CliError("--service-mode peer: " + ("a secured bus runs its services as clients "
+                       "(the router's access control sees only what passes through it)"
+                       if certs else f"host {host} joins the router: its services are clients"))
     launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
                         max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
                         extra=extra, record=args.record, router=runs_router,
                         everyone=tuple(s.name for s in whole.services), host=host,
-                        certs=os.path.abspath(certs) if certs else None)
+                        certs=os.path.abspath(certs) if certs else None,
+                        peers=None if mode is None else mode == "peer")
     monitors: list[Monitor] = []
     subs: list[object] = []
     views: list[object] = []
