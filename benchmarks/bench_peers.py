@@ -1,11 +1,13 @@
 """peer-dora-frame, peer-dora-64, bus-hop: ping-pong round trips between two processes.
 
 Three ways, in one run, interleaved repeat by repeat:
-- roboinfant's bus as ``up`` runs it: an embedded router, two client nodes (world_sim's
-  ``camera/frame`` out, tracker's ``tracker/flow`` back), typed and checked;
+- roboinfant's bus as ``up`` runs it: an embedded router, two nodes that meet as zenoh peers
+  (world_sim's ``camera/frame`` out, tracker's ``tracker/flow`` back), typed and checked;
 - dora-rs: two Python nodes under ``dora run`` (no daemon to start), pyarrow uint8 arrays;
-- raw zenoh: the same Frame bytes through two plain client sessions on the same router.
-Each repeat times ROUNDS round trips after a warm-up and keeps the median; the line reports
+- raw zenoh: the same Frame bytes through two plain peer sessions on the same router (bus-hop
+  compares like with like: the bus's own cost).
+Both bus ways also run as clients of the router (how ``up`` ran them before), printed beside
+them. Each repeat times ROUNDS round trips after a warm-up and keeps the median; the line reports
 the median of the repeats. If dora-rs is not installed (``pip install -e '.[bench]'``, which
 ``make bench`` does), its lines say so and are skipped.
 """
@@ -36,13 +38,15 @@ def env() -> dict[str, str]:
             "PYTHONPATH": ROOT + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
-def bus_pair(kind: str, endpoint: str, size: int, rounds: int) -> float:
-    """Median round trip, µs, of ``kind`` (ours or raw) between two processes."""
-    pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0"], env=env(),
+def bus_pair(kind: str, endpoint: str, size: int, rounds: int, mode: str = "peer") -> float:
+    """Median round trip, µs, of ``kind`` (ours or raw) between two processes, zenoh peers
+    (as ``up`` runs its services) or clients of the router."""
+    pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0", mode], env=env(),
                             cwd=ROOT, stdout=subprocess.DEVNULL)
     try:
-        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds)], env=env(),
-                             cwd=ROOT, capture_output=True, text=True, timeout=300, check=True)
+        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds), mode],
+                             env=env(), cwd=ROOT, capture_output=True, text=True, timeout=300,
+                             check=True)
     finally:
         pong.terminate()
         try:
@@ -104,6 +108,9 @@ def main(repeats: int = 3, rounds: int = 500) -> int:
                 res.setdefault(("ours", name), []).append(
                     bus_pair("ours", endpoint, size, rounds))
                 res.setdefault(("raw", name), []).append(bus_pair("raw", endpoint, size, rounds))
+                for kind in ("ours", "raw"):  # through the router: how `up` ran them before
+                    res.setdefault((kind + "-client", name), []).append(
+                        bus_pair(kind, endpoint, size, rounds, "client"))
                 if dora:
                     res.setdefault(("dora", name), []).append(dora_pair(dora, size, rounds))
     finally:
@@ -112,7 +119,9 @@ def main(repeats: int = 3, rounds: int = 500) -> int:
     for name in SIZES:
         print(f"peers {name}: ours {med['ours', name]:.0f} us, raw zenoh "
               f"{med['raw', name]:.0f} us" + (f", dora {med['dora', name]:.0f} us" if dora
-                                               else "") + f" (median of {repeats} x {rounds})")
+                                               else "") + f"; as router clients: ours "
+              f"{med['ours-client', name]:.0f} us, raw zenoh {med['raw-client', name]:.0f} us"
+              f" (median of {repeats} x {rounds})")
     for name in SIZES:
         if dora:
             report(f"peer-dora-{name}", med["ours", name], med["dora", name], "us",

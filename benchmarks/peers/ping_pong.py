@@ -1,11 +1,12 @@
 """One side of a ping-pong between two processes, through roboinfant's bus or raw zenoh.
 
-``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS``
+``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE]``
 
 ours: the ping is a world_sim node publishing ``camera/frame`` (a Frame whose image is BYTES),
 the pong a tracker node answering each with ``tracker/flow`` (a FlowField of the same size),
-both clients of the router at ENDPOINT, as ``up`` runs them. raw: two zenoh client sessions
-echo the ping's encoded Frame bytes on two keys. The ping prints the round-trip times, µs, as
+both zenoh peers connected to the router at ENDPOINT, as ``up`` runs them (MODE ``client``:
+through the router). raw: two zenoh sessions of the same mode echo the ping's encoded Frame
+bytes on two keys. The ping prints the round-trip times, µs, as
 one JSON list after the warm-up.
 """
 
@@ -106,7 +107,8 @@ def _loop(send, got: threading.Event, rounds: int) -> list[float]:
 
 def main(argv: list[str]) -> int:
     kind, role, endpoint, size, rounds = argv[0], argv[1], argv[2], int(argv[3]), int(argv[4])
-    cfg = bus.BusConfig(connect=(endpoint,))
+    mode = argv[5] if len(argv) > 5 else "peer"  # as `up` runs its services on its own host
+    cfg = bus.BusConfig(mode=mode, connect=(endpoint,))
     times = (ours if kind == "ours" else raw)(role, cfg, size, rounds)
     if role == "ping":
         print(json.dumps(times), flush=True)

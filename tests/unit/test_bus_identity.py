@@ -96,3 +96,49 @@ def test_close_waits_for_a_running_handler_and_later_messages_are_not_handled():
     node._handlers["camera/frame"] = (msgs.Frame, lambda m: done.append("late"))
     node._dispatch("camera/frame", frame(1))
     assert "late" not in done and not node.rejected
+
+
+def test_a_publisher_s_repeated_or_overtaken_message_is_dropped_on_a_real_bus():
+    """Peers can hear one message twice, directly and through the router, or a later one
+    first: what a publisher's sequence number says came already is dropped and counted."""
+    import threading
+
+    import zenoh
+
+    from tests.integration.harness import free_endpoint
+    ep = free_endpoint()
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    try:
+        with bus.Node("tracker", bus.BusConfig(connect=(ep,))) as node:
+            got, last = [], threading.Event()
+
+            def on_frame(m: msgs.Frame) -> None:
+                got.append(m.frame_seq)
+                if m.frame_seq == 7:
+                    last.set()
+            node.subscribe("camera/frame", on_frame)
+            sender = bus.open_session(bus.BusConfig(connect=(ep,)))
+            try:
+                token = sender.liveliness().declare_token(
+                    topics.liveliness_key("world_sim", node.robot, ("elsewhere", 1))
+                    + f"/{sender.zid()}")
+                pub = sender.declare_publisher(topics.key("camera/frame", node.robot))
+                for k, sn in enumerate([0, 1, 1, 0, 2, 9, 3, 10]):
+                    pub.put(frame(k), source_info=zenoh.SourceInfo(pub.id, sn))
+                assert last.wait(10.0)
+                token.undeclare()
+            finally:
+                sender.close()
+            assert got == [0, 1, 4, 5, 7]
+            assert node.received["camera/frame"] == 8 and node.rejected["camera/frame"] == 3
+    finally:
+        router.close()
+
+
+def test_sequence_numbers_wrap_around():
+    node, _, _ = node_with(["camera/frame"])
+    who = ("d" * 32, 3)
+    assert not node._repeated(who, 2**32 - 1, "camera/frame")
+    assert not node._repeated(who, 0, "camera/frame")  # the next one, modulo 2**32
+    assert node._repeated(who, 2**32 - 1, "camera/frame")
+    assert not node._repeated(("d" * 32, 4), 2**32 - 1, "camera/frame")  # another publisher

@@ -1,5 +1,7 @@
 """The command line's own behaviour, without a bus."""
 
+import pytest
+
 from roboinfant import cli
 
 
@@ -144,3 +146,24 @@ def test_the_planner_runs_only_in_the_geometric_world(capsys, youth_policy_file,
                      "--model", sensorimotor_file, "--episodes", "1"]) == 1
     err = capsys.readouterr().err
     assert "--planner" in err and "--pixels" in err and err.count("\n") == 1
+
+
+def test_services_meet_as_peers_only_on_an_unsecured_router_host(tmp_path, capsys):
+    from roboinfant import graph
+    from roboinfant.launcher import Launcher
+    g = graph.load_graph("babyhood")
+
+    def modes(**kw) -> set[bool]:
+        return {"--zenoh-mode" in c.argv for c in Launcher(g, "tcp/127.0.0.1:7447", **kw).children}
+    assert modes() == {True}  # the default: peers, each connected to the router too
+    assert modes(peers=False) == {False}
+    assert modes(certs=str(tmp_path), record=str(tmp_path / "r.mcap")) == {False}
+    assert modes(router=False) == {False}
+    for kw in ({"certs": str(tmp_path)}, {"router": False}):
+        with pytest.raises(ValueError, match="peers only on the router's host"):
+            Launcher(g, "tcp/127.0.0.1:7447", peers=True, **kw)
+    certs = tmp_path / "certs"
+    assert cli.main(["certs", str(certs)]) == 0
+    capsys.readouterr()
+    assert cli.main(["up", "--certs", str(certs), "--service-mode", "peer"]) == 1
+    assert "a secured bus runs its services as clients" in capsys.readouterr().err
