@@ -191,6 +191,7 @@ class Publisher:
               else zenoh.CongestionControl.DROP)
         self._pub = node.session.declare_publisher(topics.key(stream.name, node.robot),
                                                    congestion_control=cc)
+        self._id = self._pub.id  # what its messages' source info names
         self.seq = 0
 
     def put(self, msg: msgs.Message) -> msgs.Message:
@@ -198,7 +199,7 @@ class Publisher:
         if not isinstance(msg, self.stream.msg):
             raise TypeError(f"{self.stream.name} carries {self.stream.msg.TYPE}, not {msg.TYPE}")
         self._pub.put(msgs.encode(msg, seq=self.seq),
-                      source_info=zenoh.SourceInfo(self._pub.id, self.seq & 0xFFFFFFFF))
+                      source_info=zenoh.SourceInfo(self._id, self.seq & 0xFFFFFFFF))
         self.seq += 1
         self.node.published[self.stream.name] += 1
         return msg

@@ -9,6 +9,7 @@ type name, version, every field's type, shape, range and finiteness, and raises 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
@@ -249,6 +250,33 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
                 Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply,
                 StateTuple)
 }
+
+
+def _quick_init(cls: type[Message]) -> Callable[..., None]:
+    """An ``__init__`` with the dataclass's own signature that fills the instance's
+    ``__dict__`` at once: a frozen dataclass's sets each field through ``object.__setattr__``
+    (FlowField's seven fields 5 µs, this one's half that)."""
+    params, body, env = [], [], {"_UNSET": _UNSET}
+    for f in fields(cls):
+        if f.default_factory is not MISSING:
+            env[f"_make_{f.name}"] = f.default_factory
+            params.append(f"{f.name}=_UNSET")
+            body.append(f"{f.name}=_make_{f.name}() if {f.name} is _UNSET else {f.name}")
+        else:
+            params.append(f.name)
+            body.append(f"{f.name}={f.name}")
+    src = (f"def __init__(self, {', '.join(params)}):\n"
+           f"    self.__dict__.update({', '.join(body)})\n")
+    exec(src, env)  # noqa: S102 (source made above from the type's own field names)
+    init = env["__init__"]
+    init.__qualname__ = f"{cls.__name__}.__init__"
+    init.__doc__ = cls.__init__.__doc__
+    return init
+
+
+_UNSET = object()  # a field with a default left out
+for _cls in MESSAGE_TYPES.values():
+    _cls.__init__ = _quick_init(_cls)
 
 
 _SPECS: dict[type, dict[str, Spec]] = {}

@@ -109,3 +109,23 @@ def test_json_schema_lists_every_field():
         schema = msgs.json_schema(cls)
         assert set(schema["required"]) == {f.name for f in dataclasses.fields(cls)} | {
             "_type", "_v"}
+
+
+def test_the_quick_constructors_keep_the_dataclass_signature_and_defaults():
+    import inspect
+    for cls in msgs.MESSAGE_TYPES.values():
+        params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+        assert [p.name for p in params] == [f.name for f in dataclasses.fields(cls)]
+        assert [p.default is inspect.Parameter.empty for p in params] == [
+            f.default_factory is dataclasses.MISSING for f in dataclasses.fields(cls)]
+    for msg in samples():
+        again = type(msg)(*(getattr(msg, f.name) for f in dataclasses.fields(msg)))
+        assert msgs.encode(again) == msgs.encode(msg)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            again.t = 2.0
+    a, b = (msgs.SimEvent(t=0.0, seq=0, frame_seq=1, kind="reset", episode=0, detail="")
+            for _ in range(2))
+    assert a.box.shape == (0,) and a.box is not b.box  # a new default each time
+    assert msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1).seed == -1
+    with pytest.raises(TypeError, match="missing"):
+        msgs.Frame(t=0.0)
