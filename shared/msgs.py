@@ -255,7 +255,7 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
 def _quick_init(cls: type[Message]) -> Callable[..., None]:
     """An ``__init__`` with the dataclass's own signature that fills the instance's
     ``__dict__`` at once: a frozen dataclass's sets each field through ``object.__setattr__``
-    (FlowField's seven fields 5 µs, this one's half that)."""
+    (a FlowField in 5.2 µs, with this one in 3.1)."""
     params, body, env = [], [], {"_UNSET": _UNSET}
     for f in fields(cls):
         if f.default_factory is not MISSING:
@@ -433,7 +433,8 @@ class _Fast:
         fspecs = specs(cls)
         self.struct = wire.struct(cls.TYPE, SCHEMA_VERSION, fspecs, _added(cls),
                                   tagged=only is None)
-        self.decoder = msgspec.msgpack.Decoder(self.struct)  # decode_fields' (untagged)
+        # decode_fields' own decoder; a whole message is decoded as one of the union (_any)
+        self.decoder = msgspec.msgpack.Decoder(self.struct) if only is not None else None
         self.cls = cls
         # per field: name, may it be missing, and an array's dtype (None: not an array)
         optional = _added(cls) if only is None else frozenset()  # decode_fields: all needed
@@ -489,7 +490,7 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
     cls = fast.cls
     if len(values) != len(fast.fields):  # a field added later left out: its default
         return cls(**values)
-    msg = object.__new__(cls)  # what the frozen dataclass's __init__ does, five times quicker
+    msg = object.__new__(cls)  # what __init__ does, without its call
     msg.__dict__.update(values)
     return msg
 

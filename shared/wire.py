@@ -3,10 +3,10 @@
 ``msgs.decode`` first decodes a message with the typed decoder built here from the message's
 field specs: the type tag, the schema version, every scalar's type and range (a float's range
 also rejects NaN and infinity), a string's length and choices, a map of counts, the array maps'
-keys, no unknown fields. What is left for Python is each array's dtype, shape, length and
-finiteness. Whatever the typed decoder refuses goes through ``msgs``' own checks, which name
-what was wrong; so the errors are the same, and a message the typed decoder accepts is one
-those checks accept too.
+keys, dtypes and fixed lengths, no unknown fields. What is left for Python is each array's
+length against its shape and its floats' finiteness. Whatever the typed decoder refuses goes
+through ``msgs``' own checks, which name what was wrong; so the errors are the same, and a
+message the typed decoder accepts is one those checks accept too.
 """
 
 from __future__ import annotations
@@ -23,12 +23,10 @@ MAX_STR = 4096  # a string field's length
 MAX_COUNTS = 1 << 12  # keys of a map of counts
 MAX_KEY = 1 << 18  # characters of a key: at most 4 bytes each, within msgs' 1 MiB strings
 FLOAT_MAX = 1.7e308  # a float's default bounds: finite ones keep NaN and infinity out
-
-ENCODER = msgspec.msgpack.Encoder()
-
-
 MAX_DIM = 1 << 24  # one array dimension's length
 _DIM = Annotated[int, Meta(ge=0, le=MAX_DIM)]
+
+ENCODER = msgspec.msgpack.Encoder()
 
 
 def array(dtype: str, shape: tuple[int | None, ...]) -> type[msgspec.Struct]:
