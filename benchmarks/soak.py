@@ -9,9 +9,11 @@ It trains a pursuit policy unless given one, runs ``up childhood --policy … --
 - each service's RSS a minute in and at the end (growth, %);
 - the 99th-percentile frame-to-wheel latency: for each ``frame_seq``, the recorder's arrival
   time of ``motor/wheels`` minus that of ``camera/frame`` (one clock, the recorder's);
+- the messages each service rejected (its last recorded health: foreign, malformed, repeated);
 - restarts: pids the launcher started beyond one per service.
 It ends with one line, ``SOAK minutes=… lost=… rss_growth_max_pct=… p99_frame_to_wheel_ms=…
-restarts=… ok=…`` (targets: 0 lost, growth < 5 %, 0 restarts), and exits 1 if a target is missed.
+rejected=… restarts=… ok=…`` (targets: 0 lost, growth < 5 %, 0 restarts), and exits 1 if a
+target is missed.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import time
 import msgpack
 import numpy as np
 
-from roboinfant import record
+from roboinfant import msgs, record
 from tests.integration.harness import Up
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
@@ -55,6 +57,18 @@ def latencies_ms(path: str) -> np.ndarray:
         keys[ch.topic].setdefault(seq, m.log_time)
     both = sorted(set(frames) & set(wheels))
     return np.array([(wheels[k] - frames[k]) / 1e6 for k in both if wheels[k] >= frames[k]])
+
+
+def rejected(path: str) -> dict[str, dict[str, int]]:
+    """Each service's rejected messages per stream, as its last recorded health says."""
+    keys = {record.stream_key(f"{s}/health"): s for s in SERVICES}
+    last: dict[str, dict[str, int]] = {}
+    for ch, m in record.messages(path, list(keys), ordered=False):
+        try:
+            last[keys[ch.topic]] = msgs.decode(m.data, msgs.Health).rejected
+        except msgs.MessageError:
+            continue
+    return {s: r for s, r in last.items() if any(r.values())}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -102,12 +116,16 @@ def main(argv: list[str] | None = None) -> int:
         recorder_lost = [ln for ln in up.lines if "lost" in ln and "recorder" in ln][-1:]
         print("soak: " + (recorder_lost[0] if recorder_lost else "recorder said nothing of "
                           "losses"), flush=True)
+        refused = rejected(rec)
+        for name, per_stream in sorted(refused.items()):
+            print(f"soak: {name} rejected {per_stream}", flush=True)
         p99 = float(np.percentile(lat, 99)) if len(lat) else float("nan")
         worst = max(growth.values()) if growth else float("nan")
         ok = n_lost == 0 and restarts == 0 and worst < 5.0 and code == 0
         print(f"SOAK minutes={args.minutes:g} frames={len(lat)} lost={n_lost} "
               f"rss_growth_max_pct={worst:.2f} p99_frame_to_wheel_ms={p99:.2f} "
               f"median_frame_to_wheel_ms={float(np.median(lat)) if len(lat) else float('nan'):.2f}"
+              f" rejected={sum(sum(r.values()) for r in refused.values())}"
               f" restarts={restarts} exit={code} ok={int(ok)}", flush=True)
         return 0 if ok else 1
 
