@@ -86,8 +86,11 @@ class Launcher:
             peers = router and not certs and not zenoh_config
         elif peers and (certs or not router):
             raise ValueError("services meet as peers only on the router's host of an unsecured "
-                             "bus: the router's access control sees only what passes it, and "
-                             "peers tell each other loopback addresses")
+                             "bus: " + ("a secured bus runs its services as clients (the "
+                                        "router's access control sees only what passes "
+                                        "through it)" if certs else
+                                        f"host {host} joins the router: its services are "
+                                        "clients (peers tell each other loopback addresses)"))
         self.peers = peers
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.out = out or sys.stdout

@@ -487,12 +487,7 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
         values = _fast_values(fast, st, True)
     except (msgspec.MsgspecError, MessageError):
         return _decode_checked(data, expected)  # it names what is wrong
-    cls = fast.cls
-    if len(values) != len(fast.fields):  # a field added later left out: its default
-        return cls(**values)
-    msg = object.__new__(cls)  # what __init__ does, without its call
-    msg.__dict__.update(values)
-    return msg
+    return _message(fast.cls, values)
 
 
 _ANY: list = []  # (decoder of any message type, its wire struct -> _Fast), made on first use
@@ -528,9 +523,14 @@ def _decode_checked(data: bytes, expected: type[Message] | None = None) -> Messa
                 continue
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
-    if len(values) != len(fspecs):
+    return _message(cls, values)
+
+
+def _message(cls: type[Message], values: dict[str, Any]) -> Message:
+    """The message of checked field values; a field added later and left out: its default."""
+    if len(values) != len(specs(cls)):
         return cls(**values)
-    msg = object.__new__(cls)
+    msg = object.__new__(cls)  # what __init__ does, without its call
     msg.__dict__.update(values)
     return msg
 

@@ -151,16 +151,15 @@ def cmd_up(args: argparse.Namespace) -> int:
         if not os.path.isdir(parent):
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
     mode = getattr(args, "service_mode", None)
-    if mode == "peer" and (certs or not runs_router):
-        raise CliError("--service-mode peer: " + ("a secured bus runs its services as clients "
-                       "(the router's access control sees only what passes through it)"
-                       if certs else f"host {host} joins the router: its services are clients"))
-    launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
-                        max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
-                        extra=extra, record=args.record, router=runs_router,
-                        everyone=tuple(s.name for s in whole.services), host=host,
-                        certs=os.path.abspath(certs) if certs else None,
-                        peers=None if mode is None else mode == "peer")
+    try:
+        launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,
+                            max_restarts=args.max_restarts, ready_timeout=args.ready_timeout,
+                            extra=extra, record=args.record, router=runs_router,
+                            everyone=tuple(s.name for s in whole.services), host=host,
+                            certs=os.path.abspath(certs) if certs else None,
+                            peers=None if mode is None else mode == "peer")
+    except ValueError as exc:
+        raise CliError(f"--service-mode peer: {exc}") from None
     monitors: list[Monitor] = []
     subs: list[object] = []
     views: list[object] = []
