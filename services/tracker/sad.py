@@ -1,96 +1,107 @@
 """Full-search SAD block matching, the paper's D[i, j] (§2(c)), compiled with numba.
 
-Windows are laid out along the last (contiguous) axis so the inner loop is one long SIMD loop
-over windows, which adds a block row's 8 uint8 absolute differences at a time into uint16
-(64 * 255 < 65536). That axis is padded with zero windows to a multiple of LANES, so the loop
-has no scalar remainder.
+Each 8x8 block is compared with a candidate as one 64-byte vector: the block's rows are laid
+end to end once, and for each of the 16 horizontal displacements the search area's 23 rows of
+8 pixels from that column are too, so the candidate at (i, j) is 64 consecutive bytes. Their
+sum of absolute differences is one vector reduction, which x86 compilers turn into ``psadbw``.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 BLOCK = 8
 SEARCH = 16
 HALF = SEARCH // 2  # displacements -HALF .. SEARCH - HALF - 1
-LANES = 16  # the window axis is padded to a multiple of this (uint16 lanes of a 256-bit vector)
+SPAN = BLOCK + SEARCH - 1  # rows (and columns) of a search area
 
 
-@nb.njit(cache=True, inline="always")
-def _ad(a: np.uint8, b: np.uint8) -> np.uint16:
-    return np.uint16(max(a, b) - min(a, b))
+@intrinsic
+def _copy8(typingctx, src, si, dst, di):
+    """dst[di:di + 8] = src[si:si + 8] (1-D uint8 arrays) as one unaligned 8-byte move."""
+    sig = types.void(src, si, dst, di)
+
+    def codegen(context, builder, sig, args):
+        i64p = ir.IntType(64).as_pointer()
+        s = context.make_array(sig.args[0])(context, builder, args[0])
+        d = context.make_array(sig.args[2])(context, builder, args[2])
+        v = builder.load(builder.bitcast(builder.gep(s.data, [args[1]]), i64p), align=1)
+        builder.store(v, builder.bitcast(builder.gep(d.data, [args[3]]), i64p), align=1)
+        return context.get_dummy_value()
+    return sig, codegen
+
+
+@intrinsic
+def _sad64(typingctx, a, ai, b, bi):
+    """Sum of |a[ai:ai + 64] - b[bi:bi + 64]| (1-D uint8 arrays): one vector reduction of the
+    absolute differences, widened to 32 bits (a block's SAD is at most 64 * 255)."""
+    sig = types.int64(a, ai, b, bi)
+
+    def codegen(context, builder, sig, args):
+        v8, v32 = ir.VectorType(ir.IntType(8), 64), ir.VectorType(ir.IntType(32), 64)
+
+        def load(ary_t, ary, off):
+            arr = context.make_array(ary_t)(context, builder, ary)
+            return builder.zext(builder.load(builder.bitcast(builder.gep(arr.data, [off]),
+                                                             v8.as_pointer()), align=1), v32)
+        d = builder.sub(load(sig.args[0], args[0], args[1]), load(sig.args[2], args[2], args[3]))
+        zero = ir.Constant(v32, [0] * 64)
+        ad = builder.select(builder.icmp_signed("<", d, zero), builder.sub(zero, d), d)
+        total = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(32), [v32]),
+            "llvm.vector.reduce.add.v64i32")
+        return builder.zext(builder.call(total, [ad]), ir.IntType(64))
+    return sig, codegen
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _sad_surfaces(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarray,
-                  oy: np.ndarray, ox: np.ndarray, out: np.ndarray) -> None:
-    n = ys.shape[0]
-    m = (n + LANES - 1) // LANES * LANES  # padded: zero windows beyond n
-    ref = np.zeros((BLOCK, BLOCK, m), np.uint8)
-    reg = np.zeros((BLOCK + SEARCH - 1, BLOCK + SEARCH - 1, m), np.uint8)
-    for w in range(n):
-        y0 = ys[w]
-        x0 = xs[w]
+def _match(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarray, oy: np.ndarray,
+           ox: np.ndarray, out: np.ndarray, best: np.ndarray, second: np.ndarray,
+           arg: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> None:
+    """Per block w of ``prev`` at (ys, xs): out[w, i * SEARCH + j], the SAD against ``cur``'s
+    block displaced by (i - HALF + oy[w], j - HALF + ox[w]); its minimum ``best`` (the first in
+    raster order), that one's index ``arg`` and displacement (dy, dx), and ``second``, the
+    minimum outside its 3x3 neighbourhood. Every search area is inside the images (checked by
+    the caller)."""
+    ref = np.empty(BLOCK * BLOCK, np.uint8)
+    cols = np.empty(SEARCH * SPAN * BLOCK, np.uint8)  # [j][row][8]: column j's 8 pixels per row
+    for w in range(ys.shape[0]):
+        y0, x0 = ys[w], xs[w]
         for k in range(BLOCK):
-            for l in range(BLOCK):
-                ref[k, l, w] = prev[y0 + k, x0 + l]
-        for a in range(BLOCK + SEARCH - 1):
-            for b in range(BLOCK + SEARCH - 1):
-                reg[a, b, w] = cur[y0 + oy[w] - HALF + a, x0 + ox[w] - HALF + b]
-    s = np.empty(m, np.uint16)
-    for i in range(SEARCH):
-        for j in range(SEARCH):
-            s[:] = 0
-            for k in range(BLOCK):  # one block row (8 pixels) per pass over the windows
-                r0, r1, r2, r3 = ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3]
-                r4, r5, r6, r7 = ref[k, 4], ref[k, 5], ref[k, 6], ref[k, 7]
-                q = reg[i + k]
-                q0, q1, q2, q3 = q[j], q[j + 1], q[j + 2], q[j + 3]
-                q4, q5, q6, q7 = q[j + 4], q[j + 5], q[j + 6], q[j + 7]
-                for w in range(m):
-                    s[w] += (_ad(r0[w], q0[w]) + _ad(r1[w], q1[w]) + _ad(r2[w], q2[w])
-                             + _ad(r3[w], q3[w]) + _ad(r4[w], q4[w]) + _ad(r5[w], q5[w])
-                             + _ad(r6[w], q6[w]) + _ad(r7[w], q7[w]))
-            row = out[i * SEARCH + j]
-            for w in range(n):
-                row[w] = s[w]
-
-
-@nb.njit(cache=True, nogil=True, boundscheck=False)
-def _best(out: np.ndarray, best: np.ndarray, second: np.ndarray, arg: np.ndarray,
-          oy: np.ndarray, ox: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> None:
-    """Per window: minimum SAD, its index, the minimum outside its 3x3 neighbourhood, and the
-    displacement (dy, dx) of the minimum, the search centre (oy, ox) included.
-
-    Loops run displacement-outer, window-inner so the compiler vectorises over windows.
-    """
-    n = out.shape[1]
-    for w in range(n):
-        best[w] = 1 << 30
-        second[w] = 1 << 30
-        arg[w] = 0
-    for q in range(SEARCH * SEARCH):
-        row = out[q]
-        for w in range(n):
-            v = np.int64(row[w])
-            if v < best[w]:
-                best[w] = v
-                arg[w] = q
-    for q in range(SEARCH * SEARCH):
-        qi = q // SEARCH
-        qj = q % SEARCH
-        row = out[q]
-        for w in range(n):
-            bi = arg[w] // SEARCH
-            bj = arg[w] % SEARCH
-            near = abs(qi - bi) <= 1 and abs(qj - bj) <= 1
-            v = np.int64(row[w])
-            if not near and v < second[w]:
-                second[w] = v
-    for w in range(n):
-        dy[w] = arg[w] // SEARCH - HALF + oy[w]
-        dx[w] = arg[w] % SEARCH - HALF + ox[w]
+            _copy8(prev[y0 + k], x0, ref, k * BLOCK)
+        ry, rx = y0 + oy[w] - HALF, x0 + ox[w] - HALF
+        for a in range(SPAN):
+            row = cur[ry + a]
+            for j in range(SEARCH):
+                _copy8(row, rx + j, cols, (j * SPAN + a) * BLOCK)
+        sw = out[w]
+        for i in range(SEARCH):
+            for j in range(SEARCH):
+                sw[i * SEARCH + j] = _sad64(ref, 0, cols, (j * SPAN + i) * BLOCK)
+        low = sw[0]
+        for q in range(1, SEARCH * SEARCH):  # a vector min; then its first index
+            low = min(low, sw[q])
+        at = 0
+        while sw[at] != low:
+            at += 1
+        bi, bj = at // SEARCH, at % SEARCH
+        other = np.uint16(0xFFFF)  # above any SAD (64 * 255)
+        for i in range(SEARCH):
+            if abs(i - bi) > 1:
+                for j in range(SEARCH):
+                    other = min(other, sw[i * SEARCH + j])
+            else:
+                for j in range(SEARCH):
+                    if abs(j - bj) > 1:
+                        other = min(other, sw[i * SEARCH + j])
+        best[w], second[w], arg[w] = low, other, at
+        dy[w] = bi - HALF + oy[w]
+        dx[w] = bj - HALF + ox[w]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -133,13 +144,11 @@ def match_blocks(prev: np.ndarray, cur: np.ndarray, ys: np.ndarray, xs: np.ndarr
                                           h - (BLOCK + SEARCH - HALF - 1) - ys))
         ox = np.ascontiguousarray(np.clip(np.asarray(offsets[:, 1], np.int64), HALF - xs,
                                           w - (BLOCK + SEARCH - HALF - 1) - xs))
-    out = np.empty((SEARCH * SEARCH, n), np.uint16)
-    _sad_surfaces(np.ascontiguousarray(prev), np.ascontiguousarray(cur), ys, xs, oy, ox, out)
+    out = np.empty((n, SEARCH * SEARCH), np.uint16)
     best, second, arg = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     dy, dx = np.empty(n, np.int64), np.empty(n, np.int64)
-    # dy, dx and the bounds check are compiled too: a numpy vector op between two calls made
-    # the next call's SAD about a third slower on this (AVX-512) machine
-    _best(out, best, second, arg, oy, ox, dy, dx)
+    _match(np.ascontiguousarray(prev), np.ascontiguousarray(cur), ys, xs, oy, ox, out, best,
+           second, arg, dy, dx)
     if subpixel:
         fy, fx = np.empty(n), np.empty(n)
         _refine(out, arg, dy, dx, fy, fx)
@@ -164,13 +173,13 @@ def _refine(out: np.ndarray, arg: np.ndarray, dy: np.ndarray, dx: np.ndarray, fy
     neighbours (float32, as the SAD surface is read); 0 at the search area's edge."""
     for w in range(arg.shape[0]):
         i, j = arg[w] // SEARCH, arg[w] % SEARCH
-        b = np.float32(out[arg[w], w])
+        sw = out[w]
+        b = np.float32(sw[arg[w]])
         oy = ox = np.float32(0.0)
         if 0 < i < SEARCH - 1:
-            oy = _vfit(np.float32(out[arg[w] - SEARCH, w]), b,
-                       np.float32(out[arg[w] + SEARCH, w]))
+            oy = _vfit(np.float32(sw[arg[w] - SEARCH]), b, np.float32(sw[arg[w] + SEARCH]))
         if 0 < j < SEARCH - 1:
-            ox = _vfit(np.float32(out[arg[w] - 1, w]), b, np.float32(out[arg[w] + 1, w]))
+            ox = _vfit(np.float32(sw[arg[w] - 1]), b, np.float32(sw[arg[w] + 1]))
         fy[w] = np.float64(dy[w]) + np.float64(oy)
         fx[w] = np.float64(dx[w]) + np.float64(ox)
 

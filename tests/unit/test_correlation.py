@@ -34,8 +34,9 @@ def test_masked_correlation_equals_opencv():
         ours = correlation.ccoeff_normed(window, tpl, mask)
         theirs = cv2.matchTemplate(window, tpl, cv2.TM_CCOEFF_NORMED, mask=mask)
         assert np.abs(ours - theirs).max() < 1e-5
-        assert np.unravel_index(ours.argmax(), ours.shape) == np.unravel_index(
-            theirs.argmax(), theirs.shape)
+        # where ours peaks is one of OpenCV's best: this patch repeats its rows, so places
+        # tie to float32 rounding, which moves with the CPU's vector width
+        assert theirs.flat[ours.argmax()] >= theirs.max() - 1e-5
 
 
 def test_a_flat_window_or_template_scores_minus_one():

@@ -29,7 +29,7 @@ def test_integer_shift_is_exact(dy, dx):
 
 @pytest.mark.parametrize("n, shifted", [(3, False), (16, False), (17, True), (37, True)])
 def test_sad_matches_brute_force(n, shifted):
-    """Every window, whether or not n fills the kernel's padded lanes, with and without
+    """Every window, for few and many windows, with and without
     search centres moved by offsets."""
     rng = np.random.default_rng(n)
     prev = rng.integers(0, 256, (80, 90), dtype=np.uint8)
