@@ -63,11 +63,18 @@ def image_pool(n: int = 256) -> list[np.ndarray]:
     return [rng.integers(0, 256, (240, 320), dtype=np.uint8) for _ in range(n)]
 
 
+def step_mix(images: list[np.ndarray]) -> list[list[tuple[str, bytes]]]:
+    """The six messages of one step for each image, encoded once: offering them again is only
+    the puts, so the offered rate is not held down by this process's encoding."""
+    return [step_messages(k, image) for k, image in enumerate(images)]
+
+
 def keeps_up(steps_per_s: float, seconds: float, tmp: str,
-             images: list[np.ndarray] | None = None) -> tuple[bool, float, float]:
-    """Publish the mix at a rate to a recorder process (one image, or ``images`` in turn);
-    (no loss, messages per second offered, MB per second written: the bytes over the time
-    from the first message to the recorder's exit with everything on disk)."""
+             mix: list[list[tuple[str, bytes]]] | None = None) -> tuple[bool, float, float]:
+    """Publish the mix at a rate to a recorder process (one step's messages encoded per step
+    with one image, or ``mix``'s steps in turn); (no loss, messages per second offered, MB per
+    second written: the bytes over the time from the first message to the recorder's exit
+    with everything on disk)."""
     ep = free_endpoint()
     path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
@@ -80,7 +87,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
         live.close()
         if missing:
             raise RuntimeError("recorder did not come up")
-        images = images or [np.random.default_rng(0).integers(0, 256, (240, 320), np.uint8)]
+        image = np.random.default_rng(0).integers(0, 256, (240, 320), np.uint8)
         nbytes = 0
         block = zenoh.CongestionControl.BLOCK  # as the services publish data streams
         pubs = {s: router.declare_publisher(topics.key(s), congestion_control=block) for s in
@@ -92,7 +99,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
             delay = t0 + k / steps_per_s - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)  # pacing the offered rate (not waiting for readiness)
-            for stream, data in step_messages(k, images[k % len(images)]):
+            for stream, data in (mix[k % len(mix)] if mix else step_messages(k, image)):
                 pubs[stream].put(data)
                 nbytes += len(data)
         elapsed = time.perf_counter() - t0
@@ -112,10 +119,9 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
     return got == 6 * n_steps, 6 * n_steps / elapsed, nbytes / written / 1e6
 
 
-def plain_writer_mbps(images: list[np.ndarray], steps: int = 2000) -> float:
+def plain_writer_mbps(mix: list[list[tuple[str, bytes]]], steps: int = 2000) -> float:
     """MB/s of the mcap library's Writer (its defaults) writing the same mix to a file."""
     from mcap.writer import Writer
-    mix = [step_messages(k, images[k % len(images)]) for k in range(len(images))]
     with tempfile.TemporaryDirectory() as tmp, open(os.path.join(tmp, "plain.mcap"), "wb") as fh:
         w = Writer(fh)
         w.start()
@@ -133,12 +139,12 @@ def plain_writer_mbps(images: list[np.ndarray], steps: int = 2000) -> float:
 
 
 def record_mbps() -> None:
-    images = image_pool()
-    baseline = plain_writer_mbps(images)
+    mix = step_mix(image_pool())
+    baseline = plain_writer_mbps(mix)
     best = 0.0
     with tempfile.TemporaryDirectory() as tmp:
-        for steps in (300, 600, 900, 1200, 1600, 2000):
-            ok, _, mbps = keeps_up(steps, 4.0, tmp, images)
+        for steps in (300, 600, 900, 1200, 1600, 2000, 2500, 3000, 4000):
+            ok, _, mbps = keeps_up(steps, 4.0, tmp, mix)
             print(f"record-mbps: {steps} steps/s offered -> {mbps:.0f} MB/s written, "
                   f"{'no loss' if ok else 'LOSS'}", flush=True)
             if not ok:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from roboinfant.world_sim import layouts, physics
+from roboinfant.world_sim import compose, layouts, physics
 from roboinfant.world_sim import target as tgt
 from roboinfant.world_sim.camera import Camera
 from roboinfant.world_sim.envs import Environment, Obstacle
@@ -250,10 +250,9 @@ class World:
             blur = cv2.warpPerspective(self._blurred, m, (size[0], top),
                                        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                        borderMode=self._border)
-            wgt = far[:top]
-            img[:top] = (img[:top] * (1 - wgt) + blur * wgt + 0.5).astype(np.uint8)
+            compose.blend_far(img, blur, far)
         self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)
-        depth = np.full(img.shape, np.inf)
+        depth = np.full(img.shape, np.inf) if self._draws_depth() else None
         ball = self.target_image()
         if ball is not None and ball[2] > 0:
             u, v, d, _ = ball
@@ -273,9 +272,10 @@ class World:
         gain = 1.0 + self.env.lighting_drift * math.sin(2 * math.pi * self.state.t / 20.0)
         if self._noise_bank is None and gain == 1.0:
             return img
-        out = img.astype(np.int16)
-        if gain != 1.0:
-            out = (out * gain).astype(np.int16)
-        if self._noise_bank is not None:
-            out += self._noise_bank[int(self.rng.integers(len(self._noise_bank)))]
-        return np.clip(out, 0, 255).astype(np.uint8)
+        noise = None if self._noise_bank is None else self._noise_bank[
+            int(self.rng.integers(len(self._noise_bank)))]
+        return compose.sensor(img, gain, noise)
+
+    def _draws_depth(self) -> bool:
+        """Whether this frame paints anything by depth (a ball or an obstacle may be in it)."""
+        return self.target_spec is not None or len(self._obs_r) > 0
