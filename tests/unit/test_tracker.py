@@ -27,15 +27,24 @@ def test_integer_shift_is_exact(dy, dx):
     assert (best == 0).all()
 
 
-@pytest.mark.parametrize("n, shifted", [(3, False), (16, False), (17, True), (37, True)])
+@pytest.mark.parametrize("n, shifted", [(3, False), (16, False), (17, True), (37, True),
+                                        (0, False), (0, True)])
 def test_sad_matches_brute_force(n, shifted):
-    """Every window, for few and many windows, with and without
-    search centres moved by offsets."""
+    """Every window, for few and many windows, with and without search centres moved by
+    offsets; n = 0: the blocks whose search areas touch the image's four edges (offsets
+    that would leave it are clipped back to them)."""
     rng = np.random.default_rng(n)
     prev = rng.integers(0, 256, (80, 90), dtype=np.uint8)
     cur = rng.integers(0, 256, (80, 90), dtype=np.uint8)
-    ys, xs = rng.integers(8, 80 - 16, n), rng.integers(8, 90 - 16, n)
-    offsets = rng.integers(-4, 5, (n, 2)) if shifted else None
+    if n:
+        ys, xs = rng.integers(8, 80 - 16, n), rng.integers(8, 90 - 16, n)
+        offsets = rng.integers(-4, 5, (n, 2)) if shifted else None
+    else:  # the corners and edge middles of the area where a block's search fits
+        ys = np.array([8, 8, 80 - 15, 80 - 15, 8, 80 - 15, 40, 40])
+        xs = np.array([8, 90 - 15, 8, 90 - 15, 45, 45, 8, 90 - 15])
+        n = len(ys)
+        offsets = np.array([[-9, -9], [-9, 9], [9, -9], [9, 9], [-20, 0], [20, 0], [0, -20],
+                            [0, 20]]) if shifted else None
     dy, dx, best, second = match_blocks(prev, cur, ys, xs, offsets=offsets)
     fy, fx, _, _ = match_blocks(prev, cur, ys, xs, offsets=offsets, subpixel=True)
 
