@@ -468,7 +468,7 @@ def _fast_values(fast: _Fast, st: Any, finite: bool) -> dict[str, Any]:
         if len(v.data) != n * dtype.itemsize:
             raise MessageError(f"field {name!r} data length does not match shape {v.shape}")
         arr = np.ndarray(v.shape, dtype, v.data)  # read-only, over the message's bytes
-        if finite and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
+        if finite and n and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
             raise MessageError(f"field {name!r} holds non-finite values")
         values[name] = arr
     return values
