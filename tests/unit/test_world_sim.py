@@ -7,7 +7,7 @@ import pytest
 from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
-from roboinfant.world_sim import core, envs, physics
+from roboinfant.world_sim import compose, core, envs, physics
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -173,8 +173,6 @@ def test_a_camera_that_sees_the_horizon_wraps_the_floor():
 def test_compiled_image_touches_equal_the_numpy_expressions():
     """The far rows' blend and the sensor (gain, noise, clip) equal, bit for bit, the numpy
     expressions they replaced: random images, every weight of the camera, gains around 1."""
-    from roboinfant.world_sim import compose
-
     rng = np.random.default_rng(4)
     far = core.far_weights(Camera())
     top = int(np.count_nonzero(far[:, 0] > 0))
