@@ -12,7 +12,12 @@ import math
 import numba as nb
 import numpy as np
 
-DIRECT_WORK = 400_000  # positions x template pixels up to which the direct sums are used
+# the direct sums cost about the same per position and template pixel; OpenCV's masked matching
+# (several transform-based correlations) a few hundred µs and a little more per template pixel.
+# The direct sums are used up to positions x pixels of DIRECT_WORK + DIRECT_WORK_PER_PIXEL x
+# pixels (measured on a 2-core AMD EPYC with AVX2: `benchmarks/bench_target.py`)
+DIRECT_WORK = 300_000
+DIRECT_WORK_PER_PIXEL = 250
 DIRECT_MANY_WORK = 100_000  # the same, unmasked, several templates at once
 
 
@@ -113,7 +118,8 @@ def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.nd
 
 def direct(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...]) -> bool:
     """Whether the direct sums are the quicker way for this masked search (few positions)."""
-    return _small(image_shape, tpl_shape, DIRECT_WORK)
+    pixels = tpl_shape[0] * tpl_shape[1]
+    return _small(image_shape, tpl_shape, DIRECT_WORK + DIRECT_WORK_PER_PIXEL * pixels)
 
 
 def warm_up() -> None:

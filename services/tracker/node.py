@@ -88,10 +88,6 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
     def on_frame(frame: msgs.Frame) -> None:
         if state["waiting"] is not None:
             detect(*state["waiting"])  # the last frame's command never came: go on without it
-        flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
-        flow_pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
-                                    vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
-                                    centers=flow.centers))
         if frame.episode != state["episode"]:
             state["episode"] = frame.episode
             target.reference = None  # a new episode: wait for the operator
@@ -107,7 +103,11 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
             select(frame.image, pending[2])
         seen = None
         if state["pointed"]:  # else no target was pointed out in this episode: nothing to say
-            seen = report(frame)
+            seen = report(frame)  # first: pursuit acts on it alone, the flow is not in its way
+        flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
+        flow_pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
+                                    vectors=flow.vectors, sad=flow.sad, valid=flow.valid,
+                                    centers=flow.centers))
         if detector is not None:
             box = None
             if seen is not None and seen.found:
