@@ -6,10 +6,10 @@ import os
 import subprocess
 import sys
 
-BENCHES = ["benchmarks.bench_tracker", "benchmarks.bench_target", "benchmarks.bench_peers",
-           "benchmarks.bench_bus", "benchmarks.bench_loop", "benchmarks.bench_childhood",
-           "benchmarks.bench_record",
-           "benchmarks.bench_learn", "benchmarks.bench_hosts"]
+BENCHES = ["benchmarks.bench_codec", "benchmarks.bench_tracker", "benchmarks.bench_target",
+           "benchmarks.bench_peers", "benchmarks.bench_bus", "benchmarks.bench_loop",
+           "benchmarks.bench_childhood", "benchmarks.bench_record", "benchmarks.bench_learn",
+           "benchmarks.bench_hosts"]
 
 
 def main() -> int:

@@ -17,7 +17,7 @@ import msgpack
 import msgspec
 import numpy as np
 
-from roboinfant import wire
+from roboinfant import codegen, wire
 from roboinfant.actions import N_ACTIONS
 
 SCHEMA_VERSION = 1
@@ -300,35 +300,18 @@ def _dtype(name: str) -> np.dtype:
     return dt
 
 
-def _encode_value(spec: Spec, value: Any) -> Any:
-    """A scalar field's wire value (arrays are ``encode``'s)."""
-    if spec.kind == "float":
-        return float(value)
-    if spec.kind == "int":
-        return int(value)
-    if spec.kind == "bool":
-        return bool(value)
-    if spec.kind == "counts":
-        return {str(k): int(v) for k, v in value.items()}
-    return value
-
-
 def encode(msg: Message, seq: int | None = None) -> bytes:
-    """Serialise a message to msgpack wire bytes (``seq``, if given, replaces ``msg.seq``)."""
-    out: dict[str, Any] = {"_type": msg.TYPE, "_v": SCHEMA_VERSION}
-    values = msg.__dict__
-    for name, spec, dtype in _plan(type(msg)):
-        value = values[name]
-        if dtype is None:
-            out[name] = _encode_value(spec, value)
-        else:  # an array: its own buffer, not a copy of it (msgspec writes it as msgpack bin)
-            if (type(value) is not np.ndarray or value.dtype != dtype or not value.ndim
-                    or not value.flags.c_contiguous):
-                value = np.ascontiguousarray(value, dtype=dtype)
-            out[name] = {"dtype": dtype.str, "shape": value.shape, "data": value.data}
-    if seq is not None:
-        out["seq"] = int(seq)
-    return wire.ENCODER.encode(out)
+    """Serialise a message to msgpack wire bytes (``seq``, if given, replaces ``msg.seq``): a
+    map of ``_type``, ``_v`` and the fields in order, each array as dtype, shape and its own
+    buffer (not a copy of it: msgspec writes it as msgpack bin)."""
+    found = _ENCODERS.get(type(msg))
+    if found is None:
+        found = _ENCODERS[type(msg)] = codegen.encoder(msg.TYPE, SCHEMA_VERSION,
+                                                       _plan(type(msg)), wire.ENCODER.encode)
+    return found(msg, seq)
+
+
+_ENCODERS: dict[type, Callable[..., bytes]] = {}  # per type, its encoder (made on first use)
 
 
 _PLANS: dict[type, tuple[tuple[str, Spec, np.dtype | None], ...]] = {}
@@ -440,6 +423,9 @@ class _Fast:
         optional = _added(cls) if only is None else frozenset()  # decode_fields: all needed
         self.fields = [(n, n in optional, _dtype(fspecs[n].dtype)
                         if fspecs[n].kind == "array" else None) for n in only or fspecs]
+        # a whole message's values: what _fast_values does, written out for this type
+        self.values = (codegen.values_reader(self.fields, msgspec.UNSET, MessageError)
+                       if only is None else None)
 
 
 _FAST: dict[tuple[type[Message], tuple[str, ...] | None], _Fast] = {}
@@ -484,7 +470,7 @@ def decode(data: bytes, expected: type[Message] | None = None) -> Message:
         fast = by_struct[type(st)]
         if expected is not None and fast.cls is not expected:
             raise MessageError("another type")
-        values = _fast_values(fast, st, True)
+        values = fast.values(st)
     except (msgspec.MsgspecError, MessageError):
         return _decode_checked(data, expected)  # it names what is wrong
     return _message(fast.cls, values)

@@ -112,6 +112,8 @@ def test_encoding_writes_the_bytes_msgpack_wrote():
                 value = {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
             out[name] = value
         assert msgs.encode(msg) == msgpack.packb(out, use_bin_type=True), msg.TYPE
+        out["seq"] = 2**40 + 7  # a publisher's counter in place of the message's own
+        assert msgs.encode(msg, seq=2**40 + 7) == msgpack.packb(out, use_bin_type=True)
 
 
 def test_decoded_arrays_never_share_a_buffer_the_caller_may_change():
