@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,13 +40,22 @@ class TrackerConfig:
 
 
 def grid(cfg: TrackerConfig, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """Top-left corners (ys, xs) of the rows x cols reference blocks, row-major."""
-    lo = HALF + cfg.margin
-    ys = np.linspace(lo, height - (BLOCK + SEARCH - HALF - 1) - cfg.margin, cfg.rows)
-    xs = np.linspace(lo, width - (BLOCK + SEARCH - HALF - 1) - cfg.margin, cfg.cols)
+    """Top-left corners (ys, xs) of the rows x cols reference blocks, row-major (read-only:
+    made once per grid and image size)."""
+    return _grid(cfg.rows, cfg.cols, cfg.margin, height, width)
+
+
+@functools.lru_cache(maxsize=32)
+def _grid(rows: int, cols: int, margin: int, height: int, width: int
+          ) -> tuple[np.ndarray, np.ndarray]:
+    lo = HALF + margin
+    ys = np.linspace(lo, height - (BLOCK + SEARCH - HALF - 1) - margin, rows)
+    xs = np.linspace(lo, width - (BLOCK + SEARCH - HALF - 1) - margin, cols)
     yy, xx = np.meshgrid(np.round(ys).astype(np.int64), np.round(xs).astype(np.int64),
                          indexing="ij")
-    return yy.ravel(), xx.ravel()
+    yy, xx = yy.ravel(), xx.ravel()
+    yy.flags.writeable = xx.flags.writeable = False
+    return yy, xx
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
 import cv2
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from roboinfant.tracker import correlation
 from roboinfant.tracker.target import TargetConfig, TargetTracker
@@ -72,3 +73,40 @@ def test_many_templates_at_once_equal_opencv_one_by_one():
             assert got.argmax() == theirs.argmax()
     assert correlation.direct_many((39, 39), (33, 33))  # the rotation window: 49 positions
     assert not correlation.direct_many((89, 89), (33, 33))  # the whole window: OpenCV
+
+
+def _float64_scores(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The scores from float64 sums over every window, in numpy (the reference)."""
+    m = (mask != 0).astype(np.float64)
+    mt = m * tpl
+    n = max(m.sum(), 1.0)
+    st, stt = mt.sum(), (mt * mt).sum()
+    t_var = stt - st * st / n
+    win = sliding_window_view(image.astype(np.float64), tpl.shape)
+    si = (win * m).sum(axis=(2, 3))
+    sii = (win * win * m).sum(axis=(2, 3))
+    sti = (win * mt).sum(axis=(2, 3))
+    den = np.sqrt(np.maximum(sii - si * si / n, 0.0) * t_var)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        score = (sti - st * si / n) / den
+    return np.where(den > 1e-6, score, -1.0).astype(np.float32)
+
+
+def test_the_integer_sums_give_the_float64_sums_scores_exactly():
+    """Masks of any shape, templates of any width (not only whole vector steps), flat windows:
+    the compiled scores equal those of float64 sums bit for bit, masked and unmasked."""
+    rng = np.random.default_rng(11)
+    for k in range(60):
+        th, tw = int(rng.integers(1, 70)), int(rng.integers(1, 70))
+        image = rng.integers(0, 256, (th + int(rng.integers(0, 14)), tw + int(rng.integers(0, 14))),
+                             dtype=np.uint8)
+        if k % 6 == 0:
+            image[: th + 2] = 200  # flat windows at the top
+        tpl = rng.integers(0, 256, (th, tw), dtype=np.uint8)
+        mask = rng.random((th, tw)) > (0.0 if k % 4 == 0 else 0.4)
+        got = correlation.ccoeff_normed(image, tpl, mask)
+        assert got.tobytes() == _float64_scores(image, tpl, mask).tobytes()
+        tpls = [rng.integers(0, 256, (th, tw), dtype=np.uint8) for _ in range(3)]
+        many = correlation.ccoeff_normed_many(image, tpls)
+        for t, g in zip(tpls, many, strict=True):
+            assert g.tobytes() == _float64_scores(image, t, np.ones_like(t)).tobytes()
