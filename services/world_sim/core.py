@@ -155,6 +155,7 @@ class World:
             ts = np.array(where, float)
             self.state.target_start, self.state.target = ts, ts.copy()
             self._ball = tgt.ball_texture()
+            self._ball_patches: dict = {}  # the ball at the sizes drawn lately
         self.set_obstacles(self.layout.obstacles if obstacles is None else obstacles)
         self._noise_bank = None
         if self.env.sensor_noise > 0:
@@ -257,7 +258,7 @@ class World:
         if ball is not None and ball[2] > 0:
             u, v, d, _ = ball
             if -d < u < self.camera.width + d and -d < v < self.camera.height + d:
-                painted = tgt.draw_ball(img, self._ball, u, v, d)
+                painted = tgt.draw_ball(img, self._ball, u, v, d, self._ball_patches)
                 if painted is not None:
                     _, z = physics.project(self.camera, self.state.pose[None], np.array(
                         [[[*self.state.target, self.target_spec.radius]]]))

@@ -37,15 +37,33 @@ def ball_texture(size: int = 128) -> np.ndarray:
     return cv2.GaussianBlur(img, (3, 3), 0.8)
 
 
-def draw_ball(img: np.ndarray, tex: np.ndarray, u: float, v: float, d: float) -> np.ndarray | None:
+def ball_patch(tex: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ball's pattern at ``size`` x ``size`` px and its disc (bool mask)."""
+    patch = cv2.resize(tex, (size, size), interpolation=cv2.INTER_AREA)
+    yy, xx = np.mgrid[0:size, 0:size] - (size - 1) / 2
+    return patch, (xx ** 2 + yy ** 2) <= (size / 2) ** 2
+
+
+PATCHES_KEPT = 8  # sizes a caller's cache keeps (the ball's size changes slowly)
+
+
+def draw_ball(img: np.ndarray, tex: np.ndarray, u: float, v: float, d: float,
+              cache: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
+              ) -> np.ndarray | None:
     """Paint the ball (diameter d px at u, v) over the frame in place, clipped to the image;
-    the painted pixels' mask (image-sized), or None if nothing was painted."""
+    the painted pixels' mask (image-sized), or None if nothing was painted. ``cache``: the
+    caller's patches of ``tex`` by size, used and filled (the same pixels either way)."""
     if d < 2:
         return None
     size = max(int(round(d)), 2)
-    patch = cv2.resize(tex, (size, size), interpolation=cv2.INTER_AREA)
-    yy, xx = np.mgrid[0:size, 0:size] - (size - 1) / 2
-    mask = (xx ** 2 + yy ** 2) <= (size / 2) ** 2
+    found = None if cache is None else cache.get(size)
+    if found is None:
+        found = ball_patch(tex, size)
+        if cache is not None:
+            if len(cache) >= PATCHES_KEPT:
+                cache.pop(next(iter(cache)))
+            cache[size] = found
+    patch, mask = found
     x0, y0 = int(round(u - (size - 1) / 2)), int(round(v - (size - 1) / 2))
     h, w = img.shape
     ix0, iy0, ix1, iy1 = max(x0, 0), max(y0, 0), min(x0 + size, w), min(y0 + size, h)

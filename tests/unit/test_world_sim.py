@@ -8,6 +8,7 @@ from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
 from roboinfant.world_sim import compose, core, envs, physics
+from roboinfant.world_sim import target as tgt
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -196,3 +197,14 @@ def test_compiled_image_touches_equal_the_numpy_expressions():
                 out += noise
             assert np.array_equal(compose.sensor(img, gain, noise),
                                   np.clip(out, 0, 255).astype(np.uint8))
+
+
+def test_the_ball_drawn_from_kept_patches_is_the_ball_drawn_afresh():
+    tex = tgt.ball_texture()
+    cache: dict = {}
+    for k in range(40):  # sizes that come back, more of them than the cache keeps
+        d, u, v = 10.0 + (k * 7) % 23, 40.0 + 6 * k, 120.0 - k
+        a, b = np.zeros((240, 320), np.uint8), np.zeros((240, 320), np.uint8)
+        pa, pb = tgt.draw_ball(a, tex, u, v, d), tgt.draw_ball(b, tex, u, v, d, cache)
+        assert np.array_equal(a, b) and np.array_equal(pa, pb)
+        assert len(cache) <= tgt.PATCHES_KEPT
