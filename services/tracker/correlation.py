@@ -41,8 +41,6 @@ def _score(si: float, sii: float, sti: float, st: float, t_var: float, n: float)
 
 
 LANES = 16  # int16 products summed per vector step (x86: ``pmaddwd``)
-
-
 ROWS_PER_SUM = (2**31 - 1) // (255 * 255)  # products a 32-bit lane may hold: 33025
 
 
@@ -71,9 +69,6 @@ def _dot_rows(typingctx, a, ai, a_stride, b, bi, b_stride, rows, steps):
                                                      align=2), v32)
                 prod = builder.mul(load(pa, ra), load(pb, rb))
                 builder.store(builder.add(builder.load(acc), prod), acc)
-        total = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(ir.IntType(32), [v32]),
-            "llvm.vector.reduce.add.v16i32")
         # the lanes' sum can pass 2^31: add them in 64 bits
         wide = builder.sext(builder.load(acc), ir.VectorType(ir.IntType(64), LANES))
         total = cgutils.get_or_insert_function(
@@ -201,8 +196,14 @@ def _ccoeff_many(image: np.ndarray, tpls: np.ndarray) -> np.ndarray:
 def ccoeff_normed_many(image: np.ndarray, tpls: list[np.ndarray]) -> np.ndarray:
     """(len(tpls), rows, cols): ``ccoeff_normed`` of each of several templates of one size,
     unmasked, over the same image (its window sums computed once)."""
+    _check_width(tpls[0].shape[1])
     return _ccoeff_many(np.ascontiguousarray(image, np.uint8), np.ascontiguousarray(
         np.stack(tpls), np.uint8))
+
+
+def _check_width(width: int) -> None:
+    if width > LANES * ROWS_PER_SUM:  # a lane would sum more products than 32 bits hold
+        raise ValueError(f"template {width} px wide: at most {LANES * ROWS_PER_SUM}")
 
 
 def _small(image_shape: tuple[int, ...], tpl_shape: tuple[int, ...], work: int) -> bool:
@@ -220,6 +221,7 @@ def ccoeff_normed(image: np.ndarray, tpl: np.ndarray, mask: np.ndarray) -> np.nd
     """(rows - th + 1, cols - tw + 1) Pearson correlations of the uint8 template with each
     window of the uint8 image, over the template's ``mask`` (non-zero: used); -1 where the
     window or the template is flat. OpenCV's ``TM_CCOEFF_NORMED`` with a binary mask."""
+    _check_width(tpl.shape[1])
     return _ccoeff_normed(np.ascontiguousarray(image, np.uint8),
                           np.ascontiguousarray(tpl, np.uint8), np.ascontiguousarray(mask != 0))
 
