@@ -4,8 +4,8 @@ written out field by field (no loop over specs, no per-field calls) and compiled
 What each generated function does is what ``msgs.encode`` and ``msgs._fast_values`` do for that
 type, in the same order, with the same conversions and checks: the same bytes out, the same
 arrays and the same ``MessageError`` in. They only skip the interpreter's work of walking the
-field table for every message (a small message's encode 7.5 -> 2.6 µs, its decode 5.5 -> 3.7 µs).
-Pure: no I/O; the names the sources use come in ``env``.
+field table for every message (``benchmarks/bench_codec.py`` times them). Pure: no I/O; the
+names the sources use come in ``env``.
 """
 
 from __future__ import annotations
