@@ -10,6 +10,7 @@ names the sources use come in ``env``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -57,13 +58,15 @@ def encoder(tag: str, version: int, plan: tuple[tuple[str, Any, np.dtype | None]
 
 
 def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object,
-                  error: type[Exception]) -> Callable[[Any], dict[str, Any]]:
+                  error: type[Exception], all_finite: Callable[[np.ndarray, int], bool]
+                  ) -> Callable[[Any], dict[str, Any]]:
     """``values(st) -> dict`` of a decoded wire struct: each field of ``fields`` (name, may it be
     missing, an array's dtype or None) in order; an array built over the message's bytes, its
-    data's length checked against its shape and a float array's values against NaN and
-    infinity (``error`` otherwise); a field that may be missing and is (``unset``) left out."""
+    data's length checked against its shape and a float array's ``n`` values by
+    ``all_finite(array, n)`` (``error`` otherwise); a field that may be missing and is
+    (``unset``) left out."""
     env: dict[str, Any] = {"_unset": unset, "_Err": error, "_ndarray": np.ndarray,
-                           "_prod": _prod, "_finite": _all_finite}
+                           "_prod": math.prod, "_finite": all_finite}
     lines = ["def values(st):", "    r = {}"]
     for k, (name, optional, dtype) in enumerate(fields):
         pad = "    "
@@ -89,14 +92,3 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
         lines.append(f"{pad}r[{name!r}] = a")
     lines.append("    return r")
     return _compile("\n".join(lines) + "\n", env, "values")
-
-
-def _prod(shape: tuple[int, ...]) -> int:
-    n = 1
-    for d in shape:
-        n *= d
-    return n
-
-
-def _all_finite(arr: np.ndarray, n: int) -> bool:
-    return np.count_nonzero(np.isfinite(arr)) == n

@@ -335,6 +335,11 @@ def _check_number(name: str, spec: Spec, value: float) -> None:
         raise MessageError(f"field {name!r}={value} above {spec.hi}")
 
 
+def _all_finite(arr: np.ndarray, n: int) -> bool:
+    """Whether all ``n`` values of a float array are finite (no NaN, no infinity)."""
+    return np.count_nonzero(np.isfinite(arr)) == n
+
+
 def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.ndarray:
     if type(raw) is not dict or len(raw) != 3:
         raise MessageError(f"field {name!r} is not an array map")
@@ -358,7 +363,7 @@ def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.nd
     if type(data) is not bytes or len(data) != n * dtype.itemsize:
         raise MessageError(f"field {name!r} data length does not match shape {shape}")
     arr = np.ndarray(shape, dtype, data)  # read-only, over the message's bytes
-    if finite and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
+    if finite and dtype.kind == "f" and not _all_finite(arr, n):
         raise MessageError(f"field {name!r} holds non-finite values")
     return arr
 
@@ -424,8 +429,8 @@ class _Fast:
         self.fields = [(n, n in optional, _dtype(fspecs[n].dtype)
                         if fspecs[n].kind == "array" else None) for n in only or fspecs]
         # a whole message's values: what _fast_values does, written out for this type
-        self.values = (codegen.values_reader(self.fields, msgspec.UNSET, MessageError)
-                       if only is None else None)
+        self.values = (codegen.values_reader(self.fields, msgspec.UNSET, MessageError,
+                                             _all_finite) if only is None else None)
 
 
 _FAST: dict[tuple[type[Message], tuple[str, ...] | None], _Fast] = {}
@@ -454,7 +459,7 @@ def _fast_values(fast: _Fast, st: Any, finite: bool) -> dict[str, Any]:
         if len(v.data) != n * dtype.itemsize:
             raise MessageError(f"field {name!r} data length does not match shape {v.shape}")
         arr = np.ndarray(v.shape, dtype, v.data)  # read-only, over the message's bytes
-        if finite and n and dtype.kind == "f" and np.count_nonzero(np.isfinite(arr)) != n:
+        if finite and n and dtype.kind == "f" and not _all_finite(arr, n):
             raise MessageError(f"field {name!r} holds non-finite values")
         values[name] = arr
     return values
