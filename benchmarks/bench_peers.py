@@ -6,7 +6,10 @@ Three ways, in one run, interleaved repeat by repeat:
 - dora-rs: two Python nodes under ``dora run`` (no daemon to start), pyarrow uint8 arrays;
 - raw zenoh: the same Frame bytes through two plain peer sessions on the same router (bus-hop
   compares like with like: the bus's own cost).
-Both bus ways also run as clients of the router (how ``up`` ran them before), printed beside
+The ping sends each next ping from the handler of the last answer, as a service answers what it
+receives and as dora's ping node answers its pong in its event loop. Both bus ways also run as
+clients of the router (how ``up`` ran them before) and with the ping's main thread waiting for
+each answer (how this benchmark timed before: one more thread wake a trip), printed beside
 them. Each repeat times ROUNDS round trips after a warm-up and keeps the median; the line reports
 the median of the repeats. If dora-rs is not installed (``pip install -e '.[bench]'``, which
 ``make bench`` does), its lines say so and are skipped.
@@ -38,13 +41,15 @@ def env() -> dict[str, str]:
             "PYTHONPATH": ROOT + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
-def bus_pair(kind: str, endpoint: str, size: int, rounds: int, mode: str = "peer") -> float:
+def bus_pair(kind: str, endpoint: str, size: int, rounds: int, mode: str = "peer",
+             wait: str = "chain") -> float:
     """Median round trip, µs, of ``kind`` (ours or raw) between two processes, zenoh peers
-    (as ``up`` runs its services) or clients of the router."""
+    (as ``up`` runs its services) or clients of the router; each next ping sent from the
+    handler of the last answer (``wait`` ``main``: from the ping's main thread)."""
     pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0", mode], env=env(),
                             cwd=ROOT, stdout=subprocess.DEVNULL)
     try:
-        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds), mode],
+        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds), mode, wait],
                              env=env(), cwd=ROOT, capture_output=True, text=True, timeout=300,
                              check=True)
     finally:
@@ -111,6 +116,9 @@ def main(repeats: int = 3, rounds: int = 500) -> int:
                 for kind in ("ours", "raw"):  # through the router: how `up` ran them before
                     res.setdefault((kind + "-client", name), []).append(
                         bus_pair(kind, endpoint, size, rounds, "client"))
+                    # the main thread waiting for each answer: how this benchmark timed before
+                    res.setdefault((kind + "-main", name), []).append(
+                        bus_pair(kind, endpoint, size, rounds, "peer", "main"))
                 if dora:
                     res.setdefault(("dora", name), []).append(dora_pair(dora, size, rounds))
     finally:
@@ -121,7 +129,8 @@ def main(repeats: int = 3, rounds: int = 500) -> int:
               f"{med['raw', name]:.0f} us" + (f", dora {med['dora', name]:.0f} us" if dora
                                                else "") + f"; as router clients: ours "
               f"{med['ours-client', name]:.0f} us, raw zenoh {med['raw-client', name]:.0f} us"
-              f" (median of {repeats} x {rounds})")
+              f"; the main thread waiting for each answer: ours {med['ours-main', name]:.0f} us,"
+              f" raw zenoh {med['raw-main', name]:.0f} us (median of {repeats} x {rounds})")
     for name in SIZES:
         if dora:
             report(f"peer-dora-{name}", med["ours", name], med["dora", name], "us",

@@ -369,24 +369,28 @@ class Node:
         assert self.session is not None
         row = topics.lookup(stream)
         self._handlers[stream] = (row.msg, handler)
+        # what every sample touches, bound once: this runs once per message, on a thread that
+        # has just woken, so each look-up saved is one less cache miss (see README, speed)
+        lock, stop, live = self._lock, self.stop_event, self._live
 
-        def _on_sample(sample: zenoh.Sample, _s: str = stream, _by: str = row.publisher) -> None:
-            if self.stop_event.is_set():
-                return
+        def _on_sample(sample: zenoh.Sample, _s: str = stream, _by: str = row.publisher,
+                       _cls: type[msgs.Message] = row.msg, _h: Handler = handler) -> None:
             src = sample.source_info
             if src is None:
                 self._reject_foreign(_s, _by, "unknown")
                 return
             sid = src.source_id
-            zid = str(sid.zid)
-            with self._lock:
-                if self._repeated((zid, sid.eid), src.source_sn, _s):
+            zid, sn = str(sid.zid), src.source_sn
+            with lock:
+                if stop.is_set():  # closing: its publishers are being undeclared
                     return
-                if (self._parked and self._waits(zid, _by)) or not self._live.speaks_for(_by,
-                                                                                        zid):
+                if self._repeated((zid, sid.eid), sn, _s):
+                    return
+                if ((self._parked and self._waits(zid, _by))
+                        or not live.speaks_for(_by, zid)):
                     self._park(zid, _s, sample.payload.to_bytes())
                     return
-                self._dispatch(_s, sample.payload.to_bytes())
+                self._deliver(_s, _cls, _h, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
@@ -503,24 +507,31 @@ class Node:
 
     # -- running ---------------------------------------------------------------------------
     def _dispatch(self, stream: str, data: bytes) -> None:
+        """Hand on a message that waited for its sender's token."""
         cls, handler = self._handlers[stream]
         with self._lock:
-            if self.stop_event.is_set():  # closing: its publishers are being undeclared
-                return
-            self.received[stream] += 1
-            try:
-                msg = msgs.decode(data, cls)
-            except msgs.MessageError as exc:
-                self.rejected[stream] += 1
-                self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
-                return
-            self.sim_time = max(self.sim_time, msg.t)
-            try:
-                handler(msg)
-            except Exception:
-                self.rejected[stream] += 1
-                self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
-                                     + traceback.format_exc(limit=4))
+            if not self.stop_event.is_set():  # closing: its publishers are being undeclared
+                self._deliver(stream, cls, handler, data)
+
+    def _deliver(self, stream: str, cls: type[msgs.Message], handler: Handler,
+                 data: bytes) -> None:
+        """Count, decode and hand a message to its handler (under the lock); a bad message or
+        a failing handler is counted, logged and dropped."""
+        self.received[stream] += 1
+        try:
+            msg = msgs.decode(data, cls)
+        except msgs.MessageError as exc:
+            self.rejected[stream] += 1
+            self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
+            return
+        if msg.t > self.sim_time:
+            self.sim_time = msg.t
+        try:
+            handler(msg)
+        except Exception:
+            self.rejected[stream] += 1
+            self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
+                                 + traceback.format_exc(limit=4))
 
     def spin(self, tick: Callable[[], None] | None = None, tick_period: float = 0.05) -> None:
         """Serve until stopped; call ``tick()`` (under the handler lock) every ``tick_period``."""
@@ -619,7 +630,7 @@ class Liveliness:
         publisher of what it sent), or held one until less than GONE_GRACE s ago: a token's
         withdrawal travels ahead of the data its session sent just before closing. Never
         blocks: it runs on zenoh's callback threads."""
-        if self._holds(service, zid):
+        if zid in self._holders.get(service, ()):  # as _holds: the common case, first
             return True
         now, prefix, tail = time.monotonic(), f"{self._prefix}{service}/", "/" + zid
         with self._cond:

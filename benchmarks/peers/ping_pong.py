@@ -1,13 +1,20 @@
 """One side of a ping-pong between two processes, through roboinfant's bus or raw zenoh.
 
-``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE]``
+``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE [WAIT]]``
 
 ours: the ping is a world_sim node publishing ``camera/frame`` (a Frame whose image is BYTES),
 the pong a tracker node answering each with ``tracker/flow`` (a FlowField of the same size),
 both zenoh peers connected to the router at ENDPOINT, as ``up`` runs them (MODE ``client``:
 through the router). raw: two zenoh sessions of the same mode echo the ping's encoded Frame
-bytes on two keys. The ping prints the round-trip times, µs, as
-one JSON list after the warm-up.
+bytes on two keys. The ping prints the round-trip times, µs, as one JSON list after the
+warm-up.
+
+The ping sends each next ping from the handler of the last answer, as a service answers a
+message in its handler (world_sim steps on the wheel command it receives) and as dora's ping
+node answers its pong in its event loop. WAIT ``main`` instead has the main thread wait for
+each answer and send the next (how this benchmark timed before: one more thread wake a trip).
+Each ping carries its number (ours: the Frame's ``frame_seq``; raw: the last 8 bytes), so an
+answer to a ping that is not the last one is ignored.
 """
 
 from __future__ import annotations
@@ -35,10 +42,10 @@ def vectors_of(size: int) -> np.ndarray:
     return np.zeros((1, size // 8, 2), np.float32)
 
 
-def ours(role: str, cfg: bus.BusConfig, size: int, rounds: int) -> list[float]:
+def ours(role: str, cfg: bus.BusConfig, size: int, rounds: int,
+         wait: str = "chain") -> list[float]:
     """Ping-pong through typed nodes; the ping returns its round trips."""
     empty2, empty3 = np.zeros((0, 0)), np.zeros((0, 0, 2), np.float32)
-    got = threading.Event()
     if role == "pong":
         with bus.Node("tracker", cfg) as node:
             pub = node.publisher("tracker/flow")
@@ -54,19 +61,18 @@ def ours(role: str, cfg: bus.BusConfig, size: int, rounds: int) -> list[float]:
         return []
     with bus.Node("world_sim", cfg) as node:
         pub = node.publisher("camera/frame")
-        want = {"seq": -1}
-        node.subscribe("tracker/flow",
-                       lambda m: got.set() if m.frame_seq == want["seq"] else None)
-        node.announce()
         image = image_of(size)
-        return _loop(lambda k: (want.__setitem__("seq", k), pub.put(
-            msgs.Frame(t=0.0, seq=0, frame_seq=k, episode=0, image=image))), got, rounds)
+        trips = Trips(lambda k: pub.put(msgs.Frame(t=0.0, seq=0, frame_seq=k, episode=0,
+                                                   image=image)), rounds, wait)
+        node.subscribe("tracker/flow", lambda m: trips.answer(m.frame_seq))
+        node.announce()
+        return trips.run()
 
 
-def raw(role: str, cfg: bus.BusConfig, size: int, rounds: int) -> list[float]:
+def raw(role: str, cfg: bus.BusConfig, size: int, rounds: int,
+        wait: str = "chain") -> list[float]:
     """Ping-pong of the same Frame bytes through plain zenoh sessions."""
     session = bus.open_session(cfg)
-    got = threading.Event()
     try:
         if role == "pong":
             out = session.declare_publisher(topics.key("bench/pong"))
@@ -74,42 +80,85 @@ def raw(role: str, cfg: bus.BusConfig, size: int, rounds: int) -> list[float]:
                                        lambda s: out.put(s.payload.to_bytes()))
             threading.Event().wait()  # until SIGTERM
         out = session.declare_publisher(topics.key("bench/ping"))
-        session.declare_subscriber(topics.key("bench/pong"),
-                                   lambda s: (s.payload.to_bytes(), got.set()))
-        data = msgs.encode(msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
-                                      image=image_of(size)))
-        return _loop(lambda _k: out.put(data), got, rounds)
+        data = bytearray(msgs.encode(msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
+                                                image=image_of(size))))
+
+        def send(k: int) -> None:
+            data[-8:] = k.to_bytes(8, "little")  # within the image's bytes: its number
+            out.put(data)
+        trips = Trips(send, rounds, wait)
+        session.declare_subscriber(topics.key("bench/pong"), lambda s: trips.answer(
+            int.from_bytes(s.payload.to_bytes()[-8:], "little")))
+        return trips.run()
     finally:
         session.close()
 
 
-def _loop(send, got: threading.Event, rounds: int) -> list[float]:
-    """Send until the first answer (the pong is up), then time ``rounds`` round trips."""
-    k = 0
-    while True:
-        got.clear()
-        send(k)
-        k += 1
-        if got.wait(0.1):
-            break
-    times = []
-    for i in range(WARMUP + rounds):
-        got.clear()
-        t0 = time.perf_counter()
-        send(k)
-        k += 1
-        if not got.wait(5.0):
+class Trips:
+    """Round trips one at a time: ``send(k)`` sends ping ``k``; ``answer(k)`` is called when an
+    answer to ping ``k`` arrives."""
+
+    def __init__(self, send, rounds: int, wait: str) -> None:
+        self.send, self.rounds, self.chain = send, rounds, wait != "main"
+        self.times: list[float] = []
+        self.k, self.t0, self.chained, self.first = 0, 0.0, False, 0
+        self.got, self.done = threading.Event(), threading.Event()
+        self.lock = threading.Lock()
+
+    def answer(self, k: int) -> None:
+        t = time.perf_counter()
+        with self.lock:
+            if k != self.k:
+                return  # a late answer to an earlier ping (while the pong was coming up)
+            if not self.chained:
+                self.got.set()
+                return
+            if k >= self.first:
+                self.times.append((t - self.t0) * 1e6)
+            if len(self.times) >= self.rounds:
+                self.done.set()
+            else:
+                self._next()
+
+    def _next(self) -> None:
+        self.k += 1
+        self.t0 = time.perf_counter()
+        self.send(self.k)
+
+    def _one(self, timeout: float) -> bool:
+        """Send the next ping from this thread and wait for its answer."""
+        with self.lock:
+            self.got.clear()
+            self._next()
+        return self.got.wait(timeout)
+
+    def run(self) -> list[float]:
+        """Ping until the first answer (the pong is up), then time ``rounds`` round trips after
+        WARMUP ones."""
+        while not self._one(0.1):
+            pass
+        if not self.chain:
+            for i in range(WARMUP + self.rounds):
+                t0 = time.perf_counter()
+                if not self._one(5.0):
+                    raise RuntimeError("a round trip was lost")
+                if i >= WARMUP:
+                    self.times.append((time.perf_counter() - t0) * 1e6)
+            return self.times
+        with self.lock:
+            self.chained, self.first = True, self.k + 1 + WARMUP  # numbers go on
+            self._next()
+        if not self.done.wait(10.0 + (WARMUP + self.rounds) * 0.05):
             raise RuntimeError("a round trip was lost")
-        if i >= WARMUP:
-            times.append((time.perf_counter() - t0) * 1e6)
-    return times
+        return self.times
 
 
 def main(argv: list[str]) -> int:
     kind, role, endpoint, size, rounds = argv[0], argv[1], argv[2], int(argv[3]), int(argv[4])
     mode = argv[5] if len(argv) > 5 else "peer"  # as `up` runs its services on its own host
+    wait = argv[6] if len(argv) > 6 else "chain"
     cfg = bus.BusConfig(mode=mode, connect=(endpoint,))
-    times = (ours if kind == "ours" else raw)(role, cfg, size, rounds)
+    times = (ours if kind == "ours" else raw)(role, cfg, size, rounds, wait)
     if role == "ping":
         print(json.dumps(times), flush=True)
     return 0

@@ -92,6 +92,19 @@ def view_margin(camera: Camera, size: int = 1024) -> int | None:
 
 
 @functools.lru_cache(maxsize=8)
+def noise_bank(seed: int, sigma: float, shape: tuple[int, int, int]
+               ) -> tuple[np.ndarray, dict]:
+    """The sensor noise frames of an episode of ``seed`` (read-only: the worlds of one seed
+    share them) and the state its generator, ``default_rng(seed)``, is in after drawing them.
+    Drawing 600,000 normals takes about 10 ms; every World starts an episode twice (built, then
+    placed), and a reset builds a World."""
+    rng = np.random.default_rng(seed)
+    bank = np.round(rng.normal(0.0, sigma, shape)).astype(np.int16)
+    bank.flags.writeable = False
+    return bank, rng.bit_generator.state
+
+
+@functools.lru_cache(maxsize=8)
 def padded_floor(seed: int, margin: int, blurred: bool) -> np.ndarray:
     """The floor texture (or its blurred copy) with ``margin`` pixels of its own wrap around it,
     so the warp reads inside it with a constant border, about 5x faster than BORDER_WRAP."""
@@ -158,10 +171,10 @@ class World:
             self._ball_patches: dict = {}  # the ball at the sizes drawn lately
         self.set_obstacles(self.layout.obstacles if obstacles is None else obstacles)
         self._noise_bank = None
-        if self.env.sensor_noise > 0:
-            shape = (8, self.camera.height, self.camera.width)
-            self._noise_bank = np.round(self.rng.normal(0.0, self.env.sensor_noise, shape)
-                                        ).astype(np.int16)
+        if self.env.sensor_noise > 0:  # drawn first from the episode's generator, as ever
+            self._noise_bank, after = noise_bank(
+                self.seed, self.env.sensor_noise, (8, self.camera.height, self.camera.width))
+            self.rng.bit_generator.state = after
 
     def set_obstacles(self, obstacles: tuple[Obstacle, ...]) -> None:
         """Place these obstacles (their start positions, at the current time)."""
@@ -179,7 +192,8 @@ class World:
 
     def obstacle_table(self) -> np.ndarray:
         """(M, 4) obstacles now: x, y, radius, height (for sim/truth)."""
-        return np.c_[self.state.obstacles, self._obs_r, self._obs_h].reshape(-1, 4)
+        return np.concatenate([self.state.obstacles.reshape(-1, 2), self._obs_r[:, None],
+                               self._obs_h[:, None]], axis=1)
 
     def _obstacles_at(self, t: float) -> np.ndarray:
         return physics.path_positions(self._obs_start, self._obs_motion, self._obs_speed,

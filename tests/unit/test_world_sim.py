@@ -208,3 +208,24 @@ def test_the_ball_drawn_from_kept_patches_is_the_ball_drawn_afresh():
         pa, pb = tgt.draw_ball(a, tex, u, v, d), tgt.draw_ball(b, tex, u, v, d, cache)
         assert np.array_equal(a, b) and np.array_equal(pa, pb)
         assert len(cache) <= tgt.PATCHES_KEPT
+
+
+def test_a_kept_noise_bank_leaves_the_world_as_a_fresh_draw_would():
+    env = envs.load("target")
+    assert env.sensor_noise > 0
+    shape = (8, Camera().height, Camera().width)
+    core.noise_bank.cache_clear()
+    first, state = core.noise_bank(11, env.sensor_noise, shape)
+    rng = np.random.default_rng(11)  # what reset drew before banks were kept
+    fresh = np.round(rng.normal(0.0, env.sensor_noise, shape)).astype(np.int16)
+    assert np.array_equal(first, fresh) and not first.flags.writeable
+    assert state == rng.bit_generator.state
+    a, b = World(env, seed=11), World(env, seed=11)  # the second one's bank is the kept one
+    assert core.noise_bank.cache_info().hits >= 2
+    assert a._noise_bank is b._noise_bank
+    assert a.rng.bit_generator.state == state  # as if it had drawn the bank itself
+    for _ in range(12):
+        a.step(0.5, 0.4)
+        b.step(0.5, 0.4)
+        assert np.array_equal(a.render(), b.render())
+    assert a.rng.integers(1 << 30) == b.rng.integers(1 << 30)
