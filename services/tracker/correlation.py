@@ -193,12 +193,14 @@ def _ccoeff_many(image: np.ndarray, tpls: np.ndarray) -> np.ndarray:
     return out
 
 
-def ccoeff_normed_many(image: np.ndarray, tpls: list[np.ndarray]) -> np.ndarray:
+def ccoeff_normed_many(image: np.ndarray, tpls: list[np.ndarray] | np.ndarray) -> np.ndarray:
     """(len(tpls), rows, cols): ``ccoeff_normed`` of each of several templates of one size,
-    unmasked, over the same image (its window sums computed once)."""
+    unmasked, over the same image (its window sums computed once); ``tpls`` a list, or
+    already stacked (n, h, w)."""
     _check_width(tpls[0].shape[1])
-    return _ccoeff_many(np.ascontiguousarray(image, np.uint8), np.ascontiguousarray(
-        np.stack(tpls), np.uint8))
+    stacked = tpls if isinstance(tpls, np.ndarray) else np.stack(tpls)
+    return _ccoeff_many(np.ascontiguousarray(image, np.uint8),
+                        np.ascontiguousarray(stacked, np.uint8))
 
 
 def _check_width(width: int) -> None:

@@ -110,24 +110,38 @@ class TargetTracker:
         return self._best(image, region, cands, masked)[0]
 
     def _best(self, image: np.ndarray, region: tuple[int, int, int, int],
-              cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True
+              cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True,
+              stacked: np.ndarray | None = None
               ) -> tuple[tuple[float, float, float, float], int]:
         """The best (correlation, x, y, diameter) of the candidates in ``region``, and which
-        candidate gave it (-1: none fitted)."""
+        candidate gave it (-1: none fitted); ``stacked``: their templates as one array, if
+        the caller keeps it."""
         x0, y0, x1, y1 = region
         sub = image[y0:y1, x0:x1]
         best, which = (-2.0, 0.0, 0.0, 0.0), -1
-        together = None  # the rotations of one size, few positions: all in one call
         if (not masked and len(cands) > 1 and len({c[1].shape for c in cands}) == 1
                 and correlation.direct_many(sub.shape, cands[0][1].shape)):
-            together = correlation.ccoeff_normed_many(sub, [c[1] for c in cands])
+            # the rotations of one size, few positions: all in one call, the best of all
+            # at once (the first of equal scores, in candidate then row-major order, as the
+            # loop below keeps)
+            th, tw = cands[0][1].shape
+            if th > sub.shape[0] or tw > sub.shape[1]:
+                return best, which
+            res = correlation.ccoeff_normed_many(
+                sub, [c[1] for c in cands] if stacked is None else stacked)
+            res[~np.isfinite(res)] = -1.0
+            flat = res.reshape(len(cands), -1)
+            at = flat.argmax(axis=1)
+            scores = flat[np.arange(len(cands)), at]
+            k = int(scores.argmax())
+            y, x = divmod(int(at[k]), res.shape[2])
+            return (float(scores[k]), x0 + x + (tw - 1) / 2, y0 + y + (th - 1) / 2,
+                    cands[k][0]), k
         for k, (d, tpl, mask) in enumerate(cands):
             th, tw = tpl.shape
             if th > sub.shape[0] or tw > sub.shape[1]:
                 continue
-            if together is not None:
-                res = together[k]
-            elif masked and correlation.direct(sub.shape, tpl.shape):  # few positions
+            if masked and correlation.direct(sub.shape, tpl.shape):  # few positions
                 res = correlation.ccoeff_normed(sub, tpl, mask)
             else:
                 res = (cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask) if masked
@@ -138,16 +152,23 @@ class TargetTracker:
                 best, which = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2, d), k
         return best, which
 
-    def _inner(self, cands: list[tuple[float, np.ndarray, np.ndarray]]
-               ) -> list[tuple[float, np.ndarray, np.ndarray]]:
-        """The square inscribed in each template's disc (only target pixels; fast to match)."""
+    def _inner(self, size: float) -> tuple[list[tuple[float, np.ndarray, np.ndarray]],
+                                           np.ndarray]:
+        """The square inscribed in the disc of each rotation's template at ``size`` (only
+        target pixels; fast to match), and those squares as one array (kept per size)."""
+        key = (int(round(size)), "inner")
+        found = self._cache.get(key)
+        if found is not None:
+            return found
+        n_rot, mid = self.cfg.rotations, len(self.cfg.scales) // 2
         out = []
-        for d, tpl, mask in cands:
+        for d, tpl, mask in self.templates(size)[mid * n_rot:(mid + 1) * n_rot]:
             n = tpl.shape[0]
             k = max(int(n / 1.4142) - 1, 5)
             o = (n - k) // 2
             out.append((d, np.ascontiguousarray(tpl[o:o + k, o:o + k]), mask))
-        return out
+        found = self._cache[key] = (out, np.stack([c[1] for c in out]))
+        return found
 
     def _track(self, image: np.ndarray, x: float, y: float, size: float, margin: float
                ) -> tuple[float, float, float, float]:
@@ -159,11 +180,9 @@ class TargetTracker:
                   min(int(y + r) + 1, h))
         n_rot = self.cfg.rotations
         full = self.templates(size)
-        mid = len(self.cfg.scales) // 2
-        at_size = full[mid * n_rot:(mid + 1) * n_rot]
         # the rotation that matched best is the one that found the position (matching each
         # rotation again around that position, as this once did, picks the same one)
-        (corr, x1, y1, _), best_rot = self._position(image, region, self._inner(at_size))
+        (corr, x1, y1, _), best_rot = self._position(image, region, *self._inner(size))
         if corr < self.cfg.min_corr:
             return corr, x1, y1, size
         scaled = [full[k * n_rot + best_rot] for k in range(len(self.cfg.scales))]
@@ -184,13 +203,15 @@ class TargetTracker:
         return c2, x2, y2, d2
 
     def _position(self, image: np.ndarray, region: tuple[int, int, int, int],
-                  inner: list[tuple[float, np.ndarray, np.ndarray]]
+                  inner: list[tuple[float, np.ndarray, np.ndarray]],
+                  stacked: np.ndarray | None = None
                   ) -> tuple[tuple[float, float, float, float], int]:
         """The best (correlation, x, y, diameter) of the rotations' inner squares in
-        ``region``, and its rotation. Coarse to fine: the rotation that matched last over the
-        whole window, then every rotation within ``rotation_window`` px of its best position
-        (the ball's pattern turns a few degrees a frame). If that finds no match good enough,
-        every rotation over the whole window, as with ``rotation_window`` 0."""
+        ``region`` (``stacked``: the squares as one array), and its rotation. Coarse to fine:
+        the rotation that matched last over the whole window, then every rotation within
+        ``rotation_window`` px of its best position (the ball's pattern turns a few degrees a
+        frame). If that finds no match good enough, every rotation over the whole window, as
+        with ``rotation_window`` 0."""
         near = self.cfg.rotation_window
         if near > 0:
             last = len(inner) // 2 if self.rotation is None else self.rotation
@@ -200,11 +221,11 @@ class TargetTracker:
                 x0, y0 = int(round(xa - (k - 1) / 2)), int(round(ya - (k - 1) / 2))
                 window = (max(x0 - near, region[0]), max(y0 - near, region[1]),
                           min(x0 + k + near, region[2]), min(y0 + k + near, region[3]))
-                best, rot = self._best(image, window, inner, masked=False)
+                best, rot = self._best(image, window, inner, masked=False, stacked=stacked)
                 if best[0] >= self.cfg.min_corr:
                     self.rotation = rot
                     return best, rot
-        best, rot = self._best(image, region, inner, masked=False)
+        best, rot = self._best(image, region, inner, masked=False, stacked=stacked)
         if rot >= 0:
             self.rotation = rot
         return best, rot

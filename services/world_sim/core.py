@@ -91,7 +91,7 @@ def view_margin(camera: Camera, size: int = 1024) -> int | None:
     return margin if margin <= size else None
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=2)  # a world's two starts; each parents' episode has a new seed
 def noise_bank(seed: int, sigma: float, shape: tuple[int, int, int]
                ) -> tuple[np.ndarray, dict]:
     """The sensor noise frames of an episode of ``seed`` (read-only: the worlds of one seed
