@@ -63,3 +63,34 @@ def test_coarse_to_fine_rotation_search_finds_what_the_whole_search_finds():
             frames += 1
         assert fine.rotation is not None
     assert frames == 400
+
+
+def test_the_rotations_best_at_once_is_the_first_best_candidate_by_candidate():
+    import cv2
+
+    from roboinfant.tracker import correlation
+
+    rng = np.random.default_rng(4)
+    tracker = TargetTracker(TargetConfig())
+    for trial in range(30):
+        image = rng.integers(0, 256, (60, 70), dtype=np.uint8)
+        if trial % 5 == 4:
+            image[:] = 90  # flat: every score -1, the first candidate at the first position
+        tpls = [rng.integers(0, 256, (19, 19), dtype=np.uint8) for _ in range(11)]
+        if trial % 3 == 2:
+            tpls[7] = tpls[2].copy()  # a tie between candidates: the first one wins
+        cands = [(19.0, t, None) for t in tpls]
+        region = (3, 2, 3 + 45, 2 + 40)
+        sub = image[2:42, 3:48]
+        assert correlation.direct_many(sub.shape, tpls[0].shape)
+        want, which = (-2.0, 0.0, 0.0, 0.0), -1
+        for k, t in enumerate(tpls):  # one by one, as the loop for other candidates does
+            res = correlation.ccoeff_normed_many(sub, [t])[0]
+            res[~np.isfinite(res)] = -1.0
+            _, mx, _, loc = cv2.minMaxLoc(res)
+            if mx > want[0]:
+                want, which = (mx, 3 + loc[0] + 9.0, 2 + loc[1] + 9.0, 19.0), k
+        stacked = np.stack(tpls)
+        for kept in (None, stacked):
+            assert tracker._best(image, region, cands, masked=False, stacked=kept) == (
+                want, which)
