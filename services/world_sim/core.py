@@ -267,16 +267,18 @@ class World:
                                        borderMode=self._border)
             compose.blend_far(img, blur, far)
         self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)
-        depth = np.full(img.shape, np.inf) if self._draws_depth() else None
+        # a depth per pixel only when an obstacle is drawn against what is nearer
+        depth = np.full(img.shape, np.inf) if len(self._obs_r) else None
         ball = self.target_image()
         if ball is not None and ball[2] > 0:
             u, v, d, _ = ball
             if -d < u < self.camera.width + d and -d < v < self.camera.height + d:
                 painted = tgt.draw_ball(img, self._ball, u, v, d, self._ball_patches)
                 if painted is not None:
-                    _, z = physics.project(self.camera, self.state.pose[None], np.array(
-                        [[[*self.state.target, self.target_spec.radius]]]))
-                    depth[painted] = float(z[0, 0])
+                    if depth is not None:
+                        _, z = physics.project(self.camera, self.state.pose[None], np.array(
+                            [[[*self.state.target, self.target_spec.radius]]]))
+                        depth[painted] = float(z[0, 0])
                     self.labels[painted] = LABEL_BALL
         if len(self._obs_r):
             boxes, seen = self.obstacle_boxes()
@@ -291,6 +293,3 @@ class World:
             int(self.rng.integers(len(self._noise_bank)))]
         return compose.sensor(img, gain, noise)
 
-    def _draws_depth(self) -> bool:
-        """Whether this frame paints anything by depth (a ball or an obstacle may be in it)."""
-        return self.target_spec is not None or len(self._obs_r) > 0
