@@ -11,10 +11,14 @@ names the sources use come in ``env``.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+
+FEW_VALUES = 32  # float arrays up to this size are checked value by value, in Python
+EMPTY_SHAPES_KEPT = 8  # per array field, the empty shapes whose one array is kept
 
 # field kind -> the expression that makes a scalar field's wire value from ``{v}``
 _SCALAR = {"float": "float({v})", "int": "int({v})", "bool": "bool({v})",
@@ -63,10 +67,14 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
     """``values(st) -> dict`` of a decoded wire struct: each field of ``fields`` (name, may it be
     missing, an array's dtype or None) in order; an array built over the message's bytes, its
     data's length checked against its shape and a float array's ``n`` values by
-    ``all_finite(array, n)`` (``error`` otherwise); a field that may be missing and is
-    (``unset``) left out."""
+    ``all_finite(array, n)`` (``error`` otherwise); an empty array (no values) one kept per
+    shape, read-only as the others, over no message; a field that may be missing and is
+    (``unset``) left out. Building an array costs 1 µs in a hot loop and ten times that in a
+    service that has just woken (README, speed), and empty ones are common (boxes of nothing
+    seen, the tables of a world with no obstacles)."""
     env: dict[str, Any] = {"_unset": unset, "_Err": error, "_ndarray": np.ndarray,
-                           "_prod": math.prod, "_finite": all_finite}
+                           "_prod": math.prod, "_finite": all_finite, "_all": all, "_map": map,
+                           "_isfinite": math.isfinite}
     lines = ["def values(st):", "    r = {}"]
     for k, (name, optional, dtype) in enumerate(fields):
         pad = "    "
@@ -80,15 +88,27 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
         if dtype is None:
             lines.append(f"{pad}r[{name!r}] = v")
             continue
-        env[f"_dt{k}"] = dtype
+        env[f"_dt{k}"], env[f"_none{k}"] = dtype, {}
         lines += [f"{pad}n = _prod(v.shape)",
                   f"{pad}if len(v.data) != n * {dtype.itemsize}:",
                   f"{pad}    raise _Err({f'field {name!r} data length does not match shape '!r}"
                   " + str(v.shape))",
-                  f"{pad}a = _ndarray(v.shape, _dt{k}, v.data)"]
-        if dtype.kind == "f":
-            lines += [f"{pad}if n and not _finite(a, n):",
-                      f"{pad}    raise _Err({f'field {name!r} holds non-finite values'!r})"]
-        lines.append(f"{pad}r[{name!r}] = a")
+                  f"{pad}if n:",
+                  f"{pad}    a = _ndarray(v.shape, _dt{k}, v.data)"]
+        if dtype.kind == "f" and dtype.byteorder in "<=" and sys.byteorder == "little":
+            # a few values: Python's own loop over them is quicker than numpy's ufuncs
+            lines += [f"{pad}    if not (_all(_map(_isfinite, v.data.cast({dtype.char!r})))",
+                      f"{pad}            if n <= {FEW_VALUES} else _finite(a, n)):",
+                      f"{pad}        raise _Err({f'field {name!r} holds non-finite values'!r})"]
+        elif dtype.kind == "f":
+            lines += [f"{pad}    if not _finite(a, n):",
+                      f"{pad}        raise _Err({f'field {name!r} holds non-finite values'!r})"]
+        lines += [f"{pad}else:",  # an empty array: one per shape, made once (it holds nothing)
+                  f"{pad}    a = _none{k}.get(v.shape)",
+                  f"{pad}    if a is None:",
+                  f"{pad}        a = _ndarray(v.shape, _dt{k}, b'')  # not over the message",
+                  f"{pad}        if len(_none{k}) < {EMPTY_SHAPES_KEPT}:",
+                  f"{pad}            _none{k}[v.shape] = a",
+                  f"{pad}r[{name!r}] = a"]
     lines.append("    return r")
     return _compile("\n".join(lines) + "\n", env, "values")

@@ -129,3 +129,47 @@ def test_the_quick_constructors_keep_the_dataclass_signature_and_defaults():
     assert msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1).seed == -1
     with pytest.raises(TypeError, match="missing"):
         msgs.Frame(t=0.0)
+
+
+@pytest.mark.parametrize("n", [1, 3, 16, 32, 33, 400])
+def test_a_non_finite_value_anywhere_is_refused_in_small_and_large_float_arrays(n):
+    # up to codegen.FEW_VALUES values they are checked one by one in Python, above by numpy
+    for where in (0, n - 1, n // 2):
+        for bad in (np.nan, np.inf, -np.inf):
+            values = np.arange(n, dtype=np.float64)
+            values[where] = bad
+            raw = msgpack.unpackb(msgs.encode(_truth()), raw=False)
+            raw["target"] = {"dtype": "<f8", "shape": [n], "data": values.tobytes()}
+            with pytest.raises(msgs.MessageError, match="'target' holds non-finite"):
+                msgs.decode(msgpack.packb(raw))
+            vectors = np.zeros((1, n, 2), np.float32)
+            vectors.reshape(-1)[2 * where + 1] = bad
+            flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=vectors,
+                                  sad=np.zeros((0, 0), np.int32), valid=np.zeros((0, 0), bool),
+                                  centers=np.zeros((0, 0, 2), np.float32))
+            with pytest.raises(msgs.MessageError, match="'vectors' holds non-finite"):
+                msgs.decode(msgs.encode(flow))
+    fine = np.linspace(-3e38, 3e38, 2 * n).astype(np.float32).reshape(1, n, 2)
+    flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=fine,
+                          sad=np.zeros((0, 0), np.int32), valid=np.zeros((0, 0), bool),
+                          centers=np.zeros((0, 0, 2), np.float32))
+    assert np.array_equal(msgs.decode(msgs.encode(flow)).vectors, fine)
+
+
+def test_empty_arrays_decode_to_one_kept_array_per_shape_that_holds_no_message():
+    flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=np.zeros((2, 3, 2), np.float32),
+                          sad=np.zeros((0, 5), np.int32), valid=np.zeros((0, 5), bool),
+                          centers=np.zeros((0, 5, 2), np.float32))
+    data = msgs.encode(flow)
+    a, b = msgs.decode(data), msgs.decode(bytes(data))
+    assert a.sad is b.sad and a.sad.shape == (0, 5) and a.sad.dtype == np.int32
+    assert not a.sad.flags.writeable and a.sad.base is not None and len(a.sad.base) == 0
+    assert a.vectors is not b.vectors  # arrays with values are the message's own
+    for k in range(1, 40):  # many shapes: each decodes right, a few are kept
+        sad = np.zeros((0, k), np.int32)
+        got = msgs.decode(msgs.encode(dataclasses.replace(flow, sad=sad, valid=sad != 0)))
+        assert got.sad.shape == (0, k) and got.valid.dtype == bool
+
+
+def _truth() -> msgs.SimTruth:
+    return next(m for m in samples() if isinstance(m, msgs.SimTruth))
