@@ -1,6 +1,7 @@
 """loop-childhood: closed-loop steps per second of childhood with a trained pursuit policy
 deployed, five services as processes on the bus (`up childhood --policy`, lockstep), against
-the same cores composed in one process without the bus, over the same seeded episodes.
+the same cores composed in one process without the bus, over the same seeded episodes; each
+the median of three runs, the two ways alternating.
 
 Per frame both run world_sim's step and render, the tracker's flow and target routine (§4.2.1),
 the learner's greedy pursuit (the deployed table), the arbiter and the motor map. The policy is
@@ -65,7 +66,7 @@ def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) 
     return k / (time.perf_counter() - t0)
 
 
-def main(seconds: float = 8.0) -> int:
+def main(seconds: float = 6.0) -> int:
     cfg = PursuitConfig()
     q, _ = pursuit.train(cfg, childhood.geometric_maker(cfg))
     starts = childhood.eval_starts(cfg, 60, ENV, seed=0)
@@ -73,9 +74,9 @@ def main(seconds: float = 8.0) -> int:
         path = os.path.join(tmp, "pursuit.npz")
         policy_file.save_policy(path, q, cfg, pursuit.Curve())
         learner = f"--learner-args=--policy {path} --env {ENV} --starts {format_starts(starts)}"
-        bus_rate = over_bus(seconds, "childhood", learner, f"--world-sim-args=--env {ENV}")
-    base = in_process(q, cfg, starts, seconds)
-    report_loop("loop-childhood", bus_rate, base, target=250)
+        report_loop("loop-childhood", lambda: over_bus(seconds, "childhood", learner,
+                                                       f"--world-sim-args=--env {ENV}"),
+                    lambda: in_process(q, cfg, starts, seconds), target=250)
     return 0
 
 

@@ -1,5 +1,6 @@
 """loop-lockstep: closed-loop steps per second, five services as processes on the bus, against
-the same five cores composed in one process without the bus (the bus's whole cost on the loop)."""
+the same five cores composed in one process without the bus (the bus's whole cost on the loop);
+each the median of three runs, the two ways alternating."""
 
 from __future__ import annotations
 
@@ -43,10 +44,9 @@ def over_bus(seconds: float, *up_args: str) -> float:
     return (n1 - n0) / (t1 - t0)
 
 
-def main(seconds: float = 5.0) -> int:
-    bus_rate = over_bus(seconds)
-    base = in_process(seconds)
-    report_loop("loop-lockstep", bus_rate, base, target=400)
+def main(seconds: float = 4.0) -> int:
+    report_loop("loop-lockstep", lambda: over_bus(seconds), lambda: in_process(seconds),
+                target=400)
     return 0
 
 

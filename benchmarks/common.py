@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Callable
 
@@ -29,10 +30,21 @@ def report(name: str, ours: float, baseline: float, unit: str, higher_is_better:
     return line
 
 
-def report_loop(name: str, bus_rate: float, in_process: float, target: float) -> str:
-    """The BENCH line of a closed loop over the bus against its cores in one process, and the
-    two rates in words."""
-    line = report(name, bus_rate, in_process, "steps/s", higher_is_better=True)
-    print(f"{name}: {bus_rate:.0f} steps/s over the bus (target >= {target:.0f}), "
-          f"{in_process:.0f} steps/s in one process", flush=True)
+LOOP_REPEATS = 3  # a loop's rates: the median of this many runs each way, alternating
+
+
+def report_loop(name: str, bus_rate: Callable[[], float], in_process: Callable[[], float],
+                target: float, repeats: int = LOOP_REPEATS) -> str:
+    """The BENCH line of a closed loop over the bus against its cores in one process: the
+    medians of ``repeats`` runs of each, one after the other (this machine's speed moves from
+    minute to minute), and the runs' rates in words."""
+    bus, base = [], []
+    for _ in range(repeats):
+        bus.append(bus_rate())
+        base.append(in_process())
+    line = report(name, statistics.median(bus), statistics.median(base), "steps/s",
+                  higher_is_better=True)
+    print(f"{name}: {statistics.median(bus):.0f} steps/s over the bus (target >= {target:.0f};"
+          f" runs {', '.join(f'{r:.0f}' for r in bus)}), {statistics.median(base):.0f} steps/s"
+          f" in one process (runs {', '.join(f'{r:.0f}' for r in base)})", flush=True)
     return line
