@@ -630,7 +630,7 @@ class Liveliness:
         publisher of what it sent), or held one until less than GONE_GRACE s ago: a token's
         withdrawal travels ahead of the data its session sent just before closing. Never
         blocks: it runs on zenoh's callback threads."""
-        if zid in self._holders.get(service, ()):  # as _holds: the common case, first
+        if zid in self._holders.get(service, ()):  # the common case, first
             return True
         now, prefix, tail = time.monotonic(), f"{self._prefix}{service}/", "/" + zid
         with self._cond:
@@ -645,9 +645,6 @@ class Liveliness:
         """The live token keys of a service."""
         with self._cond:
             return list(self.tokens.get(service, ()))
-
-    def _holds(self, service: str, zid: str) -> bool:
-        return zid in self._holders.get(service, ())
 
     def on_return(self, service: str, fn) -> None:
         """Call ``fn()`` whenever ``service`` comes alive again after it was alive before (a

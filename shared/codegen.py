@@ -2,10 +2,12 @@
 written out field by field (no loop over specs, no per-field calls) and compiled once.
 
 What each generated function does is what ``msgs.encode`` and ``msgs._fast_values`` do for that
-type, in the same order, with the same conversions and checks: the same bytes out, the same
-arrays and the same ``MessageError`` in. They only skip the interpreter's work of walking the
-field table for every message (``benchmarks/bench_codec.py`` times them). Pure: no I/O; the
-names the sources use come in ``env``.
+type, in the same order, with the same conversions and checks: the same bytes out, equal arrays
+and the same ``MessageError`` in. They skip the interpreter's work of walking the field table
+for every message (``benchmarks/bench_codec.py`` times them), and, decoding, two numpy calls
+where there is little to do: an empty array is one kept per shape, and a float array of a few
+values is checked for finiteness in Python. Pure: no I/O; the names the sources use come in
+``env``.
 """
 
 from __future__ import annotations
