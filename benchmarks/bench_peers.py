@@ -102,7 +102,7 @@ def dora_pair(dora: str, size: int, rounds: int) -> float:
             return statistics.median(json.load(fh))
 
 
-def main(repeats: int = 3, rounds: int = 500) -> int:
+def main(repeats: int = 5, rounds: int = 500) -> int:
     dora = dora_cli()
     endpoint = free_endpoint()
     router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint,)))

@@ -6,6 +6,7 @@ search when the target is lost.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -99,10 +100,15 @@ class TargetTracker:
                 rot = cv2.warpAffine(img, m, (d, d), flags=cv2.INTER_LINEAR,
                                      borderMode=cv2.BORDER_REPLICATE)
                 out.append((float(d), rot, mask))
-        self._cache[key] = out
-        if len(self._cache) > 64:
+        return self._keep(key, out)
+
+    KEPT = 64  # templates and inner squares kept, by size (the oldest go first)
+
+    def _keep(self, key: tuple, value: Any) -> Any:
+        self._cache[key] = value
+        if len(self._cache) > self.KEPT:
             self._cache.pop(next(iter(self._cache)))
-        return out
+        return value
 
     def _match(self, image: np.ndarray, region: tuple[int, int, int, int],
                cands: list[tuple[float, np.ndarray, np.ndarray]], masked: bool = True
@@ -167,8 +173,7 @@ class TargetTracker:
             k = max(int(n / 1.4142) - 1, 5)
             o = (n - k) // 2
             out.append((d, np.ascontiguousarray(tpl[o:o + k, o:o + k]), mask))
-        found = self._cache[key] = (out, np.stack([c[1] for c in out]))
-        return found
+        return self._keep(key, (out, np.stack([c[1] for c in out])))
 
     def _track(self, image: np.ndarray, x: float, y: float, size: float, margin: float
                ) -> tuple[float, float, float, float]:

@@ -94,3 +94,13 @@ def test_the_rotations_best_at_once_is_the_first_best_candidate_by_candidate():
         for kept in (None, stacked):
             assert tracker._best(image, region, cands, masked=False, stacked=kept) == (
                 want, which)
+
+
+def test_the_kept_templates_and_inner_squares_stay_bounded():
+    tracker = TargetTracker(TargetConfig())
+    tracker.reference = np.random.default_rng(1).integers(0, 256, (40, 40), dtype=np.uint8)
+    for size in range(8, 8 + 3 * TargetTracker.KEPT):  # a ball seen at ever new sizes
+        tracker.templates(float(size))
+        tracker._inner(float(size))
+    assert len(tracker._cache) <= TargetTracker.KEPT
+    assert (8 + 3 * TargetTracker.KEPT - 1, "inner") in tracker._cache  # the latest are kept
