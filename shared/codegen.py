@@ -97,13 +97,13 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
                   " + str(v.shape))",
                   f"{pad}if n:",
                   f"{pad}    a = _ndarray(v.shape, _dt{k}, v.data)"]
-        if dtype.kind == "f" and dtype.byteorder in "<=" and sys.byteorder == "little":
-            # a few values: Python's own loop over them is quicker than numpy's ufuncs
-            lines += [f"{pad}    if not (_all(_map(_isfinite, v.data.cast({dtype.char!r})))",
-                      f"{pad}            if n <= {FEW_VALUES} else _finite(a, n)):",
-                      f"{pad}        raise _Err({f'field {name!r} holds non-finite values'!r})"]
-        elif dtype.kind == "f":
-            lines += [f"{pad}    if not _finite(a, n):",
+        if dtype.kind == "f":
+            finite = "_finite(a, n)"
+            if dtype.byteorder in "<=" and sys.byteorder == "little":
+                # a few values: Python's own loop over them is quicker than numpy's ufuncs
+                finite = (f"(_all(_map(_isfinite, v.data.cast({dtype.char!r}))) "
+                          f"if n <= {FEW_VALUES} else {finite})")
+            lines += [f"{pad}    if not {finite}:",
                       f"{pad}        raise _Err({f'field {name!r} holds non-finite values'!r})"]
         lines += [f"{pad}else:",  # an empty array: one per shape, made once (it holds nothing)
                   f"{pad}    a = _none{k}.get(v.shape)",
