@@ -8,21 +8,22 @@ sequence = the sender's ``seq``. Run metadata goes into a ``roboinfant.run`` met
 
 from __future__ import annotations
 
+import contextlib
+import heapq
 import json
+import mmap
 import os
 import struct
-import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import msgpack
 import zstandard
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from roboinfant import mcap_salvage as salvage
 from roboinfant import msgs, topics
 
 PROFILE = "roboinfant"
@@ -158,14 +159,21 @@ class RecordingWriter:
 # -- reading ---------------------------------------------------------------------------------
 @dataclass
 class Recording:
-    """What a file holds: channels, schemas, metadata, and whether it was read whole."""
+    """What a file holds: channels, schemas, metadata, whether it was read through its index,
+    and the places that could not be read (``damage``; reading went on past each)."""
 
     path: str
     channels: dict[int, Channel] = field(default_factory=dict)
     schemas: dict[int, Schema] = field(default_factory=dict)
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     indexed: bool = False
-    problem: str | None = None
+    damage: list[salvage.Damage] = field(default_factory=list)
+
+    @property
+    def problem(self) -> str | None:
+        """One line naming the file and its damage, or None when it was read whole."""
+        text = salvage.describe(self.damage)
+        return f"{self.path}: {text}" if text else None
 
 
 def _check_magic(path: str) -> None:
@@ -177,6 +185,12 @@ def _check_magic(path: str) -> None:
         raise NotMcap(f"{path}: not an MCAP file (bad magic)")
 
 
+@contextlib.contextmanager
+def _mapped(path: str) -> Iterator[mmap.mmap]:
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+        yield buf
+
+
 def has_index(path: str) -> bool:
     """Whether the file has a readable summary with chunk indexes."""
     summary = _summary(path)
@@ -184,7 +198,11 @@ def has_index(path: str) -> bool:
 
 
 def _summary(path: str):
+    """The file's summary if its CRC holds, else None (the callers then scan the file)."""
     try:
+        with _mapped(path) as buf:
+            if not salvage.summary_intact(buf):
+                return None
         with open(path, "rb") as fh:
             summary = make_reader(fh).get_summary()
     except Exception:  # a damaged footer/summary: fall back to the scan
@@ -194,38 +212,32 @@ def _summary(path: str):
 
 def scan(path: str, streams: Iterable[str] | None = None,
          rec: Recording | None = None) -> Iterator[tuple[Channel, Message]]:
-    """Every complete message in file order, tolerating a truncated or corrupt tail.
-
-    On damage, iteration ends and ``rec.problem`` says where (the messages before are kept).
-    """
+    """Every readable message in file order, without the index: a truncated tail, a corrupt
+    chunk or a broken record is skipped (``rec.damage`` says where) and reading goes on at the
+    next chunk whose CRC holds (``mcap_salvage.walk``)."""
     _check_magic(path)
     rec = rec if rec is not None else Recording(path)
     wanted = set(streams) if streams is not None else None
-    pos = 0
-    with open(path, "rb") as fh:
-        reader = StreamReader(fh, validate_crcs=True, record_size_limit=1 << 30)
-        try:
-            for record in reader.records:
-                pos = fh.tell()
-                if isinstance(record, Schema):
-                    rec.schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    rec.channels[record.id] = record
-                elif isinstance(record, Metadata):
-                    rec.metadata[record.name] = dict(record.metadata)
-                elif isinstance(record, Message):
-                    ch = rec.channels.get(record.channel_id)
-                    if ch is None:
-                        continue
-                    if wanted is None or ch.topic in wanted:
-                        yield ch, record
-        except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
-                UnicodeDecodeError, struct.error, zstandard.ZstdError) as exc:
-            rec.problem = (f"{path}: damaged after byte {pos} "
-                           f"({type(exc).__name__}: {str(exc)[:120] or 'truncated'})")
+    summary = _summary(path)
+    if summary is not None:  # every channel, also one whose chunk is damaged
+        rec.channels.update(summary.channels)
+        rec.schemas.update(summary.schemas)
+    with _mapped(path) as buf:
+        for pos, record in salvage.walk(buf, rec.damage):
+            if isinstance(record, Message):
+                ch = rec.channels.get(record.channel_id)
+                if ch is not None and (wanted is None or ch.topic in wanted):
+                    yield ch, record
+            elif isinstance(record, (Channel, Schema)):
+                known = rec.channels if isinstance(record, Channel) else rec.schemas
+                if known.setdefault(record.id, record) != record:  # the first one holds
+                    rec.damage.append(salvage.Damage(
+                        pos, f"{type(record).__name__.lower()} {record.id} defined again "
+                        "otherwise"))
+            elif isinstance(record, Metadata):
+                rec.metadata[record.name] = dict(record.metadata)
 
 
-_CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
 _RECORD_HEAD = struct.Struct("<BQ")
 OP_MESSAGE = 0x05
@@ -234,9 +246,9 @@ OP_MESSAGE = 0x05
 def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
                      ) -> Iterator[tuple[str, int, bytes]] | None:
     """(key, log time, bytes) of some streams, file order, reading only the chunks the index
-    says hold them and walking their records with ``struct`` (CRC-checked). The mcap reader
-    does the same a field at a time in Python; this is the fast path of `babyhood fit`.
-    None when the file has no usable index."""
+    says hold them and walking their records with ``struct`` (CRC-checked); a damaged chunk is
+    skipped (``rec.damage``). The mcap reader does the same a field at a time in Python; this
+    is the fast path of `babyhood fit`. None when the file has no usable index."""
     summary = _summary(path)
     if summary is None or not summary.chunk_indexes:
         return None
@@ -246,40 +258,31 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
 
     def walk() -> Iterator[tuple[str, int, bytes]]:
         dec = zstandard.ZstdDecompressor()
-        try:
-            with open(path, "rb") as fh:
-                for ci in summary.chunk_indexes:
-                    if not wanted.keys() & ci.message_index_offsets.keys():
-                        continue
-                    fh.seek(ci.chunk_start_offset)
-                    raw = fh.read(ci.chunk_length)
-                    _op, _n, _s, _e, usize, crc = _CHUNK_HEAD.unpack_from(raw, 0)
-                    pos = _CHUNK_HEAD.size
-                    (clen,) = struct.unpack_from("<I", raw, pos)
-                    comp = raw[pos + 4:pos + 4 + clen].decode()
-                    pos += 4 + clen
-                    (rlen,) = struct.unpack_from("<Q", raw, pos)
-                    body = raw[pos + 8:pos + 8 + rlen]
-                    if len(body) != rlen:
-                        raise ValueError("chunk shorter than its length")
-                    data = (dec.decompress(body, max_output_size=usize) if comp == "zstd"
-                            else body if comp == "" else None)
-                    if data is None:
-                        raise ValueError(f"unsupported compression {comp!r}")
-                    if crc and zlib.crc32(data) != crc:
-                        raise ValueError("chunk CRC mismatch")
+        with _mapped(path) as buf:
+            for ci in summary.chunk_indexes:
+                if not wanted.keys() & ci.message_index_offsets.keys():
+                    continue
+                try:
+                    chunk, _end = salvage.chunk_from(buf, ci.chunk_start_offset)
+                    data = salvage.chunk_data(chunk, dec)
+                    found = []
                     off, end = 0, len(data)
                     while off < end:
                         op, length = _RECORD_HEAD.unpack_from(data, off)
                         off += _RECORD_HEAD.size
+                        if off + length > end:
+                            raise ValueError("a record runs past its chunk")
                         if op == OP_MESSAGE:
                             cid, _seq, log_time, _pub = _MESSAGE_HEAD.unpack_from(data, off)
                             key = wanted.get(cid)
                             if key is not None:
-                                yield key, log_time, data[off + _MESSAGE_HEAD.size:off + length]
+                                found.append((key, log_time,
+                                              data[off + _MESSAGE_HEAD.size:off + length]))
                         off += length
-        except (OSError, ValueError, struct.error, UnicodeDecodeError, zstandard.ZstdError) as exc:
-            rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
+                except salvage.ERRORS as exc:
+                    rec.damage.append(salvage.Damage(ci.chunk_start_offset, salvage.what(exc)))
+                    continue
+                yield from found
 
     return walk()
 
@@ -288,8 +291,9 @@ def messages(path: str, streams: Iterable[str] | None = None,
              rec: Recording | None = None, ordered: bool = True
              ) -> Iterator[tuple[Channel, Message]]:
     """Messages of some streams (key expressions) through the index when the file has one,
-    else by a tolerant scan; in log-time order unless ``ordered`` is False (then in file order,
-    cheaper). Damage sets ``rec.problem``."""
+    else by the tolerant scan; in log-time order unless ``ordered`` is False (then in file
+    order, cheaper). Ties in log time go in file order, as the mcap reader orders them. A
+    damaged chunk is skipped and noted in ``rec.damage``; the others are all read."""
     _check_magic(path)
     rec = rec if rec is not None else Recording(path)
     summary = _summary(path)
@@ -299,18 +303,58 @@ def messages(path: str, streams: Iterable[str] | None = None,
     rec.indexed = True
     rec.channels.update(summary.channels)
     rec.schemas.update(summary.schemas)
-    topic_list = list(streams) if streams is not None else None
+    wanted = None if streams is None else set(streams)
+    ids = {cid for cid, ch in summary.channels.items() if wanted is None or ch.topic in wanted}
+    chunks = [ci for ci in summary.chunk_indexes
+              if wanted is None or ids & ci.message_index_offsets.keys()]
+    # (log time, chunk offset, index in chunk; -1 for a chunk not yet opened, which goes
+    # before its messages: it starts at or before them), item
+    with _mapped(path) as buf:
+        if ordered:
+            yield from _in_log_time(buf, chunks, summary.channels, ids, rec)
+        else:
+            for ci in chunks:
+                for _k, pair in _opened(buf, ci, summary.channels, ids, rec):
+                    yield pair
+        for mi in summary.metadata_indexes:
+            try:
+                meta = salvage.record_at(buf, mi.offset)
+                if not isinstance(meta, Metadata):
+                    raise ValueError("the index points at no metadata record")
+            except salvage.ERRORS as exc:
+                rec.damage.append(salvage.Damage(mi.offset, salvage.what(exc)))
+                continue
+            rec.metadata[meta.name] = dict(meta.metadata)
+
+
+def _opened(buf, ci, channels: dict[int, Channel], ids: set[int], rec: Recording
+            ) -> list[tuple[int, tuple[Channel, Message]]]:
+    """(index in its chunk, (channel, message)) of the wanted messages of one indexed chunk;
+    none, and the damage noted, when the chunk cannot be read."""
     try:
-        with open(path, "rb") as fh:
-            reader = make_reader(fh, validate_crcs=True)
-            for _schema, ch, msg in reader.iter_messages(topics=topic_list,
-                                                         log_time_order=ordered):
-                yield ch, msg
-            for m in reader.iter_metadata():
-                rec.metadata[m.name] = dict(m.metadata)
-    except (McapError, EOFError, ValueError, KeyError, IndexError, OSError,
-            struct.error, zstandard.ZstdError) as exc:
-        rec.problem = f"{path}: damaged ({type(exc).__name__}: {str(exc)[:120]})"
+        _chunk, records, _end = salvage.chunk_at(buf, ci.chunk_start_offset)
+    except salvage.ERRORS as exc:
+        rec.damage.append(salvage.Damage(ci.chunk_start_offset, salvage.what(exc)))
+        return []
+    return [(k, (channels[r.channel_id], r)) for k, r in enumerate(records)
+            if isinstance(r, Message) and r.channel_id in ids]
+
+
+def _in_log_time(buf, chunks: list, channels: dict[int, Channel], ids: set[int],
+                 rec: Recording) -> Iterator[tuple[Channel, Message]]:
+    """The chunks' messages merged by log time, opening each chunk when its start time comes
+    up; ties go by chunk offset, then place in the chunk (the mcap reader's order)."""
+    # (log time, chunk offset, index in its chunk or -1 for a chunk not yet opened, item)
+    heap: list[tuple[int, int, int, object]] = [
+        (ci.message_start_time, ci.chunk_start_offset, -1, ci) for ci in chunks]
+    heapq.heapify(heap)
+    while heap:
+        _t, off, k, item = heapq.heappop(heap)
+        if k >= 0:
+            yield item
+            continue
+        for k, pair in _opened(buf, item, channels, ids, rec):
+            heapq.heappush(heap, (pair[1].log_time, off, k, pair))
 
 
 def stream_key(stream: str, robot: str = topics.DEFAULT_ROBOT) -> str:

@@ -30,13 +30,14 @@ class View:
 
 
 def views(path: str, robot: str = topics.DEFAULT_ROBOT, start: float = 0.0,
-          end: float | None = None) -> Iterator[View]:
+          end: float | None = None, rec: record.Recording | None = None) -> Iterator[View]:
     """Frames of a recording in order, each with the tracker's messages for it, between
-    ``start`` and ``end`` seconds of sim time; RecordingError on a damaged file."""
+    ``start`` and ``end`` seconds of sim time; RecordingError when the file is not MCAP, and a
+    damaged place skipped and noted in ``rec.damage``."""
     keys = [record.stream_key(s, robot) for s in STREAMS]
     by_seq: dict[int, View] = {}
     order: list[int] = []
-    for _ch, m in record.messages(path, keys):
+    for _ch, m in record.messages(path, keys, rec):
         try:
             msg = msgs.decode(m.data)
         except msgs.MessageError:

@@ -32,7 +32,7 @@ def _finite_only(seq: list, values: list, extra: list | None = None
     every float array), checked at once: their seqs, values and ``extra``, and how many were
     dropped."""
     vals = np.array(values) if values else np.zeros((0, 2))
-    ok = np.isfinite(vals.reshape(len(vals), -1)).all(axis=1)
+    ok = np.isfinite(vals).all(axis=tuple(range(1, vals.ndim)))
     keep = np.array(extra)[ok] if extra is not None else None
     return np.array(seq, int)[ok], vals[ok], keep, int((~ok).sum())
 
@@ -90,13 +90,14 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     flow_seq, flows, valid, dropped = _finite_only(flow_seq, flows, valid)
     truth_seq, truth_vel, _, dropped_truth = _finite_only(truth_seq, truth_vel)
     bad += dropped + dropped_truth
+    problem = rec.problem
     if not len(flows) or not wheel_seq:
-        raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages")
+        raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages"
+                         + (f" ({problem})" if problem else ""))
     pairs = babyhood.pair_flows(
         flow_seq, flows, valid, np.array(wheel_seq), np.array(wheel_act),
         truth_seq if len(truth_seq) else None, truth_vel if len(truth_vel) else None,
         settle=settle)
-    problem = rec.problem
     if bad:
         problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"
     if other_grid:
@@ -108,7 +109,10 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
 def fit_file(path: str, robot: str = topics.DEFAULT_ROBOT) -> FitResult:
     """Read, pair, average (LMedS), SVD; R^2 of true speeds on (a1, a2) when truth exists."""
     pairs, centers, shape, problem = read_pairs(path, robot)
-    model = babyhood.fit(pairs)
+    try:
+        model = babyhood.fit(pairs)
+    except ValueError as exc:  # too few samples: say too what of the file was unreadable
+        raise ValueError(f"{exc} ({problem})" if problem else str(exc)) from None
     speeds = babyhood.true_speeds(pairs)
     r2f = babyhood.r2_linear(model.coeffs, speeds[:, 0])
     r2t = babyhood.r2_linear(model.coeffs, speeds[:, 1])

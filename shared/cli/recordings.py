@@ -49,7 +49,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         for k, v in sorted(meta.items()):
             print(f"  {k}: {v}")
     if rec.problem:
-        print(f"roboinfant info: {rec.problem}; the {total} messages before it are listed",
+        print(f"roboinfant info: {rec.problem}; the {total} readable messages are listed",
               file=sys.stderr)
         return 1
     return 0
@@ -93,7 +93,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 raise CliError(str(exc)) from None
             total += sent
             if problem:
-                print(f"roboinfant replay: {problem}; replayed what came before it",
+                print(f"roboinfant replay: {problem}; replayed every readable message",
                       file=sys.stderr)
             if not args.loop or stop.is_set() or sent == 0:
                 break
@@ -177,7 +177,7 @@ def cmd_cat(args: argparse.Namespace) -> int:
     except BrokenPipeError:
         return 0
     if rec.problem:
-        print(f"roboinfant cat: {rec.problem}; printed what came before it", file=sys.stderr)
+        print(f"roboinfant cat: {rec.problem}; printed every readable message", file=sys.stderr)
         return 1
     return 0
 
@@ -190,18 +190,26 @@ def cmd_video(args: argparse.Namespace) -> int:
         video.codec_for(args.output)  # a bad suffix before the recording is read
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    rec = record.Recording(existing_file(args.file))
     try:
         n, fitted = video.write_video(args.output, (video.annotate(v) for v in video.views(
-            existing_file(args.file), args.robot, args.start, args.end)), fps=args.fps)
+            args.file, args.robot, args.start, args.end, rec)), fps=args.fps)
     except record.RecordingError as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:
         raise CliError(str(exc)) from None
     if n == 0:
-        raise CliError(f"{args.file}: no camera frames between {args.start} and {args.end} s")
+        span = (f"between {args.start} and {args.end} s" if args.end is not None
+                else f"from {args.start} s on")
+        raise CliError(f"{args.file}: no camera frames {span}"
+                       + (f" ({rec.problem})" if rec.problem else ""))
     note = (f" ({fitted} frames of another size than the first were fitted into its size)"
             if fitted else "")
     print(f"wrote {n} frames to {args.output}{note}")
+    if rec.problem:
+        print(f"roboinfant video: {rec.problem}; made from every readable frame",
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -228,7 +236,7 @@ def cmd_export(args: argparse.Namespace) -> int:
           f"{len(st.topics)} topics to {args.output} (open it in Foxglove; layout "
           "compose/foxglove_layout.json)")
     if st.problem:
-        print(f"roboinfant export: {st.problem}; exported what came before it", file=sys.stderr)
+        print(f"roboinfant export: {st.problem}; exported every readable message", file=sys.stderr)
         return 1
     return 0
 
@@ -265,7 +273,7 @@ def add_parsers(sub) -> None:
     bf.add_argument("-o", "--output", default="sensorimotor.npz")
     bf.add_argument("--figures", default=None, metavar="DIR", help="write Fig. 5-7 PNGs here")
     bf.add_argument("--robot", default=topics.DEFAULT_ROBOT)
-    vd = sub.add_parser("video", help="a recording's robot's-eye view as an MP4")
+    vd = sub.add_parser("video", help="a recording's robot's-eye view as an MP4 or WebM")
     vd.add_argument("file")
     vd.add_argument("-o", "--output", required=True)
     vd.add_argument("--start", type=float, default=0.0, help="sim seconds")

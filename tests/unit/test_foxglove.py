@@ -131,7 +131,7 @@ def test_export_of_damaged_and_wrong_inputs(tmp_path):
     cut.write_bytes(data[: len(data) * 2 // 3])
     r = subprocess.run(CLI + ["export", "foxglove", str(cut), "-o", str(dst)],
                        capture_output=True, text=True, timeout=120)
-    assert r.returncode == 1 and "exported what came before it" in r.stderr
+    assert r.returncode == 1 and "exported every readable message" in r.stderr
     assert 0 < len(_read(dst)) < whole  # what came before the damage is kept
     keep = dst.read_bytes()
     junk = tmp_path / "junk.mcap"
