@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from roboinfant.cli.errors import CliError
+from roboinfant.cli.errors import CliError, at_least
 
 
 class StageError(RuntimeError):
@@ -286,7 +286,7 @@ def _save(run: Run, timings: dict[str, float]) -> None:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of `roboinfant bringup`."""
     p.add_argument("-o", "--out", default="runs/bringup", help="run directory")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=at_least(0), default=0)
     p.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
     p.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
     p.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",

@@ -41,6 +41,8 @@ class LearnerConfig:
             raise ValueError(f"--mode must be one of {', '.join(MODES)}, not {self.mode!r}")
         if self.hold < 1:
             raise ValueError("--hold must be >= 1")
+        if self.seed < 0:
+            raise ValueError("--seed must be >= 0")
         if not 0 <= self.epsilon <= 1:
             raise ValueError("--epsilon must be in [0, 1]")
         if self.resets not in ("learner", "parents"):

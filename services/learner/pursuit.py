@@ -86,6 +86,8 @@ class PursuitConfig:
             raise ValueError("need 0 <= --epsilon-min <= --epsilon <= 1")
         if self.frames_per_action < 1:
             raise ValueError("--frames-per-action must be >= 1")
+        if self.seed < 0:
+            raise ValueError("--seed must be >= 0")
         if self.envs < 1 or self.total_steps < 1 or self.max_steps < 1:
             raise ValueError("--envs, --total-steps and --max-steps must be >= 1")
         if self.task_distance < NEAR_DISTANCE or not 0.05 <= self.task_bearing <= 3.1:

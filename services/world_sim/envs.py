@@ -16,6 +16,8 @@ from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS, path_positions
 
 LAYOUTS = ("fixed", "youth", "clutter")
 MAX_OBSTACLES = 32
+FLOOR_EXTENT = 1000.0  # m: every position on the floor within +-this of the origin
+MAX_HEADING = 100.0  # rad: a start heading beyond this is no heading anyone meant
 SWEEP_DT, SWEEP_PERIODS, SWEEP_MAX_S = 0.05, 4, 600.0  # how moving paths are checked, s
 
 
@@ -96,7 +98,7 @@ class Environment:
                              f"{', '.join(MOTIONS)}")
         ball = self.target_start if self.target != "none" else None
         spec = self.target_spec()
-        check_layout(self.name, self.obstacles, self.start_pose[:2], ball, self.target_radius,
+        check_layout(self.name, self.obstacles, self.start_pose, ball, self.target_radius,
                      None if spec is None else (spec.motion, spec.speed, spec.path_radius))
 
 
@@ -117,6 +119,17 @@ def check_layout(name: str, obstacles: tuple[Obstacle, ...], start: tuple[float,
     (at t = 0), two obstacles overlapping or the ball inside one, at t = 0 or anywhere on their
     paths when they move (``ball_path``: the ball's motion, speed and path radius). A moving
     obstacle may run into the robot: that is a collision, not an impossible room."""
+    places = [("the robot's start", start[:2])] + [(f"obstacle {i}", (o.x, o.y))
+                                                    for i, o in enumerate(obstacles)]
+    if ball is not None:
+        places.append(("the ball", ball[:2]))
+    for what, (x, y) in places:
+        if not (abs(x) <= FLOOR_EXTENT and abs(y) <= FLOOR_EXTENT):
+            raise ValueError(f"environment {name}: {what} at ({x:g}, {y:g}) is off the floor "
+                             f"(|x|, |y| <= {FLOOR_EXTENT:g} m)")
+    if len(start) > 2 and not abs(start[2]) <= MAX_HEADING:
+        raise ValueError(f"environment {name}: the robot's heading {start[2]:g} rad is beyond "
+                         f"+-{MAX_HEADING:g}")
     if len(obstacles) > MAX_OBSTACLES:
         raise ValueError(f"environment {name}: {len(obstacles)} obstacles, at most "
                          f"{MAX_OBSTACLES}")

@@ -169,7 +169,7 @@ class SimNode:
             st = world.state
             ball = None if st.target is None else tuple(st.target)
             spec = env.target_spec()
-            envs.check_layout(env.name, world.obstacle_list, tuple(st.pose[:2]), ball,
+            envs.check_layout(env.name, world.obstacle_list, tuple(st.pose), ball,
                               env.target_radius,
                               None if spec is None else (spec.motion, spec.speed,
                                                          spec.path_radius))

@@ -42,6 +42,8 @@ class WorldSimConfig:
             raise ValueError("need 0 < --lockstep-timeout <= --lockstep-patience")
         if self.max_frames < 0:
             raise ValueError("--max-frames must be >= 0")
+        if self.seed < 0:
+            raise ValueError("--seed must be >= 0")
         if self.parents not in ("", "lem", "whole"):
             raise ValueError(f"--parents must be lem or whole, not {self.parents!r}")
         if self.episode_frames < 1:

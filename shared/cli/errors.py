@@ -37,3 +37,16 @@ def positive(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be a number above 0")
     return value
+
+
+def at_least(minimum: int):
+    """An argparse type: a whole number >= ``minimum`` (a seed, a count, days)."""
+    def whole(text: str) -> int:
+        value = int(text)  # argparse reports a ValueError as an invalid value
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= {minimum}")
+        if value >= 1 << 63:
+            raise argparse.ArgumentTypeError(f"{text!r} is too large")
+        return value
+    whole.__name__ = f"whole number >= {minimum}"
+    return whole

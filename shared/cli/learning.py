@@ -10,6 +10,7 @@ from collections.abc import Callable
 from roboinfant.cli.common import (
     CliError,
 )
+from roboinfant.cli.errors import at_least
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -157,12 +158,12 @@ def add_parsers(sub) -> None:
     tr.add_argument("--study", choices=["lem"], default=None,
                     help="lem: steps to 80 %% with LEM and uniform starts over task sizes "
                          "(--total-steps is each run's budget)")
-    tr.add_argument("--study-seeds", type=int, default=3, help="seeds per size and method")
+    tr.add_argument("--study-seeds", type=at_least(1), default=3, help="seeds per size and method")
     cfgmod.add_arguments(tr, PursuitConfig)
     ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy")
     ev.add_argument("task", choices=["pursuit", "youth"])
     ev.add_argument("--policy", required=True)
-    ev.add_argument("--episodes", type=int, default=100)
+    ev.add_argument("--episodes", type=at_least(1), default=100)
     ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
     ev.add_argument("--bus", action="store_true",
                     help="through the five processes (lockstep, embedded router); the same "
@@ -179,7 +180,7 @@ def add_parsers(sub) -> None:
                          "episodes")
     ev.add_argument("--env", default=None,
                     help="pursuit: target or moving-target; youth: youth or youth-moving")
-    ev.add_argument("--seed", type=int, default=100)
+    ev.add_argument("--seed", type=at_least(0), default=100)
     from roboinfant.cli import youth as cli_youth
     cli_youth.add_parsers(tr, ev)
 

@@ -18,6 +18,7 @@ from roboinfant.cli.common import (
     stream_key,
     typed,
 )
+from roboinfant.cli.errors import at_least, positive
 
 
 def cmd_topics(args: argparse.Namespace) -> int:
@@ -192,31 +193,31 @@ def add_parsers(sub) -> None:
     pb.add_argument("stream", help="stream name, e.g. motor/wheels")
     pb.add_argument("message", help="JSON of the message's fields, e.g. "
                     "'{\"action\": 0, \"omega_r\": 4, \"omega_l\": 4, \"reason\": \"action\"}'")
-    pb.add_argument("-n", "--count", type=int, default=1)
-    pb.add_argument("-r", "--rate", type=float, default=10.0, help="Hz between copies")
+    pb.add_argument("-n", "--count", type=at_least(1), default=1)
+    pb.add_argument("-r", "--rate", type=positive, default=10.0, help="Hz between copies")
     cl = sub.add_parser("call", help="ask a queryable with a typed request (sim/reset)")
     bus.add_bus_arguments(cl)
     cl.add_argument("name", help="sim/reset")
     cl.add_argument("request", nargs="?", default="{}",
                     help="JSON of the request's fields, e.g. '{\"env\": \"youth\", \"seed\": 3}'")
-    cl.add_argument("--timeout", type=float, default=5.0)
+    cl.add_argument("--timeout", type=positive, default=5.0)
     add_print_flags(cl)
     nd = sub.add_parser("nodes", help="live services: host, pid, uptime, rates")
     bus.add_bus_arguments(nd)
-    nd.add_argument("--seconds", type=float, default=2.5, help="seconds of health to read")
+    nd.add_argument("--seconds", type=positive, default=2.5, help="seconds of health to read")
     for name, fn_help in (("topics", "live streams, types and rates"),
                           ("echo", "print a stream's messages"), ("hz", "a stream's rate")):
         sp = sub.add_parser(name, help=fn_help)
         bus.add_bus_arguments(sp)
         if name != "topics":
             sp.add_argument("stream", help="stream name, e.g. tracker/flow")
-        sp.add_argument("--seconds", type=float, default=2.0 if name == "topics" else None,
+        sp.add_argument("--seconds", type=positive, default=2.0 if name == "topics" else None,
                         help="stop after S seconds")
         if name == "echo":
-            sp.add_argument("-n", "--count", type=int, default=None, help="stop after N")
+            sp.add_argument("-n", "--count", type=at_least(1), default=None, help="stop after N")
             add_print_flags(sp)
         if name == "hz":
-            sp.add_argument("-w", "--window", type=int, default=100,
+            sp.add_argument("-w", "--window", type=at_least(2), default=100,
                             help="messages the rate and period statistics are over (as "
                                  "`ros2 topic hz -w`)")
         if name == "topics":

@@ -13,6 +13,7 @@ from roboinfant.cli.common import (
     CliError,
     interruptible,
 )
+from roboinfant.cli.errors import at_least
 
 
 def cmd_certs(args: argparse.Namespace) -> int:
@@ -70,7 +71,7 @@ def add_parsers(sub) -> None:
     ct.add_argument("dir", help="directory to write ca.pem and <identity>.pem/-key.pem to")
     ct.add_argument("--hosts", action="append", default=[], metavar="ADDR[,ADDR...]",
                     help="addresses or names the router is reached at (beyond the loopback)")
-    ct.add_argument("--days", type=int, default=365, help="validity (default 365)")
+    ct.add_argument("--days", type=at_least(1), default=365, help="validity (default 365)")
     ct.add_argument("--force", action="store_true", help="replace an existing CA")
     rt = sub.add_parser("router", help="a standalone zenoh router (zenohd-compatible config)")
     rt.add_argument("-l", "--listen", action="append", default=[],

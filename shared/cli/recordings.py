@@ -18,6 +18,8 @@ from roboinfant.cli.common import (
     interruptible,
     open_client,
 )
+from roboinfant.cli.errors import at_least, positive
+from roboinfant.config import number
 from roboinfant.topics import SERVICES
 
 
@@ -25,6 +27,14 @@ def cmd_record(args: argparse.Namespace, rest: list[str]) -> int:
     """Run the recorder process in this process."""
     from roboinfant import recorder
     return recorder.main(rest)
+
+
+def check_span(args: argparse.Namespace) -> None:
+    """--start and --end: not negative, and the end after the start."""
+    if args.start < 0:
+        raise CliError(f"--start {args.start}: must not be negative")
+    if args.end is not None and args.end <= args.start:
+        raise CliError(f"--end {args.end} must be after --start {args.start}")
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -72,6 +82,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from roboinfant import record, replay
     if args.rate <= 0:
         raise CliError("--rate must be positive")
+    check_span(args)
     for svc in args.replace:
         if svc not in SERVICES:
             raise CliError(f"--replace {svc!r}: unknown service; known: {', '.join(SERVICES)}")
@@ -186,6 +197,7 @@ def cmd_video(args: argparse.Namespace) -> int:
     """The robot's-eye view of a recording as an MP4 or WebM: flow arrows, target box,
     candidates."""
     from roboinfant import record, video
+    check_span(args)
     try:
         video.codec_for(args.output)  # a bad suffix before the recording is read
     except ValueError as exc:
@@ -252,11 +264,11 @@ def add_parsers(sub) -> None:
     rcv.add_argument("-o", "--output", required=True)
     rp = sub.add_parser("replay", help="republish a recording on the bus")
     rp.add_argument("file")
-    rp.add_argument("--rate", type=float, default=1.0, help="speed factor of recorded timing")
+    rp.add_argument("--rate", type=positive, default=1.0, help="speed factor of recorded timing")
     rp.add_argument("--fast", action="store_true", help="as fast as possible")
     rp.add_argument("--streams", nargs="+", default=None, help="only these streams")
-    rp.add_argument("--start", type=float, default=0.0, help="seconds into the recording")
-    rp.add_argument("--end", type=float, default=None, help="seconds into the recording")
+    rp.add_argument("--start", type=number, default=0.0, help="seconds into the recording")
+    rp.add_argument("--end", type=number, default=None, help="seconds into the recording")
     rp.add_argument("--loop", action="store_true", help="start again at the end")
     rp.add_argument("--replace", action="append", default=[], metavar="SERVICE",
                     help="leave out what SERVICE published (a live one recomputes it)")
@@ -276,9 +288,9 @@ def add_parsers(sub) -> None:
     vd = sub.add_parser("video", help="a recording's robot's-eye view as an MP4 or WebM")
     vd.add_argument("file")
     vd.add_argument("-o", "--output", required=True)
-    vd.add_argument("--start", type=float, default=0.0, help="sim seconds")
-    vd.add_argument("--end", type=float, default=None, help="sim seconds")
-    vd.add_argument("--fps", type=float, default=30.0)
+    vd.add_argument("--start", type=number, default=0.0, help="sim seconds")
+    vd.add_argument("--end", type=number, default=None, help="sim seconds")
+    vd.add_argument("--fps", type=positive, default=30.0)
     vd.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     ex = sub.add_parser("export", help="a recording for other tools: foxglove")
     ex.add_argument("format", choices=("foxglove",),
@@ -289,7 +301,7 @@ def add_parsers(sub) -> None:
     ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
     ca.add_argument("file")
     ca.add_argument("--streams", nargs="+", default=None)
-    ca.add_argument("-n", "--count", type=int, default=None)
+    ca.add_argument("-n", "--count", type=at_least(1), default=None)
     ca.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     add_print_flags(ca)
 

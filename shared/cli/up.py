@@ -15,6 +15,7 @@ from roboinfant.cli.common import (
     CliError,
     loopback,
 )
+from roboinfant.cli.errors import at_least, positive
 from roboinfant.topics import SERVICES
 
 
@@ -22,8 +23,8 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of `roboinfant up`."""
     p.add_argument("graph", nargs="?", default="babyhood",
                    help="process graph: a name in compose/ or a TOML file (default: babyhood)")
-    p.add_argument("--duration", type=float, default=None, help="stop after S seconds")
-    p.add_argument("--seed", type=int, default=0, help="seed for world_sim and learner")
+    p.add_argument("--duration", type=positive, default=None, help="stop after S seconds")
+    p.add_argument("--seed", type=at_least(0), default=0, help="seed for world_sim and learner")
     p.add_argument("--robot", default=topics.DEFAULT_ROBOT, help="robot name")
     p.add_argument("-l", "--listen", default=None,
                    help="endpoint of the embedded router (default: the graph's [bus] router "
@@ -57,10 +58,10 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve a live Foxglove view (WebSocket) on 127.0.0.1:PORT "
                         "(default 8765)")
-    p.add_argument("--frames", type=int, default=None,
+    p.add_argument("--frames", type=at_least(1), default=None,
                    help="stop after world_sim has published this many frames")
-    p.add_argument("--max-restarts", type=int, default=5, help="restarts per service")
-    p.add_argument("--ready-timeout", type=float, default=60.0,
+    p.add_argument("--max-restarts", type=at_least(0), default=5, help="restarts per service")
+    p.add_argument("--ready-timeout", type=positive, default=60.0,
                    help="seconds to wait for every service's liveliness token")
     for svc in SERVICES:
         p.add_argument(f"--{svc.replace('_', '-')}-args", dest=f"{svc}_args", default="",
@@ -267,10 +268,11 @@ def add_parsers(sub) -> None:
     up = sub.add_parser("up", help="run a process graph with an embedded router")
     add_up_arguments(up)
     demo = sub.add_parser("demo", help="the main job: babyhood wandering, recorded, then fit")
-    demo.add_argument("--frames", type=int, default=4000, help="frames to wander (default 4000)")
+    demo.add_argument("--frames", type=at_least(1), default=4000,
+                      help="frames to wander (default 4000)")
     demo.add_argument("--out", default="runs/demo", help="where the recording, model and "
                       "figures go (default runs/demo)")
-    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--seed", type=at_least(0), default=0)
     demo.add_argument("-l", "--listen", default=bus.DEFAULT_ENDPOINT)
     run = sub.add_parser("run", help="run one service against a router (its own flags follow)",
                          add_help=False)

@@ -75,7 +75,10 @@ def test_lem_study_lines(tmp_path, capsys):
         kv = dict(p.split("=") for p in ln.split()[1:])
         assert 0 < float(kv["lem_steps"]) <= 61000 and 0 < float(kv["uniform_steps"]) <= 61000
     assert lines[-1].startswith("LEMSTUDY lem_speedup_hardest=") and fig.stat().st_size > 0
-    assert cli.main(["train", "pursuit", "--study", "lem", "--study-seeds", "0"]) == 1
+    import pytest
+    with pytest.raises(SystemExit) as exc:  # argparse: a usage error, the flag named
+        cli.main(["train", "pursuit", "--study", "lem", "--study-seeds", "0"])
+    assert exc.value.code == 2 and "--study-seeds" in capsys.readouterr().err
 
 
 def test_outputs_are_checked_before_any_work(tmp_path, capsys):
@@ -167,3 +170,31 @@ def test_services_meet_as_peers_only_on_an_unsecured_router_host(tmp_path, capsy
     capsys.readouterr()
     assert cli.main(["up", "--certs", str(certs), "--service-mode", "peer"]) == 1
     assert "a secured bus runs its services as clients" in capsys.readouterr().err
+
+
+def test_number_flags_refuse_what_no_run_can_mean(tmp_path, capsys):
+    import pytest
+    rec = tmp_path / "r.mcap"
+    rec.write_bytes(b"\x89MCAP0\r\n")
+    for argv, flag in ((["up", "--seed", "-5"], "--seed"), (["bringup", "--seed", "-1"], "--seed"),
+                       (["eval", "pursuit", "--policy", "p", "--seed", "-1"], "--seed"),
+                       (["cat", str(rec), "-n", "0"], "--count"),
+                       (["certs", str(tmp_path / "c"), "--days", "0"], "--days"),
+                       (["up", "--max-restarts", "-1"], "--max-restarts"),
+                       (["up", "--duration", "nan"], "--duration"),
+                       (["replay", str(rec), "--rate", "nan"], "--rate"),
+                       (["replay", str(rec), "--end", "inf"], "--end"),
+                       (["video", str(rec), "-o", "v.mp4", "--fps", "0"], "--fps"),
+                       (["hz", "camera/frame", "--seconds", "-1"], "--seconds")):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(argv)
+        assert exc.value.code == 2, argv
+        assert flag in capsys.readouterr().err, argv
+    assert not (tmp_path / "c").exists()
+    assert cli.main(["replay", str(rec), "--start", "5", "--end", "1"]) == 1
+    assert "--end 1.0 must be after --start 5.0" in capsys.readouterr().err
+    assert cli.main(["video", str(rec), "-o", str(tmp_path / "v.mp4"), "--start", "-1"]) == 1
+    assert "--start -1.0" in capsys.readouterr().err
+    for service in ("world_sim", "learner"):
+        assert cli.main(["run", service, "--seed", "-3"]) == 2  # a service's config error
+        assert "--seed must be >= 0" in capsys.readouterr().err

@@ -148,6 +148,10 @@ def test_bad_resets_change_nothing():
     for req in (msgs.encode(request(env="youth", seed=-3)),
                 msgs.encode(request(pose=[0.55, 0.05, 0])),
                 msgs.encode(request(pose=[1, 2])), msgs.encode(request(start=[0.5])),
+                # off the floor: the world would stand still in float precision
+                msgs.encode(request(pose=[1e308, 0, 0])), msgs.encode(request(pose=[0, 0, 1e9])),
+                msgs.encode(request(env="target", target=[-2e3, 0])),
+                msgs.encode(request(env="target", start=[1e300, 0.1])),
                 good.replace(b"youth", b"yout\xff"), good[:-3]):
         reply = msgs.decode(node.query("sim/reset", req), msgs.ResetReply)
         assert not reply.ok and reply.error.startswith("bad reset request")
