@@ -25,7 +25,7 @@ import zenoh
 
 from roboinfant import bus
 from roboinfant.graph import Graph, ServiceSpec
-from roboinfant.service import EXIT_REPLACED
+from roboinfant.service import EXIT_CONFIG, EXIT_REPLACED
 from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
@@ -175,6 +175,12 @@ class Launcher:
                 self.say(f"{child.spec.name} was replaced by another instance (--replace); "
                          "not restarting it here")
                 continue
+            if code == EXIT_CONFIG:  # argparse's code too: the same flags would fail again
+                self.failed = (f"{child.spec.name} refused its flags or files (exit code "
+                               f"{code}, its line above says why); not restarting it")
+                self.say(self.failed)
+                self.stop_event.set()
+                return
             if child.restarts >= self.max_restarts:
                 self.failed = (f"{child.spec.name} exited with code {code} and was restarted "
                                f"{child.restarts} times already; giving up")

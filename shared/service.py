@@ -11,6 +11,7 @@ from roboinfant import bus, config
 
 Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
 EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one did not start
+EXIT_CONFIG = 2  # its flags or the files they name are bad: a restart would fail the same way
 EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
 
 
@@ -36,7 +37,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
         bus_cfg = bus.bus_config_from_args(args, identity=service)
     except (ValueError, TypeError) as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_CONFIG
     node = bus.Node(service, bus_cfg)
     node.install_signal_handlers()
     node.log.info("config %s", config.describe(cfg))
@@ -47,7 +48,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
                 tick = setup(node, cfg)
             except ValueError as exc:  # a bad input file named in its flags: one line
                 print(f"roboinfant {service}: {exc}", file=sys.stderr)
-                return 2
+                return EXIT_CONFIG
             node.announce()
             node.spin(tick=tick, tick_period=tick_period)
     except bus.AlreadyRunning as exc:

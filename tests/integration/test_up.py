@@ -151,12 +151,27 @@ def test_introspection_commands():
 
 
 def test_a_service_that_keeps_crashing_is_named_and_everything_stops():
-    up = Up("--max-restarts", "1", "--motor-args", "--quick -1", ready_timeout=60)
+    with Up("--max-restarts", "1", "--duration", "600") as up:
+        for k in range(2):  # killed twice: restarted once, then the launcher gives up
+            start = len(up.lines)
+            subprocess.run(["kill", "-9", str(up.pids()["motor"][-1])], check=True)
+            if k == 0:
+                up.wait_line(r"\[launcher\] started motor pid=", 30, start)
+                up.wait_line(r"\[motor +\] .*config", 30, start)
+        assert up.proc.wait(timeout=30) == 1
+    text = "\n".join(up.lines)
+    assert "motor exited with code -9 and was restarted 1 times already; giving up" in text
+    assert not [p for ps in up.pids().values() for p in ps if alive(p)]
+
+
+def test_a_service_refusing_its_flags_is_not_restarted():
+    up = Up("--max-restarts", "3", "--motor-args", "--quick -1", ready_timeout=60)
     with pytest.raises(AssertionError):
         up.__enter__()
     assert up.proc.wait(timeout=30) == 1
     text = "\n".join(up.lines)
-    assert "motor" in text and ("giving up" in text or "not alive" in text)
+    assert "motor refused its flags or files (exit code 2" in text and "restart 1/" not in text
+    assert len(up.pids()["motor"]) == 1
     assert not [p for ps in up.pids().values() for p in ps if alive(p)]
 
 
