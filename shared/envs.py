@@ -27,6 +27,47 @@ from roboinfant.learner import childhood, pursuit
 from roboinfant.learner.pursuit import N_STATES, PursuitConfig
 
 
+def _action(action: Any) -> int:
+    """One of the 25 actions, or ValueError naming what was given (numpy would wrap -1 to the
+    last action and fail on 25 with an IndexError)."""
+    try:
+        a = int(action)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"action {action!r} is not one of 0..{N_ACTIONS - 1}") from None
+    if a != action or not 0 <= a < N_ACTIONS:
+        raise ValueError(f"action {action!r} is not one of 0..{N_ACTIONS - 1}")
+    return a
+
+
+def _actions(actions: Any, n: int) -> np.ndarray:
+    """``n`` actions, each one of the 25, or ValueError."""
+    a = np.asarray(actions)
+    bad = ValueError(f"need {n} whole actions in 0..{N_ACTIONS - 1}, got {actions!r}")
+    if a.size != n:
+        raise bad
+    if not np.issubdtype(a.dtype, np.integer):
+        try:
+            f = a.astype(float)
+        except (TypeError, ValueError):
+            raise bad from None
+        if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
+            raise bad
+    a = a.astype(int).reshape(n)
+    if np.any((a < 0) | (a >= N_ACTIONS)):
+        raise bad
+    return a
+
+
+def _start(options: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The ball's distance (m, above 0, at most 10) and bearing (rad, finite) from
+    ``options``, or ValueError."""
+    d, b = float(options["distance"]), float(options.get("bearing", 0.0))
+    if not 0 < d <= 10 or not np.isfinite(b):
+        raise ValueError(f"options distance {d!r} must be in (0, 10] m and bearing {b!r} "
+                         "finite")
+    return np.array([d]), np.array([b])
+
+
 def _config(max_steps: int, frames_per_action: int) -> PursuitConfig:
     cfg = PursuitConfig(max_steps=max_steps, frames_per_action=frames_per_action)
     cfg.validate()
@@ -59,7 +100,7 @@ class PursuitEnv(gym.Env):
         """A start of the whole task with the ball in view (``options``: distance, bearing)."""
         super().reset(seed=seed)
         if options and "distance" in options:
-            d, b = np.array([options["distance"]]), np.array([options.get("bearing", 0.0)])
+            d, b = _start(options)
         else:
             d, b = pursuit.in_view_starts(self.cfg, self.make, self.np_random, 1,
                                           self.cfg.lem_levels - 1)
@@ -70,7 +111,7 @@ class PursuitEnv(gym.Env):
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict]:
         """Hold the action ``frames_per_action`` frames (eq. (1) in the geometric world)."""
-        a = np.array([int(action)])
+        a = np.array([_action(action)])
         hit, taken = pursuit.hold(self.world, a, self.cfg.frames_per_action, np.ones(1, bool))
         self.trk.prev_action = a
         self.frames += int(taken[0])
@@ -126,7 +167,7 @@ class PursuitVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict]:
         """One decision for every world; worlds whose episode ended last step start anew."""
-        a = np.asarray(actions, int).reshape(self.num_envs)
+        a = _actions(actions, self.num_envs)
         restart = np.flatnonzero(self.ended)
         if len(restart):
             self._start(restart)
@@ -180,7 +221,7 @@ class PursuitPixelsEnv(gym.Env):
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Hold the action, render, and look."""
-        wr, wl = self.table[int(action)]
+        wr, wl = self.table[_action(action)]
         hit = False
         for _ in range(self.cfg.frames_per_action):
             self.world.step(wr, wl)
@@ -231,6 +272,8 @@ class YouthEnv(gym.Env):
         super().reset(seed=seed)
         room = int(options["room_seed"]) if options and "room_seed" in options else int(
             self.np_random.integers(2**31))
+        if room < 0:
+            raise ValueError(f"options room_seed {room} must be >= 0")
         self.world = self.make([room])
         self.trk_p = pursuit.Tracker(1, self.cfg.width)
         self.trk_o = pursuit.Tracker(1, self.track_cfg.width)
@@ -239,7 +282,7 @@ class YouthEnv(gym.Env):
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Hold the action; collisions are counted, contact ends the episode."""
-        a = np.array([int(action)])
+        a = np.array([_action(action)])
         hit = False
         for _ in range(self.cfg.frames_per_action):
             self.collisions += int(self.world.step(a)[0])

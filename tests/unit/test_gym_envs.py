@@ -94,3 +94,34 @@ def test_vector_form_autoresets_on_the_next_step():
         assert all(0 <= o < 2300 for o in obs)
         ended = term | trunc
     v.close()
+
+
+@pytest.mark.parametrize("env_id", ["RoboInfant/Pursuit-v0", "RoboInfant/PursuitPixels-v0",
+                                    "RoboInfant/Youth-v0"])
+def test_a_bad_action_is_refused_by_name_not_wrapped(env_id):
+    env = gym.make(env_id).unwrapped  # past Gymnasium's checker: the env's own guard
+    env.reset(seed=0)
+    for bad in (-1, 25, 2.5, float("nan"), "3", None, 10**30):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+    assert env.step(np.int64(24))[1] in (0.0, 1.0) and env.step(3.0)[1] in (0.0, 1.0)
+    env.close()
+
+
+def test_bad_starts_and_batches_are_refused():
+    env = gym.make("RoboInfant/Pursuit-v0").unwrapped
+    for options in ({"distance": float("nan")}, {"distance": -1.0},
+                    {"distance": 0.5, "bearing": float("inf")}):
+        with pytest.raises(ValueError, match="distance"):
+            env.reset(seed=0, options=options)
+    youth = gym.make("RoboInfant/Youth-v0").unwrapped
+    with pytest.raises(ValueError, match="room_seed"):
+        youth.reset(options={"room_seed": -2})
+    vec = gym.make_vec("RoboInfant/Pursuit-v0", num_envs=3,
+                       vectorization_mode="vector_entry_point")
+    vec.reset(seed=0)
+    for bad in ([0, 1], [0, 1, 25], [0, -1, 2], [0.5, 1, 2], ["a", "b", "c"]):
+        with pytest.raises(ValueError, match="actions"):
+            vec.step(np.array(bad))
+    vec.step(np.array([0, 12, 24]))
+    vec.close()
