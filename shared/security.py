@@ -28,14 +28,60 @@ def cert_paths(certs: str, identity: str) -> tuple[str, str]:
     return os.path.join(certs, f"{identity}.pem"), os.path.join(certs, f"{identity}-key.pem")
 
 
-def check_certs(certs: str, identity: str) -> None:
-    """Raise ValueError naming what is missing for ``identity`` in ``certs``."""
+def check_certs(certs: str, identity: str, now: datetime.datetime | None = None) -> None:
+    """Raise ValueError naming what is wrong for ``identity`` in ``certs``: a missing or
+    unreadable file, a certificate the CA did not sign, one of another identity, out of its
+    validity, or a key that is not the certificate's. (A TLS handshake that fails on any of
+    these looks, from zenoh, like a router that is not there.)"""
     if identity not in IDENTITIES:
         raise ValueError(f"unknown identity {identity!r}; known: {', '.join(IDENTITIES)}")
-    for path in (os.path.join(certs, "ca.pem"), *cert_paths(certs, identity)):
+    ca_path = os.path.join(certs, "ca.pem")
+    crt_path, key_path = cert_paths(certs, identity)
+    for path in (ca_path, crt_path, key_path):
         if not os.path.isfile(path):
             raise ValueError(f"certificate directory {certs}: no {os.path.basename(path)} "
                              "(make one with `roboinfant certs DIR`)")
+    from cryptography import x509
+    from cryptography.exceptions import InvalidSignature
+    from cryptography.hazmat.primitives import serialization
+    from cryptography.x509.oid import NameOID
+
+    def read(path: str, what: str, load):
+        try:
+            with open(path, "rb") as fh:
+                return load(fh.read())
+        except (OSError, ValueError, TypeError) as exc:
+            raise ValueError(f"certificate directory {certs}: {os.path.basename(path)} is not "
+                             f"a PEM {what} ({type(exc).__name__})") from None
+
+    ca = read(ca_path, "certificate", x509.load_pem_x509_certificate)
+    cert = read(crt_path, "certificate", x509.load_pem_x509_certificate)
+    key = read(key_path, "private key",
+               lambda data: serialization.load_pem_private_key(data, password=None))
+    where = f"certificate directory {certs}: {os.path.basename(crt_path)}"
+    try:
+        cert.verify_directly_issued_by(ca)
+    except (ValueError, TypeError, InvalidSignature):
+        raise ValueError(f"{where} is not signed by its ca.pem (from another `roboinfant "
+                         "certs` run?)") from None
+    names = [a.value for a in cert.subject.get_attributes_for_oid(NameOID.COMMON_NAME)]
+    if names != [identity]:
+        owner = ", ".join(map(str, names)) or "no one"
+        raise ValueError(f"{where} is the certificate of {owner}, not of {identity}")
+    now = now or datetime.datetime.now(datetime.UTC)
+    for c, name in ((ca, "ca.pem"), (cert, os.path.basename(crt_path))):
+        if now < c.not_valid_before_utc:
+            raise ValueError(f"certificate directory {certs}: {name} is valid only from "
+                             f"{c.not_valid_before_utc:%Y-%m-%d %H:%M} UTC")
+        if now > c.not_valid_after_utc:
+            raise ValueError(f"certificate directory {certs}: {name} expired on "
+                             f"{c.not_valid_after_utc:%Y-%m-%d %H:%M} UTC (make new ones with "
+                             "`roboinfant certs DIR`)")
+    pub = serialization.PublicFormat.SubjectPublicKeyInfo
+    if (key.public_key().public_bytes(serialization.Encoding.PEM, pub)
+            != cert.public_key().public_bytes(serialization.Encoding.PEM, pub)):
+        raise ValueError(f"certificate directory {certs}: {os.path.basename(key_path)} is not "
+                         f"the key of {os.path.basename(crt_path)}")
 
 
 def make_certs(directory: str, hosts: Iterable[str] = (), days: int = 365) -> list[str]:
