@@ -95,6 +95,7 @@ class RecordingWriter:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self.count = 0
+        self.flushed = 0  # messages in the file as of the last flush that succeeded
         self.seqs = SeqCheck()
         # queued for the next flush, camera frames apart: [(time, channel, data, pub time, seq)]
         self._frames: list[tuple] = []
@@ -146,6 +147,7 @@ class RecordingWriter:
                                     sequence=seq)
             batch.clear()
             self._w.flush()
+        self.flushed = self.count
 
     def close(self, summary: dict[str, str] | None = None) -> None:
         """Write what is queued, the summary and the index, and close the file."""
@@ -154,6 +156,14 @@ class RecordingWriter:
             self._w.add_metadata("roboinfant.summary", summary)
         self._w.finish()
         self._fh.close()
+
+    def abandon(self) -> None:
+        """Close the file as it is, after a write failed (a full disk): what the flushes before
+        wrote stays, without an index (``recover`` makes it whole)."""
+        try:
+            self._fh.close()
+        except OSError:
+            pass
 
 
 # -- reading ---------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from roboinfant import bus, config, topics
 from roboinfant.config import doc
 from roboinfant.record import RecordingWriter, stream_key
+from roboinfant.service import EXIT_CONFIG
 from roboinfant.signals import StopSignals
 
 
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         bus_cfg = bus.bus_config_from_args(args, identity="recorder")
     except ValueError as exc:
         print(f"roboinfant record: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_CONFIG
     node = bus.Node("recorder", bus_cfg)
     stop = threading.Event()
 
@@ -104,12 +105,19 @@ def main(argv: list[str] | None = None) -> int:
     out = cfg.output if cfg.overwrite else free_path(cfg.output)
     if out != cfg.output:
         node.log.warning("%s exists; recording to %s", cfg.output, out)
-    writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot))
+    try:
+        writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot))
+    except OSError as exc:
+        stop_signals.close()
+        print(f"roboinfant record: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_CONFIG
     inbox: queue.SimpleQueue = queue.SimpleQueue()
     last_rx = [time.monotonic()]
+    failed: list[OSError] = []  # the write that failed (a full disk), if one did
 
     def write_loop() -> None:
-        """The only thread touching the file: the zenoh callbacks never wait for disk or zstd."""
+        """The only thread touching the file: the zenoh callbacks never wait for disk or zstd.
+        A write that fails stops the recording (and the recorder): what was flushed stays."""
         next_flush = time.monotonic() + cfg.flush_every
         while True:
             try:
@@ -118,11 +126,16 @@ def main(argv: list[str] | None = None) -> int:
                 item = ()
             if item is None:
                 break
-            if item:
-                writer.write(*item)
-            if time.monotonic() >= next_flush:
-                writer.flush()
-                next_flush = time.monotonic() + cfg.flush_every
+            try:
+                if item:
+                    writer.write(*item)
+                if time.monotonic() >= next_flush:
+                    writer.flush()
+                    next_flush = time.monotonic() + cfg.flush_every
+            except OSError as exc:
+                failed.append(exc)
+                stop.set()
+                return
 
     thread = threading.Thread(target=write_loop, name="writer")
     thread.start()
@@ -149,9 +162,21 @@ def main(argv: list[str] | None = None) -> int:
         thread.join()
         lost = sum(writer.seqs.lost.values())
         restarts = sum(writer.seqs.restarts.values())
-        writer.close({"messages": str(writer.count), "lost": str(lost),
-                      "restarts": str(restarts), "lost_by_stream": json.dumps(writer.seqs.lost)})
+        if not failed:
+            try:
+                writer.close({"messages": str(writer.count), "lost": str(lost),
+                              "restarts": str(restarts),
+                              "lost_by_stream": json.dumps(writer.seqs.lost)})
+            except OSError as exc:  # the disk filled up while finishing
+                failed.append(exc)
+        if failed:
+            writer.abandon()
         stop_signals.close()
+    if failed:
+        print(f"roboinfant record: cannot write {out}: {failed[0].strerror or failed[0]}; "
+              f"recording stopped; at least {writer.flushed} messages are in the file (`roboinfant "
+              f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
+        return EXIT_CONFIG
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
           f"{out}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
     return 0

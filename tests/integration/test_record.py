@@ -163,3 +163,33 @@ def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys)
         out = str(tmp_path / "r.mcap")
         assert cli.main(["recover", path, "-o", out]) == 0
         assert record.info(out)[0].problem is None
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or shutil.which("mount") is None,
+                    reason="needs root to mount a small tmpfs")
+def test_a_full_disk_stops_the_recording_by_name_and_keeps_what_was_flushed(tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=6m", "tmpfs", str(disk)], check=True)
+    try:
+        path = str(disk / "run.mcap")
+        up = Up("--record", path, "--frames", "3000")
+        with up:
+            assert up.proc.wait(timeout=180) == 1  # the recording asked for failed: so did up
+        text = "\n".join(up.lines)
+        assert "Traceback" not in text
+        line = next(ln for ln in up.lines if "roboinfant record: cannot write" in ln)
+        assert "No space left on device" in line and "`roboinfant recover" in line
+        kept = int(line.split("at least ")[1].split()[0])
+        assert "recorder refused its flags or files" in text and "restart 1/" not in text
+        assert not [p for ps in up.pids().values() for p in ps if alive(p)]
+        rec, stats = record.info(path)
+        assert 0 < kept <= sum(s.count for s in stats.values())
+        assert rec.problem  # it has no footer
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+    # nowhere to write at all: one line before anything is recorded
+    r = subprocess.run(CLI + ["record", "-o", str(tmp_path / "no" / "dir.mcap"), "--connect",
+                              "tcp/127.0.0.1:1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode in (1, 2) and "Traceback" not in r.stderr
+    assert r.stderr.strip().count("\n") == 0
