@@ -268,12 +268,13 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
 
     def walk() -> Iterator[tuple[str, int, bytes]]:
         dec = zstandard.ZstdDecompressor()
-        with _mapped(path) as buf:
+        with open(path, "rb") as fh:
             for ci in summary.chunk_indexes:
                 if not wanted.keys() & ci.message_index_offsets.keys():
                     continue
                 try:
-                    chunk, _end = salvage.chunk_from(buf, ci.chunk_start_offset)
+                    fh.seek(ci.chunk_start_offset)  # a read is cheaper than a map's page faults
+                    chunk, _end = salvage.chunk_from(fh.read(ci.chunk_length), 0)
                     data = salvage.chunk_data(chunk, dec)
                     found = []
                     off, end = 0, len(data)
