@@ -60,6 +60,8 @@ class BusConfig:
                                  "(--certs DIR)")
         if self.zenoh_config and not os.path.isfile(self.zenoh_config):
             raise ValueError(f"zenoh config file {self.zenoh_config!r} does not exist")
+        if self.zenoh_config:
+            read_config_file(self.zenoh_config)
         if self.certs:
             from roboinfant import security
             security.check_certs(self.certs, self.identity or "observer")
@@ -134,9 +136,23 @@ def config_dict(cfg: BusConfig) -> dict:
     return root
 
 
+def read_config_file(path: str) -> zenoh.Config:
+    """A zenoh (zenohd) JSON5 config file; ValueError in one line naming the file and where
+    it does not parse (zenoh's own text spans lines and ends in its Rust source path)."""
+    try:
+        return zenoh.Config.from_file(path)
+    except zenoh.ZError as exc:
+        text = re.sub(r"\s+at /\S+\.rs:\d+\.?", "", str(exc))
+        where = re.search(r"-->\s*(\d+):(\d+)", text)
+        what = re.search(r"=\s*(.+)", text)
+        if where and what:
+            text = f"line {where.group(1)}, column {where.group(2)}: {what.group(1).strip()}"
+        raise ValueError(f"zenoh config file {path}: {' '.join(text.split())}") from None
+
+
 def zenoh_config(cfg: BusConfig) -> zenoh.Config:
     """A zenoh.Config for a BusConfig; flags override the file's settings."""
-    conf = zenoh.Config.from_file(cfg.zenoh_config) if cfg.zenoh_config else zenoh.Config()
+    conf = read_config_file(cfg.zenoh_config) if cfg.zenoh_config else zenoh.Config()
     for path, value in config_settings(cfg):
         conf.insert_json5(path, json.dumps(value))
     return conf
@@ -152,7 +168,7 @@ def open_session(cfg: BusConfig) -> zenoh.Session:
 
 def session_error(cfg: BusConfig, text: str) -> str:
     """One line a user can act on, from zenoh's error text (its Rust source path dropped)."""
-    text = re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).strip()
+    text = " ".join(re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).split())
     if "Unable to connect" in text and cfg.connect:
         return (f"no router at {', '.join(cfg.connect)}: is `roboinfant up` running there? "
                 "(or pass --connect ENDPOINT)")

@@ -12,6 +12,7 @@ from roboinfant import bus
 from roboinfant.cli.common import (
     CliError,
     interruptible,
+    loopback,
 )
 from roboinfant.cli.errors import at_least
 
@@ -36,17 +37,42 @@ def cmd_certs(args: argparse.Namespace) -> int:
     return 0
 
 
+def file_endpoints(path: str) -> tuple[str, ...]:
+    """The router endpoints a zenoh config file listens on, () when it names none (zenoh's
+    defaults show through where the file is silent)."""
+    import zenoh
+    if not os.path.isfile(path):
+        raise ValueError(f"zenoh config file {path!r} does not exist")
+    got = bus.read_config_file(path).get_json("listen/endpoints")
+    if got == zenoh.Config().get_json("listen/endpoints"):
+        return ()
+    raw = json.loads(got or "null")
+    if isinstance(raw, dict):  # per mode
+        raw = raw.get("router")
+    return tuple(raw) if isinstance(raw, list) and raw else ()
+
+
 def cmd_router(args: argparse.Namespace) -> int:
     """A standalone zenoh router (what `up` embeds), until Ctrl-C or SIGTERM. Its config file is
     zenohd's: `zenohd -c FILE` serves the same bus."""
-    listen = tuple(args.listen) or (("tls/" if args.certs else "tcp/")
-                                    + bus.DEFAULT_ENDPOINT.split("/", 1)[1],)
+    try:
+        own = file_endpoints(args.zenoh_config) if args.zenoh_config and not args.listen else ()
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    # the file's endpoints when it names some and no --listen does (zenohd -c FILE), else ours
+    listen = tuple(args.listen) or own or (("tls/" if args.certs else "tcp/")
+                                           + bus.DEFAULT_ENDPOINT.split("/", 1)[1],)
     cfg = bus.BusConfig(mode="router", listen=listen, zenoh_config=args.zenoh_config,
                         certs=os.path.abspath(args.certs) if args.certs else None,
                         identity="router")
     if args.print_config:  # for a stock zenohd: zenohd -c FILE
         print(json.dumps(bus.config_dict(cfg), indent=2))
         return 0
+    wide = [ep for ep in listen if not loopback(ep)]
+    if wide and not args.certs and not args.insecure:
+        raise CliError(f"--listen {wide[0]}: beyond the loopback the bus needs certificates "
+                       "(--certs DIR from `roboinfant certs`); --insecure listens there "
+                       "without them")
     try:
         cfg.validate()
         session = bus.open_session(cfg)
@@ -80,6 +106,8 @@ def add_parsers(sub) -> None:
                     help="zenoh JSON5 config file, as zenohd -c takes it")
     rt.add_argument("--certs", default=None, metavar="DIR",
                     help="certificate directory: mutual TLS and the robot's access control")
+    rt.add_argument("--insecure", action="store_true",
+                    help="listen beyond the loopback without certificates")
     rt.add_argument("--print-config", action="store_true",
                     help="print the settings this router adds (JSON, for zenohd -c) and exit")
 

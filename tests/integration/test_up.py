@@ -336,3 +336,29 @@ def test_one_of_each_nodes_and_replace():
             new.send_signal(signal.SIGINT)
             new.wait(timeout=10)
         assert up.stop() == 0
+
+
+def test_the_standalone_router_takes_its_endpoints_from_a_zenohd_file(tmp_path, capsys):
+    from roboinfant import cli
+    from tests.integration.harness import free_endpoint
+    endpoint = free_endpoint()
+    conf = tmp_path / "zenoh.json5"
+    conf.write_text('{ mode: "router", listen: { endpoints: ["' + endpoint + '"] } }\n')
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "roboinfant.cli", "router", "-c",
+                             str(conf)], stdout=subprocess.PIPE, text=True)
+    try:
+        first = proc.stdout.readline()  # printed once the session listens
+        assert f"listening on {endpoint} (config {conf})" in first, first
+        session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+        session.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
+        proc.stdout.close()
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ listen: [\n")
+    assert cli.main(["router", "-c", str(bad)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"zenoh config file {bad}: line" in err
+    assert cli.main(["router", "--listen", "tcp/0.0.0.0:7448"]) == 1
+    assert "--insecure" in capsys.readouterr().err
