@@ -32,19 +32,12 @@ MAGIC = b"\x89MCAP0\r\n"
 
 
 class RecordingError(Exception):
-    """A recording could not be read (the message says which file and what is wrong)."""
+    """A recording could not be read at all (the message says which file and what is wrong).
+    A file that is MCAP but damaged is read past its damage instead: ``Recording.damage``."""
 
 
 class NotMcap(RecordingError):
     """The file is not MCAP at all."""
-
-
-class Damaged(RecordingError):
-    """The file is MCAP but truncated or corrupt; ``saved`` messages were still readable."""
-
-    def __init__(self, text: str, saved: int = 0) -> None:
-        super().__init__(text)
-        self.saved = saved
 
 
 def header_fields(data: bytes) -> tuple[str | None, int, float]:
