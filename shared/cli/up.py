@@ -167,6 +167,15 @@ def cmd_up(args: argparse.Namespace) -> int:
     fox_port = getattr(args, "foxglove", None)
     if fox_port is not None and not 0 <= fox_port <= 65535:
         raise CliError(f"--foxglove {fox_port}: not a port")
+    if fox_port:  # taken: say so before the services start, not after they are up
+        import socket
+        with socket.socket() as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server binds
+            try:
+                probe.bind(("127.0.0.1", fox_port))
+            except OSError as exc:
+                raise CliError(f"--foxglove {fox_port}: cannot serve the live view there "
+                               f"({exc.strerror or exc}); choose another port") from None
 
     def on_ready(session) -> None:
         if fox_port is not None:

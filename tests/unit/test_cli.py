@@ -198,3 +198,15 @@ def test_number_flags_refuse_what_no_run_can_mean(tmp_path, capsys):
     for service in ("world_sim", "learner"):
         assert cli.main(["run", service, "--seed", "-3"]) == 2  # a service's config error
         assert "--seed must be >= 0" in capsys.readouterr().err
+
+
+def test_a_taken_foxglove_port_is_named_before_anything_starts(capsys):
+    import socket
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert cli.main(["up", "--foxglove", str(port), "--duration", "1"]) == 1
+    err = capsys.readouterr()
+    assert f"--foxglove {port}: cannot serve the live view there" in err.err
+    assert "router listening" not in err.out + err.err
