@@ -9,7 +9,7 @@ image) that the recorder process keeps without loss over the bus, against the mc
 plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bus.
 
 fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against a full scan
-of the same file (>= 100,000 messages), same run.
+of the same file (>= 100,000 messages) by the mcap library's reader, same run.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ import time
 
 import numpy as np
 import zenoh
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import report
@@ -168,13 +170,19 @@ def record_rate() -> None:
 
 
 def full_scan_pairs(path: str):
-    """The comparison: read every message of the file and keep the two streams."""
+    """The comparison: the mcap library's reader through every record of the file (CRCs
+    checked), keeping and decoding the three streams. (Not ``record.scan``: that is ours, and
+    made quicker would move the baseline.)"""
     keys = {topics.key("tracker/flow"), topics.key("motor/wheels"), topics.key("sim/truth")}
+    channels: dict[int, str] = {}
     n = 0
-    for ch, m in record.scan(path):
-        if ch.topic in keys:
-            msgs.decode(m.data)
-            n += 1
+    with open(path, "rb") as fh:
+        for rec in StreamReader(fh, validate_crcs=True, record_size_limit=1 << 30).records:
+            if isinstance(rec, Channel):
+                channels[rec.id] = rec.topic
+            elif isinstance(rec, Message) and channels.get(rec.channel_id) in keys:
+                msgs.decode(rec.data)
+                n += 1
     return n
 
 
