@@ -159,13 +159,15 @@ def record_rate() -> None:
     loop = over_bus(4.0) * 6  # messages per second the lockstep loop produces
     best = 0.0
     with tempfile.TemporaryDirectory() as tmp:
-        for steps in (100, 150, 200, 250, 300, 400, 600):
+        for steps in (100, 150, 200, 250, 300, 400, 600, 900, 1200, 1600):
             ok, rate, _ = keeps_up(steps, 3.0, tmp)
             print(f"record-rate: {rate:.0f} msg/s offered -> {'no loss' if ok else 'LOSS'}",
                   flush=True)
             if not ok:
                 break
             best = rate
+            if best >= 1.5 * loop:  # past what the loop makes, with room: enough shown
+                break
     report("record-rate", best, loop, "msg/s", higher_is_better=True)
 
 
