@@ -28,7 +28,7 @@ from roboinfant import msgs, topics
 
 PROFILE = "roboinfant"
 CHUNK_BYTES = 4 << 20
-MAGIC = b"\x89MCAP0\r\n"
+MAGIC = salvage.MAGIC
 
 
 class RecordingError(Exception):
@@ -242,8 +242,8 @@ def scan(path: str, streams: Iterable[str] | None = None,
 
 
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
-_RECORD_HEAD = struct.Struct("<BQ")
-OP_MESSAGE = 0x05
+_RECORD_HEAD = salvage.RECORD_HEAD
+OP_MESSAGE = salvage.Opcode.MESSAGE
 
 
 def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
