@@ -72,6 +72,15 @@ def _damaged_copy(src, dst, edits):
         fh.write(data)
 
 
+def _cut_copy(src, dst, size):
+    """The first ``size`` bytes of ``src`` as ``dst``."""
+    with open(src, "rb") as fh:
+        data = fh.read(size)
+    with open(dst, "wb") as fh:
+        fh.write(data)
+    return dst
+
+
 def _read_all(path):
     """Every message by the index and by the scan, with their Recordings."""
     out = {}
@@ -144,11 +153,7 @@ def test_a_truncated_file_keeps_every_whole_chunk(whole, tmp_path):
     path, summary = whole
     chunks = _by_chunk(path, summary)
     off, length, _ = chunks[5]
-    cut = str(tmp_path / "cut.mcap")
-    with open(path, "rb") as fh:
-        data = fh.read()
-    with open(cut, "wb") as fh:
-        fh.write(data[:off + length // 3])
+    cut = _cut_copy(path, str(tmp_path / "cut.mcap"), off + length // 3)
     rec = record.Recording(cut)
     got = {_key(ch, m) for ch, m in record.messages(cut, None, rec)}
     assert got == set().union(*(m for _o, _l, m in chunks[:5]))
@@ -230,11 +235,8 @@ def test_a_file_cut_between_records_is_named_as_unfinished(whole, tmp_path):
     path, summary = whole
     chunks = _by_chunk(path, summary)
     off, length, _ = chunks[4]
-    cut = str(tmp_path / "unfinished.mcap")
-    with open(path, "rb") as fh:
-        data = fh.read()
-    with open(cut, "wb") as fh:  # as a killed recorder leaves it: after a whole chunk
-        fh.write(data[:off + length])
+    # as a killed recorder leaves it: after a whole chunk
+    cut = _cut_copy(path, str(tmp_path / "unfinished.mcap"), off + length)
     rec = record.Recording(cut)
     got = {_key(ch, m) for ch, m in record.scan(cut, None, rec)}
     assert got == set().union(*(m for _o, _l, m in chunks[:5]))
