@@ -66,8 +66,6 @@ def cmd_train(args: argparse.Namespace) -> int:
 def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
     """`train pursuit --study lem`: steps to 80 % with LEM and uniform starts per task size."""
     from roboinfant.learner import childhood, lem_study
-    if args.study_seeds < 1:
-        raise CliError("--study-seeds must be >= 1")
     seeds = list(range(cfg.seed, cfg.seed + args.study_seeds))
     budget = cfg.total_steps
     print(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
@@ -100,8 +98,6 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.env is None:
         args.env = "target"
     from roboinfant.learner import childhood, policy_file
-    if args.episodes < 1:
-        raise CliError("--episodes must be >= 1")
     if args.bus and args.pixels:
         raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
     try:

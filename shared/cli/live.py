@@ -109,8 +109,6 @@ def period_stats(stamps: list[float]) -> tuple[float, float, float, float]:
 
 def cmd_hz(args: argparse.Namespace) -> int:
     """Every second, the rate over the last ``--window`` messages and the period's spread."""
-    if args.window < 2:
-        raise CliError("--window must be at least 2 messages")
     stamps: list[float] = []
     last = [time.monotonic()]
 
@@ -140,8 +138,6 @@ def cmd_pub(args: argparse.Namespace) -> int:
         raise CliError(f"unknown stream {args.stream!r}; see `roboinfant topics --all`")
     row = topics.lookup(args.stream)
     msg = typed(args.stream, args.message, row.msg)
-    if args.count < 1 or args.rate <= 0:
-        raise CliError("--count must be >= 1 and --rate positive")
     session = open_client(args, identity="replay")
     try:
         pub = session.declare_publisher(topics.key(args.stream, args.robot))

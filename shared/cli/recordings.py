@@ -80,8 +80,6 @@ def cmd_recover(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Republish a recording's bytes on the bus."""
     from roboinfant import record, replay
-    if args.rate <= 0:
-        raise CliError("--rate must be positive")
     check_span(args)
     for svc in args.replace:
         if svc not in SERVICES:

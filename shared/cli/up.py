@@ -129,8 +129,6 @@ def cmd_up(args: argparse.Namespace) -> int:
                        "--insecure listens there without them")
     if getattr(args, "clock", None):
         g = dataclasses.replace(g, clock=args.clock)
-    if args.duration is not None and args.duration <= 0:
-        raise CliError("--duration must be positive")
     try:  # split as a shell would: --tracker-args "--x 'a b'" gives --x, a b
         extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in SERVICES}
     except ValueError as exc:
@@ -144,8 +142,6 @@ def cmd_up(args: argparse.Namespace) -> int:
         check_model(args.model)
         extra["tracker"] += ["--model", os.path.abspath(args.model)]
     if args.frames is not None:
-        if args.frames < 1:
-            raise CliError("--frames must be >= 1")
         extra["world_sim"] += ["--max-frames", str(args.frames)]
     if args.record:
         parent = os.path.dirname(os.path.abspath(args.record))

@@ -90,8 +90,6 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     from roboinfant.inprocess import PixelYouth, geometric_youth
     from roboinfant.learner import childhood, youth, youth_figures
     from roboinfant.world_sim import envs, layouts
-    if args.episodes < 1:
-        raise CliError("--episodes must be >= 1")
     try:
         policy = youth.load(args.policy)
         env = envs.load(args.env)
