@@ -95,6 +95,8 @@ def _cli(argv: list[str], log: io.TextIOBase) -> str:
         fh.seek(start)
         text = fh.read()
     log.write("\n")
+    if code >= 128:  # Ctrl-C or SIGTERM: the whole bring-up stops here
+        raise StageError(f"`roboinfant {' '.join(argv[:2])}` was interrupted (exit {code})")
     if code != 0:
         last = [line for line in text.splitlines() if line.strip()][-1:] or ["(no output)"]
         raise StageError(f"`roboinfant {argv[0]} {argv[1] if len(argv) > 1 else ''}` "

@@ -93,6 +93,7 @@ class Launcher:
                                         "clients (peers tell each other loopback addresses)"))
         self.peers = peers
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
+        self.signalled: int | None = None  # the signal that stopped the run, if one did
         self.out = out or sys.stdout
         self.stop_event = threading.Event()
         self._lock = threading.Lock()
@@ -233,6 +234,7 @@ class Launcher:
         """Run the graph until stopped or ``duration`` seconds after ready; the exit code."""
         def _stop(signum: int) -> None:
             self.say(f"signal {signum}: stopping")
+            self.signalled = signum
             self.stop_event.set()
         zenoh.init_log_from_env_or("error")  # RUST_LOG shows the router's own log, denials too
         if self.router:

@@ -58,3 +58,6 @@ def main(argv: list[str] | None = None) -> int:
     except CliError as exc:
         print(f"roboinfant {args.command}: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:  # Ctrl-C in a command's own work (training, an evaluation)
+        print(f"roboinfant {args.command}: interrupted", file=sys.stderr)
+        return 130

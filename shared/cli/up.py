@@ -7,6 +7,7 @@ import dataclasses
 import importlib
 import os
 import shlex
+import threading
 import time
 from collections.abc import Callable
 
@@ -173,6 +174,8 @@ def cmd_up(args: argparse.Namespace) -> int:
                 raise CliError(f"--foxglove {fox_port}: cannot serve the live view there "
                                f"({exc.strerror or exc}); choose another port") from None
 
+    all_frames = threading.Event()
+
     def on_ready(session) -> None:
         if fox_port is not None:
             from roboinfant.foxglove_sink import LiveView
@@ -191,6 +194,7 @@ def cmd_up(args: argparse.Namespace) -> int:
                     return
                 if ev.kind == "episode_end" and ev.detail == "max_frames":
                     launcher.say(f"world_sim published its {args.frames} frames: stopping")
+                    all_frames.set()
                     launcher.stop_event.set()
             subs.append(session.declare_subscriber(topics.key("sim/event", args.robot),
                                                    on_event))
@@ -206,6 +210,11 @@ def cmd_up(args: argparse.Namespace) -> int:
     finally:
         for m in monitors:
             m.close()
+    if (code == 0 and args.frames is not None and launcher.signalled is not None
+            and not all_frames.is_set()):  # asked for N frames, interrupted before them
+        launcher.say(f"signal {launcher.signalled} came before world_sim's {args.frames} "
+                     "frames: the run is short")
+        code = 128 + launcher.signalled
     launcher.say(f"stopped all services; exit code {code}")
     return code
 

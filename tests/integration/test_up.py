@@ -362,3 +362,13 @@ def test_the_standalone_router_takes_its_endpoints_from_a_zenohd_file(tmp_path, 
     assert err.count("\n") == 0 and f"zenoh config file {bad}: line" in err
     assert cli.main(["router", "--listen", "tcp/0.0.0.0:7448"]) == 1
     assert "--insecure" in capsys.readouterr().err
+
+
+def test_ctrl_c_before_the_asked_frames_is_not_a_clean_run():
+    with Up("--frames", "1000000") as up:  # far more frames than the test waits for
+        up.wait_line(r"\[launcher\] ready:", 60)
+        assert up.stop(signal.SIGINT) == 130  # interrupted: the run is short
+    assert any("came before world_sim's 1000000 frames: the run is short" in line
+               for line in up.lines)
+    with Up("--duration", "600") as up:  # no frames asked for: Ctrl-C is the clean stop
+        assert up.stop(signal.SIGINT) == 0

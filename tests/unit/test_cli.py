@@ -210,3 +210,21 @@ def test_a_taken_foxglove_port_is_named_before_anything_starts(capsys):
     err = capsys.readouterr()
     assert f"--foxglove {port}: cannot serve the live view there" in err.err
     assert "router listening" not in err.out + err.err
+
+
+def test_an_interrupted_command_says_so_and_an_interrupted_stage_ends_the_bring_up(
+        monkeypatch, tmp_path, capsys):
+    import pytest
+
+    from roboinfant import bringup
+    from roboinfant.cli import live
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setitem(live.HANDLERS, "topics", interrupted)
+    assert cli.main(["topics"]) == 130
+    assert capsys.readouterr().err.strip() == "roboinfant topics: interrupted"
+    monkeypatch.setattr(cli, "main", lambda argv: 130)
+    with open(tmp_path / "stage.log", "w+") as log, pytest.raises(bringup.StageError,
+                                                                    match="was interrupted"):
+        bringup._cli(["up", "babyhood"], log)
