@@ -84,33 +84,47 @@ def parse(op: int, body: bytes) -> McapRecord | None:
     return rec
 
 
-def record_at(buf, pos: int) -> McapRecord | None:
-    """The top-level record at ``pos`` (not a chunk); raises unless it is whole."""
+def _span(buf, pos: int) -> tuple[int, int]:
+    """(opcode, offset after the record) of the top-level record at ``pos``; EOFError when its
+    length runs past the end of ``buf``."""
     op, length = RECORD_HEAD.unpack_from(buf, pos)
     end = pos + RECORD_HEAD.size + length
     if end > len(buf):
         raise EOFError(f"a record of {length} bytes runs past the end of the file")
+    return op, end
+
+
+def record_at(buf, pos: int) -> McapRecord | None:
+    """The top-level record at ``pos`` (not a chunk); raises unless it is whole."""
+    op, end = _span(buf, pos)
     return parse(op, bytes(buf[pos + RECORD_HEAD.size:end]))
 
 
-def chunk_from(buf, pos: int) -> tuple[Chunk, int]:
-    """The chunk record at ``pos`` (its data one copy out of ``buf``) and the offset after it;
-    raises unless its fields fit its length and the file."""
-    op, length = RECORD_HEAD.unpack_from(buf, pos)
-    end = pos + RECORD_HEAD.size + length
-    if op != Opcode.CHUNK or end > len(buf) or length < CHUNK_HEAD.size + 8:
+def _chunk_fields(buf, pos: int) -> tuple[tuple[int, int, int, int], str, int, int, int]:
+    """A chunk record's fixed fields (start, end time, uncompressed size, crc), its
+    compression, where its records start, how long they are and the offset after the chunk;
+    ValueError unless they fit its length and ``buf``."""
+    op, end = _span(buf, pos)
+    if op != Opcode.CHUNK or end - pos - RECORD_HEAD.size < CHUNK_HEAD.size + 8:
         raise ValueError("no whole chunk here")
-    start, stop, usize, crc, clen = CHUNK_HEAD.unpack_from(buf, pos + RECORD_HEAD.size)
+    *fixed, clen = CHUNK_HEAD.unpack_from(buf, pos + RECORD_HEAD.size)
     at = pos + RECORD_HEAD.size + CHUNK_HEAD.size
-    if at + clen + 8 > end:
+    if clen > MAX_COMPRESSION_NAME or at + clen + 8 > end:
         raise ValueError("chunk shorter than its fields")
     comp = bytes(buf[at:at + clen]).decode()
     (dlen,) = struct.unpack_from("<Q", buf, at + clen)
     if at + clen + 8 + dlen > end:
         raise ValueError("chunk shorter than its records")
-    data = bytes(buf[at + clen + 8:at + clen + 8 + dlen])
-    return Chunk(compression=comp, data=data, message_end_time=stop, message_start_time=start,
-                 uncompressed_crc=crc, uncompressed_size=usize), end
+    return tuple(fixed), comp, at + clen + 8, dlen, end
+
+
+def chunk_from(buf, pos: int) -> tuple[Chunk, int]:
+    """The chunk record at ``pos`` (its data one copy out of ``buf``) and the offset after it;
+    raises unless its fields fit its length and the file."""
+    (start, stop, usize, crc), comp, data_at, dlen, end = _chunk_fields(buf, pos)
+    return Chunk(compression=comp, data=bytes(buf[data_at:data_at + dlen]),
+                 message_end_time=stop, message_start_time=start, uncompressed_crc=crc,
+                 uncompressed_size=usize), end
 
 
 def chunk_data(chunk: Chunk, dec: zstandard.ZstdDecompressor | None = None) -> bytes:
@@ -145,23 +159,13 @@ def chunk_at(buf, pos: int) -> tuple[Chunk, list[McapRecord], int]:
 
 
 def _plausible_chunk(buf, pos: int) -> bool:
-    """Whether a chunk's fixed fields at ``pos`` fit the file (cheap; before decompressing)."""
-    n = len(buf)
-    if pos + RECORD_HEAD.size + CHUNK_HEAD.size + 8 > n:
+    """Whether a chunk's fixed fields at ``pos`` fit the file and fill its length exactly
+    (cheap; before decompressing). An uncompressed chunk must carry a CRC to be trusted."""
+    try:
+        (start, stop, _usize, crc), comp, data_at, dlen, end = _chunk_fields(buf, pos)
+    except ERRORS:
         return False
-    _op, length = RECORD_HEAD.unpack_from(buf, pos)
-    if length < CHUNK_HEAD.size + 8 or pos + RECORD_HEAD.size + length > n:
-        return False
-    start, stop, _usize, crc, clen = CHUNK_HEAD.unpack_from(buf, pos + RECORD_HEAD.size)
-    if start > stop or clen > MAX_COMPRESSION_NAME:
-        return False
-    at = pos + RECORD_HEAD.size + CHUNK_HEAD.size + clen
-    if at + 8 > n:
-        return False
-    (data_len,) = struct.unpack_from("<Q", buf, at)
-    # the records fill the chunk's length; an uncompressed chunk must carry a CRC to be trusted
-    return (CHUNK_HEAD.size + clen + 8 + data_len == length
-            and (crc != 0 or clen != 0))
+    return start <= stop and data_at + dlen == end and (crc != 0 or comp != "")
 
 
 def next_chunk(buf, pos: int, damage: list[Damage]) -> int | None:
@@ -207,11 +211,8 @@ def walk(buf, damage: list[Damage]) -> Iterator[tuple[int, McapRecord]]:
         if pos + RECORD_HEAD.size > n:
             damage.append(Damage(pos, "truncated"))
             return
-        op, length = RECORD_HEAD.unpack_from(buf, pos)
-        end = pos + RECORD_HEAD.size + length
         try:
-            if end > n:
-                raise EOFError(f"a record of {length} bytes runs past the end of the file")
+            op, end = _span(buf, pos)
             if op == Opcode.CHUNK:
                 rec, end = chunk_from(buf, pos)
                 inner, chunked = chunk_records(rec), True
@@ -220,7 +221,7 @@ def walk(buf, damage: list[Damage]) -> Iterator[tuple[int, McapRecord]]:
             elif op == Opcode.FOOTER and end != n - len(MAGIC):
                 raise ValueError("a footer before the end of the file (a damaged opcode)")
             else:
-                rec, inner = parse(op, bytes(buf[pos + RECORD_HEAD.size:end])), None
+                rec, inner = record_at(buf, pos), None
         except ERRORS as exc:
             damage.append(Damage(pos, what(exc)))
             nxt = next_chunk(buf, pos + 1, damage)

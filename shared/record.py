@@ -172,6 +172,10 @@ class Recording:
     indexed: bool = False
     damage: list[salvage.Damage] = field(default_factory=list)
 
+    def damaged(self, offset: int, exc: BaseException) -> None:
+        """Note that the record at ``offset`` could not be read, and why."""
+        self.damage.append(salvage.Damage(offset, salvage.what(exc)))
+
     @property
     def problem(self) -> str | None:
         """One line naming the file and its damage, or None when it was read whole."""
@@ -284,7 +288,7 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
                                               data[off + _MESSAGE_HEAD.size:off + length]))
                         off += length
                 except salvage.ERRORS as exc:
-                    rec.damage.append(salvage.Damage(ci.chunk_start_offset, salvage.what(exc)))
+                    rec.damaged(ci.chunk_start_offset, exc)
                     continue
                 yield from found
 
@@ -311,8 +315,6 @@ def messages(path: str, streams: Iterable[str] | None = None,
     ids = {cid for cid, ch in summary.channels.items() if wanted is None or ch.topic in wanted}
     chunks = [ci for ci in summary.chunk_indexes
               if wanted is None or ids & ci.message_index_offsets.keys()]
-    # (log time, chunk offset, index in chunk; -1 for a chunk not yet opened, which goes
-    # before its messages: it starts at or before them), item
     with _mapped(path) as buf:
         if ordered:
             yield from _in_log_time(buf, chunks, summary.channels, ids, rec)
@@ -326,7 +328,7 @@ def messages(path: str, streams: Iterable[str] | None = None,
                 if not isinstance(meta, Metadata):
                     raise ValueError("the index points at no metadata record")
             except salvage.ERRORS as exc:
-                rec.damage.append(salvage.Damage(mi.offset, salvage.what(exc)))
+                rec.damaged(mi.offset, exc)
                 continue
             rec.metadata[meta.name] = dict(meta.metadata)
 
@@ -338,7 +340,7 @@ def _opened(buf, ci, channels: dict[int, Channel], ids: set[int], rec: Recording
     try:
         _chunk, records, _end = salvage.chunk_at(buf, ci.chunk_start_offset)
     except salvage.ERRORS as exc:
-        rec.damage.append(salvage.Damage(ci.chunk_start_offset, salvage.what(exc)))
+        rec.damaged(ci.chunk_start_offset, exc)
         return []
     return [(k, (channels[r.channel_id], r)) for k, r in enumerate(records)
             if isinstance(r, Message) and r.channel_id in ids]

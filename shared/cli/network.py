@@ -8,6 +8,8 @@ import os
 import threading
 from collections.abc import Callable
 
+import zenoh
+
 from roboinfant import bus
 from roboinfant.cli.common import (
     CliError,
@@ -40,7 +42,6 @@ def cmd_certs(args: argparse.Namespace) -> int:
 def file_endpoints(path: str) -> tuple[str, ...]:
     """The router endpoints a zenoh config file listens on, () when it names none (zenoh's
     defaults show through where the file is silent)."""
-    import zenoh
     if not os.path.isfile(path):
         raise ValueError(f"zenoh config file {path!r} does not exist")
     got = bus.read_config_file(path).get_json("listen/endpoints")
