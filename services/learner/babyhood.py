@@ -149,10 +149,3 @@ def save(model: Sensorimotor, path: str, centers: np.ndarray, grid_shape: tuple[
     """Write the model file later stages load."""
     np.savez(path, pmvf=model.pmvf, counts=model.counts, P=model.P, U=model.U, S=model.S,
              Vt=model.Vt, coeffs=model.coeffs, centers=centers, grid_shape=np.array(grid_shape))
-
-
-def load(path: str) -> Sensorimotor:
-    """Read a model file written by ``save``."""
-    with np.load(path) as z:
-        return Sensorimotor(pmvf=z["pmvf"], counts=z["counts"], P=z["P"], U=z["U"], S=z["S"],
-                            Vt=z["Vt"], coeffs=z["coeffs"])

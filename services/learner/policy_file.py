@@ -8,6 +8,7 @@ import os
 
 import numpy as np
 
+from roboinfant import npzfile
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
@@ -22,12 +23,9 @@ def load_policy(path: str) -> tuple[np.ndarray, PursuitConfig]:
     """Read a policy file; ValueError naming the file on anything wrong."""
     if not os.path.isfile(path):
         raise ValueError(f"{path}: no such policy file")
-    try:
-        with np.load(path) as z:
-            q = z["q"]
-            cfg = PursuitConfig(**json.loads(str(z["config"])))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path}: not a pursuit policy ({type(exc).__name__})") from None
+    z = npzfile.read_arrays(path, ("q", "config"), "pursuit policy", texts=("config",))
+    q = z["q"]
+    cfg = npzfile.settings(PursuitConfig, z["config"], path, "pursuit policy", "config")
     if q.shape != (pursuit.N_STATES, pursuit.N_ACTIONS) or not np.isfinite(q).all():
         raise ValueError(f"{path}: Q table of shape {q.shape}, wants (2300, 25)")
     return q, cfg

@@ -13,12 +13,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from roboinfant import npzfile
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.actions import index as action_index
 from roboinfant.config import doc
@@ -111,22 +111,27 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
     replaces the file's switching settings."""
     if not os.path.isfile(path):
         raise ValueError(f"{path}: no such youth policy file")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
-            visits = z["visits"] if "visits" in z.files else None
-            pcfg = PursuitConfig(**json.loads(str(z["pursuit_config"])))
-            tcfg = PursuitConfig(**json.loads(str(z["track_config"])))
-            ycfg = cfg or YouthConfig(**json.loads(str(z["youth_config"])))
-    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{path}: not a youth policy ({type(exc).__name__})") from None
+    what = "youth policy"
+    z = npzfile.read_arrays(path, ("q_pursuit", "q_track", "coeffs", "labels", "avoid",
+                                   "pursuit_config", "track_config", "youth_config"), what,
+                            optional=("visits",),
+                            texts=("pursuit_config", "track_config", "youth_config"))
+    parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
+    visits = z.get("visits")
+    pcfg = npzfile.settings(PursuitConfig, z["pursuit_config"], path, what, "pursuit_config")
+    tcfg = npzfile.settings(PursuitConfig, z["track_config"], path, what, "track_config")
+    ycfg = cfg or npzfile.settings(YouthConfig, z["youth_config"], path, what, "youth_config")
     for name in ("q_pursuit", "q_track"):
         if parts[name].shape != (pursuit.N_STATES, N_ACTIONS) or not np.isfinite(
                 parts[name]).all():
             raise ValueError(f"{path}: {name} of shape {parts[name].shape}, wants (2300, 25)")
     if (parts["avoid"].shape != (pursuit.N_STATES,) or parts["labels"].shape != (N_ACTIONS,)
+            or parts["avoid"].dtype.kind not in "iu"
             or not ((0 <= parts["avoid"]) & (parts["avoid"] < N_ACTIONS)).all()):
         raise ValueError(f"{path}: bad avoidance table or categories")
+    if parts["coeffs"].shape != (N_ACTIONS, 2) or not np.isfinite(parts["coeffs"]).all():
+        raise ValueError(f"{path}: coeffs of shape {parts['coeffs'].shape}, wants (25, 2) "
+                         "finite")
     if visits is not None and (visits.shape != (pursuit.N_STATES, N_ACTIONS)
                                or not (visits >= 0).all()):
         raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25) counts "

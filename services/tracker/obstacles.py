@@ -13,13 +13,13 @@ connected regions, the candidates. Pure numpy and OpenCV.
 from __future__ import annotations
 
 import os
-import zipfile
 from collections import deque
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
+from roboinfant import npzfile
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.config import doc
 from roboinfant.tracker.core import TrackerConfig, compute_flow, flow_at, grid
@@ -95,11 +95,10 @@ def load_model(path: str, flow_centers: np.ndarray, image_size: tuple[int, int]
     if not os.path.isfile(path):
         raise ValueError(f"model {path}: no such file (make one with `roboinfant babyhood fit`)")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            pmvf, centers = z["pmvf"].astype(float), z["centers"].astype(float)
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"model {path}: not a sensorimotor model ({type(exc).__name__})"
-                         ) from None
+        z = npzfile.read_arrays(path, ("pmvf", "centers"), "sensorimotor model")
+    except ValueError as exc:
+        raise ValueError(f"model {exc}") from None
+    pmvf, centers = z["pmvf"].astype(float), z["centers"].astype(float)
     want = flow_centers.reshape(-1, 2)
     if pmvf.shape != (N_ACTIONS, len(want), 2) or not np.isfinite(pmvf).all():
         raise ValueError(f"model {path}: pmvf of shape {pmvf.shape}, the tracker's flow grid "

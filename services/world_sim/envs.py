@@ -80,7 +80,7 @@ class Environment:
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
-        if self.sensor_noise < 0 or self.sensor_noise > 50:
+        if not 0 <= self.sensor_noise <= 50:
             raise ValueError(f"environment {self.name}: sensor_noise {self.sensor_noise} "
                              "outside [0, 50]")
         if not 0 <= self.lighting_drift < 1:
@@ -91,6 +91,10 @@ class Environment:
             raise ValueError(f"environment {self.name}: target must be none, still or circle")
         if not 0.01 <= self.target_radius <= 0.5:
             raise ValueError(f"environment {self.name}: target_radius outside [0.01, 0.5] m")
+        if not 0 <= self.target_speed <= 0.5:
+            raise ValueError(f"environment {self.name}: target_speed outside [0, 0.5] m/s")
+        if not 0 <= self.floor_seed < 2**32:
+            raise ValueError(f"environment {self.name}: floor_seed outside [0, 2**32)")
         if self.layout not in LAYOUTS:
             raise ValueError(f"environment {self.name}: layout must be one of {', '.join(LAYOUTS)}")
         if self.obstacle_motion not in MOTIONS:
@@ -181,36 +185,73 @@ PRESETS: dict[str, Environment] = {
 }
 
 
+def _shown(value: Any) -> str:
+    """A value as an error shows it: its repr, cut short."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _typed(where: str, name: str, kind: str, value: Any) -> Any:
+    """One field's value from a file, of its field's kind (a bool is not a number, a number is
+    not a string); ValueError naming the field."""
+    if kind in ("float", "int"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where}{name} must be a number, not {_shown(value)}")
+        if kind == "int" and isinstance(value, int):
+            return value
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond any float
+            number = math.inf
+        if not math.isfinite(number):
+            raise ValueError(f"{where}{name} must be finite, not {_shown(value)}")
+        if kind == "int" and not number.is_integer():
+            raise ValueError(f"{where}{name} must be a whole number, not {_shown(value)}")
+        return int(number) if kind == "int" else number
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ValueError(f"{where}{name} must be a string, not {_shown(value)}")
+        return value
+    n = kind.count("float")  # tuple[float, float(, float)]: a position (and a heading)
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ValueError(f"{where}{name} must be a list of {n} numbers, not {_shown(value)}")
+    return tuple(_typed(where, f"{name}[{i}]", "float", v) for i, v in enumerate(value))
+
+
+def _fields(cls: type, row: dict[str, Any], where: str) -> dict[str, Any]:
+    """A table's fields for ``cls``, each of its field's kind; unknown ones refused."""
+    kinds = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    unknown = set(row) - set(kinds)
+    if unknown:
+        raise ValueError(f"{where}unknown fields {', '.join(sorted(unknown))}")
+    return {k: v if k == "obstacles" else _typed(where, k, kinds[k], v)
+            for k, v in row.items()}
+
+
 def from_dict(data: dict[str, Any]) -> Environment:
-    """An Environment from a mapping; unknown keys are an error."""
+    """An Environment from a mapping: every field of its kind, unknown keys an error."""
     known = {f.name for f in dataclasses.fields(Environment)}
     unknown = set(data) - known
     if unknown:
         raise ValueError(f"unknown environment fields: {', '.join(sorted(unknown))}")
+    name = data.get("name", "?")
     try:
-        for key in ("start_pose", "target_start"):
-            if key in data:
-                data = {**data, key: tuple(float(v) for v in data[key])}
+        data = _fields(Environment, data, "")
         if "obstacles" in data:
             rows = data["obstacles"]
             if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
                 raise ValueError("obstacles must be a list of tables ([[obstacles]] in TOML)")
             obs = []
             for i, row in enumerate(rows):
-                known_o = {f.name for f in dataclasses.fields(Obstacle)}
-                if set(row) - known_o:
-                    raise ValueError(f"obstacle {i}: unknown fields "
-                                     f"{', '.join(sorted(set(row) - known_o))}")
                 if "x" not in row or "y" not in row:
                     raise ValueError(f"obstacle {i}: needs x and y")
-                obs.append(Obstacle(**{k: (v if k == "motion" else float(v))
-                                       for k, v in row.items()}))
+                obs.append(Obstacle(**_fields(Obstacle, row, f"obstacle {i}: ")))
             data = {**data, "obstacles": tuple(obs)}
         env = Environment(**data)
     except (TypeError, ValueError) as exc:
         text = str(exc)
         if not text.startswith("environment"):
-            text = f"environment {data.get('name', '?')}: {text}"
+            text = f"environment {name}: {text}"
         raise ValueError(text) from None
     env.validate()
     return env

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from roboinfant import npzfile
 from roboinfant.cli.errors import CliError, positive
 
 
@@ -16,11 +17,10 @@ def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
     if not os.path.isfile(path):
         raise CliError(f"--model {path}: no such file (make it with `roboinfant babyhood fit`)")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            coeffs, pmvf = z["coeffs"], z["pmvf"]
-    except Exception as exc:  # np.load raises many types on a damaged file
-        raise CliError(f"--model {path}: not a sensorimotor model ({type(exc).__name__})"
-                       ) from None
+        z = npzfile.read_arrays(path, ("coeffs", "pmvf"), "sensorimotor model")
+    except ValueError as exc:
+        raise CliError(f"--model {exc}") from None
+    coeffs, pmvf = z["coeffs"], z["pmvf"]
     if coeffs.shape[0] != 25 or coeffs.shape[1] < 2 or not np.isfinite(coeffs).all():
         raise CliError(f"--model {path}: coefficients of shape {coeffs.shape}, want (25, 2)")
     return coeffs, pmvf

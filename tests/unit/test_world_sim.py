@@ -118,6 +118,32 @@ def test_bad_obstacle_files_are_named(tmp_path, body, message):
         envs.load(str(p))
 
 
+@pytest.mark.parametrize("body, message", [
+    ('{"sensor_noise": true}', "sensor_noise must be a number, not True"),
+    ('{"floor_seed": "x"}', "floor_seed must be a number, not 'x'"),
+    ('{"floor_seed": 1.5}', "floor_seed must be a whole number, not 1.5"),
+    ('{"floor_seed": -1}', r"floor_seed outside \[0, 2\*\*32\)"),
+    ('{"target_speed": "fast"}', "target_speed must be a number"),
+    ('{"target_speed": 3}', "target_speed outside"),
+    ('{"lighting_drift": null}', "lighting_drift must be a number, not None"),
+    ('{"sensor_noise": NaN}', "sensor_noise must be finite"),
+    ('{"sensor_noise": 1' + "0" * 400 + '}', r"sensor_noise must be finite, not 1000+\.\.\.$"),
+    ('{"start_pose": 5}', "start_pose must be a list of 3 numbers, not 5"),
+    ('{"start_pose": [1, 2]}', "start_pose must be a list of 3 numbers"),
+    ('{"target_start": [0.5, "a"]}', r"target_start\[1\] must be a number"),
+    ('{"target": 3}', "target must be a string, not 3"),
+    ('{"obstacles": [{"x": true, "y": 0}]}', "obstacle 0: x must be a number, not True"),
+    ('{"obstacles": [{"x": 0.5, "y": 0, "motion": 1}]}', "obstacle 0: motion must be a string"),
+])
+def test_environment_fields_of_the_wrong_kind_are_named(tmp_path, body, message):
+    """A value of the wrong kind is refused by its field's name when the file is read, not
+    taken as it is (a bool as a number, a string as a speed) to fail in the world later."""
+    p = tmp_path / "room.json"
+    p.write_text(body)
+    with pytest.raises(ValueError, match=f"^environment room: {message}"):
+        envs.load(str(p))
+
+
 def test_obstacle_file_loads(tmp_path):
     p = tmp_path / "room.toml"
     p.write_text('target = "still"\ntarget_start = [0.8, 0.0]\n'
