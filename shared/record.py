@@ -404,7 +404,8 @@ def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
 
 
 def recover(src: str, dst: str) -> tuple[int, str | None]:
-    """Copy every readable message of ``src`` into a whole, indexed file ``dst``."""
+    """Copy every readable message of ``src`` into a whole, indexed file ``dst``
+    (RecordingError when the file is damaged and not one message is readable)."""
     rec = Recording(src)
     n = 0
     out: RecordingWriter | None = None
@@ -418,6 +419,9 @@ def recover(src: str, dst: str) -> tuple[int, str | None]:
             if n % 2000 == 0:
                 out.flush()
         if out is None:
+            if rec.problem:  # a damaged file without one readable message: nothing to save
+                raise RecordingError(f"{src}: no message is readable ({rec.problem}); "
+                                     f"{dst} not written")
             out = RecordingWriter(tmp, rec.metadata.get("roboinfant.run"))
         out.close({"recovered_from": os.path.abspath(src), "messages": str(n),
                    "problem": rec.problem or "none"})

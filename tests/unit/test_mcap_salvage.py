@@ -241,3 +241,21 @@ def test_a_file_cut_between_records_is_named_as_unfinished(whole, tmp_path):
     got = {_key(ch, m) for ch, m in record.scan(cut, None, rec)}
     assert got == set().union(*(m for _o, _l, m in chunks[:5]))
     assert "ends without a footer" in rec.problem
+
+
+def test_recover_of_a_file_with_nothing_readable_writes_nothing(whole, tmp_path):
+    """Every chunk damaged: recover says no message is readable, exits 1 through the CLI and
+    leaves what was at the output path as it was."""
+    from roboinfant import cli
+    path, summary = whole
+    with open(path, "rb") as fh:
+        data = fh.read()
+    flips = [(off + length - 20, data[off + length - 20] ^ 0xFF)
+             for off, length, _ in _by_chunk(path, summary)]
+    bad, out = str(tmp_path / "bad.mcap"), tmp_path / "out.mcap"
+    _damaged_copy(path, bad, flips)
+    out.write_bytes(b"kept")
+    with pytest.raises(record.RecordingError, match="no message is readable .*not written$"):
+        record.recover(bad, str(out))
+    assert cli.main(["recover", bad, "-o", str(out)]) == 1
+    assert out.read_bytes() == b"kept" and not os.path.exists(str(out) + ".part")
