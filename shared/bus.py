@@ -44,6 +44,10 @@ class BusConfig:
     multicast: bool = False
     certs: str | None = None  # certificate directory: mutual TLS (and ACL at the router)
     identity: str = ""  # whose certificate (a service's name, router, or a tool's)
+    # zenoh's shared memory for large payloads: off for a process that exits right after its
+    # last put (a replay), whose messages die with it where they still wait in a subscriber's
+    # queue (the buffers are the sender's)
+    shared_memory: bool = True
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -114,6 +118,8 @@ def config_settings(cfg: BusConfig) -> list[tuple[str, Any]]:
         out.append(("listen/endpoints", ["tcp/127.0.0.1:0"]))
     if not cfg.multicast:
         out.append(("scouting/multicast/enabled", False))
+    if not cfg.shared_memory:
+        out.append(("transport/shared_memory/enabled", False))
     if cfg.certs:
         from roboinfant import security
         ident = cfg.identity or "observer"

@@ -4,6 +4,7 @@ messages."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import queue
@@ -24,9 +25,13 @@ def interruptible(stop: threading.Event) -> StopSignals:
     return StopSignals(lambda _signum: stop.set()).start()
 
 
-def open_client(args: argparse.Namespace, identity: str = "observer"):
+def open_client(args: argparse.Namespace, identity: str = "observer",
+                shared_memory: bool = True):
+    """A zenoh session as the command's flags say; ``shared_memory`` off for a command that
+    exits right after it has sent (``bus.BusConfig.shared_memory``)."""
     try:
-        return bus.open_session(bus.bus_config_from_args(args, identity=identity))
+        cfg = bus.bus_config_from_args(args, identity=identity)
+        return bus.open_session(dataclasses.replace(cfg, shared_memory=shared_memory))
     except (ValueError, ConnectionError) as exc:
         raise CliError(str(exc)) from None
 

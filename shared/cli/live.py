@@ -138,7 +138,7 @@ def cmd_pub(args: argparse.Namespace) -> int:
         raise CliError(f"unknown stream {args.stream!r}; see `roboinfant topics --all`")
     row = topics.lookup(args.stream)
     msg = typed(args.stream, args.message, row.msg)
-    session = open_client(args, identity="replay")
+    session = open_client(args, identity="replay", shared_memory=False)
     try:
         pub = session.declare_publisher(topics.key(args.stream, args.robot))
         for i in range(args.count):

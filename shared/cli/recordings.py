@@ -90,7 +90,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
         if args.streams else None, replace=tuple(args.replace), robot=args.robot)
     stop = threading.Event()
-    session = open_client(args, identity="replay")
+    session = open_client(args, identity="replay", shared_memory=False)
     stop_signals = interruptible(stop)
     total = 0
     tokens = replay.stand_in(session, plan)

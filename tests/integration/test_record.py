@@ -6,13 +6,15 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from roboinfant import cli, record
-from tests.integration.harness import Collector, Up, alive, health_of
+from roboinfant import bus, cli, msgs, record, topics
+from tests.integration.harness import Collector, Up, alive, free_endpoint, health_of
 
 FRAMES = 1500
 CLI = [sys.executable, "-m", "roboinfant.cli"]
@@ -84,6 +86,37 @@ def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_
     d2 = subprocess.run(CLI + ["diff", recording, again, "--streams", "motor/wheels"],
                         capture_output=True, text=True, timeout=120)
     assert d2.returncode == 1 and "DIFFERENT" in d2.stdout
+
+
+def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(recording):
+    """A replay exits right after its last put; what a slow subscriber has not read yet must
+    still reach it. (With zenoh's shared memory the frames are the sender's buffers and died
+    with it: the tail of a replay went missing behind a busy tracker.)"""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    sub_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    got: list[int] = []
+    done = threading.Condition()
+
+    def slow(sample) -> None:  # a subscriber that takes 10 ms a frame: the frames queue up
+        time.sleep(0.01)
+        with done:
+            got.append(msgs.decode(sample.payload.to_bytes(), msgs.Frame).frame_seq)
+            done.notify_all()
+    try:
+        sub = sub_session.declare_subscriber(topics.key("camera/frame"), slow)
+        r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
+                                  "--end", "8", "--connect", endpoint],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        sent = int(r.stdout.split("replayed ")[1].split()[0])
+        assert sent > 200
+        with done:  # the replay has exited: the rest is on its way or lost
+            assert done.wait_for(lambda: len(got) >= sent, timeout=60), (len(got), sent)
+        assert got == sorted(got) and len(set(got)) == sent
+        sub.undeclare()
+    finally:
+        sub_session.close()
+        router.close()
 
 
 def test_killed_recorder_loses_at_most_a_second(tmp_path):
