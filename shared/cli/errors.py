@@ -4,6 +4,7 @@ the files a command will write."""
 import argparse
 import os
 
+from roboinfant import topics
 from roboinfant.config import number
 
 
@@ -50,3 +51,12 @@ def at_least(minimum: int):
         return value
     whole.__name__ = f"whole number >= {minimum}"
     return whole
+
+
+def stream_name(text: str) -> str:
+    """An argparse type: a stream of the table (``camera/frame``) or a whole key expression
+    (``infant/r1/camera/frame``); a name of neither is refused with the known streams."""
+    if text in topics.BY_NAME or text.startswith(topics.ROOT + "/"):
+        return text
+    raise argparse.ArgumentTypeError(f"unknown stream {text!r}; known: "
+                                     f"{', '.join(topics.BY_NAME)}")

@@ -18,7 +18,7 @@ from roboinfant.cli.common import (
     interruptible,
     open_client,
 )
-from roboinfant.cli.errors import at_least, positive
+from roboinfant.cli.errors import at_least, positive, stream_name
 from roboinfant.config import number
 from roboinfant.topics import SERVICES
 
@@ -264,7 +264,8 @@ def add_parsers(sub) -> None:
     rp.add_argument("file")
     rp.add_argument("--rate", type=positive, default=1.0, help="speed factor of recorded timing")
     rp.add_argument("--fast", action="store_true", help="as fast as possible")
-    rp.add_argument("--streams", nargs="+", default=None, help="only these streams")
+    rp.add_argument("--streams", nargs="+", type=stream_name, default=None,
+                    help="only these streams")
     rp.add_argument("--start", type=number, default=0.0, help="seconds into the recording")
     rp.add_argument("--end", type=number, default=None, help="seconds into the recording")
     rp.add_argument("--loop", action="store_true", help="start again at the end")
@@ -274,7 +275,7 @@ def add_parsers(sub) -> None:
     df = sub.add_parser("diff", help="compare two recordings message by message")
     df.add_argument("a")
     df.add_argument("b")
-    df.add_argument("--streams", nargs="+", default=None)
+    df.add_argument("--streams", nargs="+", type=stream_name, default=None)
     df.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     bh = sub.add_parser("babyhood", help="babyhood off-line: fit FILE.mcap")
     bh_sub = bh.add_subparsers(dest="babyhood_command", required=True)
@@ -298,7 +299,7 @@ def add_parsers(sub) -> None:
     ex.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
     ca.add_argument("file")
-    ca.add_argument("--streams", nargs="+", default=None)
+    ca.add_argument("--streams", nargs="+", type=stream_name, default=None)
     ca.add_argument("-n", "--count", type=at_least(1), default=None)
     ca.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     add_print_flags(ca)

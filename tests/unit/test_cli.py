@@ -185,7 +185,10 @@ def test_number_flags_refuse_what_no_run_can_mean(tmp_path, capsys):
                        (["replay", str(rec), "--rate", "nan"], "--rate"),
                        (["replay", str(rec), "--end", "inf"], "--end"),
                        (["video", str(rec), "-o", "v.mp4", "--fps", "0"], "--fps"),
-                       (["hz", "camera/frame", "--seconds", "-1"], "--seconds")):
+                       (["hz", "camera/frame", "--seconds", "-1"], "--seconds"),
+                       (["diff", str(rec), str(rec), "--streams", "nosuch/x"], "--streams"),
+                       (["cat", str(rec), "--streams", "camera"], "--streams"),
+                       (["replay", str(rec), "--streams", "flow"], "--streams")):
         with pytest.raises(SystemExit) as exc:
             cli.main(argv)
         assert exc.value.code == 2, argv
