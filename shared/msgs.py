@@ -101,6 +101,8 @@ class TargetObservation(Message):
     size: float = _f("float", "apparent size (box side), px", lo=0.0)
     size_level: int = _f("int", "0 small (far), 1 medium, 2 large (near)", lo=0, hi=2)
     score: float = _f("float", "normalised match error, 0 best", lo=0.0)
+    episode: int = _f("int", "episode of the frame it was seen in; -1: not said (older "
+                      "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
 
 
 @dataclass(frozen=True)
@@ -110,6 +112,8 @@ class ObstacleCandidates(Message):
     TYPE: ClassVar[str] = "ObstacleCandidates"
     boxes: np.ndarray = _f("array", "(n, 4) x, y, w, h in pixels", dtype="<f4", shape=(None, 4))
     scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=(None,))
+    episode: int = _f("int", "episode of the frame they were seen in; -1: not said (older "
+                      "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -12,22 +13,21 @@ import numpy as np
 from roboinfant import bus, msgs, topics
 from roboinfant.learner.babble import Babbler
 from roboinfant.learner.core import LearnerConfig, parse_starts
+from roboinfant.learner.gate import EpisodeGate
 
 ZERO_VALUES = np.zeros(25, np.float32)
 
 
-def setup(node: bus.Node, cfg: LearnerConfig) -> None:
-    """Declare the mode's streams."""
+def setup(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None] | None:
+    """Declare the mode's streams; the tick of a mode that has one."""
     if cfg.mode in ("pursuit", "youth"):
         from roboinfant.learner import pursuit
         pursuit.warm_up()  # a late first decision would make a lockstep world hold a command
     if cfg.mode == "pursuit":
-        setup_pursuit(node, cfg)
-        return
+        return setup_pursuit(node, cfg)
     if cfg.mode == "youth":
         from roboinfant.learner.youth_node import setup_youth
-        setup_youth(node, cfg)
-        return
+        return setup_youth(node, cfg)
     babbler = Babbler(hold=cfg.hold, seed=cfg.seed)
     pub = node.publisher("behavior/babble")
 
@@ -92,8 +92,10 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
     return resets.put
 
 
-def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
-    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread)."""
+def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
+    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread).
+    What the tracker saw in an episode is handled after that episode's operator event (the
+    gate), whichever came first; the tick hands on what waited for an event that never came."""
     from roboinfant.learner import policy_file, pursuit
     from roboinfant.learner.online import EpisodeEnd, PursuitAgent
 
@@ -130,6 +132,8 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                       len(done), "contact" if end.success else "timeout", end.frames,
                       min(len(done), 20), rate)
 
+    gate = EpisodeGate()
+
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
             if ours["next"]:
@@ -139,10 +143,20 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                 agent.begin(ev.frame_seq)
             elif todo:  # world_sim's own first episode: ask for the first of ours
                 next_episode()
+            for obs in gate.opened(ev.episode):
+                observe(obs)
         elif ev.kind == "contact":
             agent.contact(ev.frame_seq)
 
     def on_target(obs: msgs.TargetObservation) -> None:
+        if gate.admit(obs.episode, obs, time.monotonic()):
+            observe(obs)
+
+    def tick() -> None:
+        for obs in gate.expired(time.monotonic()):
+            observe(obs)
+
+    def observe(obs: msgs.TargetObservation) -> None:
         action, end = agent.observe(obs.frame_seq, obs.found, obs.x, obs.size)
         pub.put(msgs.BehaviorProposal(t=obs.t, seq=0, frame_seq=obs.frame_seq,
                                       behavior="pursuit", action=action,
@@ -161,3 +175,4 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     node.on_close(save)
     node.subscribe("sim/event", on_event)
     node.subscribe("tracker/target", on_target)
+    return tick

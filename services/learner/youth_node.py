@@ -5,17 +5,22 @@ active); sim/reset asked for the next seeded room at each episode's end."""
 from __future__ import annotations
 
 import dataclasses
+import time
+from collections.abc import Callable
 
 import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig, parse_rooms
+from roboinfant.learner.gate import EpisodeGate
 from roboinfant.learner.node import ZERO_VALUES, publish_state, reset_request, reset_requests
 
 
-def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
-    """Pair each frame's target observation and obstacle candidates, decide, propose."""
+def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
+    """Pair each frame's target observation and obstacle candidates, decide, propose; what
+    the tracker saw in an episode waits for that episode's operator event (the gate, whose
+    tick hands on what waited for an event that never came)."""
     if not cfg.policy:
         raise ValueError("--mode youth needs --policy FILE.npz (roboinfant train avoid)")
     policy = youth.load(cfg.policy)
@@ -82,11 +87,19 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
         if ready(frame_seq):
             decide(frame_seq, msg.t)
 
+    gate = EpisodeGate()
+
     def on_target(obs: msgs.TargetObservation) -> None:
-        arrived(obs.frame_seq, "target", obs)
+        if gate.admit(obs.episode, ("target", obs), time.monotonic()):
+            arrived(obs.frame_seq, "target", obs)
 
     def on_obstacles(c: msgs.ObstacleCandidates) -> None:
-        arrived(c.frame_seq, "obstacles", c)
+        if gate.admit(c.episode, ("obstacles", c), time.monotonic()):
+            arrived(c.frame_seq, "obstacles", c)
+
+    def tick() -> None:
+        for part, msg in gate.expired(time.monotonic()):
+            arrived(msg.frame_seq, part, msg)
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":
@@ -94,6 +107,8 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
                 agent.begin(ev.frame_seq)
             elif todo:  # world_sim's own first episode: ask for the first of ours
                 next_episode()
+            for part, msg in gate.opened(ev.episode):
+                arrived(msg.frame_seq, part, msg)
         elif ev.kind == "contact":
             agent.contact(ev.frame_seq)
         elif ev.kind == "collision":
@@ -102,3 +117,4 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     node.subscribe("sim/event", on_event)
     node.subscribe("tracker/target", on_target)
     node.subscribe("tracker/obstacles", on_obstacles)
+    return tick

@@ -123,7 +123,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         action = commands.get(frame.frame_seq - 1) if flow.valid.any() else None
         cands = detector.update(frame.image, flow.vectors, flow.valid, action, box)
         obstacles_pub.put(msgs.ObstacleCandidates(t=frame.t, seq=0, frame_seq=frame.frame_seq,
-                                                  boxes=cands.boxes, scores=cands.scores))
+                                                  boxes=cands.boxes, scores=cands.scores,
+                                                  episode=frame.episode))
 
     def tick() -> None:
         waiting = state["waiting"]
@@ -136,7 +137,7 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         target_pub.put(msgs.TargetObservation(
             t=frame.t, seq=0, frame_seq=frame.frame_seq, found=seen.found,
             lost_side=seen.lost_side, x=seen.x, y=seen.y, size=max(seen.size, 0.0),
-            size_level=seen.size_level, score=seen.score))
+            size_level=seen.size_level, score=seen.score, episode=frame.episode))
         return seen
 
     node.subscribe("sim/event", on_event)
