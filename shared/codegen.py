@@ -1,13 +1,14 @@
 """Per message type, the Python source of ``msgs``' encoder and of its typed decoding's last step,
 written out field by field (no loop over specs, no per-field calls) and compiled once.
 
-What each generated function does is what ``msgs.encode`` and ``msgs._fast_values`` do for that
-type, in the same order, with the same conversions and checks: the same bytes out, equal arrays
-and the same ``MessageError`` in. They skip the interpreter's work of walking the field table
-for every message (``benchmarks/bench_codec.py`` times them), and, decoding, two numpy calls
-where there is little to do: an empty array is one kept per shape, and a float array of a few
-values is checked for finiteness in Python. Pure: no I/O; the names the sources use come in
-``env``.
+What each generated function does is what ``msgs.encode`` and the checked path of decoding
+(``msgs._decode_checked``, ``msgs._decode_fields_checked``) do for that type, with the same
+conversions and checks: the same bytes out, equal arrays and the same ``MessageError`` in
+(``tests/unit/test_wire.py`` compares them on thousands of mutated messages). They skip the
+interpreter's work of walking the field table for every message (``benchmarks/bench_codec.py``
+times them), and, decoding, two numpy calls where there is little to do: an empty array is one
+kept per shape, and a float array of a few values is checked for finiteness in Python. Pure:
+no I/O; the names the sources use come in ``env``.
 """
 
 from __future__ import annotations
@@ -64,16 +65,17 @@ def encoder(tag: str, version: int, plan: tuple[tuple[str, Any, np.dtype | None]
 
 
 def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object,
-                  error: type[Exception], all_finite: Callable[[np.ndarray, int], bool]
-                  ) -> Callable[[Any], dict[str, Any]]:
+                  error: type[Exception], all_finite: Callable[[np.ndarray, int], bool],
+                  finite: bool = True) -> Callable[[Any], dict[str, Any]]:
     """``values(st) -> dict`` of a decoded wire struct: each field of ``fields`` (name, may it be
     missing, an array's dtype or None) in order; an array built over the message's bytes, its
     data's length checked against its shape and a float array's ``n`` values by
     ``all_finite(array, n)`` (``error`` otherwise); an empty array (no values) one kept per
     shape, read-only as the others, over no message; a field that may be missing and is
-    (``unset``) left out. Building an array costs 1 µs in a hot loop and ten times that in a
-    service that has just woken (README, speed), and empty ones are common (boxes of nothing
-    seen, the tables of a world with no obstacles)."""
+    (``unset``) left out; with ``finite`` off, float arrays are not checked (a reader of many
+    messages checks them all at once). Building an array costs 1 µs in a hot loop and ten
+    times that in a service that has just woken (README, speed), and empty ones are common
+    (boxes of nothing seen, the tables of a world with no obstacles)."""
     env: dict[str, Any] = {"_unset": unset, "_Err": error, "_ndarray": np.ndarray,
                            "_prod": math.prod, "_finite": all_finite, "_all": all, "_map": map,
                            "_isfinite": math.isfinite}
@@ -97,13 +99,13 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
                   " + str(v.shape))",
                   f"{pad}if n:",
                   f"{pad}    a = _ndarray(v.shape, _dt{k}, v.data)"]
-        if dtype.kind == "f":
-            finite = "_finite(a, n)"
+        if dtype.kind == "f" and finite:
+            check = "_finite(a, n)"
             if dtype.byteorder in "<=" and sys.byteorder == "little":
                 # a few values: Python's own loop over them is quicker than numpy's ufuncs
-                finite = (f"(_all(_map(_isfinite, v.data.cast({dtype.char!r}))) "
-                          f"if n <= {FEW_VALUES} else {finite})")
-            lines += [f"{pad}    if not {finite}:",
+                check = (f"(_all(_map(_isfinite, v.data.cast({dtype.char!r}))) "
+                         f"if n <= {FEW_VALUES} else {check})")
+            lines += [f"{pad}    if not {check}:",
                       f"{pad}        raise _Err({f'field {name!r} holds non-finite values'!r})"]
         lines += [f"{pad}else:",  # an empty array: one per shape, made once (it holds nothing)
                   f"{pad}    a = _none{k}.get(v.shape)",

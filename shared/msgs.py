@@ -432,9 +432,11 @@ class _Fast:
         optional = _added(cls) if only is None else frozenset()  # decode_fields: all needed
         self.fields = [(n, n in optional, _dtype(fspecs[n].dtype)
                         if fspecs[n].kind == "array" else None) for n in only or fspecs]
-        # a whole message's values: what _fast_values does, written out for this type
-        self.values = (codegen.values_reader(self.fields, msgspec.UNSET, MessageError,
-                                             _all_finite) if only is None else None)
+        # its values, with and without the float check, written out for this type (and these
+        # fields) by codegen
+        self.values, self.values_unchecked = (
+            codegen.values_reader(self.fields, msgspec.UNSET, MessageError, _all_finite, f)
+            for f in (True, False))
 
 
 _FAST: dict[tuple[type[Message], tuple[str, ...] | None], _Fast] = {}
@@ -445,28 +447,6 @@ def _fast(cls: type[Message], only: tuple[str, ...] | None = None) -> _Fast:
     if found is None:
         found = _FAST[cls, only] = _Fast(cls, only)
     return found
-
-
-def _fast_values(fast: _Fast, st: Any, finite: bool) -> dict[str, Any]:
-    """The fields of a decoded wire struct, its arrays built and checked (MessageError)."""
-    values = {}
-    for name, optional, dtype in fast.fields:
-        v = getattr(st, name)
-        if v is msgspec.UNSET:
-            if optional:
-                continue
-            raise MessageError(f"missing field {name!r}")
-        if dtype is None:
-            values[name] = v
-            continue
-        n = math.prod(v.shape)
-        if len(v.data) != n * dtype.itemsize:
-            raise MessageError(f"field {name!r} data length does not match shape {v.shape}")
-        arr = np.ndarray(v.shape, dtype, v.data)  # read-only, over the message's bytes
-        if finite and n and dtype.kind == "f" and not _all_finite(arr, n):
-            raise MessageError(f"field {name!r} holds non-finite values")
-        values[name] = arr
-    return values
 
 
 def decode(data: bytes, expected: type[Message] | None = None) -> Message:
@@ -544,7 +524,8 @@ def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...],
         data = bytes(data)
     try:
         fast = _fast(cls, names)
-        return _fast_values(fast, fast.decoder.decode(data), finite)
+        st = fast.decoder.decode(data)
+        return fast.values(st) if finite else fast.values_unchecked(st)
     except (msgspec.MsgspecError, MessageError):
         pass  # the checks below name what is wrong (the others are checked too: stricter)
     return _decode_fields_checked(data, cls, names, finite)
