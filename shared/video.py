@@ -32,8 +32,9 @@ class View:
 def views(path: str, robot: str = topics.DEFAULT_ROBOT, start: float = 0.0,
           end: float | None = None, rec: record.Recording | None = None) -> Iterator[View]:
     """Frames of a recording in order, each with the tracker's messages for it, between
-    ``start`` and ``end`` seconds of sim time; RecordingError when the file is not MCAP, and a
-    damaged place skipped and noted in ``rec.damage``."""
+    ``start`` and ``end`` seconds of sim time (a frame with an empty image left out);
+    RecordingError when the file is not MCAP, and a damaged place skipped and noted in
+    ``rec.damage``."""
     keys = [record.stream_key(s, robot) for s in STREAMS]
     by_seq: dict[int, View] = {}
     order: list[int] = []
@@ -43,8 +44,8 @@ def views(path: str, robot: str = topics.DEFAULT_ROBOT, start: float = 0.0,
         except msgs.MessageError:
             continue
         if isinstance(msg, msgs.Frame):
-            if msg.t < start or (end is not None and msg.t > end):
-                continue
+            if msg.t < start or (end is not None and msg.t > end) or not msg.image.size:
+                continue  # (an empty image has nothing to show)
             by_seq[msg.frame_seq] = View(msg)
             order.append(msg.frame_seq)
             continue
