@@ -66,20 +66,24 @@ def encoder(tag: str, version: int, plan: tuple[tuple[str, Any, np.dtype | None]
 
 def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object,
                   error: type[Exception], all_finite: Callable[[np.ndarray, int], bool],
-                  finite: bool = True) -> Callable[[Any], dict[str, Any]]:
+                  finite: bool = True, dims: tuple[tuple[str, int, str], ...] = ()
+                  ) -> Callable[[Any], dict[str, Any]]:
     """``values(st) -> dict`` of a decoded wire struct: each field of ``fields`` (name, may it be
     missing, an array's dtype or None) in order; an array built over the message's bytes, its
     data's length checked against its shape and a float array's ``n`` values by
     ``all_finite(array, n)`` (``error`` otherwise); an empty array (no values) one kept per
     shape, read-only as the others, over no message; a field that may be missing and is
     (``unset``) left out; with ``finite`` off, float arrays are not checked (a reader of many
-    messages checks them all at once). Building an array costs 1 µs in a hot loop and ten
+    messages checks them all at once); ``dims`` (field, axis, name): the required arrays that
+    name one dimension must agree on it (``error`` without its names: the checked path names
+    them). Building an array costs 1 µs in a hot loop and ten
     times that in a service that has just woken (README, speed), and empty ones are common
     (boxes of nothing seen, the tables of a world with no obstacles)."""
     env: dict[str, Any] = {"_unset": unset, "_Err": error, "_ndarray": np.ndarray,
                            "_prod": math.prod, "_finite": all_finite, "_all": all, "_map": map,
                            "_isfinite": math.isfinite}
     lines = ["def values(st):", "    r = {}"]
+    shapes: dict[str, str] = {}  # a required array's name -> the local holding its shape
     for k, (name, optional, dtype) in enumerate(fields):
         pad = "    "
         lines.append(f"{pad}v = st.{name}")
@@ -93,6 +97,9 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
             lines.append(f"{pad}r[{name!r}] = v")
             continue
         env[f"_dt{k}"], env[f"_none{k}"] = dtype, {}
+        if not optional:
+            shapes[name] = f"s{k}"
+            lines.append(f"{pad}s{k} = v.shape")
         lines += [f"{pad}n = _prod(v.shape)",
                   f"{pad}if len(v.data) != n * {dtype.itemsize}:",
                   f"{pad}    raise _Err({f'field {name!r} data length does not match shape '!r}"
@@ -114,5 +121,17 @@ def values_reader(fields: list[tuple[str, bool, np.dtype | None]], unset: object
                   f"{pad}        if len(_none{k}) < {EMPTY_SHAPES_KEPT}:",
                   f"{pad}            _none{k}[v.shape] = a",
                   f"{pad}r[{name!r}] = a"]
+    first: dict[str, str] = {}  # a dimension's name -> where it is read first
+    unequal = []
+    for name, axis, dim in dims:
+        if name in shapes:
+            here = f"{shapes[name]}[{axis}]"
+            if dim in first:
+                unequal.append(f"{first[dim]} != {here}")
+            else:
+                first[dim] = here
+    if unequal:
+        lines += [f"    if {' or '.join(unequal)}:",
+                  "        raise _Err('arrays disagree on a named dimension')"]
     lines.append("    return r")
     return _compile("\n".join(lines) + "\n", env, "values")

@@ -37,7 +37,9 @@ class Spec:
     hi: float | None = None
     choices: tuple[str, ...] | None = None
     dtype: str | None = None
-    shape: tuple[int | None, ...] | None = None  # None entries: any length
+    # None entries: any length; a name: any length, the same in every field of the message
+    # that names it (a flow grid's rows and columns, a list of candidates)
+    shape: tuple[int | str | None, ...] | None = None
     doc: str = ""
 
 
@@ -80,13 +82,13 @@ class FlowField(Message):
 
     TYPE: ClassVar[str] = "FlowField"
     vectors: np.ndarray = _f("array", "(rows, cols, 2) dx, dy in pixels", dtype="<f4",
-                             shape=(None, None, 2))
+                             shape=("rows", "cols", 2))
     sad: np.ndarray = _f("array", "(rows, cols) minimum SAD D[i,j]", dtype="<i4",
-                         shape=(None, None))
+                         shape=("rows", "cols"))
     valid: np.ndarray = _f("array", "(rows, cols) texture and uniqueness passed", dtype="|b1",
-                           shape=(None, None))
+                           shape=("rows", "cols"))
     centers: np.ndarray = _f("array", "(rows, cols, 2) block centres x, y in pixels",
-                             dtype="<f4", shape=(None, None, 2))
+                             dtype="<f4", shape=("rows", "cols", 2))
 
 
 @dataclass(frozen=True)
@@ -110,8 +112,8 @@ class ObstacleCandidates(Message):
     """Image regions whose flow differs from the expected field (tracker/obstacles), §4.3(a)."""
 
     TYPE: ClassVar[str] = "ObstacleCandidates"
-    boxes: np.ndarray = _f("array", "(n, 4) x, y, w, h in pixels", dtype="<f4", shape=(None, 4))
-    scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=(None,))
+    boxes: np.ndarray = _f("array", "(n, 4) x, y, w, h in pixels", dtype="<f4", shape=("n", 4))
+    scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=("n",))
     episode: int = _f("int", "episode of the frame they were seen in; -1: not said (older "
                       "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
 
@@ -229,9 +231,9 @@ class SimTruth(Message):
     target_box: np.ndarray = _f("array", "target image box x, y, w, h (px); empty if not seen",
                                 dtype="<f4", shape=(None,))
     obstacles: np.ndarray = _f("array", "(n, 4) obstacle x, y, radius, height (m)", dtype="<f8",
-                               shape=(None, 4))
+                               shape=("n", 4))
     obstacle_boxes: np.ndarray = _f("array", "(n, 4) obstacle image boxes x, y, w, h (px); "
-                                    "w = 0 when out of view", dtype="<f4", shape=(None, 4))
+                                    "w = 0 when out of view", dtype="<f4", shape=("n", 4))
     collisions: int = _f("int", "collisions so far this episode", lo=0, hi=MAX_INT)
 
 
@@ -360,7 +362,7 @@ def _decode_array(name: str, spec: Spec, raw: Any, finite: bool = True) -> np.nd
     for got, want in zip(shape, want_shape):  # noqa: B905 (lengths checked above)
         if type(got) is not int or not 0 <= got <= 1 << 24:
             raise MessageError(f"field {name!r} has a bad shape {shape!r}")
-        if want is not None and got != want:
+        if isinstance(want, int) and got != want:
             raise MessageError(f"field {name!r} has shape {shape}, wants {spec.shape}")
         n *= got
     dtype = _dtype(spec.dtype)
@@ -435,7 +437,8 @@ class _Fast:
         # its values, with and without the float check, written out for this type (and these
         # fields) by codegen
         self.values, self.values_unchecked = (
-            codegen.values_reader(self.fields, msgspec.UNSET, MessageError, _all_finite, f)
+            codegen.values_reader(self.fields, msgspec.UNSET, MessageError, _all_finite, f,
+                                  _dims(cls))
             for f in (True, False))
 
 
@@ -498,6 +501,7 @@ def _decode_checked(data: bytes, expected: type[Message] | None = None) -> Messa
                 continue
             raise MessageError(f"{name}: missing field {fname!r}")
         values[fname] = _decode_value(fname, spec, raw[fname])
+    _check_dims(cls, values)
     return _message(cls, values)
 
 
@@ -513,6 +517,34 @@ def _message(cls: type[Message], values: dict[str, Any]) -> Message:
 def _added(cls: type[Message]) -> frozenset[str]:
     """Fields with a default: added to a type after its first version."""
     return frozenset(f.name for f in fields(cls) if f.default_factory is not MISSING)
+
+
+_DIMS: dict[type, tuple[tuple[str, int, str], ...]] = {}
+
+
+def _dims(cls: type[Message]) -> tuple[tuple[str, int, str], ...]:
+    """(field, axis, name) of every named dimension of a type's arrays (``Spec.shape``)."""
+    dims = _DIMS.get(cls)
+    if dims is None:
+        dims = _DIMS[cls] = tuple((n, axis, d) for n, sp in specs(cls).items()
+                                  if sp.kind == "array" for axis, d in enumerate(sp.shape or ())
+                                  if isinstance(d, str))
+    return dims
+
+
+def _check_dims(cls: type[Message], values: dict[str, Any]) -> None:
+    """MessageError when two arrays of ``values`` disagree on a named dimension of their
+    shapes (``Spec.shape``: a flow's vectors and its validity on the grid's rows); the checked
+    paths' check (the typed one is written out by codegen)."""
+    seen: dict[str, tuple[str, int]] = {}
+    for name, axis, dim in _dims(cls):
+        arr = values.get(name)
+        if arr is None:  # not asked for (decode_fields), or left out by an older sender
+            continue
+        first = seen.setdefault(dim, (name, arr.shape[axis]))
+        if first[1] != arr.shape[axis]:
+            raise MessageError(f"field {name!r} has shape {arr.shape}: its {dim} is "
+                               f"{arr.shape[axis]}, field {first[0]!r}'s {first[1]}")
 
 
 def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...],
@@ -545,6 +577,7 @@ def _decode_fields_checked(data: bytes, cls: type[Message], names: tuple[str, ..
         if name not in raw:
             raise MessageError(f"{cls.TYPE}: missing field {name!r}")
         out[name] = _decode_value(name, fspecs[name], raw[name], finite)
+    _check_dims(cls, out)
     return out
 
 
@@ -647,7 +680,8 @@ def from_json(cls: type[Message], text: str) -> Message:
             except (TypeError, ValueError) as exc:
                 raise MessageError(f"field {name!r}: {exc}") from None
             if spec.shape and len(spec.shape) > 1 and arr.size == 0:
-                arr = arr.reshape((0,) + tuple(d or 0 for d in spec.shape[1:]))
+                arr = arr.reshape((0,) + tuple(d if isinstance(d, int) else 0
+                                               for d in spec.shape[1:]))
             raw[name] = {"dtype": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
         else:
             raw[name] = v

@@ -62,6 +62,16 @@ def views(path: str, robot: str = topics.DEFAULT_ROBOT, start: float = 0.0,
         yield by_seq[seq]
 
 
+FAR = 1 << 20  # px: where a drawn point is put when it is farther off the picture
+
+
+def _pt(scale: int, x: float, y: float) -> tuple[int, int]:
+    """A picture point of image coordinates, held within +-FAR (OpenCV draws with 32-bit
+    integers: a box a million pixels off is drawn off the picture, not an error)."""
+    return (int(min(max(scale * float(x), -FAR), FAR)),
+            int(min(max(scale * float(y), -FAR), FAR)))
+
+
 def annotate(v: View, scale: int = 2) -> np.ndarray:
     """A BGR picture of one view: flow arrows (green), target box (yellow), obstacle
     candidates (red)."""
@@ -72,17 +82,15 @@ def annotate(v: View, scale: int = 2) -> np.ndarray:
             v.flow.valid.reshape(-1)
         for (x, y), (dx, dy), good in zip(c, d, ok, strict=True):
             if good:
-                p0 = (int(scale * x), int(scale * y))
-                p1 = (int(scale * (x + 3 * dx)), int(scale * (y + 3 * dy)))
-                cv2.arrowedLine(img, p0, p1, (0, 220, 0), 1, tipLength=0.3)
+                cv2.arrowedLine(img, _pt(scale, x, y), _pt(scale, x + 3 * dx, y + 3 * dy),
+                                (0, 220, 0), 1, tipLength=0.3)
     if v.obstacles is not None:
         for x, y, w, h in v.obstacles.boxes:
-            cv2.rectangle(img, (int(scale * x), int(scale * y)),
-                          (int(scale * (x + w)), int(scale * (y + h))), (0, 0, 255), 2)
+            cv2.rectangle(img, _pt(scale, x, y), _pt(scale, x + w, y + h), (0, 0, 255), 2)
     if v.target is not None and v.target.found:
         t, r = v.target, v.target.size / 2
-        cv2.rectangle(img, (int(scale * (t.x - r)), int(scale * (t.y - r))),
-                      (int(scale * (t.x + r)), int(scale * (t.y + r))), (0, 220, 255), 2)
+        cv2.rectangle(img, _pt(scale, t.x - r, t.y - r), _pt(scale, t.x + r, t.y + r),
+                      (0, 220, 255), 2)
     cv2.putText(img, f"frame {v.frame.frame_seq}  episode {v.frame.episode}", (6, 18),
                 cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
     return img

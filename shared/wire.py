@@ -29,11 +29,11 @@ _DIM = Annotated[int, Meta(ge=0, le=MAX_DIM)]
 ENCODER = msgspec.msgpack.Encoder()
 
 
-def array(dtype: str, shape: tuple[int | None, ...]) -> type[msgspec.Struct]:
+def array(dtype: str, shape: tuple[int | str | None, ...]) -> type[msgspec.Struct]:
     """The wire map of one array field, ``{"dtype": "<f4", "shape": [..], "data": <bytes>}``:
     its dtype, number of dimensions and fixed lengths checked; its data a view of the
     message's bytes (the length against the shape is the caller's to check)."""
-    dims = tuple(_DIM if n is None else Literal[n] for n in shape)
+    dims = tuple(Literal[n] if isinstance(n, int) else _DIM for n in shape)
     return msgspec.defstruct(
         "Array", [("dtype", Literal[dtype]), ("shape", tuple[dims] if dims else tuple[()]),
                   ("data", Annotated[memoryview, Meta(max_length=MAX_BIN)])],

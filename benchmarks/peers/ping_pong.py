@@ -3,7 +3,8 @@
 ``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE [WAIT]]``
 
 ours: the ping is a world_sim node publishing ``camera/frame`` (a Frame whose image is BYTES),
-the pong a tracker node answering each with ``tracker/flow`` (a FlowField of the same size),
+the pong a tracker node answering each with ``tracker/flow`` (a FlowField of the same size, to
+within 20 bytes: its four grids one row of cells),
 both zenoh peers connected to the router at ENDPOINT, as ``up`` runs them (MODE ``client``:
 through the router). raw: two zenoh sessions of the same mode echo the ping's encoded Frame
 bytes on two keys. The ping prints the round-trip times, µs, as one JSON list after the
@@ -37,24 +38,24 @@ def image_of(size: int) -> np.ndarray:
     return np.zeros((240, 320), np.uint8) if size == 76_800 else np.zeros((1, size), np.uint8)
 
 
-def vectors_of(size: int) -> np.ndarray:
-    """FlowField vectors (rows, cols, 2) float32 of ``size`` bytes."""
-    return np.zeros((1, size // 8, 2), np.float32)
+def flow_grids(size: int) -> dict[str, np.ndarray]:
+    """The tracker's answer's arrays, about ``size`` bytes: its four grids one row of m cells
+    (vectors and centres 8 bytes a cell, SAD 4, validity 1)."""
+    m = max(size // 21, 1)
+    return {"vectors": np.zeros((1, m, 2), np.float32), "sad": np.zeros((1, m), np.int32),
+            "valid": np.zeros((1, m), bool), "centers": np.zeros((1, m, 2), np.float32)}
 
 
 def ours(role: str, cfg: bus.BusConfig, size: int, rounds: int,
          wait: str = "chain") -> list[float]:
     """Ping-pong through typed nodes; the ping returns its round trips."""
-    empty2, empty3 = np.zeros((0, 0)), np.zeros((0, 0, 2), np.float32)
     if role == "pong":
         with bus.Node("tracker", cfg) as node:
             pub = node.publisher("tracker/flow")
-            reply = vectors_of(size)
+            grids = flow_grids(size)
 
             def echo(f: msgs.Frame) -> None:
-                pub.put(msgs.FlowField(t=f.t, seq=0, frame_seq=f.frame_seq, vectors=reply,
-                                       sad=empty2.astype(np.int32), valid=empty2.astype(bool),
-                                       centers=empty3))
+                pub.put(msgs.FlowField(t=f.t, seq=0, frame_seq=f.frame_seq, **grids))
             node.subscribe("camera/frame", echo)
             node.announce()
             node.spin()  # until the ping's end stops us (SIGTERM)

@@ -39,7 +39,7 @@ def _run(frames: int = 6):
             **h, episode=0, pose=np.array([0.1 * k, 0.0, 0.2]), velocity=np.zeros(2),
             wheels=np.zeros(2), env="youth", target=np.array([0.7, 0.1, 0.05]),
             target_box=np.zeros(0, np.float32), obstacles=np.array([[0.4, 0.1, 0.06, 0.3]]),
-            obstacle_boxes=np.zeros((0, 4), np.float32), collisions=0)))
+            obstacle_boxes=np.zeros((1, 4), np.float32), collisions=0)))
         out.append(("arbiter/action", msgs.Action(**h, action=k, source="pursuit")))
     out.append(("sim/event", msgs.SimEvent(t=0.2, seq=0, frame_seq=5, kind="collision",
                                            episode=0, detail="obstacle 0")))
@@ -195,6 +195,24 @@ def test_video_leaves_out_a_frame_with_an_empty_image(tmp_path):
     i = [k for k, (stream, _m) in enumerate(items) if stream == "camera/frame"][1]
     items[i] = ("camera/frame", dataclasses.replace(items[i][1], image=np.zeros((0, 0),
                                                                                 np.uint8)))
+    src, out = tmp_path / "run.mcap", tmp_path / "v.mp4"
+    _record(src, items)
+    r = subprocess.run(CLI + ["video", str(src), "-o", str(out)], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and "wrote 3 frames" in r.stdout, r.stderr
+
+
+def test_video_draws_what_lies_far_off_the_picture(tmp_path):
+    """A target at x = 1e300 px and candidates a 1e30 px wide (finite, so valid messages) are
+    drawn off the picture, not an OpenCV error on 32-bit coordinates."""
+    import dataclasses
+    items = []
+    for stream, m in _run(3):
+        if stream == "tracker/target":
+            m = dataclasses.replace(m, found=True, x=1e300, y=-1e300, size=1e300)
+        elif stream == "tracker/obstacles":
+            m = dataclasses.replace(m, boxes=np.array([[1e30, -1e30, 1e30, 5]], np.float32))
+        items.append((stream, m))
     src, out = tmp_path / "run.mcap", tmp_path / "v.mp4"
     _record(src, items)
     r = subprocess.run(CLI + ["video", str(src), "-o", str(out)], capture_output=True,

@@ -151,24 +151,52 @@ def test_a_non_finite_value_anywhere_is_refused_in_small_and_large_float_arrays(
                 msgs.decode(msgs.encode(flow))
     fine = np.linspace(-3e38, 3e38, 2 * n).astype(np.float32).reshape(1, n, 2)
     flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=fine,
-                          sad=np.zeros((0, 0), np.int32), valid=np.zeros((0, 0), bool),
-                          centers=np.zeros((0, 0, 2), np.float32))
+                          sad=np.zeros((1, n), np.int32), valid=np.zeros((1, n), bool),
+                          centers=np.zeros((1, n, 2), np.float32))
     assert np.array_equal(msgs.decode(msgs.encode(flow)).vectors, fine)
 
 
 def test_empty_arrays_decode_to_one_kept_array_per_shape_that_holds_no_message():
-    flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=np.zeros((2, 3, 2), np.float32),
-                          sad=np.zeros((0, 5), np.int32), valid=np.zeros((0, 5), bool),
-                          centers=np.zeros((0, 5, 2), np.float32))
-    data = msgs.encode(flow)
+    truth = dataclasses.replace(_truth(), obstacles=np.zeros((0, 4)),
+                                obstacle_boxes=np.zeros((0, 4), np.float32))
+    data = msgs.encode(truth)
     a, b = msgs.decode(data), msgs.decode(bytes(data))
-    assert a.sad is b.sad and a.sad.shape == (0, 5) and a.sad.dtype == np.int32
-    assert not a.sad.flags.writeable and a.sad.base is not None and len(a.sad.base) == 0
-    assert a.vectors is not b.vectors  # arrays with values are the message's own
+    assert a.obstacles is b.obstacles and a.obstacles.shape == (0, 4)
+    assert a.obstacles.dtype == np.float64 and not a.obstacles.flags.writeable
+    assert a.obstacles.base is not None and len(a.obstacles.base) == 0
+    assert a.pose is not b.pose  # arrays with values are the message's own
     for k in range(1, 40):  # many shapes: each decodes right, a few are kept
-        sad = np.zeros((0, k), np.int32)
-        got = msgs.decode(msgs.encode(dataclasses.replace(flow, sad=sad, valid=sad != 0)))
-        assert got.sad.shape == (0, k) and got.valid.dtype == bool
+        flow = msgs.FlowField(t=0.0, seq=0, frame_seq=0, vectors=np.zeros((0, k, 2), np.float32),
+                              sad=np.zeros((0, k), np.int32), valid=np.zeros((0, k), bool),
+                              centers=np.zeros((0, k, 2), np.float32))
+        got = msgs.decode(msgs.encode(flow))
+        assert got.sad.shape == (0, k) and got.valid.dtype == bool and got.sad.dtype == np.int32
+
+
+def test_arrays_that_name_one_dimension_must_agree_on_it():
+    """A flow's four grids share their rows and columns, candidates' boxes and scores their
+    number, a world's obstacles and their boxes theirs: a message whose arrays disagree is
+    refused by name (consumers zip them: a video or an export died of one)."""
+    g = dict(t=0.0, seq=0, frame_seq=0)
+    flow = msgs.FlowField(**g, vectors=np.zeros((3, 3, 2), np.float32),
+                          sad=np.zeros((3, 3), np.int32), valid=np.zeros((3, 3), bool),
+                          centers=np.zeros((3, 3, 2), np.float32))
+    assert msgs.decode(msgs.encode(flow)).valid.shape == (3, 3)
+    cases = [(dataclasses.replace(flow, valid=np.zeros((2, 2), bool)),
+              r"field 'valid' has shape \(2, 2\): its rows is 2, field 'vectors''s 3"),
+             (dataclasses.replace(flow, centers=np.zeros((3, 7, 2), np.float32)),
+              r"field 'centers' has shape \(3, 7, 2\): its cols is 7, field 'vectors''s 3"),
+             (msgs.ObstacleCandidates(**g, boxes=np.zeros((2, 4), np.float32),
+                                      scores=np.zeros(3, np.float32)), "its n is 3"),
+             (dataclasses.replace(_truth(), obstacles=np.zeros((1, 4)),
+                                  obstacle_boxes=np.zeros((0, 4), np.float32)), "its n is 0")]
+    for msg, message in cases:
+        for decode in (msgs.decode, msgs._decode_checked):
+            with pytest.raises(msgs.MessageError, match=message):
+                decode(msgs.encode(msg))
+    with pytest.raises(msgs.MessageError, match="its rows is 2"):
+        msgs.decode_fields(msgs.encode(cases[0][0]), msgs.FlowField, ("vectors", "valid"))
+    assert msgs.decode_fields(msgs.encode(cases[0][0]), msgs.FlowField, ("vectors",))
 
 
 def _truth() -> msgs.SimTruth:
