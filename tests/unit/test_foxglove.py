@@ -187,6 +187,15 @@ def test_video_has_one_picture_per_frame_in_the_window(tmp_path):
             cap.release()
 
 
+def _video_writes(tmp_path, items, frames: int) -> None:
+    """``items`` recorded and made a video through the CLI: exit 0, ``frames`` frames."""
+    src, out = tmp_path / "run.mcap", tmp_path / "v.mp4"
+    _record(src, items)
+    r = subprocess.run(CLI + ["video", str(src), "-o", str(out)], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and f"wrote {frames} frames" in r.stdout, r.stderr
+
+
 def test_video_leaves_out_a_frame_with_an_empty_image(tmp_path):
     """A frame of 0 x 0 pixels (valid on the wire) has nothing to show: left out, not a
     traceback from OpenCV."""
@@ -195,11 +204,7 @@ def test_video_leaves_out_a_frame_with_an_empty_image(tmp_path):
     i = [k for k, (stream, _m) in enumerate(items) if stream == "camera/frame"][1]
     items[i] = ("camera/frame", dataclasses.replace(items[i][1], image=np.zeros((0, 0),
                                                                                 np.uint8)))
-    src, out = tmp_path / "run.mcap", tmp_path / "v.mp4"
-    _record(src, items)
-    r = subprocess.run(CLI + ["video", str(src), "-o", str(out)], capture_output=True,
-                       text=True, timeout=60)
-    assert r.returncode == 0 and "wrote 3 frames" in r.stdout, r.stderr
+    _video_writes(tmp_path, items, 3)
 
 
 def test_video_draws_what_lies_far_off_the_picture(tmp_path):
@@ -213,11 +218,7 @@ def test_video_draws_what_lies_far_off_the_picture(tmp_path):
         elif stream == "tracker/obstacles":
             m = dataclasses.replace(m, boxes=np.array([[1e30, -1e30, 1e30, 5]], np.float32))
         items.append((stream, m))
-    src, out = tmp_path / "run.mcap", tmp_path / "v.mp4"
-    _record(src, items)
-    r = subprocess.run(CLI + ["video", str(src), "-o", str(out)], capture_output=True,
-                       text=True, timeout=60)
-    assert r.returncode == 0 and "wrote 3 frames" in r.stdout, r.stderr
+    _video_writes(tmp_path, items, 3)
 
 
 def test_video_fits_frames_of_another_size_into_the_first(tmp_path):
