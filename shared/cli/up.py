@@ -79,13 +79,27 @@ def check_model(path: str) -> None:
         raise CliError(f"--model: {exc}") from None
 
 
+def learner_flag(args: list[str] | tuple[str, ...], flag: str) -> str | None:
+    """The value a learner's argument list gives ``flag`` (``--mode youth`` or
+    ``--mode=youth``; the last one counts, as argparse reads it), or None."""
+    value = None
+    for i, a in enumerate(args):
+        if a == flag and i + 1 < len(args):
+            value = args[i + 1]
+        elif a.startswith(flag + "="):
+            value = a.split("=", 1)[1]
+    return value
+
+
 def check_policy(path: str, g: graph.Graph) -> None:
     """A policy file of the kind the graph's learner loads, or CliError naming the file."""
     from roboinfant.learner import policy_file, youth
     learner = next((s.args for s in g.services if s.name == "learner"), ())
-    youthful = "youth" in learner
     try:
-        youth.load(path) if youthful else policy_file.load_policy(path)
+        if learner_flag(learner, "--mode") == "youth":
+            youth.load(path)
+        else:
+            policy_file.load_policy(path)
     except ValueError as exc:
         raise CliError(f"--policy: {exc}") from None
 
@@ -139,6 +153,11 @@ def cmd_up(args: argparse.Namespace) -> int:
             raise CliError(f"--policy {args.policy}: no such file")
         check_policy(args.policy, g)
         extra["learner"] += ["--policy", os.path.abspath(args.policy)]
+    learner = next((list(sv.args) for sv in g.services if sv.name == "learner"), None)
+    if (learner is not None and learner_flag(learner + extra["learner"], "--mode") == "youth"
+            and learner_flag(learner + extra["learner"], "--policy") is None):
+        raise CliError(f"graph {g.name}: its learner's youth mode needs a policy: --policy "
+                       "youth.npz (from `roboinfant train avoid`)")
     if getattr(args, "model", None):
         check_model(args.model)
         extra["tracker"] += ["--model", os.path.abspath(args.model)]

@@ -33,6 +33,19 @@ def test_service_args_split_as_a_shell_would(capsys):
     assert "--<service>-args" in capsys.readouterr().err
 
 
+def test_up_youth_without_a_policy_is_refused_before_anything_starts(capsys):
+    """The youth graph's learner cannot run without a policy: `up` says so itself, instead
+    of starting five services for the learner to refuse."""
+    from roboinfant import cli
+    from roboinfant.cli.up import learner_flag
+    assert cli.main(["up", "youth"]) == 1
+    out, err = capsys.readouterr()
+    assert "graph youth: its learner's youth mode needs a policy: --policy" in err
+    assert "started" not in out + err and "router listening" not in out + err
+    assert learner_flag(["--mode", "pursuit", "--mode=youth"], "--mode") == "youth"
+    assert learner_flag(["--env", "youth"], "--mode") is None
+
+
 def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
     from roboinfant import cli
     assert cli.main(["up", "--certs", str(tmp_path / "none")]) == 1
