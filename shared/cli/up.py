@@ -91,10 +91,9 @@ def learner_flag(args: list[str] | tuple[str, ...], flag: str) -> str | None:
     return value
 
 
-def check_policy(path: str, g: graph.Graph) -> None:
-    """A policy file of the kind the graph's learner loads, or CliError naming the file."""
+def check_policy(path: str, learner: list[str]) -> None:
+    """A policy file of the kind a learner of these flags loads, or CliError naming the file."""
     from roboinfant.learner import policy_file, youth
-    learner = next((s.args for s in g.services if s.name == "learner"), ())
     try:
         if learner_flag(learner, "--mode") == "youth":
             youth.load(path)
@@ -148,14 +147,16 @@ def cmd_up(args: argparse.Namespace) -> int:
         extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in SERVICES}
     except ValueError as exc:
         raise CliError(f"--<service>-args: {exc}") from None
+    # the learner's flags, the graph's and --learner-args (None: it does not run here)
+    learner = next(([*sv.args, *extra["learner"]] for sv in g.services if sv.name == "learner"),
+                   None)
     if getattr(args, "policy", None):
         if not os.path.isfile(args.policy):
             raise CliError(f"--policy {args.policy}: no such file")
-        check_policy(args.policy, g)
+        check_policy(args.policy, learner or [])
         extra["learner"] += ["--policy", os.path.abspath(args.policy)]
-    learner = next((list(sv.args) for sv in g.services if sv.name == "learner"), None)
-    if (learner is not None and learner_flag(learner + extra["learner"], "--mode") == "youth"
-            and learner_flag(learner + extra["learner"], "--policy") is None):
+    elif (learner is not None and learner_flag(learner, "--mode") == "youth"
+            and learner_flag(learner, "--policy") is None):
         raise CliError(f"graph {g.name}: its learner's youth mode needs a policy: --policy "
                        "youth.npz (from `roboinfant train avoid`)")
     if getattr(args, "model", None):
