@@ -46,7 +46,8 @@ class PixelPursuit:
         """The tracker's view: found, x, size."""
         return Observation(found=np.array([s.found for s in self.seen]),
                            x=np.array([s.x if s.found else 0.0 for s in self.seen]),
-                           size=np.array([s.size if s.found else 0.0 for s in self.seen]))
+                           size=np.array([s.size if s.found else 0.0 for s in self.seen]),
+                           y=np.array([s.y if s.found else 0.0 for s in self.seen]))
 
     def touching(self) -> np.ndarray:
         """Contact per world (the sim's contact sensor)."""
@@ -152,7 +153,8 @@ class PixelYouth:
         """The target routine's view: found, x, size."""
         return Observation(found=np.array([s.found for s in self.seen]),
                            x=np.array([s.x if s.found else 0.0 for s in self.seen]),
-                           size=np.array([s.size if s.found else 0.0 for s in self.seen]))
+                           size=np.array([s.size if s.found else 0.0 for s in self.seen]),
+                           y=np.array([s.y if s.found else 0.0 for s in self.seen]))
 
     def observe_obstacle(self) -> Observation:
         """The largest obstacle candidate: found, box centre x, box width."""
@@ -275,3 +277,66 @@ def sensor_calibration(model: str, policy, seeds: list[int], decisions: int = 60
             float(np.median(p[found, 1] / p[found, 0])) if found.any() else 0.0,
             float(np.median(p[found, 1])) if found.any() else 0.0)
     return out
+
+
+class GeometricYouth:
+    """A placed geometric world and each robot's obstacle memory: what the tracker's detection
+    would report of every obstacle in view (its floor centre and radius from where it meets the
+    floor, through the robot's own ``FloorGeometry``; missed at the sensor's rate, none cut off
+    at the image side), carried by odometry between sightings."""
+
+    def __init__(self, world, geometry, memory=None, noise_px: float = 1.5,
+                 seed: int = 0) -> None:
+        from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory
+        self.world, self.geometry, self.n = world, geometry, world.n
+        self.memories = [ObstacleMemory(memory or MemoryConfig(), geometry)
+                         for _ in range(world.n)]
+        self.noise_px = noise_px
+        self.rng = np.random.default_rng([seed, 0x5EE])
+        self._sight()
+
+    def __getattr__(self, name: str):
+        return getattr(self.world, name)
+
+    def _sight(self) -> None:
+        from roboinfant.obstacle_memory import sighting
+        from roboinfant.world_sim import physics
+        wd = self.world
+        m = wd.obs_r.shape[1]
+        ang = physics.SILHOUETTE_ANGLES
+        oxy = wd.obstacle_xy()
+        rim = np.stack([oxy[..., 0, None] + wd.obs_r[..., None] * np.cos(ang),
+                        oxy[..., 1, None] + wd.obs_r[..., None] * np.sin(ang),
+                        np.zeros((self.n, m, len(ang)))], axis=-1)
+        uv, z = physics.project(wd.camera, wd.pose, rim.reshape(self.n, -1, 3))
+        uv, z = uv.reshape(self.n, m, len(ang), 2), z.reshape(self.n, m, len(ang))
+        w, h = wd.camera.width, wd.camera.height
+        for i, mem in enumerate(self.memories):
+            cs, rs = [], []
+            for k in np.flatnonzero(wd.obs_active[i]):
+                u, v = uv[i, k, :, 0], uv[i, k, :, 1]
+                if (z[i, k] <= 0.02).any() or u.min() < 0 or u.max() > w - 1 or v.max() > h - 1 \
+                        or v.max() < 0 or self.rng.random() < wd.sensor.miss:
+                    continue  # its base not wholly in view (its centre unknown), or missed
+                e = self.rng.normal(0, self.noise_px, 3)
+                box = np.array([u.min() + e[0], 0.0, u.max() - u.min() + e[1], 0.0])
+                c, r = sighting(self.geometry, box, float(v.max()) + e[2])
+                cs.append(c)
+                rs.append(r)
+            mem.see(np.array(cs).reshape(-1, 2), np.array(rs))
+
+    def memory(self, i: int) -> np.ndarray:
+        """Robot ``i``'s remembered obstacles (m, 4)."""
+        return self.memories[i].table()
+
+    def motion(self, i: int) -> np.ndarray:
+        """Robot ``i``'s odometry motion now (tau, rho)."""
+        return self.memories[i].motion
+
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """One frame: the world, then each robot's odometry and sightings."""
+        onset = self.world.step(actions)
+        for i, mem in enumerate(self.memories):
+            mem.step(int(actions[i]))
+        self._sight()
+        return onset

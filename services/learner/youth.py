@@ -23,6 +23,7 @@ from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.actions import index as action_index
 from roboinfant.config import doc
 from roboinfant.learner import avoid, pursuit
+from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.learner.pursuit import PursuitConfig
 
 SOURCES = ("pursuit", "avoid")
@@ -42,7 +43,7 @@ class YouthConfig:
                               False)
     latch: int = doc("decisions avoidance keeps control after the obstacle was last seen very "
                      "large", 2)
-    max_steps: int = doc("frames before an episode ends without contact", 450)
+    max_steps: int = doc("frames before an episode ends without contact", 900)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -142,33 +143,51 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
 
 @dataclass
 class Outcome:
-    """Per episode: contact with the ball, any collision, frames, and who acted how often."""
+    """Per episode: contact with the ball, any collision, frames, and who acted how often.
+    A success, as a user counts one, is a contact in an episode with no collision at all."""
 
-    success: np.ndarray
+    contact: np.ndarray
     collided: np.ndarray
     steps: np.ndarray
     avoid_share: float
     paths: list  # per episode, the (x, y) of the robot at each decision (top views)
+    excursion: np.ndarray | None = None  # per episode, the farthest the robot got from its start
+
+    @property
+    def success(self) -> np.ndarray:
+        """Contact and no collision in the episode."""
+        return self.contact & ~self.collided
+
+    def median_frames(self) -> float:
+        """Median frames to a success (NaN with none)."""
+        ok = self.success
+        return float(np.median(self.steps[ok])) if ok.any() else float("nan")
 
 
-def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
-        ) -> Outcome:
+def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
+        detour: DetourConfig | None = None) -> Outcome:
     """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
-    ``youth`` (coordination), ``pursuit`` (pursuit alone), ``avoid`` (avoidance whenever an
-    obstacle is seen, Fig. 12(b)), ``random``, or ``reference`` (a hand-made avoidance over the
-    same observations, see REF_SWITCH_PX: what a simple designed rule gets in the same rooms).
-    The worlds are placed already (the geometric world's or the pixel pipeline's ``place``)."""
+    ``youth`` (the coordinated robot: pursuit, and the committed detour over the obstacle memory
+    when an obstacle is in the way), ``paper`` (§5's rule: avoidance from §4.3(b)'s clusters
+    when the obstacle's box is very large), ``pursuit`` (pursuit alone), ``avoid`` (§4.3(b)'s
+    avoidance whenever an obstacle is seen, Fig. 12(b)), ``random``, or ``reference`` (a
+    hand-made turn away over the same boxes, see REF_SWITCH_PX). The worlds are placed already
+    (the geometric world's or the pixel pipeline's ``place``); ``youth`` needs worlds that
+    remember (``memory``, ``motion`` and ``geometry``)."""
     n = world.n
     pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
     tcfg = policy.track_cfg if policy is not None else avoid.tracking_config()
     trk_p, trk_o = pursuit.Tracker(n, pcfg.width), pursuit.Tracker(n, tcfg.width)
     rng = np.random.default_rng(seed)
-    success, collided = np.zeros(n, bool), np.zeros(n, bool)
+    contact, collided = np.zeros(n, bool), np.zeros(n, bool)
     steps, done = np.zeros(n, int), np.zeros(n, bool)
     avoided = decisions = 0
     latched = np.zeros(n, int)
     side = np.zeros(n, int)  # reference: +1 turn right (obstacle on the left), -1 turn left
     paths: list = [[] for _ in range(n)]
+    far = np.zeros(n)
+    detours = ([Detour(detour or DetourConfig(), world.geometry) for _ in range(n)]
+               if mode == "youth" else [])
     while not done.all():
         ot, oo = world.observe(), world.observe_obstacle()
         s_p = trk_p.state(pcfg, ot.found, ot.x, ot.size)
@@ -182,8 +201,16 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
             arc = np.where(side > 0, REF_ARC_RIGHT, REF_ARC_LEFT)
             a = np.where(latched > 0, arc, pursuit.greedy(policy.q_pursuit, s_p, None))
             avoided += int(((latched > 0) & ~done).sum())
+        elif mode == "youth":
+            chase = pursuit.greedy(policy.q_pursuit, s_p, None)
+            a, active = chase.copy(), np.zeros(n, bool)
+            for i in np.flatnonzero(~done):
+                a[i], active[i] = detours[i].decide(
+                    world.memory(i), world.motion(i), bool(ot.found[i]), float(ot.x[i]),
+                    float(ot.y[i]), float(ot.size[i]), int(chase[i]))
+            avoided += int((active & ~done).sum())
         else:
-            now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "youth"
+            now = (policy.switch(ot.found, ot.size, oo.found, oo.size) if mode == "paper"
                    else oo.found if mode == "avoid" else np.zeros(n, bool))
             latched = policy.relatch(latched, now)
             active = latched > 0
@@ -191,27 +218,31 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int
             avoided += int((active & ~done).sum())
         decisions += int((~done).sum())
         for i in np.flatnonzero(~done):
-            paths[i].append(tuple(world.pose_of(i)[:2]))
+            xy = tuple(world.pose_of(i)[:2])
+            paths[i].append(xy)
+            far[i] = max(far[i], float(np.hypot(xy[0] - paths[i][0][0], xy[1] - paths[i][0][1])))
         for _ in range(pcfg.frames_per_action):  # an episode is at most max_steps frames
-            live = ~done & ~success & (steps < max_steps)
+            live = ~done & ~contact & (steps < max_steps)
             onset = world.step(np.where(live, a, STOP_ACTION))
             collided |= onset & live
             steps += live
-            success |= world.touching() & live
+            contact |= world.touching() & live
+        for i, d in enumerate(detours):
+            d.moved(int(a[i]), pcfg.frames_per_action)
         trk_p.prev_action = a
         trk_o.prev_action = a
-        done |= success | (steps >= max_steps)
-    return Outcome(success, collided, steps, avoided / max(decisions, 1), paths)
+        done |= contact | (steps >= max_steps)
+    return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far)
 
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
              max_steps: int, seed: int = 0, reference: bool = False,
              skip_youth: bool = False, baseline: bool = True) -> dict[str, Outcome]:
-    """The coordinated behaviour (unless ``skip_youth``: measured elsewhere), pursuit alone and
-    a random policy (unless not ``baseline``), and, if asked, the hand-made reference, on the
-    same seeded rooms."""
-    modes = (() if skip_youth else ("youth",)) + (("pursuit", "random") if baseline else ()) + (
-        ("reference",) if reference else ())
+    """The coordinated robot (unless ``skip_youth``: measured elsewhere), and beside it the
+    paper's rule and pursuit alone, a random policy (unless not ``baseline``), and, if asked,
+    the hand-made reference, on the same seeded rooms."""
+    modes = ((() if skip_youth else ("youth",)) + ("paper", "pursuit")
+             + (("random",) if baseline else ()) + (("reference",) if reference else ()))
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
 
 

@@ -37,11 +37,13 @@ class ObstacleSensor:
 
 @dataclass
 class Observation:
-    """What a routine sees per robot: found, x (px), size (px)."""
+    """What a routine sees per robot: found, x (px), size (px), and y (px, the centre's row;
+    0 where the routine does not say)."""
 
     found: np.ndarray
     x: np.ndarray
     size: np.ndarray
+    y: np.ndarray | None = None
 
 
 @dataclass
@@ -144,7 +146,7 @@ class GeometricWorld:
             x = x + self.rng.normal(0, self.noise_px, self.n)
             size = size + self.rng.normal(0, self.noise_px, self.n)
         return Observation(found=found, x=np.where(found, x, 0.0),
-                           size=np.where(found, size, 0.0))
+                           size=np.where(found, size, 0.0), y=np.where(found, v, 0.0))
 
     def observe_obstacle(self) -> Observation:
         """The nearest obstacle in view, as the obstacle routine reports its candidate (through

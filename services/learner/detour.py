@@ -1,0 +1,167 @@
+"""Avoidance as a committed detour, over the obstacle memory (youth, §5).
+
+The switching condition reads the memory and the floor distance: avoidance takes control when a
+remembered obstacle lies in the way to the target (within ``lookahead`` camera heights along the
+target's bearing and nearer to that line than the footprint, the obstacle's radius and a margin),
+or when pursuit's own action would carry the footprint into one. It then picks a side, away from
+the obstacle's offset, and keeps it until that obstacle is behind the axle: each decision it
+takes the action whose predicted path (each action's learned motion, babyhood) ends nearest a
+waypoint beside the obstacle on that side without touching any remembered obstacle. A designed
+behaviour on learned perception and motion; the paper's learned rule stays beside it as
+``youth.YouthPolicy``. Pure numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from roboinfant.actions import N_ACTIONS
+from roboinfant.config import doc
+from roboinfant.egomotion import FloorGeometry, carry
+
+
+@dataclass(frozen=True)
+class DetourConfig:
+    """The detour's settings (lengths in camera heights)."""
+
+    footprint: float = doc("the bumper's radius in camera heights (the body's nominal "
+                           "drawing: 0.21 m under a camera 0.25 m up)", 0.84)
+    margin: float = doc("clearance kept beyond the footprint and the obstacle's radius", 0.3)
+    lookahead: float = doc("an obstacle farther along the way than this is not yet in it", 3.5)
+    horizon: int = doc("frames an action's predicted path is followed", 16)
+    lag_gain: float = doc("the wheels' lag in the prediction, share per frame", 0.45)
+
+
+def paths(geometry: FloorGeometry, motion: np.ndarray, frames: int, lag_gain: float
+          ) -> np.ndarray:
+    """(25, frames, 2) the robot's predicted positions, in the present robot frame, holding
+    each action from the present motion (tau, rho) through the wheels' lag."""
+    tau = np.full(N_ACTIONS, float(motion[0]))
+    rho = np.full(N_ACTIONS, float(motion[1]))
+    pose = np.zeros((N_ACTIONS, 3))
+    out = np.empty((N_ACTIONS, frames, 2))
+    for k in range(frames):
+        tau = tau + lag_gain * (geometry.tau - tau)
+        rho = rho + lag_gain * (geometry.rho - rho)
+        mid = pose[:, 2] + rho / 2
+        pose = pose + np.stack([tau * np.cos(mid), tau * np.sin(mid), rho], axis=1)
+        out[:, k] = pose[:, :2]
+    return out
+
+
+@dataclass
+class Detour:
+    """One robot's detour state: the obstacle it goes round (its remembered centre) and the
+    side, and the target's last known bearing."""
+
+    cfg: DetourConfig
+    geometry: FloorGeometry
+
+    def __post_init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode: no detour, the target not yet placed."""
+        self.around: np.ndarray | None = None
+        self.side = 0
+        self.target: np.ndarray | None = None  # the ball's floor point, camera heights
+
+    def moved(self, action: int, frames: int) -> None:
+        """The robot held ``action`` for ``frames``: the ball's remembered floor point moves
+        with it (each action's own motion; the ball may move, so a sighting replaces it)."""
+        if self.target is not None:
+            x, y = self.target
+            for _ in range(frames):
+                x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
+            self.target = np.array([x, y], float)
+
+    def _see_target(self, x: float, y: float, size: float) -> None:
+        """The ball's floor point from where its image meets the floor (its lowest row)."""
+        fx, fy = self.geometry.floor_point(np.array(x), np.array(y + size / 2))
+        if np.isfinite(fx) and fx > 0:
+            self.target = np.array([float(fx), float(fy)])
+
+    def decide(self, memory: np.ndarray, motion: np.ndarray, target_found: bool,
+               target_x: float, target_y: float, target_size: float, pursuit_action: int
+               ) -> tuple[int, bool]:
+        """(action, avoidance active) for this decision. ``memory`` (m, 4) is the remembered
+        obstacles (x, y, radius, age), ``motion`` the present (tau, rho); the target's image
+        centre and diameter, px, when found."""
+        cfg = self.cfg
+        if target_found:
+            self._see_target(target_x, target_y, target_size)
+        reach = cfg.lookahead
+        bearing = 0.0
+        if self.target is not None:
+            bearing = float(np.arctan2(self.target[1], self.target[0]))
+            reach = min(reach, float(np.hypot(*self.target)) + 0.2)
+        xy = np.asarray(memory, float).reshape(-1, 4)[:, :2]
+        r = np.asarray(memory, float).reshape(-1, 4)[:, 2]
+        clear = cfg.footprint + r + cfg.margin
+        cb, sb = np.cos(bearing), np.sin(bearing)
+        along = xy[:, 0] * cb + xy[:, 1] * sb
+        across = -xy[:, 0] * sb + xy[:, 1] * cb
+        blocked = (along > -0.2) & (along < reach) & (np.abs(across) < clear)
+        pred = paths(self.geometry, motion, cfg.horizon, cfg.lag_gain)
+        gap = self._gaps(pred, xy, r)  # (25, m) closest approach beyond the footprint
+        if self.around is not None:  # follow the committed obstacle in the memory
+            k = self._find(xy)
+            if k < 0 or xy[k, 0] < 0.0 or not (blocked[k] or gap[pursuit_action, k] < 0.05):
+                self.around, self.side = None, 0  # forgotten, behind the axle, or out of the way
+            else:
+                self.around = xy[k]
+        if self.around is None:
+            hits = gap[pursuit_action] < 0.05 if len(xy) else np.zeros(0, bool)
+            blocking = np.flatnonzero(blocked | hits)
+            if not len(blocking):
+                return pursuit_action, False
+            k = int(blocking[np.argmin(np.hypot(*xy[blocking].T))])
+            self.around = xy[k]
+            self.side = -1 if across[k] > 0 else 1  # pass on the side away from its offset
+        k = self._find(xy)
+        dist = float(np.hypot(*xy[k]))
+        centre = float(np.arctan2(xy[k, 1], xy[k, 0]))
+        # the tangent to the obstacle's clearance circle on the committed side (straight away
+        # round it from inside the circle)
+        off = np.arcsin(min(clear[k] / dist, 1.0)) if dist > 1e-6 else np.pi / 2
+        if dist < clear[k]:
+            off = np.pi / 2 + 0.5 * (clear[k] - dist) / clear[k]
+        want = centre + self.side * off
+        return self._steer(want, pred, gap), True
+
+    def _steer(self, want: float, pred: np.ndarray, gap: np.ndarray) -> int:
+        """The action whose predicted path turns the robot most nearly to heading ``want`` and
+        goes farthest that way, touching no remembered obstacle."""
+        end = pred[:, -1]
+        step = pred[:, -1] - pred[:, -2]
+        heading = np.arctan2(step[:, 1], step[:, 0])
+        still = np.hypot(*step.T) < 1e-4
+        turned = np.where(still, 0.0, heading)
+        err = np.abs(np.angle(np.exp(1j * (turned - want))))
+        # a turn in place: its heading is the pose's, which paths() does not return; use the
+        # turn it makes (rho per frame over the horizon)
+        spin = np.abs(self.geometry.tau) < 0.2 * np.abs(self.geometry.tau).max()
+        spun = self.geometry.rho * self.cfg.horizon
+        err = np.where(spin, np.abs(np.angle(np.exp(1j * (spun - want)))), err)
+        ahead = end @ np.array([np.cos(want), np.sin(want)])
+        touch = gap.min(axis=1) < 0.05 if gap.shape[1] else np.zeros(N_ACTIONS, bool)
+        cost = err - 1.0 * ahead + 100.0 * touch + 0.5 * (self.geometry.tau < 0)
+        return int(np.argmin(cost))
+
+    def _find(self, xy: np.ndarray) -> int:
+        if self.around is None or not len(xy):
+            return -1
+        d = np.hypot(*(xy - self.around).T)
+        k = int(np.argmin(d))
+        return k if d[k] < 0.6 else -1
+
+    def _gaps(self, pred: np.ndarray, xy: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """(25, m) each action's closest approach to each obstacle, beyond footprint + radius."""
+        if not len(xy):
+            return np.full((N_ACTIONS, 0), np.inf)
+        d = np.hypot(pred[:, :, None, 0] - xy[None, None, :, 0],
+                     pred[:, :, None, 1] - xy[None, None, :, 1])
+        return d.min(axis=1) - self.cfg.footprint - r[None]
+
