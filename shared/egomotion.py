@@ -146,3 +146,39 @@ def from_model(path: str) -> FloorGeometry:
         raise ValueError(f"model {path}: pmvf of shape {pmvf.shape} does not fit its "
                          f"{len(centers)} window centres")
     return calibrate(pmvf, centers, (CAMERA_HEIGHT, CAMERA_WIDTH))
+
+
+DEPTHS = np.geomspace(0.3, 12.0, 80)  # camera heights along the floor, the parallax search
+
+
+def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndarray,
+                    motions: np.ndarray, min_parallax: float = 0.8, max_error: float = 1.2
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the points seen at image ``centers`` (n, 2) are, from how far they moved
+    (``moved``, (n, 2) px) while the robot made ``motions`` ((k, 2) tau, rho per frame): the
+    depth along each ray whose image motion under that egomotion fits best (motion parallax,
+    the paper's "enlarging" in one number). Returns robot-frame (x, y) at the end (n, 2), the
+    height z (n,), and which points the motion told apart from nearer and farther ones (n,):
+    the fit is within ``max_error`` px and worse by ``min_parallax`` px at a depth 30 % nearer
+    and 30 % farther."""
+    centers = np.asarray(centers, float).reshape(-1, 2)
+    target = centers + np.asarray(moved, float).reshape(-1, 2)
+    d = geometry.ray(centers[:, 0], centers[:, 1])
+    horiz = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
+    t = DEPTHS[None, :] / horiz[:, None]
+    x, y, z = t * d[:, 0:1], t * d[:, 1:2], 1.0 + t * d[:, 2:3]
+    for tau, rho in np.asarray(motions, float).reshape(-1, 2):
+        x, y = carry(x, y, tau, rho)
+    u, v = geometry.project(x, y, z)
+    err = np.hypot(u - target[:, 0:1], v - target[:, 1:2])
+    err = np.where(np.isfinite(err), err, np.inf)
+    k = np.argmin(err, axis=1)
+    rows = np.arange(len(centers))
+    best = err[rows, k]
+    step = int(round(np.log(1.3) / np.log(DEPTHS[1] / DEPTHS[0])))
+    near = err[rows, np.maximum(k - step, 0)] - best
+    far = err[rows, np.minimum(k + step, len(DEPTHS) - 1)] - best
+    inside = (k >= step) & (k < len(DEPTHS) - step)
+    ok = (best <= max_error) & inside & (near >= min_parallax) & (far >= min_parallax) & (
+        z[rows, k] >= -0.05)
+    return np.stack([x[rows, k], y[rows, k]], axis=1), z[rows, k], ok

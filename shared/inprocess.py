@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from roboinfant import egomotion
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
@@ -126,9 +127,10 @@ class PixelYouth:
         size = (self.worlds[0].camera.height, self.worlds[0].camera.width)
         centers = empty_flow(flow_cfg, *size).centers
         expected = load_model(model, centers, size)
+        self.geometry = egomotion.from_model(model)
         self.flows = [FlowTracker(flow_cfg) for _ in seeds]
-        self.detectors = [ObstacleDetector(detection or ObstacleConfig(), expected, centers, size)
-                          for _ in seeds]
+        self.detectors = [ObstacleDetector(detection or ObstacleConfig(), expected, centers, size,
+                                           geometry=self.geometry) for _ in seeds]
         self.targets = [TargetTracker(TargetConfig()) for _ in seeds]
         self.seen: list = [None] * self.n
         self.cands: list = [None] * self.n
@@ -166,6 +168,14 @@ class PixelYouth:
     def touching(self) -> np.ndarray:
         """Contact with the ball per world."""
         return np.array([w.state.touched for w in self.worlds])
+
+    def memory(self, i: int) -> np.ndarray:
+        """World ``i``'s tracker's remembered obstacles (m, 4)."""
+        return self.cands[i].memory
+
+    def motion(self, i: int) -> np.ndarray:
+        """World ``i``'s tracker's odometry motion now (tau, rho)."""
+        return self.detectors[i].memory.motion
 
     def pose_of(self, i: int) -> np.ndarray:
         """World ``i``'s true pose (for top views)."""

@@ -46,13 +46,14 @@ class ObstacleMemory:
         self.xy, self.radius = np.zeros((0, 2)), np.zeros(0)
         self.age, self.motion = np.zeros(0, int), np.zeros(2)
 
-    def step(self, action: int, mu: float | None = None) -> None:
-        """One frame of the robot's motion under ``action``: the motion moves ``mu`` (the
-        detector's measured blend; else the configured lag gain) of the way to the action's
-        own, and every remembered place is carried by it."""
-        g = self.cfg.lag_gain if mu is None else float(mu)
-        want = np.array([self.geometry.tau[action], self.geometry.rho[action]])
-        self.motion = self.motion + g * (want - self.motion)
+    def step(self, action: int | None, mu: float | None = None) -> None:
+        """One frame of the robot's motion under ``action`` (None: unknown, the motion goes
+        on): the motion moves ``mu`` (the detector's measured blend; else the configured lag
+        gain) of the way to the action's own, and every remembered place is carried by it."""
+        if action is not None:
+            g = self.cfg.lag_gain if mu is None else float(mu)
+            want = np.array([self.geometry.tau[action], self.geometry.rho[action]])
+            self.motion = self.motion + g * (want - self.motion)
         if len(self.xy):
             x, y = carry(self.xy[:, 0], self.xy[:, 1], self.motion[0], self.motion[1])
             self.xy = np.stack([x, y], axis=1)

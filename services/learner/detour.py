@@ -147,7 +147,8 @@ class Detour:
         err = np.where(spin, np.abs(np.angle(np.exp(1j * (spun - want)))), err)
         ahead = end @ np.array([np.cos(want), np.sin(want)])
         touch = gap.min(axis=1) < 0.05 if gap.shape[1] else np.zeros(N_ACTIONS, bool)
-        cost = err - 1.0 * ahead + 100.0 * touch + 0.5 * (self.geometry.tau < 0)
+        back = self.geometry.tau < -0.2 * np.abs(self.geometry.tau).max()
+        cost = err - 1.0 * ahead + 100.0 * touch + 0.5 * back
         return int(np.argmin(cost))
 
     def _find(self, xy: np.ndarray) -> int:

@@ -22,6 +22,8 @@ import numpy as np
 from roboinfant import npzfile
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.config import doc
+from roboinfant.egomotion import FloorGeometry, parallax_points
+from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory
 from roboinfant.tracker.core import TrackerConfig, compute_flow, flow_at, grid
 from roboinfant.tracker.sad import BLOCK
 
@@ -118,6 +120,10 @@ class Candidates:
     boxes: np.ndarray  # (n, 4) x, y, w, h
     scores: np.ndarray  # (n,) mean flow difference, px
     flagged: np.ndarray  # (windows,) in a candidate: flow differs from the expected field
+    memory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
+    # (m, 4) the remembered obstacles: floor centre x, y (camera heights), radius, age (frames)
+    base: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    # (n,) the image row where each candidate meets the floor (NaN: not measured this frame)
 
 
 def blend(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray) -> float:
@@ -150,6 +156,8 @@ class ObstacleDetector:
     spacing: np.ndarray = field(init=False)  # (2,) distance between windows, x and y
     ring: deque = field(init=False)
     held: list = field(default_factory=list)  # [box, score, frames left]
+    geometry: FloorGeometry | None = None  # with it, floor sightings and the obstacle memory
+    memory_cfg: MemoryConfig = field(default_factory=MemoryConfig)
 
     def __post_init__(self) -> None:
         h, w = self.image_size
@@ -164,6 +172,8 @@ class ObstacleDetector:
         self.expected_all = self.model.at(self.centers)
         self.expected_flow = self.model.at(self.flow_centers.reshape(-1, 2).astype(float))
         self.ring = deque(maxlen=self.cfg.baseline + 1)
+        self.memory = (ObstacleMemory(self.memory_cfg, self.geometry)
+                       if self.geometry is not None else None)
         self.reset()
 
     def reset(self) -> None:
@@ -172,6 +182,8 @@ class ObstacleDetector:
         self.flow_now = self.expected_flow[STOP_ACTION].copy()
         self.ring.clear()
         self.held = []
+        if self.memory is not None:
+            self.memory.reset()
 
     def update(self, image: np.ndarray, flow_vectors: np.ndarray, flow_valid: np.ndarray,
                action: int | None, exclude: tuple[float, float, float, float] | None = None
@@ -190,12 +202,15 @@ class ObstacleDetector:
                        self.expected_flow[action])
             self.flow_now = self.flow_now + mu * (self.expected_flow[action] - self.flow_now)
             self.field_now = self.field_now + mu * (self.expected_all[action] - self.field_now)
-        self.ring.append((image, self.field_now.copy()))
+        if self.memory is not None:
+            self.memory.step(action, mu if action is not None else 0.0)
+        motion = self.memory.motion.copy() if self.memory is not None else np.zeros(2)
+        self.ring.append((image, self.field_now.copy(), motion))
         n = len(self.centers)
         flagged, diff = np.zeros(n, bool), np.zeros(n)
         moved = np.zeros((n, 2))
         if len(self.ring) == self.ring.maxlen:
-            expected = sum(f for _, f in list(self.ring)[1:])  # (windows, 2) dx, dy
+            expected = sum(f for _, f, _ in list(self.ring)[1:])  # (windows, 2) dx, dy
             flow = compute_flow(self.grid_cfg, self.ring[0][0], image,
                                 offsets=np.round(expected[:, ::-1]))
             vec = flow.vectors.reshape(-1, 2).astype(float)
@@ -209,17 +224,55 @@ class ObstacleDetector:
                 mx, my = self.spacing / 2
                 flagged &= ~((cx > bx - mx) & (cx < bx + bw + mx)
                              & (cy > by - my) & (cy < by + bh + my))
-        boxes, scores, flagged = self._group(flagged, diff, self.centers + moved)
-        boxes, scores = self._hold(boxes, scores)
-        return Candidates(boxes=boxes, scores=scores, flagged=flagged)
+        boxes, scores, flagged, groups = self._group(flagged, diff, self.centers + moved)
+        base = self._sight(boxes, groups, moved) if self.memory is not None else np.full(
+            len(boxes), np.nan, np.float32)
+        boxes, scores, base = self._hold(boxes, scores, base)
+        memory = self.memory.table() if self.memory is not None else np.zeros((0, 4), np.float32)
+        return Candidates(boxes=boxes, scores=scores, flagged=flagged, memory=memory, base=base)
+
+    def _sight(self, boxes: np.ndarray, groups: list[np.ndarray], moved: np.ndarray
+               ) -> np.ndarray:
+        """Each candidate's place on the floor by motion parallax: its windows' points, where
+        their motion over the baseline puts them under the robot's own motion, give its near
+        side; its width there, its radius. The memory sees them; the rows where each meets the
+        floor are returned (NaN where the motion could not tell)."""
+        base = np.full(len(boxes), np.nan, np.float32)
+        if not groups or len(self.ring) < self.ring.maxlen:
+            return base
+        g = self.geometry
+        motions = np.array([m for _, _, m in list(self.ring)[1:]])
+        if float(motions[:, 0].sum()) < 0.02:  # too little forward motion: no parallax
+            return base
+        everyone = np.concatenate(groups)
+        xy, z, ok = parallax_points(g, self.centers[everyone], moved[everyone], motions)
+        place = dict(zip(everyone.tolist(), range(len(everyone)), strict=True))
+        cs, rs = [], []
+        s, c = np.sin(g.tilt), np.cos(g.tilt)
+        for j, sel in enumerate(groups):
+            rows = np.array([place[i] for i in sel.tolist()])
+            good = rows[ok[rows]]
+            if len(good) < 2:
+                continue
+            near = np.median(xy[good], axis=0)
+            depth = float(np.median(c * xy[good, 0] - s * (z[good] - 1.0)))
+            r = float(boxes[j][2]) / 2 * depth / g.focal
+            rng = float(np.hypot(*near))
+            if not rng > 0.3:
+                continue
+            cs.append(near * (rng + r) / rng)
+            rs.append(r)
+            base[j] = float(g.project(np.array(near[0]), np.array(near[1]))[1])
+        self.memory.see(np.array(cs).reshape(-1, 2), np.array(rs))
+        return base
 
     def _group(self, flagged: np.ndarray, diff: np.ndarray, where: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
         """Connected regions of flagged windows with at least ``min_windows``: their boxes,
-        scores, and the windows kept in them."""
+        scores, the windows kept in them, and each box's windows (largest box first)."""
         grid_mask = flagged.reshape(self.cfg.rows, self.cfg.cols).astype(np.uint8)
         count, lab = cv2.connectedComponents(grid_mask, connectivity=8)
-        boxes, scores = [], []
+        boxes, scores, members = [], [], []
         lab = lab.ravel()
         kept = np.zeros_like(flagged)
         half = self.spacing / 2
@@ -234,11 +287,14 @@ class ObstacleDetector:
             x1, y1 = np.minimum(c.max(axis=0) + half, [w - 1, h - 1])
             boxes.append([x0, y0, x1 - x0, y1 - y0])
             scores.append(float(diff[sel].mean()))
+            members.append(np.flatnonzero(sel))
         order = np.argsort([-b[2] * b[3] for b in boxes]) if boxes else []
         return (np.array([boxes[i] for i in order], np.float32).reshape(-1, 4),
-                np.array([scores[i] for i in order], np.float32), kept)
+                np.array([scores[i] for i in order], np.float32), kept,
+                [members[i] for i in order])
 
-    def _hold(self, boxes: np.ndarray, scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _hold(self, boxes: np.ndarray, scores: np.ndarray, base: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Track each candidate once found (§4.3(a): "this region is tracked by multiple
         templates each of which tracks the inside of the moving obstacle region"): the blocks
         of the detection grid inside its box are matched from the last frame to this one, and
@@ -270,11 +326,12 @@ class ObstacleDetector:
         self.held = [[b.astype(float), float(s), self.cfg.hold] for b, s in zip(
             boxes, scores, strict=True)] + kept
         if not kept:
-            return boxes, scores
+            return boxes, scores, base
         out = np.vstack([boxes, np.array([k[0] for k in kept], np.float32)]).astype(np.float32)
         sc = np.concatenate([scores, np.array([k[1] for k in kept], np.float32)])
+        bs = np.concatenate([base, np.full(len(kept), np.nan, np.float32)])
         order = np.argsort(-out[:, 2] * out[:, 3], kind="stable")
-        return out[order], sc[order]
+        return out[order], sc[order], bs[order]
 
     def _follow(self, box: np.ndarray, pts: np.ndarray, vec: np.ndarray) -> np.ndarray | None:
         """The box moved with its blocks (centres ``pts``, motion ``vec``, NaN where no valid
