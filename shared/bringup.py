@@ -42,15 +42,17 @@ class Sizes:
     avoid_steps: int = 1_000_000
     pixel_episodes: int = 8  # through pixels, each twice (the policy, random): ~20 s a pair
     bus_episodes: int = 4  # the first pixel episodes again, through the five processes
-    youth_rooms: int = 4  # through pixels, each run three ways (youth, pursuit, random): ~35 s
+    youth_rooms: int = 4  # through pixels, each run four ways (youth, paper, pursuit, random)
     bus_rooms: int = 2
+    geometric_rooms: int = 100  # the geometric world, with the planner beside it
     study_seeds: int = 1  # the LEM study: seeds per task size and method
     study_budget: int = 2_000_000
 
 
 FULL = Sizes()
 QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000,
-              pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, study_seeds=1,
+              pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, geometric_rooms=10,
+              study_seeds=1,
               study_budget=300_000)
 
 
@@ -187,6 +189,11 @@ def youth(run: Run) -> dict:
                           run.listen, "--record", run.path("youth.mcap")], run.log)
     bus = _line(bus_text, "YOUTH")
     out = {k: float(v) for k, v in y.items() if k not in ("episodes", "world")}
+    geo_text = _cli(ev[:-1] + ["--episodes", str(s.geometric_rooms), "--planner"], run.log)
+    geo = _line(geo_text, "YOUTH")
+    out.update({f"geometric_{k}": float(v) for k, v in geo.items()
+                if k in ("success", "collisions", "paper_success", "pursuit_only_success")})
+    out["planner_success"] = float(_line(geo_text, "YOUTH_PLANNER")["success"])
     out.update(bus_success=float(bus["success"]), bus_collisions=float(bus["collisions"]),
                bus_episodes=s.bus_rooms, bus_equal_pixels=_same_episodes(bus_text, text))
     return out

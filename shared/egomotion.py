@@ -182,3 +182,21 @@ def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndar
     ok = (best <= max_error) & inside & (near >= min_parallax) & (far >= min_parallax) & (
         z[rows, k] >= -0.05)
     return np.stack([x[rows, k], y[rows, k]], axis=1), z[rows, k], ok
+
+
+def pack(geometry: FloorGeometry) -> np.ndarray:
+    """The geometry as one array (a policy file's ``floor``): focal, tilt, cx, cy, rms, then
+    the 25 forward steps and the 25 turns."""
+    g = geometry
+    return np.concatenate([[g.focal, g.tilt, g.cx, g.cy, g.rms], g.tau, g.rho]).astype(float)
+
+
+def unpack(values: np.ndarray) -> FloorGeometry:
+    """The geometry of ``pack``'s array; ValueError naming what is wrong."""
+    v = np.asarray(values, float).reshape(-1)
+    if v.shape != (55,) or not np.isfinite(v).all():
+        raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite")
+    if not (v[0] > 0 and 0 < v[1] < math.pi / 2):
+        raise ValueError(f"floor geometry with focal {v[0]:g} px and tilt {v[1]:g} rad")
+    return FloorGeometry(float(v[0]), float(v[1]), float(v[2]), float(v[3]), v[5:30].copy(),
+                         v[30:55].copy(), float(v[4]))

@@ -174,8 +174,8 @@ class PixelYouth:
         return self.cands[i].memory
 
     def motion(self, i: int) -> np.ndarray:
-        """World ``i``'s tracker's odometry motion now (tau, rho)."""
-        return self.detectors[i].memory.motion
+        """World ``i``'s tracker's odometry motion now (tau, rho), as its stream says it."""
+        return self.cands[i].motion
 
     def pose_of(self, i: int) -> np.ndarray:
         """World ``i``'s true pose (for top views)."""

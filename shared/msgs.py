@@ -116,6 +116,15 @@ class ObstacleCandidates(Message):
     scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=("n",))
     episode: int = _f("int", "episode of the frame they were seen in; -1: not said (older "
                       "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
+    base: np.ndarray = _f("array", "(n,) image row where each box meets the floor, px; -1: not "
+                          "measured this frame", dtype="<f4", shape=(None,), factory=_no_box)
+    memory: np.ndarray = _f("array", "(m, 4) remembered obstacles: floor centre x, y and radius "
+                            "(camera heights, robot frame, x ahead, y left), frames since seen",
+                            dtype="<f4", shape=(None, 4), factory=lambda: np.zeros((0, 4),
+                                                                                   np.float32))
+    motion: np.ndarray = _f("array", "(2,) the robot's motion per frame now as babyhood learned "
+                            "it: forward (camera heights), turn (rad, left +)", dtype="<f4",
+                            shape=(2,), factory=lambda: np.zeros(2, np.float32))
 
 
 @dataclass(frozen=True)

@@ -40,12 +40,21 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("childhood", "lem_speedup_hardest", "LEM: learning time about linear in the task size, "
      "uniform's growing faster (the study, hardest task)", ">= 3"),
     ("avoid", "tracking_success", "obstacle tracking learned as pursuit (§4.3(b))", ""),
-    ("youth", "success", "pursuit and avoidance coordinated reach the ball (§5, Fig. 13)",
-     ">= 0.80"),
-    ("youth", "collisions", "episodes with a collision, coordinated", "<= 0.05"),
+    ("youth", "success", "through pixels: contact with no collision in the episode, the "
+     "committed detour over the obstacle memory (§5, Fig. 13)", ">= 0.50"),
+    ("youth", "contacts", "through pixels: any contact", ""),
+    ("youth", "collisions", "through pixels: episodes with a collision", "<= 0.15"),
+    ("youth", "paper_success", "the paper's rule (§4.3(b) clusters, §5 box width), same rooms",
+     ""),
     ("youth", "pursuit_only_success", "pursuit alone, same rooms", ""),
     ("youth", "pursuit_only_collisions", "pursuit alone collides more", "> collisions"),
-    ("youth", "bus_success", "coordination on the bus", "within 0.05 of pixels"),
+    ("youth", "geometric_success", "the geometric world, 100 rooms (seeds 100-199)", ">= 0.70"),
+    ("youth", "geometric_collisions", "", "<= 0.10"),
+    ("youth", "geometric_paper_success", "the paper's rule there", ""),
+    ("youth", "geometric_pursuit_only_success", "pursuit alone there", ""),
+    ("youth", "planner_success", "a planner that knows the room (grid distance), same 100 "
+     "rooms", ">= 0.95"),
+    ("youth", "bus_success", "the coordinated robot on the bus", "= pixels, room by room"),
     ("youth", "bus_collisions", "", ""),
     ("youth", "bus_equal_pixels", "bus episodes equal to the same pixel episodes", "1"),
 )

@@ -31,6 +31,8 @@ class DetourConfig:
     margin: float = doc("clearance kept beyond the footprint and the obstacle's radius", 0.3)
     lookahead: float = doc("an obstacle farther along the way than this is not yet in it", 3.5)
     horizon: int = doc("frames an action's predicted path is followed", 16)
+    touch: float = doc("a predicted path nearer than this beyond footprint and radius touches",
+                       0.12)
     lag_gain: float = doc("the wheels' lag in the prediction, share per frame", 0.45)
 
 
@@ -66,7 +68,8 @@ class Detour:
         """A new episode: no detour, the target not yet placed."""
         self.around: np.ndarray | None = None
         self.side = 0
-        self.target: np.ndarray | None = None  # the ball's floor point, camera heights
+        self.target: np.ndarray | None = None  # the ball's floor centre, camera heights
+        self.ball_r = 0.0
 
     def moved(self, action: int, frames: int) -> None:
         """The robot held ``action`` for ``frames``: the ball's remembered floor point moves
@@ -78,10 +81,15 @@ class Detour:
             self.target = np.array([x, y], float)
 
     def _see_target(self, x: float, y: float, size: float) -> None:
-        """The ball's floor point from where its image meets the floor (its lowest row)."""
-        fx, fy = self.geometry.floor_point(np.array(x), np.array(y + size / 2))
+        """The ball's floor centre and radius from where its image meets the floor (its lowest
+        row) and its width there."""
+        g = self.geometry
+        fx, fy = g.floor_point(np.array(x), np.array(y + size / 2))
         if np.isfinite(fx) and fx > 0:
-            self.target = np.array([float(fx), float(fy)])
+            depth = float(np.cos(g.tilt) * fx + np.sin(g.tilt))
+            self.ball_r = size / 2 * depth / g.focal
+            rng = float(np.hypot(fx, fy))
+            self.target = np.array([float(fx), float(fy)]) * (rng + self.ball_r) / rng
 
     def decide(self, memory: np.ndarray, motion: np.ndarray, target_found: bool,
                target_x: float, target_y: float, target_size: float, pursuit_action: int
@@ -97,8 +105,11 @@ class Detour:
         if self.target is not None:
             bearing = float(np.arctan2(self.target[1], self.target[0]))
             reach = min(reach, float(np.hypot(*self.target)) + 0.2)
-        xy = np.asarray(memory, float).reshape(-1, 4)[:, :2]
-        r = np.asarray(memory, float).reshape(-1, 4)[:, 2]
+        mem = np.asarray(memory, float).reshape(-1, 4)
+        if self.target is not None and len(mem):  # the ball itself, seen moving as obstacles do
+            ball = np.hypot(*(mem[:, :2] - self.target).T) < self.ball_r + mem[:, 2] + 0.3
+            mem = mem[~ball]
+        xy, r = mem[:, :2], mem[:, 2]
         clear = cfg.footprint + r + cfg.margin
         cb, sb = np.cos(bearing), np.sin(bearing)
         along = xy[:, 0] * cb + xy[:, 1] * sb
@@ -108,12 +119,12 @@ class Detour:
         gap = self._gaps(pred, xy, r)  # (25, m) closest approach beyond the footprint
         if self.around is not None:  # follow the committed obstacle in the memory
             k = self._find(xy)
-            if k < 0 or xy[k, 0] < 0.0 or not (blocked[k] or gap[pursuit_action, k] < 0.05):
+            if k < 0 or xy[k, 0] < 0.0 or not (blocked[k] or gap[pursuit_action, k] < cfg.touch):
                 self.around, self.side = None, 0  # forgotten, behind the axle, or out of the way
             else:
                 self.around = xy[k]
         if self.around is None:
-            hits = gap[pursuit_action] < 0.05 if len(xy) else np.zeros(0, bool)
+            hits = gap[pursuit_action] < cfg.touch if len(xy) else np.zeros(0, bool)
             blocking = np.flatnonzero(blocked | hits)
             if not len(blocking):
                 return pursuit_action, False
@@ -146,7 +157,7 @@ class Detour:
         spun = self.geometry.rho * self.cfg.horizon
         err = np.where(spin, np.abs(np.angle(np.exp(1j * (spun - want)))), err)
         ahead = end @ np.array([np.cos(want), np.sin(want)])
-        touch = gap.min(axis=1) < 0.05 if gap.shape[1] else np.zeros(N_ACTIONS, bool)
+        touch = gap.min(axis=1) < self.cfg.touch if gap.shape[1] else np.zeros(N_ACTIONS, bool)
         back = self.geometry.tau < -0.2 * np.abs(self.geometry.tau).max()
         cost = err - 1.0 * ahead + 100.0 * touch + 0.5 * back
         return int(np.argmin(cost))

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import npzfile
+from roboinfant import egomotion, npzfile
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.actions import index as action_index
 from roboinfant.config import doc
+from roboinfant.egomotion import FloorGeometry
 from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.learner.pursuit import PursuitConfig
@@ -64,16 +65,19 @@ class YouthPolicy:
     avoid: np.ndarray  # (2300,) avoidance action per obstacle state
     cfg: YouthConfig
     visits: np.ndarray | None = None  # (2300, 25) obstacle tracking's updates per Q(s, a)
+    geometry: FloorGeometry | None = None  # babyhood's floor geometry: the detour's
 
     @classmethod
     def build(cls, q_pursuit: np.ndarray, pursuit_cfg: PursuitConfig, q_track: np.ndarray,
               track_cfg: PursuitConfig, coeffs: np.ndarray, cfg: YouthConfig,
-              visits: np.ndarray | None = None) -> YouthPolicy:
+              visits: np.ndarray | None = None, geometry: FloorGeometry | None = None
+              ) -> YouthPolicy:
         """Derive the avoidance behaviour from obstacle tracking (its values, and with
-        ``visits`` only the learned ones) and babyhood's coefficients."""
+        ``visits`` only the learned ones) and babyhood's coefficients; ``geometry``, the floor
+        geometry babyhood's pmvfs imply, is what the committed detour steers by."""
         labels = avoid.categories(coeffs)
         return cls(q_pursuit, pursuit_cfg, q_track, track_cfg, labels, coeffs[:, :2],
-                   avoid.avoid_table(q_track, labels, coeffs, visits), cfg, visits)
+                   avoid.avoid_table(q_track, labels, coeffs, visits), cfg, visits, geometry)
 
     def switch(self, target_found: np.ndarray, target_size: np.ndarray,
                obstacle_found: np.ndarray, obstacle_size: np.ndarray) -> np.ndarray:
@@ -100,6 +104,8 @@ def save(path: str, policy: YouthPolicy) -> None:
     """Write a youth policy file (both tables, their settings, the categories, and the
     tracking visits when known)."""
     extra = {} if policy.visits is None else {"visits": policy.visits}
+    if policy.geometry is not None:
+        extra["floor"] = egomotion.pack(policy.geometry)
     np.savez(path, **extra, q_pursuit=policy.q_pursuit, q_track=policy.q_track,
              coeffs=policy.coeffs, labels=policy.labels, avoid=policy.avoid,
              pursuit_config=json.dumps(dataclasses.asdict(policy.pursuit_cfg)),
@@ -115,7 +121,7 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
     what = "youth policy"
     z = npzfile.read_arrays(path, ("q_pursuit", "q_track", "coeffs", "labels", "avoid",
                                    "pursuit_config", "track_config", "youth_config"), what,
-                            optional=("visits",),
+                            optional=("visits", "floor"),
                             texts=("pursuit_config", "track_config", "youth_config"))
     parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
     visits = z.get("visits")
@@ -137,8 +143,13 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
                                or not (visits >= 0).all()):
         raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25) counts "
                          ">= 0")
+    floor = z.get("floor")
+    try:
+        geometry = None if floor is None else egomotion.unpack(floor)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
     return YouthPolicy(parts["q_pursuit"], pcfg, parts["q_track"], tcfg, parts["labels"],
-                       parts["coeffs"], parts["avoid"], ycfg, visits)
+                       parts["coeffs"], parts["avoid"], ycfg, visits, geometry)
 
 
 @dataclass
@@ -260,6 +271,7 @@ class YouthAgent:
     latched: int = 0
     collisions: int = 0
     results: list = dataclasses.field(default_factory=list)
+    mode: str = "youth"  # youth: the committed detour over the memory; paper: §5's rule
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -267,6 +279,8 @@ class YouthAgent:
         self.decided: tuple[str, int, int, float, int] | None = None
         self.trk_p = pursuit.Tracker(1, self.policy.pursuit_cfg.width)
         self.trk_o = pursuit.Tracker(1, self.policy.track_cfg.width)
+        self.detour = (Detour(DetourConfig(), self.policy.geometry)
+                       if self.policy.geometry is not None and self.mode == "youth" else None)
 
     def begin(self, frame_seq: int) -> None:
         """A new episode starts at ``frame_seq`` (the operator has pointed at the target)."""
@@ -275,6 +289,8 @@ class YouthAgent:
         self.trk_o.reset(np.array([0]))
         self.action = self.avoid_action = STOP_ACTION
         self.active, self.latched, self.collisions = False, 0, 0
+        if self.detour is not None:
+            self.detour.reset()
 
     def contact(self, frame_seq: int) -> None:
         """The contact event for ``frame_seq`` (the ball is touched)."""
@@ -287,8 +303,10 @@ class YouthAgent:
             self.collisions += 1
 
     def observe(self, frame_seq: int, t_found: bool, t_x: float, t_size: float, o_found: bool,
-                o_x: float, o_size: float) -> tuple[int, int, bool, tuple | None]:
-        """(pursuit action, avoidance action, avoidance active, episode end or None)."""
+                o_x: float, o_size: float, t_y: float = 0.0, memory: np.ndarray | None = None,
+                motion: np.ndarray | None = None) -> tuple[int, int, bool, tuple | None]:
+        """(pursuit action, avoidance action, avoidance active, episode end or None); the
+        tracker's memory and motion feed the detour (mode youth), the boxes §5's rule."""
         self.decided = None
         if self.start_frame is None or frame_seq < self.start_frame:
             return STOP_ACTION, STOP_ACTION, False, None
@@ -308,15 +326,23 @@ class YouthAgent:
             f = lambda v: np.array([v])  # noqa: E731
             s_p = self.trk_p.state(p.pursuit_cfg, f(t_found), f(t_x), f(t_size))
             s_o = self.trk_o.state(p.track_cfg, f(o_found), f(o_x), f(o_size))
-            now = bool(p.switch(f(t_found), f(t_size), f(o_found), f(o_size))[0])
-            self.latched = int(p.relatch(self.latched, now))
-            self.active = self.latched > 0
             self.action = int(pursuit.greedy(p.q_pursuit, s_p, None)[0])
-            self.avoid_action = int(p.avoid[s_o[0]])
+            if self.detour is not None:
+                self.avoid_action, self.active = self.detour.decide(
+                    np.zeros((0, 4)) if memory is None else memory,
+                    np.zeros(2) if motion is None else motion, t_found, t_x, t_y, t_size,
+                    self.action)
+            else:
+                now = bool(p.switch(f(t_found), f(t_size), f(o_found), f(o_size))[0])
+                self.latched = int(p.relatch(self.latched, now))
+                self.active = self.latched > 0
+                self.avoid_action = int(p.avoid[s_o[0]])
             chosen = self.avoid_action if self.active else self.action
             s = int((s_o if self.active else s_p)[0])
             self.decided = ("avoid" if self.active else "pursuit", s, s % N_ACTIONS, 0.0,
                             chosen)
             self.trk_p.prev_action = f(chosen)
             self.trk_o.prev_action = f(chosen)
+            if self.detour is not None:
+                self.detour.moved(chosen, p.pursuit_cfg.frames_per_action)
         return self.action, self.avoid_action, self.active, None

@@ -59,7 +59,8 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
         b = cand.boxes[0] if o_found else np.zeros(4)  # the largest comes first
         a_p, a_o, active, end = agent.observe(
             frame_seq, bool(tgt.found) if tgt else False, tgt.x if tgt else 0.0,
-            tgt.size if tgt else 0.0, o_found, float(b[0] + b[2] / 2), float(b[2]))
+            tgt.size if tgt else 0.0, o_found, float(b[0] + b[2] / 2), float(b[2]),
+            t_y=tgt.y if tgt else 0.0, memory=cand.memory, motion=cand.motion)
         pursuit_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq,
                                               behavior="pursuit", action=a_p, values=ZERO_VALUES,
                                               active=True))

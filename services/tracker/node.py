@@ -1,5 +1,6 @@
 """Tracker adapter: camera/frame, the operator's sim/event and (with --model) motor/wheels in;
-tracker/flow, tracker/target and (with --model) tracker/obstacles out."""
+tracker/flow, tracker/target and (with --model) tracker/obstacles out (the candidates, where
+they meet the floor, and the obstacle memory)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roboinfant import bus, msgs
+from roboinfant import bus, egomotion, msgs
 from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, STOP_ACTION
 from roboinfant.tracker import correlation
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, empty_flow
@@ -39,7 +40,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         size = (CAMERA_HEIGHT, CAMERA_WIDTH)
         centers = empty_flow(cfg, *size).centers
         detector = ObstacleDetector(ObstacleConfig(threshold=cfg.obstacle_threshold),
-                                    load_model(cfg.model, centers, size), centers, size)
+                                    load_model(cfg.model, centers, size), centers, size,
+                                    geometry=egomotion.from_model(cfg.model))
         obstacles_pub = node.publisher("tracker/obstacles")
 
         def on_wheels(cmd: msgs.WheelCommand) -> None:
@@ -124,7 +126,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         cands = detector.update(frame.image, flow.vectors, flow.valid, action, box)
         obstacles_pub.put(msgs.ObstacleCandidates(t=frame.t, seq=0, frame_seq=frame.frame_seq,
                                                   boxes=cands.boxes, scores=cands.scores,
-                                                  episode=frame.episode))
+                                                  episode=frame.episode, base=cands.base,
+                                                  memory=cands.memory, motion=cands.motion))
 
     def tick() -> None:
         waiting = state["waiting"]

@@ -123,7 +123,8 @@ class Candidates:
     memory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
     # (m, 4) the remembered obstacles: floor centre x, y (camera heights), radius, age (frames)
     base: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
-    # (n,) the image row where each candidate meets the floor (NaN: not measured this frame)
+    # (n,) the image row where each candidate meets the floor (-1: not measured this frame)
+    motion: np.ndarray = field(default_factory=lambda: np.zeros(2, np.float32))
 
 
 def blend(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray) -> float:
@@ -226,18 +227,19 @@ class ObstacleDetector:
                              & (cy > by - my) & (cy < by + bh + my))
         boxes, scores, flagged, groups = self._group(flagged, diff, self.centers + moved)
         base = self._sight(boxes, groups, moved) if self.memory is not None else np.full(
-            len(boxes), np.nan, np.float32)
+            len(boxes), -1.0, np.float32)
         boxes, scores, base = self._hold(boxes, scores, base)
         memory = self.memory.table() if self.memory is not None else np.zeros((0, 4), np.float32)
-        return Candidates(boxes=boxes, scores=scores, flagged=flagged, memory=memory, base=base)
+        return Candidates(boxes=boxes, scores=scores, flagged=flagged, memory=memory, base=base,
+                          motion=motion.astype(np.float32))
 
     def _sight(self, boxes: np.ndarray, groups: list[np.ndarray], moved: np.ndarray
                ) -> np.ndarray:
         """Each candidate's place on the floor by motion parallax: its windows' points, where
         their motion over the baseline puts them under the robot's own motion, give its near
         side; its width there, its radius. The memory sees them; the rows where each meets the
-        floor are returned (NaN where the motion could not tell)."""
-        base = np.full(len(boxes), np.nan, np.float32)
+        floor are returned (-1 where the motion could not tell)."""
+        base = np.full(len(boxes), -1.0, np.float32)
         if not groups or len(self.ring) < self.ring.maxlen:
             return base
         g = self.geometry
@@ -262,7 +264,8 @@ class ObstacleDetector:
                 continue
             cs.append(near * (rng + r) / rng)
             rs.append(r)
-            base[j] = float(g.project(np.array(near[0]), np.array(near[1]))[1])
+            row = float(g.project(np.array(near[0]), np.array(near[1]))[1])
+            base[j] = row if np.isfinite(row) else -1.0
         self.memory.see(np.array(cs).reshape(-1, 2), np.array(rs))
         return base
 
@@ -329,7 +332,7 @@ class ObstacleDetector:
             return boxes, scores, base
         out = np.vstack([boxes, np.array([k[0] for k in kept], np.float32)]).astype(np.float32)
         sc = np.concatenate([scores, np.array([k[1] for k in kept], np.float32)])
-        bs = np.concatenate([base, np.full(len(kept), np.nan, np.float32)])
+        bs = np.concatenate([base, np.full(len(kept), -1.0, np.float32)])
         order = np.argsort(-out[:, 2] * out[:, 3], kind="stable")
         return out[order], sc[order], bs[order]
 

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from roboinfant import npzfile
+from roboinfant import egomotion, npzfile
 from roboinfant.cli.errors import CliError, positive
 
 
@@ -69,7 +69,13 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     secs = time.perf_counter() - t0
     ycfg = youth.YouthConfig() if args.switch_px is None else youth.YouthConfig(
         switch_px=args.switch_px)
-    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits)
+    try:
+        geometry = egomotion.from_model(args.model or "sensorimotor.npz")
+    except ValueError as exc:
+        raise CliError(f"--model {exc}") from None
+    print(f"floor geometry from babyhood's pmvfs: focal {geometry.focal:.0f} px, tilt "
+          f"{np.degrees(geometry.tilt):.1f} deg, fit rms {geometry.rms:.2f} px")
+    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits, geometry)
     print(f"obstacle tracking tried {100 * (visits > 0).mean():.0f} % of the (state, action) "
           f"pairs; the avoidance rule reads those with >= {avoid.MIN_VISITS} updates")
     youth.save(args.output, policy)
@@ -85,9 +91,18 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     return 0
 
 
+def _line(o) -> str:
+    """One mode's numbers as a user counts them."""
+    med = o.median_frames()
+    return (f"success={o.success.mean():.3f} contacts={o.contact.mean():.3f} "
+            f"collisions={o.collided.mean():.3f} "
+            f"median_frames={'nan' if med != med else f'{med:.0f}'}")
+
+
 def cmd_eval_youth(args: argparse.Namespace) -> int:
-    """Coordinated behaviour, pursuit alone and random on seeded rooms; the YOUTH line."""
-    from roboinfant.inprocess import PixelYouth, geometric_youth
+    """The coordinated robot beside the paper's rule, pursuit alone and random on seeded
+    rooms; the YOUTH line (a success: a contact in an episode with no collision)."""
+    from roboinfant.inprocess import GeometricYouth, PixelYouth, geometric_youth
     from roboinfant.learner import childhood, youth, youth_figures
     from roboinfant.world_sim import envs, layouts
     try:
@@ -99,6 +114,9 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         policy.cfg.switch_px = args.switch_px
     if env.target == "none":
         raise CliError(f"--env {args.env}: has no ball")
+    if policy.geometry is None:
+        raise CliError(f"--policy {args.policy}: holds no floor geometry (an older file); "
+                       "train it again with `roboinfant train avoid`")
     table = childhood.wheel_table()
     seeds = list(range(args.seed, args.seed + args.episodes))
     bus = getattr(args, "bus", False)
@@ -121,7 +139,10 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 raise CliError(str(exc)) from None
     else:
-        make = geometric_youth(args.env, table)
+        rooms = geometric_youth(args.env, table)
+
+        def make(s: list[int]) -> GeometricYouth:
+            return GeometricYouth(rooms(s), policy.geometry)
     t0 = time.perf_counter()
     out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
                          reference=args.reference, skip_youth=bus, baseline=args.baseline)
@@ -131,48 +152,52 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     if args.list:
         y = out["youth"]
         for i, s in enumerate(seeds):
-            print(f"EPISODE {i} room={s} success={int(y.success[i])} "
+            print(f"EPISODE {i} room={s} success={int(y.success[i])} contact={int(y.contact[i])} "
                   f"collided={int(y.collided[i])} frames={int(y.steps[i])}")
     for mode, o in out.items():
         share = ("" if o.avoid_share != o.avoid_share else
                  f", avoidance in control {100 * o.avoid_share:.0f} % of decisions")
-        print(f"{mode:>8}: success {o.success.mean():.3f}, collisions {o.collided.mean():.3f}, "
-              f"mean frames {o.steps.mean():.0f}{share}")
+        far = ("" if o.excursion is None else
+               f", median excursion {100 * float(np.median(o.excursion)):.0f} cm")
+        print(f"{mode:>9}: {_line(o)}{share}{far}")
     if args.figures:
         d = youth_figures.ensure_dir(args.figures)
-        rooms = [layouts.draw(env, s) for s in seeds[:4]]
+        drawn = [layouts.draw(env, s) for s in seeds[:4]]
         youth_figures.top_views(os.path.join(d, "fig13_coordinated.png"),
                                 "Fig. 13: coordinated behaviour (youth) vs pursuit alone",
-                                rooms, {"youth": out["youth"].paths[:4],
+                                drawn, {"youth": out["youth"].paths[:4],
                                         "pursuit only": out["pursuit"].paths[:4]})
         print(f"figure: {os.path.join(d, 'fig13_coordinated.png')}")
-        avoiding = youth.run(geometric_youth(args.env, table)(seeds[:4]), policy, "avoid",
+        avoiding = youth.run(GeometricYouth(geometric_youth(args.env, table)(seeds[:4]),
+                                            policy.geometry), policy, "avoid",
                              policy.cfg.max_steps, seed=args.seed)
         youth_figures.top_views(os.path.join(d, "fig12b_avoidance.png"),
                                 "Fig. 12(b): avoidance whenever an obstacle is seen",
-                                rooms, {"avoidance": avoiding.paths})
+                                drawn, {"avoidance": avoiding.paths})
         print(f"figure: {os.path.join(d, 'fig12b_avoidance.png')}")
         if args.model:
             print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
     y = out["youth"]
-    nan = youth.Outcome(np.full(1, np.nan), np.full(1, np.nan), np.zeros(1), float("nan"), [])
-    p, r = out.get("pursuit", nan), out.get("random", nan)
+    nan = youth.Outcome(np.zeros(1, bool), np.zeros(1, bool), np.zeros(1), float("nan"), [],
+                        np.full(1, np.nan))
+    p, q, r = out.get("pursuit", nan), out.get("paper", nan), out.get("random", nan)
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
           f"{time.perf_counter() - t0:.0f} s)")
-    print(f"YOUTH success={y.success.mean():.3f} collisions={y.collided.mean():.3f} "
+    r_far = float(np.median(r.excursion)) if r.excursion is not None else float("nan")
+    print(f"YOUTH {_line(y)} paper_success={q.success.mean():.3f} "
+          f"paper_collisions={q.collided.mean():.3f} "
           f"pursuit_only_success={p.success.mean():.3f} "
-          f"pursuit_only_collisions={p.collided.mean():.3f} random_success={r.success.mean():.3f} "
+          f"pursuit_only_collisions={p.collided.mean():.3f} "
+          f"random_success={r.success.mean():.3f} random_excursion_m={r_far:.2f} "
           f"episodes={args.episodes} world={world}")
     if args.reference:
-        ref = out["reference"]
-        print(f"YOUTH_REFERENCE success={ref.success.mean():.3f} "
-              f"collisions={ref.collided.mean():.3f} episodes={args.episodes} world={world}")
+        print(f"YOUTH_REFERENCE {_line(out['reference'])} episodes={args.episodes} world={world}")
     if args.planner:
         from roboinfant.world_sim import planner
-        ok, hit, _ = planner.run(geometric_youth(args.env, table)(seeds), policy.cfg.max_steps,
-                                 policy.pursuit_cfg.frames_per_action)
-        print(f"YOUTH_PLANNER success={ok.mean():.3f} collisions={hit.mean():.3f} "
-              f"episodes={args.episodes} world={world}")
+        ok, hit, frames = planner.run(geometric_youth(args.env, table)(seeds),
+                                      policy.cfg.max_steps, policy.pursuit_cfg.frames_per_action)
+        plan = youth.Outcome(ok, hit, frames, float("nan"), [])
+        print(f"YOUTH_PLANNER {_line(plan)} episodes={args.episodes} world={world}")
     return 0
 
 
@@ -187,7 +212,7 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
         os.path.abspath(args.policy), os.path.abspath(args.model), seeds, args.env,
         policy.cfg.max_steps, args.listen, log, timeout=60 + 40 * len(seeds),
         record=args.record))
-    return youth.Outcome(np.array([g[0] for g in got]), np.array([g[1] for g in got]),
+    return youth.Outcome(np.array([g[0] for g in got], bool), np.array([g[1] for g in got], bool),
                          np.array([g[2] for g in got]), float("nan"), [[] for _ in got])
 
 
