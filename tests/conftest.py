@@ -19,6 +19,7 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
     """A youth policy: pursuit and obstacle tracking trained briefly in the geometric world."""
     import numpy as np
 
+    from roboinfant import egomotion
     from roboinfant.learner import avoid, avoid_training, childhood, pursuit, youth
     from roboinfant.world_sim.geometric import GeometricWorld
     pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
@@ -32,5 +33,5 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
         coeffs = z["coeffs"]
     path = str(tmp_path_factory.mktemp("youth") / "youth.npz")
     youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),
-                                                   visits))
+                                             visits, egomotion.from_model(sensorimotor_file)))
     return path

@@ -54,6 +54,13 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
     assert vals["world"] == "geometric" and vals["episodes"] == "20"
     assert float(vals["pursuit_only_collisions"]) >= 0.5  # the rooms block the straight path
     assert float(vals["random_success"]) < 0.2
+    # counted as a user counts: a success is a contact in an episode with no collision, and the
+    # coordinated robot beats both the paper's rule and pursuit alone in the same rooms
+    assert float(vals["success"]) <= float(vals["contacts"])
+    assert float(vals["success"]) >= 0.6 and float(vals["collisions"]) <= 0.15
+    assert float(vals["success"]) > float(vals["paper_success"]) + 0.2
+    assert float(vals["success"]) > float(vals["pursuit_only_success"]) + 0.3
+    assert float(vals["random_excursion_m"]) >= 0
     assert (tmp_path / "fig13_coordinated.png").stat().st_size > 1000
     bad = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--pixels",
                                 "--model", str(tmp_path / "none.npz")], capture_output=True,

@@ -1,0 +1,51 @@
+"""The committed detour: it takes control when a remembered obstacle is in the way, keeps its
+side while the obstacle is beside, and gives control back once it is behind."""
+
+import numpy as np
+import pytest
+
+from roboinfant import egomotion
+from roboinfant.learner.detour import Detour, DetourConfig
+
+
+@pytest.fixture(scope="module")
+def geometry(sensorimotor_file):
+    return egomotion.from_model(sensorimotor_file)
+
+
+def _ball_px(geometry, x, y, r=0.16):
+    """The image centre and diameter of a ball of radius r (camera heights) on the floor."""
+    u, v = geometry.project(np.array(x), np.array(y), np.array(r))
+    depth = np.cos(geometry.tilt) * x + np.sin(geometry.tilt) * (1 - r)
+    return float(u), float(v), float(2 * r * geometry.focal / depth)
+
+
+def test_nothing_in_the_way_leaves_pursuit_in_control(geometry):
+    d = Detour(DetourConfig(), geometry)
+    u, v, size = _ball_px(geometry, 3.0, 0.0)
+    assert d.decide(np.zeros((0, 4)), np.zeros(2), True, u, v, size, 7) == (7, False)
+    beside = np.array([[1.5, 2.5, 0.2, 0]], float)  # well off the way
+    assert d.decide(beside, np.zeros(2), True, u, v, size, 7) == (7, False)
+
+
+def test_an_obstacle_in_the_way_is_passed_on_the_far_side_and_the_side_is_kept(geometry):
+    d = Detour(DetourConfig(), geometry)
+    u, v, size = _ball_px(geometry, 3.0, 0.0)
+    mem = np.array([[1.6, 0.3, 0.2, 0]], float)  # a little left of the line to the ball
+    a, active = d.decide(mem, np.zeros(2), True, u, v, size, 0)
+    assert active and d.side == -1  # go right, away from its offset
+    assert geometry.rho[a] < 0  # turning right
+    # later the obstacle lies to the left, seen no more: the side holds though the way
+    # straight to the ball would now be the other side's
+    mem2 = np.array([[0.6, 1.2, 0.2, 30]], float)
+    a, active = d.decide(mem2, np.array([geometry.tau[0], 0.0]), False, 0, 0, 0, 10)
+    assert active and d.side == -1
+    mem3 = np.array([[-0.3, 1.3, 0.2, 60]], float)  # behind the axle: control goes back
+    assert d.decide(mem3, np.zeros(2), False, 0, 0, 0, 10) == (10, False)
+
+
+def test_the_ball_itself_is_no_obstacle(geometry):
+    d = Detour(DetourConfig(), geometry)
+    u, v, size = _ball_px(geometry, 2.5, 0.0)
+    on_ball = np.array([[2.55, 0.0, 0.15, 0]], float)  # the ball seen moving like an obstacle
+    assert d.decide(on_ball, np.zeros(2), True, u, v, size, 0) == (0, False)
