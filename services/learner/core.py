@@ -34,6 +34,9 @@ class LearnerConfig:
                       "sim/reset for the parents' next start) or parents (world_sim runs them "
                       "on its own, --parents; the learner only follows)", "learner")
     rooms: str = doc("youth: evaluate on these rooms, their seeds 's1,s2,...', then idle", "")
+    youth_rule: str = doc("youth: detour (the committed detour over the tracker's obstacle "
+                          "memory) or paper (§5: avoid when the candidate's box is very wide)",
+                          "detour")
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -41,6 +44,8 @@ class LearnerConfig:
             raise ValueError(f"--mode must be one of {', '.join(MODES)}, not {self.mode!r}")
         if self.hold < 1:
             raise ValueError("--hold must be >= 1")
+        if self.youth_rule not in ("detour", "paper"):
+            raise ValueError(f"--youth-rule must be detour or paper, not {self.youth_rule!r}")
         if self.seed < 0:
             raise ValueError("--seed must be >= 0")
         if not 0 <= self.epsilon <= 1:

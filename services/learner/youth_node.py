@@ -27,7 +27,11 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
     if cfg.switch_px > 0:
         policy = dataclasses.replace(policy, cfg=dataclasses.replace(policy.cfg,
                                                                      switch_px=cfg.switch_px))
-    agent = youth.YouthAgent(policy, seed=cfg.seed)
+    if cfg.youth_rule == "detour" and policy.geometry is None:
+        raise ValueError(f"--policy {cfg.policy}: holds no floor geometry for the detour (an "
+                         "older file): train it again, or run --youth-rule paper")
+    agent = youth.YouthAgent(policy, seed=cfg.seed,
+                             mode="youth" if cfg.youth_rule == "detour" else "paper")
     pursuit_pub = node.publisher("behavior/pursuit")
     avoid_pub = node.publisher("behavior/avoid")
     states = node.publisher("learner/state")

@@ -36,19 +36,26 @@ def test_avoid_picks_the_least_tracking_value_outside_the_trackers_category():
     assert table.tolist() == [far, far]
 
 
-def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file):
+@pytest.mark.parametrize("rule", ["paper", "detour"])
+def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file, rule):
     from roboinfant import msgs
     from roboinfant.learner import node as learner_node
     from roboinfant.learner.core import LearnerConfig
     from roboinfant.testing import FakeNode
     node = FakeNode("learner")
-    learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file))
+    learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file,
+                                           youth_rule=rule))
     h = dict(t=0.0, seq=0)
     node.feed("sim/event", msgs.SimEvent(**h, frame_seq=0, kind="operator", episode=0,
                                          detail=""))
-    big = msgs.ObstacleCandidates(**h, frame_seq=0, boxes=np.array([[100, 0, 150, 120]],
-                                                                    np.float32),
-                                  scores=np.ones(1, np.float32))
+    # paper: a very wide box; detour: a remembered obstacle straight in the way (the box
+    # alone would not do)
+    boxes = np.array([[100, 0, 150, 120]] if rule == "paper" else [[150, 0, 20, 20]],
+                     np.float32)
+    memory = np.array([[1.5, 0.0, 0.2, 0]] if rule == "detour" else np.zeros((0, 4)),
+                      np.float32)
+    big = msgs.ObstacleCandidates(**h, frame_seq=0, boxes=boxes, scores=np.ones(1, np.float32),
+                                  memory=memory)
     node.feed("tracker/obstacles", big)
     assert not node.sent["behavior/avoid"]  # in an episode: waits for the target as well
     node.feed("tracker/target", msgs.TargetObservation(
@@ -56,7 +63,7 @@ def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file):
         size_level=0, score=0.1))
     avoid_p, pursuit_p = node.sent["behavior/avoid"][-1], node.sent["behavior/pursuit"][-1]
     assert avoid_p.frame_seq == pursuit_p.frame_seq == 0
-    assert avoid_p.active  # a 150 px candidate is very large
+    assert avoid_p.active  # a 150 px candidate is very large; a remembered one in the way
     sent = len(node.sent["behavior/avoid"])
     for k in range(1, 200):  # halves never completed: nothing is proposed for them
         node.feed("tracker/target", msgs.TargetObservation(

@@ -78,7 +78,8 @@ def test_youth_acts_the_same_whichever_comes_first(youth_policy_file):
         size_level=0, score=0.1, episode=3))
     big = ("tracker/obstacles", msgs.ObstacleCandidates(
         **H, frame_seq=0, boxes=np.array([[100, 0, 150, 120]], np.float32),
-        scores=np.ones(1, np.float32), episode=3))
+        scores=np.ones(1, np.float32), episode=3,
+            memory=np.array([[1.5, 0.0, 0.2, 0.0]], np.float32)))
     runs = [feed_all(order) for order in itertools.permutations([op, target, big])]
     assert all(r == runs[0] for r in runs), runs
-    assert runs[0][0][2]  # one decision with both halves: the 150 px candidate is very large
+    assert runs[0][0][2]  # one decision with both halves: an obstacle in the way
