@@ -49,8 +49,11 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
     assert r.returncode == 0, r.stderr
     last, ref = r.stdout.strip().splitlines()[-2:]
     assert last.startswith("YOUTH ") and ref.startswith("YOUTH_REFERENCE ")
-    assert float(dict(kv.split("=") for kv in ref.split()[1:])["success"]) > 0.3
+    ref_vals = dict(kv.split("=") for kv in ref.split()[1:])
     vals = dict(kv.split("=") for kv in last.split()[1:])
+    # the hand-made turn-away reaches the ball but mostly after touching the blocker
+    assert float(ref_vals["success"]) <= float(ref_vals["contacts"])
+    assert float(vals["success"]) > float(ref_vals["success"]) + 0.2
     assert vals["world"] == "geometric" and vals["episodes"] == "20"
     assert float(vals["pursuit_only_collisions"]) >= 0.5  # the rooms block the straight path
     assert float(vals["random_success"]) < 0.2
