@@ -205,10 +205,17 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     against the renderer's labels (evaluation only): the robot drives seeded cluttered rooms
     with forward actions (``hold`` frames each), an episode ending at its first collision (a
     blocked robot's floor does not move as commanded). A window is on an obstacle when most of
-    its reference block shows one; recall is reported by the obstacle's distance band."""
+    its reference block shows one; recall is reported by the obstacle's distance band. Also: the
+    share of decisions (every 4th frame) with an obstacle in the footprint's path within 0.5 m
+    of the bumper whose place the memory holds (within its radius + 0.1 m), and the median
+    relative error of the floor sightings' distance against the true centres'."""
     from roboinfant.motor.core import MotorConfig, wheel_velocities
+    from roboinfant.world_sim.physics import ROBOT_RADIUS
     ocfg = detection or ObstacleConfig()
     motor, flow_cfg = MotorConfig(), TrackerConfig()
+    geometry = egomotion.from_model(model)
+    errors: list[float] = []
+    in_path = [0, 0]  # decisions with an obstacle in the footprint's path within 0.5 m: remembered
     tp = fp = 0
     bands = {name: [0, 0] for _, _, name in BANDS}
     rng = np.random.default_rng(seeds[0])
@@ -217,7 +224,9 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
         size = (world.camera.height, world.camera.width)
         centers = empty_flow(flow_cfg, *size).centers
         flow_tracker = FlowTracker(flow_cfg)
-        det = ObstacleDetector(ocfg, load_model(model, centers, size), centers, size)
+        det = ObstacleDetector(ocfg, load_model(model, centers, size), centers, size,
+                               geometry=geometry)
+        unit = world.camera.height_m  # the truth's metres per camera height (evaluation only)
         past: list = []
         action = None
         ys = (det.centers[:, 1] - 3.5).astype(int)
@@ -229,6 +238,24 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             cands = det.update(img, flow.vectors, flow.valid, action if k else None)
             if world.state.colliding.any():
                 break
+            pose = world.state.pose
+            table = world.obstacle_table()
+            c, s_ = np.cos(pose[2]), np.sin(pose[2])
+            rel = table[:, :2] - pose[:2]
+            truth = np.stack([c * rel[:, 0] + s_ * rel[:, 1], -s_ * rel[:, 0] + c * rel[:, 1]], 1)
+            for centre in det.sightings[0] * unit:  # each floor sighting against the nearest
+                j = int(np.argmin(np.hypot(*(truth - centre).T)))
+                true_range = float(np.hypot(*truth[j]))
+                errors.append(abs(float(np.hypot(*centre)) - true_range) / true_range)
+            surface = np.hypot(*truth.T) - table[:, 2] - ROBOT_RADIUS
+            ahead = (truth[:, 0] > 0) & (np.abs(truth[:, 1]) < ROBOT_RADIUS + table[:, 2]) & (
+                surface < 0.5)
+            if k % 4 == 0 and ahead.any() and len(det.ring) == det.ring.maxlen:
+                j = int(np.flatnonzero(ahead)[np.argmin(surface[ahead])])
+                mem = cands.memory[:, :2] * unit
+                in_path[1] += 1
+                in_path[0] += int(len(mem) > 0 and np.hypot(*(mem - truth[j]).T).min()
+                                  < table[j, 2] + 0.1)
             if len(det.ring) == det.ring.maxlen:
                 labels, pose = past[-1 - ocfg.baseline]
                 blocks = np.stack([labels[y:y + 8, x:x + 8].ravel() for y, x in zip(ys, xs,
@@ -249,7 +276,10 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     total = sum(v[1] for v in bands.values())
     return {"precision": tp / max(tp + fp, 1), "recall": sum(v[0] for v in bands.values())
             / max(total, 1), "bands": {k: (v[0] / max(v[1], 1), v[1]) for k, v in bands.items()},
-            "flagged": tp + fp}
+            "flagged": tp + fp, "path_found": in_path[0] / max(in_path[1], 1),
+            "path_decisions": in_path[1],
+            "floor_error": float(np.median(errors)) if errors else float("nan"),
+            "sightings": len(errors)}
 
 
 def sensor_calibration(model: str, policy, seeds: list[int], decisions: int = 60,

@@ -240,6 +240,7 @@ class ObstacleDetector:
         side; its width there, its radius. The memory sees them; the rows where each meets the
         floor are returned (-1 where the motion could not tell)."""
         base = np.full(len(boxes), -1.0, np.float32)
+        self.sightings = (np.zeros((0, 2)), np.zeros(0))
         if not groups or len(self.ring) < self.ring.maxlen:
             return base
         g = self.geometry
@@ -266,7 +267,8 @@ class ObstacleDetector:
             rs.append(r)
             row = float(g.project(np.array(near[0]), np.array(near[1]))[1])
             base[j] = row if np.isfinite(row) else -1.0
-        self.memory.see(np.array(cs).reshape(-1, 2), np.array(rs))
+        self.sightings = (np.array(cs).reshape(-1, 2), np.array(rs))
+        self.memory.see(*self.sightings)
         return base
 
     def _group(self, flagged: np.ndarray, diff: np.ndarray, where: np.ndarray

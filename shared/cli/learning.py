@@ -90,6 +90,11 @@ def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     """Success rate and mean steps of a policy beside a random policy's; EVAL line."""
+    if args.task == "detection":
+        from roboinfant.cli.youth import cmd_eval_detection
+        return cmd_eval_detection(args)
+    if not args.policy:
+        raise CliError(f"eval {args.task} needs --policy FILE.npz")
     if args.task == "youth":
         from roboinfant.cli.youth import cmd_eval_youth
         if args.env is None:
@@ -156,9 +161,9 @@ def add_parsers(sub) -> None:
                          "(--total-steps is each run's budget)")
     tr.add_argument("--study-seeds", type=at_least(1), default=3, help="seeds per size and method")
     cfgmod.add_arguments(tr, PursuitConfig)
-    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy")
-    ev.add_argument("task", choices=["pursuit", "youth"])
-    ev.add_argument("--policy", required=True)
+    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy, or obstacle detection")
+    ev.add_argument("task", choices=["pursuit", "youth", "detection"])
+    ev.add_argument("--policy", default=None, help="pursuit, youth: the policy file")
     ev.add_argument("--episodes", type=at_least(1), default=100)
     ev.add_argument("--pixels", action="store_true", help="through rendering and the tracker")
     ev.add_argument("--bus", action="store_true",

@@ -201,6 +201,32 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_eval_detection(args: argparse.Namespace) -> int:
+    """Obstacle detection through pixels against the renderer's labels (§4.3(a)): windows'
+    precision and recall by distance, the memory's hold on the obstacle in the footprint's
+    path, the floor sightings' distance error; the DETECTION line."""
+    from roboinfant.inprocess import detection_study
+    if not args.model:
+        raise CliError("eval detection needs --model sensorimotor.npz (the expected flow)")
+    _load_babyhood(args.model)
+    env = args.env or "obstacles"
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    t0 = time.perf_counter()
+    try:
+        r = detection_study(args.model, seeds, frames=120, env=env)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    for band, (recall, n) in r["bands"].items():
+        print(f"  recall {band:>9}: {recall:.2f} of {n} windows on obstacles")
+    print(f"({len(seeds)} seeded rooms of {env}, seeds {seeds[0]}..{seeds[-1]}, 120 frames "
+          f"each, {time.perf_counter() - t0:.0f} s)")
+    print(f"DETECTION precision={r['precision']:.3f} recall={r['recall']:.3f} "
+          f"recall_near={r['bands']['<0.4 m'][0]:.3f} path_found={r['path_found']:.3f} "
+          f"path_decisions={r['path_decisions']} floor_error={r['floor_error']:.3f} "
+          f"sightings={r['sightings']} rooms={len(seeds)} env={env}")
+    return 0
+
+
 def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
     """The coordinated behaviour's episodes through the five processes (`up youth`)."""
     import numpy as np
@@ -257,7 +283,8 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
                        help="avoid: the switching condition's box width, px (default "
                             f"{YouthConfig().switch_px:g})")
     evaluate.add_argument("--model", default=None,
-                          help="youth --pixels: babyhood's model for obstacle detection")
+                          help="youth --pixels, detection: babyhood's model for obstacle "
+                               "detection")
     evaluate.add_argument("--figures", default=None, metavar="DIR",
                           help="youth: write top-view figures here")
     evaluate.add_argument("--reference", action="store_true",

@@ -90,3 +90,20 @@ def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
         assert f"world={world}" in r.stdout.strip().splitlines()[-1]
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
     assert len(runs["pixels"]) == 1 and runs["bus"] == runs["pixels"]
+
+
+def test_eval_detection_line(sensorimotor_file):
+    """Detection through pixels against the renderer's labels, in one line: precise windows,
+    floor sightings whose distance does not depend on the obstacle's size."""
+    r = subprocess.run(CLI + ["eval", "detection", "--model", sensorimotor_file, "--episodes",
+                              "4", "--seed", "0"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("DETECTION ")
+    vals = dict(kv.split("=") for kv in last.split()[1:])
+    assert float(vals["precision"]) >= 0.85 and int(vals["sightings"]) > 20
+    assert float(vals["floor_error"]) <= 0.15 and float(vals["path_found"]) > 0.3
+    bad = subprocess.run(CLI + ["eval", "detection"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "--model" in bad.stderr
+    bad = subprocess.run(CLI + ["eval", "youth"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "--policy" in bad.stderr
