@@ -14,7 +14,7 @@ import numpy as np
 
 from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS, path_positions
 
-LAYOUTS = ("fixed", "youth", "clutter")
+LAYOUTS = ("fixed", "youth", "clutter", "passing")
 MAX_OBSTACLES = 32
 FLOOR_EXTENT = 1000.0  # m: every position on the floor within +-this of the origin
 MAX_HEADING = 100.0  # rad: a start heading beyond this is no heading anyone meant
@@ -53,8 +53,9 @@ class Obstacle:
 class Environment:
     """What the parents set up: floor, lighting, noise, start pose, the ball, the obstacles.
 
-    ``layout`` ``fixed`` uses ``obstacles`` as listed; ``youth`` and ``clutter`` draw a new
-    layout of obstacles (and, for youth, the ball) from each episode's seed (world_sim.layouts).
+    ``layout`` ``fixed`` uses ``obstacles`` as listed; ``youth``, ``passing`` and ``clutter``
+    draw a new layout of obstacles (and, for youth and passing, the ball) from each episode's
+    seed (world_sim.layouts).
     """
 
     name: str = "empty"
@@ -67,7 +68,7 @@ class Environment:
     target_radius: float = 0.06
     target_speed: float = 0.03
     obstacles: tuple[Obstacle, ...] = ()
-    layout: str = "fixed"  # fixed | youth | clutter
+    layout: str = "fixed"  # fixed | youth | passing | clutter
     obstacle_motion: str = "still"  # drawn layouts: how their obstacles move
 
     def target_spec(self):
@@ -180,6 +181,7 @@ PRESETS: dict[str, Environment] = {
         Obstacle(0.55, 0.05, 0.06, 0.3), Obstacle(0.75, -0.35, 0.08, 0.2),
         Obstacle(0.9, 0.4, 0.05, 0.4), Obstacle(0.3, -0.45, 0.05, 0.15))),
     "youth": Environment(name="youth", target="still", layout="youth"),
+    "youth-passing": Environment(name="youth-passing", target="still", layout="passing"),
     "youth-moving": Environment(name="youth-moving", target="still", layout="youth",
                                 obstacle_motion="shuttle"),
 }

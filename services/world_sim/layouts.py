@@ -2,8 +2,9 @@
 
 ``youth`` (§5): the ball ahead, 0.6–0.8 m away, with one obstacle standing in the straight path
 to it (offset sideways so the ball stays in view at the start, but not far enough for the robot's
-footprint to pass) and one or two more beside or behind the ball. ``clutter`` (§4.3): four to six
-obstacles around the robot and no ball. ``fixed``: the environment's own list. Every drawn layout
+footprint to pass) and one or two more beside or behind the ball. ``passing`` (as the paper's
+Fig. 13): the ball 0.6–0.8 m ahead and one obstacle on the way to it, with room to pass on
+either side. ``clutter`` (§4.3): four to six obstacles around the robot and no ball. ``fixed``: the environment's own list. Every drawn layout
 passes ``envs.check_layout``. Pure: a seed in, a layout out.
 """
 
@@ -78,6 +79,30 @@ def _youth(env: Environment, rng: np.random.Generator) -> Layout:
         return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
 
 
+def _passing(env: Environment, rng: np.random.Generator) -> Layout:
+    while True:
+        d = float(rng.uniform(*BALL_DISTANCE))
+        b = float(rng.uniform(-0.2, 0.2))
+        ball = (d * math.cos(b), d * math.sin(b))
+        r = float(rng.uniform(0.04, 0.07))
+        f = float(rng.uniform(0.45, 0.6))
+        # beside the line by just enough for the ball to show past it at the start, never
+        # enough for the footprint to pass straight
+        seen = (math.asin(r / (f * d)) + math.asin(env.target_radius / d)) * f * d + 0.04
+        off = float(rng.choice([-1, 1]) * rng.uniform(seen, seen + 0.04))
+        px, py = f * ball[0] - off * math.sin(b), f * ball[1] + off * math.cos(b)
+        ob = _moving(env, rng, Obstacle(px, py, r, float(rng.uniform(0.1, 0.4))))
+        if math.hypot(px, py) - r - ROBOT_RADIUS < 0.1:
+            continue
+        try:
+            spec = env.target_spec()
+            check_layout(env.name, (ob,), (0.0, 0.0), ball, env.target_radius,
+                         None if spec is None else (spec.motion, spec.speed, spec.path_radius))
+        except ValueError:
+            continue
+        return Layout((0.0, 0.0, 0.0), ball, (ob,))
+
+
 def _clutter(env: Environment, rng: np.random.Generator) -> Layout:
     obs: list[Obstacle] = []
     want = int(rng.integers(4, 7))
@@ -102,4 +127,6 @@ def draw(env: Environment, seed: int) -> Layout:
         ball = env.target_start if env.target != "none" else None
         return Layout(tuple(env.start_pose), ball, env.obstacles)
     rng = np.random.default_rng([seed, 0x1A70])
+    if env.layout == "passing":
+        return _passing(env, rng)
     return _youth(env, rng) if env.layout == "youth" else _clutter(env, rng)
