@@ -4,8 +4,9 @@
 to it (offset sideways so the ball stays in view at the start, but not far enough for the robot's
 footprint to pass) and one or two more beside or behind the ball. ``passing`` (as the paper's
 Fig. 13): the ball 0.6–0.8 m ahead and one obstacle on the way to it, with room to pass on
-either side. ``clutter`` (§4.3): four to six obstacles around the robot and no ball. ``fixed``: the environment's own list. Every drawn layout
-passes ``envs.check_layout``. Pure: a seed in, a layout out.
+either side. ``clutter`` (§4.3): four to six obstacles around the robot and no ball.
+``fixed``: the environment's own list. Every drawn layout passes ``envs.check_layout``. Pure:
+a seed in, a layout out.
 """
 
 from __future__ import annotations
