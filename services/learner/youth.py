@@ -163,6 +163,9 @@ class Outcome:
     avoid_share: float
     paths: list  # per episode, the (x, y) of the robot at each decision (top views)
     excursion: np.ndarray | None = None  # per episode, the farthest the robot got from its start
+    active: list | None = None  # per episode, whether avoidance had control at each decision
+    remembered: list | None = None  # per episode, (x, y, radius) of each remembered obstacle at
+    # each decision, put on the room's floor by the true pose (for figures only)
 
     @property
     def success(self) -> np.ndarray:
@@ -196,6 +199,9 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
     latched = np.zeros(n, int)
     side = np.zeros(n, int)  # reference: +1 turn right (obstacle on the left), -1 turn left
     paths: list = [[] for _ in range(n)]
+    held: list = [[] for _ in range(n)]
+    marks: list = [[] for _ in range(n)]
+    unit = _metres_per_height(world)
     far = np.zeros(n)
     detours = ([Detour(detour or DetourConfig(), world.geometry) for _ in range(n)]
                if mode == "youth" else [])
@@ -228,9 +234,17 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             a = policy.decide(s_p, s_o, active)
             avoided += int((active & ~done).sum())
         decisions += int((~done).sum())
+        on = active if mode in ("youth", "paper", "avoid") else np.zeros(n, bool)
         for i in np.flatnonzero(~done):
             xy = tuple(world.pose_of(i)[:2])
             paths[i].append(xy)
+            held[i].append(bool(on[i]))
+            if mode == "youth" and unit is not None:
+                x, y, th = world.pose_of(i)
+                for mx, my, mr, _ in world.memory(i):
+                    c, s_ = np.cos(th), np.sin(th)
+                    marks[i].append((x + unit * (c * mx - s_ * my), y + unit * (s_ * mx + c * my),
+                                     unit * mr))
             far[i] = max(far[i], float(np.hypot(xy[0] - paths[i][0][0], xy[1] - paths[i][0][1])))
         for _ in range(pcfg.frames_per_action):  # an episode is at most max_steps frames
             live = ~done & ~contact & (steps < max_steps)
@@ -243,7 +257,16 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
         trk_p.prev_action = a
         trk_o.prev_action = a
         done |= contact | (steps >= max_steps)
-    return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far)
+    return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far, held,
+                   marks if mode == "youth" else None)
+
+
+def _metres_per_height(world) -> float | None:
+    """The true camera height of a world, to draw the memory on the room (figures only)."""
+    cam = getattr(world, "camera", None)
+    if cam is None and hasattr(world, "worlds"):
+        cam = world.worlds[0].camera
+    return None if cam is None else float(cam.height_m)
 
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],

@@ -52,8 +52,11 @@ def fig12a(path: str, coeffs: np.ndarray, labels: np.ndarray) -> str:
     return path
 
 
-def top_views(path: str, title: str, rooms: list, runs: dict[str, list]) -> str:
-    """Top views of episodes: each room's obstacles and ball, each run's path in it."""
+def top_views(path: str, title: str, rooms: list, runs: dict[str, list],
+              held: dict[str, list] | None = None, remembered: list | None = None) -> str:
+    """Top views of episodes: each room's obstacles and ball, each run's path in it; where
+    ``held`` says avoidance had control, that run's path is drawn thick (the detour); the
+    ``remembered`` obstacles (x, y, radius) of each room, as the robot placed them, as rings."""
     plt = _plt()
     n = len(rooms)
     fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.4), squeeze=False)
@@ -63,11 +66,20 @@ def top_views(path: str, title: str, rooms: list, runs: dict[str, list]) -> str:
             ax.add_patch(plt.Circle((o.x, o.y), o.radius, color="0.4"))
         if room.ball is not None:
             ax.add_patch(plt.Circle(room.ball, 0.06, color="tab:red"))
+        if remembered is not None and i < len(remembered):
+            for k, (x, y, r) in enumerate(remembered[i]):
+                if k % 7 == 0:  # a sample: the memory as it drifted with the robot's odometry
+                    ax.add_patch(plt.Circle((x, y), r, fill=False, ls="--", lw=0.6,
+                                            color="tab:purple", alpha=0.5))
         for (name, paths), colour in zip(runs.items(), ("tab:blue", "tab:orange", "tab:green"),
                                          strict=False):
             p = np.array(paths[i])
             if len(p):
                 ax.plot(p[:, 0], p[:, 1], color=colour, lw=1.2, label=name)
+                on = np.array((held or {}).get(name, [[]] * (i + 1))[i], bool)
+                if len(on) == len(p) and on.any():
+                    seg = np.where(on[:, None], p, np.nan)
+                    ax.plot(seg[:, 0], seg[:, 1], color=colour, lw=3.5, alpha=0.6)
         ax.set(aspect="equal", xlim=(-0.3, 1.1), ylim=(-0.7, 0.7), title=f"room {i}")
     axes[0][0].legend(fontsize=7)
     fig.suptitle(title)

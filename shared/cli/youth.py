@@ -163,17 +163,21 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     if args.figures:
         d = youth_figures.ensure_dir(args.figures)
         drawn = [layouts.draw(env, s) for s in seeds[:4]]
+        y4 = out["youth"]
         youth_figures.top_views(os.path.join(d, "fig13_coordinated.png"),
-                                "Fig. 13: coordinated behaviour (youth) vs pursuit alone",
-                                drawn, {"youth": out["youth"].paths[:4],
-                                        "pursuit only": out["pursuit"].paths[:4]})
+                                "Fig. 13: coordinated (thick: the detour; rings: the memory) vs "
+                                "pursuit alone", drawn,
+                                {"youth": y4.paths[:4], "pursuit only": out["pursuit"].paths[:4]},
+                                held={"youth": (y4.active or [])[:4]},
+                                remembered=(y4.remembered or [])[:4])
         print(f"figure: {os.path.join(d, 'fig13_coordinated.png')}")
         avoiding = youth.run(GeometricYouth(geometric_youth(args.env, table)(seeds[:4]),
                                             policy.geometry), policy, "avoid",
                              policy.cfg.max_steps, seed=args.seed)
         youth_figures.top_views(os.path.join(d, "fig12b_avoidance.png"),
-                                "Fig. 12(b): avoidance whenever an obstacle is seen",
-                                drawn, {"avoidance": avoiding.paths})
+                                "Fig. 12(b): §4.3(b)'s avoidance whenever an obstacle is seen "
+                                "(thick: in control)", drawn, {"avoidance": avoiding.paths},
+                                held={"avoidance": avoiding.active or []})
         print(f"figure: {os.path.join(d, 'fig12b_avoidance.png')}")
         if args.model:
             print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
