@@ -108,6 +108,25 @@ def obstacle_boxes(obs: msgs.ObstacleCandidates, t: float) -> fm.ImageAnnotation
     return fm.ImageAnnotations(points=boxes, texts=texts)
 
 
+NOMINAL_CAMERA_HEIGHT_M = 0.25  # the body's nominal drawing: the memory's unit in metres
+
+
+def memory_scene(obs: msgs.ObstacleCandidates) -> fm.SceneUpdate:
+    """The tracker's obstacle memory in the robot's frame (base_link), as rings on the floor,
+    fresh ones opaque and old ones faint (tracker/obstacles' ``memory``, camera heights drawn
+    at the body's nominal camera height)."""
+    u = NOMINAL_CAMERA_HEIGHT_M
+    cyl = [fm.CylinderPrimitive(pose=_pose(u * mx, u * my, 0.01),
+                                size=fm.Vector3(x=2 * u * mr, y=2 * u * mr, z=0.02),
+                                bottom_scale=1.0, top_scale=1.0,
+                                color=fm.Color(r=0.6, g=0.2, b=0.8,
+                                               a=float(max(0.15, 1.0 - age / 300.0))))
+           for mx, my, mr, age in np.asarray(obs.memory, float).reshape(-1, 4)]
+    return fm.SceneUpdate(entities=[fm.SceneEntity(timestamp=stamp(obs.t), frame_id="base_link",
+                                                   id="memory", frame_locked=True,
+                                                   cylinders=cyl)])
+
+
 def _yaw(theta: float) -> fm.Quaternion:
     return fm.Quaternion(x=0.0, y=0.0, z=math.sin(theta / 2), w=math.cos(theta / 2))
 
@@ -233,7 +252,7 @@ class Converter:
                     (t(r, stream), as_json(msg))]
         if isinstance(msg, msgs.ObstacleCandidates):
             return [(t(r, "camera/obstacles"), obstacle_boxes(msg, self._frame_time(msg))),
-                    (t(r, stream), as_json(msg))]
+                    (t(r, "memory"), memory_scene(msg)), (t(r, stream), as_json(msg))]
         if isinstance(msg, msgs.SimTruth):
             return [(t(r, "tf"), robot_transform(msg)), (t(r, "scene"), scene(msg)),
                     (t(r, stream), as_json(msg))]

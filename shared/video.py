@@ -74,7 +74,8 @@ def _pt(scale: int, x: float, y: float) -> tuple[int, int]:
 
 def annotate(v: View, scale: int = 2) -> np.ndarray:
     """A BGR picture of one view: flow arrows (green), target box (yellow), obstacle
-    candidates (red)."""
+    candidates (red) with where they meet the floor (magenta), and the obstacle memory's top
+    view (lower right)."""
     img = cv2.cvtColor(cv2.resize(v.frame.image, None, fx=scale, fy=scale,
                                   interpolation=cv2.INTER_NEAREST), cv2.COLOR_GRAY2BGR)
     if v.flow is not None:
@@ -87,6 +88,10 @@ def annotate(v: View, scale: int = 2) -> np.ndarray:
     if v.obstacles is not None:
         for x, y, w, h in v.obstacles.boxes:
             cv2.rectangle(img, _pt(scale, x, y), _pt(scale, x + w, y + h), (0, 0, 255), 2)
+        for (x, _y, w, _h), base in zip(v.obstacles.boxes, v.obstacles.base, strict=False):
+            if base >= 0:  # where it meets the floor
+                cv2.line(img, _pt(scale, x, base), _pt(scale, x + w, base), (255, 0, 255), 2)
+        memory_panel(img, v.obstacles.memory)
     if v.target is not None and v.target.found:
         t, r = v.target, v.target.size / 2
         cv2.rectangle(img, _pt(scale, t.x - r, t.y - r), _pt(scale, t.x + r, t.y + r),
@@ -94,6 +99,32 @@ def annotate(v: View, scale: int = 2) -> np.ndarray:
     cv2.putText(img, f"frame {v.frame.frame_seq}  episode {v.frame.episode}", (6, 18),
                 cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
     return img
+
+
+PANEL = 110  # px, the memory's top view (robot-centred, x ahead up, y left to the left)
+PANEL_SCALE = 14.0  # px per camera height in it
+
+
+def memory_panel(img: np.ndarray, memory: np.ndarray) -> None:
+    """Draw the remembered obstacles (floor centre, radius, age) in a top view in the picture's
+    lower right corner, the robot at its bottom centre: fresh ones bright, old ones dim."""
+    h, w = img.shape[:2]
+    if h < PANEL + 4 or w < PANEL + 4:
+        return
+    x0, y0 = w - PANEL - 2, h - PANEL - 2
+    img[y0:y0 + PANEL, x0:x0 + PANEL] //= 3
+    cx, cy = x0 + PANEL // 2, y0 + PANEL - 14
+    cv2.circle(img, (cx, cy), int(0.84 * PANEL_SCALE), (200, 200, 200), 1)  # the footprint
+    for mx, my, mr, age in np.asarray(memory, float).reshape(-1, 4):
+        if not (np.isfinite(mx) and np.isfinite(my)):
+            continue
+        px, py = cx - PANEL_SCALE * my, cy - PANEL_SCALE * mx
+        if not (x0 <= px < x0 + PANEL and y0 <= py < y0 + PANEL):
+            continue
+        shade = int(255 - min(age, 300) / 300 * 180)
+        cv2.circle(img, (int(px), int(py)), max(int(PANEL_SCALE * mr), 2), (shade, 0, shade), 2)
+    cv2.putText(img, "memory", (x0 + 4, y0 + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+                (255, 255, 255), 1, cv2.LINE_AA)
 
 
 # The container names the codec. Browsers play VP8 in WebM but not OpenCV's mp4v (MPEG-4

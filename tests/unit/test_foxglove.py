@@ -1,5 +1,6 @@
 """The Foxglove export: a recording as Foxglove schemas and JSON, read back with the mcap reader."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -243,3 +244,31 @@ def test_video_fits_frames_of_another_size_into_the_first(tmp_path):
     assert abs(last[24, 32] - 90) < 20 and last[24, 2] < 20  # centred, black beside it
     fitted = video.fit_into(tall, 64, 48)
     assert fitted.shape == (48, 64, 3) and (fitted[:, 20:44] == 90).all()
+
+
+def test_the_obstacle_memory_is_drawn_in_the_video_and_the_3d_scene():
+    """The remembered obstacles (tracker/obstacles' memory) show in the video's top-view panel
+    and as rings in the robot's frame in Foxglove's scene; where a box meets the floor, a line."""
+    from roboinfant import video
+    frame = msgs.Frame(t=0.0, seq=0, frame_seq=5, image=np.full((240, 320), 128, np.uint8),
+                       episode=0)
+    none = msgs.ObstacleCandidates(t=0.0, seq=0, frame_seq=5, boxes=np.zeros((0, 4), np.float32),
+                                   scores=np.zeros(0, np.float32))
+    some = dataclasses.replace(
+        none, boxes=np.array([[100, 50, 40, 60]], np.float32), scores=np.ones(1, np.float32),
+        base=np.array([110.0], np.float32),
+        memory=np.array([[2.0, 0.5, 0.2, 0], [1.0, -1.5, 0.3, 200]], np.float32))
+    plain = video.annotate(video.View(frame=frame, obstacles=none))
+    drawn = video.annotate(video.View(frame=frame, obstacles=some))
+    panel = (slice(480 - video.PANEL - 2, 478), slice(640 - video.PANEL - 2, 638))
+    assert (drawn[panel] != plain[panel]).any(axis=-1).sum() > 50
+    assert (drawn[220, 200:280] != plain[220, 200:280]).any()  # the base line at row 110 (x2)
+    from mcap.records import Schema
+    scene = foxglove_view.memory_scene(some)
+    sc = scene.get_schema()
+    decode = DecoderFactory().decoder_for("protobuf", Schema(id=1, name=sc.name,
+                                                             encoding=sc.encoding, data=sc.data))
+    ent = decode(scene.encode()).entities[0]
+    assert ent.frame_id == "base_link" and len(ent.cylinders) == 2
+    assert ent.cylinders[0].pose.position.x == pytest.approx(0.5)  # 2 camera heights of 0.25 m
+    assert ent.cylinders[0].color.a > ent.cylinders[1].color.a  # the old one fainter
