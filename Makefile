@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench soak lint clean browser
+.PHONY: demo test bench soak lint clean browser mutants
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,11 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "bench: dora-rs could not be installed; its lines will be skipped"
 	$(BIN)/python benchmarks/run_all.py
+
+# Deliberate bugs in the robot's promises, one at a time, against the tests named for each
+# (tests/mutants/mutants.toml); prints MUTANTS caught=N/M. Not part of `make test`.
+mutants: $(STAMP)
+	$(BIN)/python tests/mutants/run.py
 
 # Ten minutes of realtime childhood with recording: losses, memory, latency, restarts.
 soak: $(STAMP)

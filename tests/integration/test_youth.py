@@ -29,6 +29,7 @@ def test_youth_deployed_on_the_bus(youth_policy_file, sensorimotor_file):
     assert len(cands) > 100 and sum(len(c.boxes) > 0 for c in cands) > 10
     assert len(avoid) > 100 and {a.source for a in actions} <= {"avoid", "pursuit", "none"}
     assert any(a.source == "pursuit" for a in actions)
+    assert any(a.source == "avoid" for a in actions)  # the coordination really steers
     assert len(states) > 20 and {s.behavior for s in states} <= {"pursuit", "avoid"}
     by_frame = {a.frame_seq: a for a in actions}  # the tuple's action is the one that won
     assert all(by_frame[s.frame_seq].action == s.action for s in states

@@ -1,0 +1,38 @@
+"""Youth counted as a user counts it, and the coordination doing real work in seeded rooms."""
+
+import numpy as np
+import pytest
+
+from roboinfant import egomotion
+from roboinfant.inprocess import GeometricYouth, geometric_youth
+from roboinfant.learner import childhood, youth
+
+
+def test_a_success_is_a_contact_in_an_episode_with_no_collision():
+    o = youth.Outcome(contact=np.array([True, True, False, False]),
+                      collided=np.array([False, True, True, False]),
+                      steps=np.array([100, 200, 900, 900]), avoid_share=0.0, paths=[])
+    assert o.success.tolist() == [True, False, False, False]
+    assert o.median_frames() == 100
+    assert np.isnan(youth.Outcome(np.zeros(1, bool), np.zeros(1, bool), np.zeros(1), 0.0,
+                                  []).median_frames())
+
+
+@pytest.fixture(scope="module")
+def outcomes(youth_policy_file, sensorimotor_file):
+    policy = youth.load(youth_policy_file)
+    geometry = egomotion.from_model(sensorimotor_file)
+    rooms = geometric_youth("youth", childhood.wheel_table())
+    seeds = list(range(100, 116))
+    return {mode: youth.run(GeometricYouth(rooms(seeds), geometry), policy, mode, 900, 0)
+            for mode in ("youth", "pursuit", "paper")}
+
+
+def test_the_coordinated_robot_goes_round_where_pursuit_alone_collides(outcomes):
+    y, p = outcomes["youth"], outcomes["pursuit"]
+    assert 0.1 < y.avoid_share  # avoidance really takes control
+    assert y.collided.mean() <= p.collided.mean() - 0.5
+    assert y.success.mean() >= p.success.mean() + 0.4
+    assert y.success.mean() >= outcomes["paper"].success.mean() + 0.2
+    assert all(len(a) == len(q) for a, q in zip(y.active, y.paths, strict=True))
+    assert any(any(a) for a in y.active) and len(y.remembered[0]) > 0
