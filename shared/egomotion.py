@@ -152,7 +152,7 @@ DEPTHS = np.geomspace(0.3, 12.0, 80)  # camera heights along the floor, the para
 
 
 def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndarray,
-                    motions: np.ndarray, min_parallax: float = 0.5, max_error: float = 1.5
+                    motions: np.ndarray, min_parallax: float = 0.8, max_error: float = 1.2
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the points seen at image ``centers`` (n, 2) are, from how far they moved
     (``moved``, (n, 2) px) while the robot made ``motions`` ((k, 2) tau, rho per frame): the

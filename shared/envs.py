@@ -247,7 +247,7 @@ class YouthEnv(gym.Env):
 
     metadata = {"render_modes": [], "render_fps": 30}
 
-    def __init__(self, env: str = "youth", max_steps: int = 450, frames_per_action: int = 4,
+    def __init__(self, env: str = "youth", max_steps: int = 900, frames_per_action: int = 4,
                  render_mode: str | None = None) -> None:
         from roboinfant.inprocess import geometric_youth
         from roboinfant.learner import avoid
@@ -306,6 +306,8 @@ def _register() -> None:
         "RoboInfant/Youth-v0": dict(entry_point=f"{here}:YouthEnv"),
         "RoboInfant/YouthMoving-v0": dict(entry_point=f"{here}:YouthEnv",
                                           kwargs={"env": "youth-moving"}),
+        "RoboInfant/YouthPassing-v0": dict(entry_point=f"{here}:YouthEnv",
+                                           kwargs={"env": "youth-passing"}),
     }
     for env_id, spec in specs.items():
         if env_id not in gym.registry:

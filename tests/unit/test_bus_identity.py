@@ -142,3 +142,65 @@ def test_sequence_numbers_wrap_around():
     assert not node._repeated(who, 0, "camera/frame")  # the next one, modulo 2**32
     assert node._repeated(who, 2**32 - 1, "camera/frame")
     assert not node._repeated(("d" * 32, 4), 2**32 - 1, "camera/frame")  # another publisher
+
+
+def test_forged_messages_on_every_stream_are_rejected_counted_never_delivered():
+    """On a real bus, through the node's own liveliness watcher: a session that sets the
+    source info of a publisher but holds no token, and one holding another service's token,
+    put a valid message on every stream of the table. Not one is delivered; each is counted
+    as rejected once its wait for the right token ends."""
+    import time
+
+    import zenoh
+
+    from tests.integration.harness import free_endpoint
+    from tests.unit.samples import samples
+    by_type = {type(m): m for m in samples()}
+    streams = [s for s in topics.STREAMS if s.msg in by_type and s.publisher in topics.SERVICES
+               and s.name != "learner/health"]  # the receiving node's own health
+    assert len(streams) >= 8
+    ep = free_endpoint()
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    try:
+        with bus.Node("learner", bus.BusConfig(connect=(ep,))) as node:
+            got: list = []
+            for st in streams:
+                node.subscribe(st.name, lambda m, _s=st.name: got.append(_s))
+            node.announce()  # its token, and the health loop that ends a message's wait
+            # one session with no token forges every stream; for each service, a session
+            # holding the next service's token (never its own) forges that service's streams
+            svcs = topics.SERVICES
+            bare = bus.open_session(bus.BusConfig(connect=(ep,)))
+            posing = {svc: bus.open_session(bus.BusConfig(connect=(ep,))) for svc in svcs}
+            tokens = []
+            try:
+                for i, svc in enumerate(svcs):
+                    other, sess = svcs[(i + 1) % len(svcs)], posing[svc]
+                    tokens.append(sess.liveliness().declare_token(
+                        topics.liveliness_key(other, node.robot, ("forge", i))
+                        + f"/{sess.zid()}"))
+                deadline = time.monotonic() + 10.0  # the node's watcher has heard every token
+                while not all(node._live.speaks_for(svcs[(i + 1) % len(svcs)],
+                                                    str(posing[svc].zid()))
+                              for i, svc in enumerate(svcs)):
+                    assert time.monotonic() < deadline, "the forgers' tokens were never heard"
+                    time.sleep(0.02)
+                for st in streams:
+                    for sess in (bare, posing[st.publisher]):
+                        pub = sess.declare_publisher(topics.key(st.name, node.robot))
+                        pub.put(msgs.encode(by_type[st.msg], seq=0),
+                                source_info=zenoh.SourceInfo(pub.id, 0))
+                deadline = time.monotonic() + 10.0
+                while (sum(node.rejected[s.name] for s in streams) < 2 * len(streams)
+                       and time.monotonic() < deadline):
+                    time.sleep(0.05)
+            finally:
+                for t in tokens:
+                    t.undeclare()
+                for sess in (bare, *posing.values()):
+                    sess.close()
+            assert got == []
+            assert {s.name: node.rejected[s.name] for s in streams} == {
+                s.name: 2 for s in streams}
+    finally:
+        router.close()

@@ -11,7 +11,7 @@ from roboinfant.learner import childhood, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
 IDS = ["RoboInfant/Pursuit-v0", "RoboInfant/PursuitPixels-v0", "RoboInfant/Youth-v0",
-       "RoboInfant/YouthMoving-v0"]
+       "RoboInfant/YouthMoving-v0", "RoboInfant/YouthPassing-v0"]
 
 
 @pytest.mark.parametrize("env_id", IDS)
