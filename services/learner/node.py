@@ -152,9 +152,19 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
         if gate.admit(obs.episode, obs, time.monotonic()):
             observe(obs)
 
+    midway = {"asked": False}
+
     def tick() -> None:
-        for obs in gate.expired(time.monotonic()):
+        late = gate.expired(time.monotonic())
+        for obs in late:
             observe(obs)
+        if late and agent.start_frame is None and not midway["asked"] and (
+                todo is not None or cfg.resets == "learner"):
+            # started in the middle of an episode (a restart): no operator event will come
+            # for it, so ask for the next one rather than idle until the world's end
+            midway["asked"] = True
+            node.log.info("started within an episode: asking sim/reset for the next one")
+            next_episode()
 
     def observe(obs: msgs.TargetObservation) -> None:
         action, end = agent.observe(obs.frame_seq, obs.found, obs.x, obs.size)

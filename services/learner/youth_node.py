@@ -102,9 +102,18 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
         if gate.admit(c.episode, ("obstacles", c), time.monotonic()):
             arrived(c.frame_seq, "obstacles", c)
 
+    midway = {"asked": False}
+
     def tick() -> None:
-        for part, msg in gate.expired(time.monotonic()):
+        late = gate.expired(time.monotonic())
+        for part, msg in late:
             arrived(msg.frame_seq, part, msg)
+        if late and agent.start_frame is None and not midway["asked"]:
+            # started in the middle of an episode (a restart): no operator event will come
+            # for it, so ask for the next room rather than idle until the world's end
+            midway["asked"] = True
+            node.log.info("started within an episode: asking sim/reset for the next room")
+            next_episode()
 
     def on_event(ev: msgs.SimEvent) -> None:
         if ev.kind == "operator":

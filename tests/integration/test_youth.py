@@ -108,3 +108,34 @@ def test_eval_detection_line(sensorimotor_file):
     assert bad.returncode == 1 and "--model" in bad.stderr
     bad = subprocess.run(CLI + ["eval", "youth"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1 and "--policy" in bad.stderr
+
+
+def test_restarts_keep_their_flags_and_youth_goes_on(youth_policy_file, sensorimotor_file):
+    """kill -9 of each service under `up youth --policy --model` (with a --learner-args flag):
+    the launcher starts it again with exactly the command line it first had, and the learner,
+    back with its policy, proposes moves again. (Not the tracker: a tracker restarted within an
+    episode never heard the operator point at the ball, so the learner waits for a target that
+    no one reports; the frame carrying the operator's box is the fix, not built yet.)"""
+    import os
+    import signal as sig
+
+    with Up("youth", "--policy", youth_policy_file, "--model", sensorimotor_file,
+            "--duration", "600", "--learner-args", "--epsilon 0.05") as up:
+        col = Collector(up.session(), ["behavior/pursuit", "arbiter/action"])
+        col.wait(lambda m: len(m["arbiter/action"]) >= 50, timeout=120)
+        for victim in ("learner", "arbiter", "motor", "world_sim"):
+            old = up.pids()[victim][-1]
+            with open(f"/proc/{old}/cmdline", "rb") as fh:
+                first = fh.read().split(b"\0")
+            assert b"--epsilon" in first or victim != "learner"
+            start = len(up.lines)
+            os.kill(old, sig.SIGKILL)
+            new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
+                                   start).group(1))
+            with open(f"/proc/{new}/cmdline", "rb") as fh:
+                assert fh.read().split(b"\0") == first, f"{victim} came back with other flags"
+            n = len(col.snapshot("behavior/pursuit"))
+            col.wait(lambda m, n=n: sum(p.action != 12 for p in m["behavior/pursuit"][n:]) >= 20,
+                     timeout=90)  # the learner proposes moves again: its policy is loaded
+        col.close()
+        assert up.stop() == 0
