@@ -119,7 +119,7 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
         router.close()
 
 
-def test_killed_recorder_loses_at_most_a_second(tmp_path):
+def test_killed_recorder_loses_at_most_its_flush_period_and_a_chunk(tmp_path):
     path = str(tmp_path / "killed.mcap")
     with Up("--duration", "600") as up:
         rec = subprocess.Popen(CLI + ["record", "-o", path, "--connect", up.endpoint],
@@ -128,9 +128,9 @@ def test_killed_recorder_loses_at_most_a_second(tmp_path):
             health_of(up, "recorder", lambda h: h.received.get("camera/frame", 0) > 300)
             col = Collector(up.session(), ["camera/frame"])
             col.wait(lambda m: len(m["camera/frame"]) >= 200)
+            last_seen = col.snapshot("camera/frame")[-1].seq  # what had been sent at the kill
             rec.send_signal(signal.SIGKILL)
             rec.wait(timeout=10)
-            last_seen = col.snapshot("camera/frame")[-1].seq
             rate = health_of(up, "world_sim", lambda h: h.uptime > 0).published["camera/frame"]
             col.close()
         finally:
@@ -149,10 +149,13 @@ def test_killed_recorder_loses_at_most_a_second(tmp_path):
     rec_info, stats = record.info(good)
     assert rec_info.problem is None
     frames = stats["infant/r0/camera/frame"]
-    # what the recorder had flushed reaches to within about a second of the kill
+    # what the recorder had flushed reaches to within its flush period (0.5 s) and one chunk
+    # of the kill (a chunk holds CHUNK_BYTES; a frame is 76.8 kB)
     per_second = frames.rate
     got_last = max(m.sequence for _, m in record.messages(good, ["infant/r0/camera/frame"]))
-    assert last_seen - got_last <= 1.2 * per_second + 50
+    chunk = record.CHUNK_BYTES // (320 * 240) + 1
+    print(f"LOSS frames={last_seen - got_last} rate={per_second:.0f} chunk={chunk}")
+    assert last_seen - got_last <= 0.5 * per_second + chunk + 5
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "garbage", "empty"])
