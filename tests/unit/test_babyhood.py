@@ -127,3 +127,58 @@ def test_flows_of_another_grid_are_skipped_and_named(tmp_path):
     assert problem == "80 flow fields of another grid than the first (7x7) skipped"
     assert np.array_equal(pairs.vectors, want.vectors)
     assert np.array_equal(pairs.actions, want.actions)
+
+
+def _true_floor_flow(centers: np.ndarray) -> np.ndarray:
+    """(25, w, 2) the renderer's own floor flow of each action over one frame at steady
+    wheels: the true camera's homography and eq. (1) with the true wheels (the test reads the
+    truth; the robot never does)."""
+    from roboinfant.learner import childhood
+    from roboinfant.world_sim.camera import Camera
+    from roboinfant.world_sim.physics import TrueParams
+    cam, p, dt = Camera(), TrueParams(), 1 / 30
+    floor = np.c_[centers, np.ones(len(centers))] @ np.linalg.inv(
+        cam.floor_homography(np.zeros(3))).T
+    floor = floor[:, :2] / floor[:, 2:]
+    out = np.zeros((25, len(centers), 2))
+    for a, (wr, wl) in enumerate(childhood.wheel_table()):
+        v = p.radius_r / 2 * wr + p.radius_l / 2 * wl
+        w = p.radius_r / p.wheel_base * wr - p.radius_l / p.wheel_base * wl
+        h = cam.floor_homography(np.array([v * dt * np.cos(w * dt / 2),
+                                           v * dt * np.sin(w * dt / 2), w * dt]))
+        q = np.c_[floor, np.ones(len(floor))] @ h.T
+        out[a] = q[:, :2] / q[:, 2:] - centers
+    return out
+
+
+def test_each_actions_pmvf_matches_the_renderers_true_floor_flow(sensorimotor_file):
+    """The fit of 3000 wandering frames against the truth: each moving action's averaged pmvf
+    within 6.4 % (median over the windows) of the true floor flow. Leaving out the motor-lag
+    settling gives 7.7 % here, the fit 5.1 %."""
+    with np.load(sensorimotor_file) as z:
+        pmvf, centers = z["pmvf"], z["centers"].reshape(-1, 2)
+    true = _true_floor_flow(centers)
+    scale = np.linalg.norm(true, axis=2).mean(axis=1)
+    moving = scale > 0.3
+    rel = np.median(np.linalg.norm(pmvf - true, axis=2), axis=1) / np.maximum(scale, 1e-9)
+    assert np.median(rel[moving]) <= 0.064 and rel[moving].max() <= 0.2
+
+
+def test_the_fit_holds_against_outliers_where_a_plain_mean_fails():
+    """Pairs made from the true floor flow with noise, a third of the windows replaced by
+    garbage (small obstacles, mismatches): the fit's pmvfs stay near the truth, a plain mean's
+    do not."""
+    rng = np.random.default_rng(7)
+    cx, cy = np.meshgrid(np.linspace(30, 290, 7), np.linspace(30, 210, 7))
+    centers = np.c_[cx.ravel(), cy.ravel()]
+    true = _true_floor_flow(centers)
+    acts = np.repeat(np.arange(25), 40)
+    vec = true[acts] + rng.normal(0, 0.2, (len(acts), 49, 2))
+    bad = rng.random((len(acts), 49)) < 0.33
+    vec[bad] = rng.uniform(-8, 8, (int(bad.sum()), 2))
+    pairs = babyhood.Pairs(vectors=vec, valid=np.ones((len(acts), 49), bool), actions=acts,
+                           velocity=np.full((len(acts), 2), np.nan))
+    robust = babyhood.fit(pairs).pmvf
+    plain = babyhood.fit(pairs, robust=False).pmvf
+    err = lambda p: float(np.median(np.linalg.norm(p - true, axis=2)))  # noqa: E731
+    assert err(robust) < 0.3 and err(plain) > 3 * err(robust)
