@@ -21,10 +21,19 @@ def bringup(out, *extra) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=900)
 
 
-@pytest.mark.timeout(1500)
-def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
-    out = tmp_path / "run"
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """One quick bring-up for the module's tests (its run directory and its result)."""
+    out = tmp_path_factory.mktemp("bringup") / "run"
     r = bringup(out)
+    if (out / "report.html").is_file():  # for the browser test: the tests below change the run
+        shutil.copy(out / "report.html", out / "report.kept.html")
+    return out, r
+
+
+@pytest.mark.timeout(1500)
+def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
+    out, r = quick_run
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
     for f in OUTPUTS:
         assert (out / f).is_file() and (out / f).stat().st_size > 0, f
@@ -45,7 +54,6 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     cap = cv2.VideoCapture(str(out / "pursuit.webm"))
     assert cap.isOpened() and sum(1 for _ in iter(lambda: cap.read()[0], False)) > 10
     cap.release()
-    shown_in_a_browser(out)
 
     again = bringup(out)  # everything is there: every stage is skipped
     assert again.returncode == 0, again.stderr
@@ -61,16 +69,16 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(tmp_path):
     assert (out / "pursuit.npz").is_file()  # what earlier stages wrote is kept
 
 
-def shown_in_a_browser(out) -> None:
+def test_the_report_shown_in_a_browser(quick_run):
     """Where Chromium is installed, the report as a person sees it: every figure's picture
-    decoded and both videos playable (not just present in the file)."""
+    decoded and both videos playable (not just present in the file). Without Chromium this
+    test says it skipped, and why (``make browser`` installs it)."""
     from tests.integration import browser
-    try:
-        browser.chromium()
-    except pytest.skip.Exception:
-        return  # checked in the file above; the browser half where a browser is
+    browser.chromium()  # pytest.skip with the reason where there is none
+    out, r = quick_run
+    assert r.returncode == 0
     from roboinfant import report
-    seen = browser.render(str(out / "report.html"), screenshot=str(out / "report.png"))
+    seen = browser.render(str(out / "report.kept.html"), screenshot=str(out / "report.png"))
     widths = {i["id"]: i["width"] for i in seen["imgs"]}
     for name, _caption in report.FIGURES:
         assert widths.get(name, 0) > 100, (name, widths)
