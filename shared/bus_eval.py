@@ -24,6 +24,8 @@ class Episode:
     contact_frame: int | None = None
     collision_frames: list[int] = field(default_factory=list)
     ended: bool = False
+    held: int = 0  # world_sim's held events (a frame stepped without its command)
+    actions: list[int] = field(default_factory=list)  # arbiter/action at each of its frames
 
     def outcome(self, max_steps: int) -> tuple[bool, bool, int]:
         """(success, collided, frames) as the in-process runs count them: a contact within
@@ -44,6 +46,7 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
     from roboinfant import graph as graphs
     from roboinfant.launcher import Launcher
     episodes: dict[int, Episode] = {}
+    chosen: dict[int, int] = {}  # frame_seq -> the arbiter's action
     launcher = Launcher(graphs.load_graph(graph), listen, seed=seed, out=log, extra=extra,
                         record=record)
     subs: list = []
@@ -63,11 +66,21 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
                 ep.contact_frame = ev.frame_seq
             elif ev.kind == "collision":
                 ep.collision_frames.append(ev.frame_seq)
+            elif ev.kind == "held":
+                ep.held += 1
             elif ev.kind == "episode_end":
                 ep.ended = True
                 if ev.episode == n:
                     launcher.stop_event.set()
+
+        def on_action(sample) -> None:
+            try:
+                a = msgs.decode(sample.payload.to_bytes(), msgs.Action)
+            except msgs.MessageError:
+                return
+            chosen[a.frame_seq] = a.action
         subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
+        subs.append(session.declare_subscriber(topics.key("arbiter/action"), on_action))
 
     code = launcher.run(timeout, on_ready=on_ready,
                         before_stop=lambda: [s.undeclare() for s in subs])
@@ -76,26 +89,27 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
                             for e in done):
         finished = sum(1 for e in done if e is not None and e.ended)
         raise RuntimeError(f"the bus run ended (exit {code}) after {finished} of {n} episodes")
+    for i, e in enumerate(done):  # each episode's actions, frame by frame, to its next's start
+        nxt = done[i + 1].start_frame if i + 1 < n else max(chosen, default=e.start_frame) + 1
+        e.actions = [chosen.get(f, -1) for f in range(e.start_frame, nxt)]
     return done  # type: ignore[return-value]
 
 
 def run_pursuit(policy: str, starts: list[tuple[int, float, float]], env: str, max_steps: int,
                 listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
-                ) -> list[tuple[bool, int]]:
-    """(success, frames) per start (seed, distance, bearing), through `up childhood`."""
+                ) -> list[Episode]:
+    """The episode of each start (seed, distance, bearing), through `up childhood`."""
     from roboinfant.learner.core import format_starts
     extra = {"learner": ["--policy", policy, "--env", env, "--starts", format_starts(starts)],
              "world_sim": ["--env", env]}
-    eps = episodes_on_bus("childhood", extra, len(starts), listen, log, timeout, record=record)
-    return [(hit, frames) for hit, _c, frames in (e.outcome(max_steps) for e in eps)]
+    return episodes_on_bus("childhood", extra, len(starts), listen, log, timeout, record=record)
 
 
 def run_youth(policy: str, model: str, rooms: list[int], env: str, max_steps: int,
               listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
-              ) -> list[tuple[bool, bool, int]]:
-    """(success, collided, frames) per room seed, through `up youth`."""
+              ) -> list[Episode]:
+    """The episode of each room seed, through `up youth`."""
     extra = {"learner": ["--policy", policy, "--env", env,
                          "--rooms", ",".join(str(r) for r in rooms)],
              "world_sim": ["--env", env], "tracker": ["--model", model]}
-    eps = episodes_on_bus("youth", extra, len(rooms), listen, log, timeout, record=record)
-    return [e.outcome(max_steps) for e in eps]
+    return episodes_on_bus("youth", extra, len(rooms), listen, log, timeout, record=record)

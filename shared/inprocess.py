@@ -215,6 +215,7 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     motor, flow_cfg = MotorConfig(), TrackerConfig()
     geometry = egomotion.from_model(model)
     errors: list[float] = []
+    phantom = 0
     in_path = [0, 0]  # decisions with an obstacle in the footprint's path within 0.5 m: remembered
     tp = fp = 0
     bands = {name: [0, 0] for _, _, name in BANDS}
@@ -244,6 +245,9 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             rel = table[:, :2] - pose[:2]
             truth = np.stack([c * rel[:, 0] + s_ * rel[:, 1], -s_ * rel[:, 0] + c * rel[:, 1]], 1)
             for centre in det.sightings[0] * unit:  # each floor sighting against the nearest
+                if not len(truth):
+                    phantom += 1  # a sighting where no obstacle stands
+                    continue
                 j = int(np.argmin(np.hypot(*(truth - centre).T)))
                 true_range = float(np.hypot(*truth[j]))
                 errors.append(abs(float(np.hypot(*centre)) - true_range) / true_range)
@@ -279,7 +283,7 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             "flagged": tp + fp, "path_found": in_path[0] / max(in_path[1], 1),
             "path_decisions": in_path[1],
             "floor_error": float(np.median(errors)) if errors else float("nan"),
-            "sightings": len(errors)}
+            "sightings": len(errors), "phantom_sightings": phantom}
 
 
 def sensor_calibration(model: str, policy, seeds: list[int], decisions: int = 60,

@@ -166,6 +166,7 @@ class Outcome:
     active: list | None = None  # per episode, whether avoidance had control at each decision
     remembered: list | None = None  # per episode, (x, y, radius) of each remembered obstacle at
     # each decision, put on the room's floor by the true pose (for figures only)
+    actions: list | None = None  # per episode, the action applied at each of its frames
 
     @property
     def success(self) -> np.ndarray:
@@ -201,6 +202,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
     paths: list = [[] for _ in range(n)]
     held: list = [[] for _ in range(n)]
     marks: list = [[] for _ in range(n)]
+    taken: list = [[] for _ in range(n)]
     unit = _metres_per_height(world)
     far = np.zeros(n)
     detours = ([Detour(detour or DetourConfig(), world.geometry) for _ in range(n)]
@@ -248,6 +250,8 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             far[i] = max(far[i], float(np.hypot(xy[0] - paths[i][0][0], xy[1] - paths[i][0][1])))
         for _ in range(pcfg.frames_per_action):  # an episode is at most max_steps frames
             live = ~done & ~contact & (steps < max_steps)
+            for i in np.flatnonzero(live):
+                taken[i].append(int(a[i]))
             onset = world.step(np.where(live, a, STOP_ACTION))
             collided |= onset & live
             steps += live
@@ -258,7 +262,13 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
         trk_o.prev_action = a
         done |= contact | (steps >= max_steps)
     return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far, held,
-                   marks if mode == "youth" else None)
+                   marks if mode == "youth" else None, taken)
+
+
+def digest(actions: list[int]) -> str:
+    """A short fingerprint of an episode's action sequence (equal runs, equal digests)."""
+    import hashlib
+    return hashlib.sha1(bytes(int(a) for a in actions)).hexdigest()[:12]
 
 
 def _metres_per_height(world) -> float | None:
@@ -273,10 +283,12 @@ def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, see
              max_steps: int, seed: int = 0, reference: bool = False,
              skip_youth: bool = False, baseline: bool = True) -> dict[str, Outcome]:
     """The coordinated robot (unless ``skip_youth``: measured elsewhere), and beside it the
-    paper's rule and pursuit alone, a random policy (unless not ``baseline``), and, if asked,
-    the hand-made reference, on the same seeded rooms."""
-    modes = ((() if skip_youth else ("youth",)) + ("paper", "pursuit")
-             + (("random",) if baseline else ()) + (("reference",) if reference else ()))
+    paper's rule, pursuit alone and a random policy (unless not ``baseline``: a comparison of
+    the robot alone, as with the bus), and, if asked, the hand-made reference, on the same
+    seeded rooms."""
+    modes = ((() if skip_youth else ("youth",))
+             + (("paper", "pursuit", "random") if baseline else ())
+             + (("reference",) if reference else ()))
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
 
 

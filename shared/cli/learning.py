@@ -108,8 +108,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     try:
         q, cfg = policy_file.load_policy(args.policy)
         starts = childhood.eval_starts(cfg, args.episodes, args.env, args.seed)
+        held = [0] * len(starts)  # frames world_sim stepped without their command (bus only)
         if args.bus:
-            succ, steps = _bus_outcomes(args, cfg, starts)
+            succ, steps, held = _bus_outcomes(args, cfg, starts)
         else:
             succ, steps = childhood.outcomes(q, cfg, starts, args.pixels, args.env, args.seed)
         rnd = childhood.summary(*childhood.outcomes(None, cfg, starts, args.pixels or args.bus,
@@ -120,9 +121,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     ours = childhood.summary(succ, steps)
     world = "bus" if args.bus else "pixels" if args.pixels else "geometric"
     if args.list:
-        for i, ((seed, d, b), ok, n) in enumerate(zip(starts, succ, steps, strict=True)):
+        for i, ((seed, d, b), ok, n, h) in enumerate(zip(starts, succ, steps, held,
+                                                           strict=True)):
             print(f"EPISODE {i} seed={seed} distance={d:.3f} bearing={b:.3f} "
-                  f"success={int(ok)} frames={int(n)}")
+                  f"success={int(ok)} frames={int(n)}" + (f" held={h}" if h else ""))
     print(f"policy {args.policy}: success {ours[0]:.3f}, mean steps to contact {ours[1]:.1f}; "
           f"random policy: success {rnd[0]:.3f} ({args.episodes} seeded in-view starts, "
           f"{args.env}, {world})")
@@ -132,15 +134,18 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
-    """The episodes through the five processes (`up childhood`, embedded router)."""
+    """(success, frames, held events) of the episodes through the five processes (`up
+    childhood`, embedded router)."""
     import numpy as np
 
     from roboinfant import bus_eval
     from roboinfant.cli.common import on_bus
-    got = on_bus(args, lambda log: bus_eval.run_pursuit(
+    eps = on_bus(args, lambda log: bus_eval.run_pursuit(
         os.path.abspath(args.policy), starts, args.env, cfg.max_steps, args.listen, log,
         timeout=60 + 30 * len(starts), record=args.record))
-    return np.array([g[0] for g in got]), np.array([g[1] for g in got])
+    got = [e.outcome(cfg.max_steps) for e in eps]
+    return (np.array([g[0] for g in got]), np.array([g[2] for g in got]),
+            [e.held for e in eps])
 
 
 def add_parsers(sub) -> None:
@@ -177,8 +182,8 @@ def add_parsers(sub) -> None:
     ev.add_argument("--record", default=None, metavar="FILE.mcap",
                     help="--bus: record every stream of the run")
     ev.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True,
-                    help="also run the random policy (and for youth pursuit alone) on the same "
-                         "episodes")
+                    help="also run the yardsticks on the same episodes: the random policy (and "
+                         "for youth the paper's rule and pursuit alone)")
     ev.add_argument("--env", default=None,
                     help="pursuit: target or moving-target; youth: youth or youth-moving")
     ev.add_argument("--seed", type=at_least(0), default=100)

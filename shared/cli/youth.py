@@ -151,9 +151,14 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     world = "bus" if bus else "pixels" if args.pixels else "geometric"
     if args.list:
         y = out["youth"]
+        held = getattr(y, "held", None) or [0] * len(seeds)
         for i, s in enumerate(seeds):
+            # the digest of the episode's actions, frame by frame: the bus must give the pixel
+            # run's whole sequence; a frame world_sim stepped without its command says held=
+            acts = youth.digest(y.actions[i]) if y.actions is not None else "-"
             print(f"EPISODE {i} room={s} success={int(y.success[i])} contact={int(y.contact[i])} "
-                  f"collided={int(y.collided[i])} frames={int(y.steps[i])}")
+                  f"collided={int(y.collided[i])} frames={int(y.steps[i])} actions={acts}"
+                  + (f" held={held[i]}" if held[i] else ""))
     for mode, o in out.items():
         share = ("" if o.avoid_share != o.avoid_share else
                  f", avoidance in control {100 * o.avoid_share:.0f} % of decisions")
@@ -238,12 +243,16 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
     from roboinfant import bus_eval
     from roboinfant.cli.common import on_bus
     from roboinfant.learner import youth
-    got = on_bus(args, lambda log: bus_eval.run_youth(
+    eps = on_bus(args, lambda log: bus_eval.run_youth(
         os.path.abspath(args.policy), os.path.abspath(args.model), seeds, args.env,
         policy.cfg.max_steps, args.listen, log, timeout=60 + 40 * len(seeds),
         record=args.record))
-    return youth.Outcome(np.array([g[0] for g in got], bool), np.array([g[1] for g in got], bool),
-                         np.array([g[2] for g in got]), float("nan"), [[] for _ in got])
+    got = [e.outcome(policy.cfg.max_steps) for e in eps]
+    out = youth.Outcome(np.array([g[0] for g in got], bool), np.array([g[1] for g in got], bool),
+                        np.array([g[2] for g in got]), float("nan"), [[] for _ in got],
+                        actions=[e.actions[:g[2]] for e, g in zip(eps, got, strict=True)])
+    out.held = [e.held for e in eps]  # type: ignore[attr-defined]
+    return out
 
 
 def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed: int,

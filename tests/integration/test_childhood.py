@@ -38,18 +38,19 @@ def test_eval_line(policy):
 @pytest.mark.timeout(900)
 def test_eval_bus_equals_pixels_episode_by_episode(policy):
     """Lockstep is deterministic: the five processes give the in-process pixel pipeline's
-    outcomes and frame counts, episode by episode, on the same seeded starts."""
+    outcomes and frame counts, episode by episode, on 8 seeded starts (some ending in contact);
+    a frame world_sim stepped without its command would show as held= and fail it."""
     from tests.integration.harness import free_endpoint
     runs = {}
     for world in ("pixels", "bus"):
         extra = ["--listen", free_endpoint()] if world == "bus" else []
-        r = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "3",
+        r = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "8",
                                   "--list", f"--{world}", *extra], capture_output=True,
                            text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
         assert r.stdout.strip().splitlines()[-1].endswith(f"world={world}")
-    assert len(runs["pixels"]) == 3
+    assert len(runs["pixels"]) == 8 and any("success=1" in ln for ln in runs["pixels"])
     assert runs["bus"] == runs["pixels"]
     bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--bus", "--pixels"],
                          capture_output=True, text=True, timeout=60)

@@ -78,19 +78,24 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
 
 @pytest.mark.timeout(900)
 def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
-    """The bus changes nothing: a seeded room through the five processes gives the pixel
-    pipeline's episode, frame for frame (outcome, collision, frames)."""
+    """The bus changes nothing: 8 seeded rooms through the five processes give the pixel
+    pipeline's episodes, frame for frame: outcome, collision, frames, and the digest of the
+    whole action sequence (arbiter/action at every frame); a frame world_sim stepped without
+    its command would show as held= and fail it."""
     from tests.integration.harness import free_endpoint
     runs = {}
     for world in ("pixels", "bus"):
         extra = ["--listen", free_endpoint()] if world == "bus" else []
         r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
-                                  "1", f"--{world}", "--list", "--model", sensorimotor_file,
-                                  *extra], capture_output=True, text=True, timeout=240)
+                                  "8", f"--{world}", "--list", "--model", sensorimotor_file,
+                                  "--no-baseline", *extra], capture_output=True, text=True,
+                           timeout=600)
         assert r.returncode == 0, r.stderr
         assert f"world={world}" in r.stdout.strip().splitlines()[-1]
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
-    assert len(runs["pixels"]) == 1 and runs["bus"] == runs["pixels"]
+    assert len(runs["pixels"]) == 8 and any("success=1" in ln for ln in runs["pixels"])
+    assert all("actions=" in ln for ln in runs["pixels"])
+    assert runs["bus"] == runs["pixels"]
 
 
 def test_eval_detection_line(sensorimotor_file):

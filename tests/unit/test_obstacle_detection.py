@@ -21,6 +21,7 @@ def test_detection_precision_and_recall_by_band(sensorimotor_file):
 def test_empty_floor_gives_few_candidates(sensorimotor_file):
     res = detection_study(sensorimotor_file, [7, 8], frames=80, env="empty")
     assert res["flagged"] <= 0.01 * 2 * 70 * 169
+    assert res["phantom_sightings"] <= 5 and res["sightings"] == 0  # nothing put on the floor
 
 
 def test_expected_flow_reproduces_the_pmvf(sensorimotor_file):
