@@ -281,8 +281,9 @@ def cmd_bringup(args: argparse.Namespace) -> int:
                         ("childhood", ("pixels_success", "bus_success", "lem_speedup",
                                        "lem_speedup_hardest")),
                         ("avoid", ("tracking_success",)),
-                        ("youth", ("success", "collisions", "pursuit_only_collisions",
-                                   "bus_success"))):
+                        ("youth", ("success", "contacts", "collisions", "paper_success",
+                                   "pursuit_only_success", "geometric_success",
+                                   "geometric_collisions", "planner_success", "bus_success"))):
         vals = " ".join(f"{k}={n.get(stage, {}).get(k, float('nan')):.3f}" for k in keys)
         print(f"BRINGUP stage={stage} {vals}")
     print(f"report: {os.path.join(args.out, 'report.html')}")
