@@ -33,7 +33,8 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
     # moved the robot into it (motor/wheels and camera/frame come from different processes,
     # so a frame can arrive first); it goes ahead with what is known on the next frame, when
     # world_sim says it held that command (lockstep), or after COMMAND_WAIT seconds (realtime)
-    state: dict = {"pending": None, "episode": -1, "pointed": False, "waiting": None}
+    state: dict = {"pending": None, "episode": -1, "pointed": False, "waiting": None,
+                   "unpointed": 0}
     detector = None
     commands: dict[int, int] = {}  # frame_seq -> the action commanded for it
     if cfg.model:
@@ -93,7 +94,7 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         if frame.episode != state["episode"]:
             state["episode"] = frame.episode
             target.reference = None  # a new episode: wait for the operator
-            state["pointed"] = False
+            state["pointed"], state["unpointed"] = False, 0
             if detector is not None:
                 detector.reset()
         recent[frame.frame_seq] = frame
@@ -106,6 +107,16 @@ def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None]:
         seen = None
         if state["pointed"]:  # else no target was pointed out in this episode: nothing to say
             seen = report(frame)  # first: pursuit acts on it alone, the flow is not in its way
+        else:
+            state["unpointed"] += 1
+            if state["unpointed"] >= 2:
+                # a second frame of this episode and still no pointing: the operator pointed
+                # before this tracker started (a restart), and will not again until the next
+                # episode; the target is not seen (the behaviours go on, searching)
+                target_pub.put(msgs.TargetObservation(
+                    t=frame.t, seq=0, frame_seq=frame.frame_seq, found=False,
+                    lost_side="none", x=0.0, y=0.0, size=0.0, size_level=0, score=0.0,
+                    episode=frame.episode))
         flow = tracker.update(frame.image, frame.episode, frame.frame_seq)
         flow_pub.put(msgs.FlowField(t=frame.t, seq=0, frame_seq=frame.frame_seq,
                                     vectors=flow.vectors, sad=flow.sad, valid=flow.valid,

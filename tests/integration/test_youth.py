@@ -118,9 +118,8 @@ def test_eval_detection_line(sensorimotor_file):
 def test_restarts_keep_their_flags_and_youth_goes_on(youth_policy_file, sensorimotor_file):
     """kill -9 of each service under `up youth --policy --model` (with a --learner-args flag):
     the launcher starts it again with exactly the command line it first had, and the learner,
-    back with its policy, proposes moves again. (Not the tracker: a tracker restarted within an
-    episode never heard the operator point at the ball, so the learner waits for a target that
-    no one reports; the frame carrying the operator's box is the fix, not built yet.)"""
+    back with its policy, proposes moves again. A tracker restarted within an episode never
+    heard the operator point at the ball: it reports the target unseen until the next room."""
     import os
     import signal as sig
 
@@ -128,7 +127,7 @@ def test_restarts_keep_their_flags_and_youth_goes_on(youth_policy_file, sensorim
             "--duration", "600", "--learner-args", "--epsilon 0.05") as up:
         col = Collector(up.session(), ["behavior/pursuit", "arbiter/action"])
         col.wait(lambda m: len(m["arbiter/action"]) >= 50, timeout=120)
-        for victim in ("learner", "arbiter", "motor", "world_sim"):
+        for victim in ("learner", "tracker", "arbiter", "motor", "world_sim"):
             old = up.pids()[victim][-1]
             with open(f"/proc/{old}/cmdline", "rb") as fh:
                 first = fh.read().split(b"\0")
