@@ -15,6 +15,7 @@ import socket
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from roboinfant import bus, config, topics
@@ -80,6 +81,29 @@ def run_metadata(cfg: RecorderConfig, robot: str) -> dict[str, str]:
             "argv": json.dumps(sys.argv), "run": cfg.run}
 
 
+def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
+          clock: Callable[[], float] = time.monotonic) -> OSError | None:
+    """Write what comes into ``inbox`` ((key, data, log time) items; None ends it) and flush a
+    chunk at least every ``flush_every`` s of ``clock``, also while nothing comes: the most a
+    killed recorder loses. Returns the write's error that stopped it, or None."""
+    next_flush = clock() + flush_every
+    while True:
+        try:
+            item = inbox.get(timeout=max(0.0, next_flush - clock()))
+        except queue.Empty:
+            item = ()
+        if item is None:
+            return None
+        try:
+            if item:
+                writer.write(*item)
+            if clock() >= next_flush:
+                writer.flush()
+                next_flush = clock() + flush_every
+        except OSError as exc:
+            return exc
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM; finish the file; print the loss summary."""
     p = argparse.ArgumentParser(prog="roboinfant record", description=RecorderConfig.__doc__)
@@ -118,24 +142,10 @@ def main(argv: list[str] | None = None) -> int:
     def write_loop() -> None:
         """The only thread touching the file: the zenoh callbacks never wait for disk or zstd.
         A write that fails stops the recording (and the recorder): what was flushed stays."""
-        next_flush = time.monotonic() + cfg.flush_every
-        while True:
-            try:
-                item = inbox.get(timeout=max(0.0, next_flush - time.monotonic()))
-            except queue.Empty:
-                item = ()
-            if item is None:
-                break
-            try:
-                if item:
-                    writer.write(*item)
-                if time.monotonic() >= next_flush:
-                    writer.flush()
-                    next_flush = time.monotonic() + cfg.flush_every
-            except OSError as exc:
-                failed.append(exc)
-                stop.set()
-                return
+        error = drain(inbox, writer, cfg.flush_every)
+        if error is not None:
+            failed.append(error)
+            stop.set()
 
     thread = threading.Thread(target=write_loop, name="writer")
     thread.start()

@@ -35,8 +35,13 @@ def load(path: str) -> list[dict]:
     return entries
 
 
+class ListError(RuntimeError):
+    """A mutant's tests could not run (not found, no tests, a usage error): the list is wrong."""
+
+
 def run_one(m: dict, timeout: float) -> tuple[bool, float]:
-    """(caught, seconds): apply the mutant, run its tests, restore the file."""
+    """(caught, seconds): apply the mutant, run its tests, restore the file. Only failing
+    tests catch a mutant (pytest's exit code 1); a test that is not there raises ListError."""
     path = os.path.join(ROOT, m["file"])
     original = open(path).read()
     t0 = time.monotonic()
@@ -47,7 +52,11 @@ def run_one(m: dict, timeout: float) -> tuple[bool, float]:
                *m["tests"]]
         try:
             r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
-            caught = r.returncode != 0
+            if r.returncode not in (0, 1):
+                tail = (r.stdout + r.stderr).strip().splitlines()[-1:] or [""]
+                raise ListError(f"mutant {m['name']!r}: its tests did not run (pytest exit "
+                                f"{r.returncode}: {tail[0]})")
+            caught = r.returncode == 1
         except subprocess.TimeoutExpired:
             caught = True  # a hang is a failure the suite's timeout would report
     finally:
@@ -70,7 +79,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     survived = []
     for m in mutants:
-        caught, secs = run_one(m, args.timeout)
+        try:
+            caught, secs = run_one(m, args.timeout)
+        except ListError as exc:
+            print(f"mutants: {exc}", file=sys.stderr)
+            return 2
         print(f"{'caught  ' if caught else 'SURVIVED'} {m['name']} ({secs:.0f} s)", flush=True)
         if not caught:
             survived.append(m["name"])
