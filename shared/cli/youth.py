@@ -187,17 +187,19 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         if args.model:
             print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
     y = out["youth"]
-    nan = youth.Outcome(np.zeros(1, bool), np.zeros(1, bool), np.zeros(1), float("nan"), [],
-                        np.full(1, np.nan))
-    p, q, r = out.get("pursuit", nan), out.get("paper", nan), out.get("random", nan)
+    p, q, r = out.get("pursuit"), out.get("paper"), out.get("random")
+
+    def mean(o, what: str) -> float:  # a yardstick not run this time says nan, not 0
+        return float("nan") if o is None else float(getattr(o, what).mean())
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
           f"{time.perf_counter() - t0:.0f} s)")
-    r_far = float(np.median(r.excursion)) if r.excursion is not None else float("nan")
-    print(f"YOUTH {_line(y)} paper_success={q.success.mean():.3f} "
-          f"paper_collisions={q.collided.mean():.3f} "
-          f"pursuit_only_success={p.success.mean():.3f} "
-          f"pursuit_only_collisions={p.collided.mean():.3f} "
-          f"random_success={r.success.mean():.3f} random_excursion_m={r_far:.2f} "
+    r_far = (float(np.median(r.excursion)) if r is not None and r.excursion is not None
+             else float("nan"))
+    print(f"YOUTH {_line(y)} paper_success={mean(q, 'success'):.3f} "
+          f"paper_collisions={mean(q, 'collided'):.3f} "
+          f"pursuit_only_success={mean(p, 'success'):.3f} "
+          f"pursuit_only_collisions={mean(p, 'collided'):.3f} "
+          f"random_success={mean(r, 'success'):.3f} random_excursion_m={r_far:.2f} "
           f"episodes={args.episodes} world={world}")
     if args.reference:
         print(f"YOUTH_REFERENCE {_line(out['reference'])} episodes={args.episodes} world={world}")
