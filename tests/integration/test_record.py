@@ -111,7 +111,11 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
         sent = int(r.stdout.split("replayed ")[1].split()[0])
         assert sent > 200
         with done:  # the replay has exited: the rest is on its way or lost
-            assert done.wait_for(lambda: len(got) >= sent, timeout=60), (len(got), sent)
+            if not done.wait_for(lambda: len(got) >= sent, timeout=60):
+                lost = sorted(set(range(min(got, default=0), min(got, default=0) + sent))
+                              - set(got))
+                raise AssertionError(f"{sent - len(got)} of {sent} frames lost, frame_seq "
+                                     f"{lost[:3]} .. {lost[-3:]} (the first was {min(got)})")
         assert got == sorted(got) and len(set(got)) == sent
         sub.undeclare()
     finally:
