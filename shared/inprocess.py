@@ -9,10 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from roboinfant import egomotion
+from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory, sighting
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.target import TargetConfig, TargetTracker
-from roboinfant.world_sim import envs
+from roboinfant.world_sim import envs, physics
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.geometric import Observation
 
@@ -210,7 +211,6 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     of the bumper whose place the memory holds (within its radius + 0.1 m), and the median
     relative error of the floor sightings' distance against the true centres'."""
     from roboinfant.motor.core import MotorConfig, wheel_velocities
-    from roboinfant.world_sim.physics import ROBOT_RADIUS
     ocfg = detection or ObstacleConfig()
     motor, flow_cfg = MotorConfig(), TrackerConfig()
     geometry = egomotion.from_model(model)
@@ -251,8 +251,9 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
                 j = int(np.argmin(np.hypot(*(truth - centre).T)))
                 true_range = float(np.hypot(*truth[j]))
                 errors.append(abs(float(np.hypot(*centre)) - true_range) / true_range)
-            surface = np.hypot(*truth.T) - table[:, 2] - ROBOT_RADIUS
-            ahead = (truth[:, 0] > 0) & (np.abs(truth[:, 1]) < ROBOT_RADIUS + table[:, 2]) & (
+            surface = np.hypot(*truth.T) - table[:, 2] - physics.ROBOT_RADIUS
+            ahead = (truth[:, 0] > 0) & (np.abs(truth[:, 1]) < physics.ROBOT_RADIUS
+                                         + table[:, 2]) & (
                 surface < 0.5)
             if k % 4 == 0 and ahead.any() and len(det.ring) == det.ring.maxlen:
                 j = int(np.flatnonzero(ahead)[np.argmin(surface[ahead])])
@@ -331,7 +332,6 @@ class GeometricYouth:
 
     def __init__(self, world, geometry, memory=None, noise_px: float = 1.5,
                  seed: int = 0) -> None:
-        from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory
         self.world, self.geometry, self.n = world, geometry, world.n
         self.memories = [ObstacleMemory(memory or MemoryConfig(), geometry)
                          for _ in range(world.n)]
@@ -343,8 +343,6 @@ class GeometricYouth:
         return getattr(self.world, name)
 
     def _sight(self) -> None:
-        from roboinfant.obstacle_memory import sighting
-        from roboinfant.world_sim import physics
         wd = self.world
         m = wd.obs_r.shape[1]
         ang = physics.SILHOUETTE_ANGLES

@@ -15,6 +15,8 @@ import numpy as np
 from roboinfant.config import doc
 from roboinfant.egomotion import FloorGeometry, carry
 
+LAG_GAIN = 0.45  # the wheels' lag as a share per frame, where no flow measures it
+
 
 @dataclass(frozen=True)
 class MemoryConfig:
@@ -26,7 +28,7 @@ class MemoryConfig:
     forget_behind: float = doc("forgotten this far behind the axle, camera heights", 2.0)
     max_age: int = doc("frames an obstacle is remembered without being seen again", 900)
     lag_gain: float = doc("odometry: share of the step from the old motion to the commanded "
-                          "one per frame (the wheels' lag), when no flow measures it", 0.45)
+                          "one per frame (the wheels' lag), when no flow measures it", LAG_GAIN)
     slots: int = doc("obstacles remembered at most (the oldest go first)", 16)
 
 

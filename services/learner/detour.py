@@ -20,6 +20,7 @@ import numpy as np
 from roboinfant.actions import N_ACTIONS
 from roboinfant.config import doc
 from roboinfant.egomotion import FloorGeometry, carry
+from roboinfant.obstacle_memory import LAG_GAIN, sighting
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class DetourConfig:
     horizon: int = doc("frames an action's predicted path is followed", 16)
     touch: float = doc("a predicted path nearer than this beyond footprint and radius touches",
                        0.12)
-    lag_gain: float = doc("the wheels' lag in the prediction, share per frame", 0.45)
+    lag_gain: float = doc("the wheels' lag in the prediction, share per frame", LAG_GAIN)
 
 
 def paths(geometry: FloorGeometry, motion: np.ndarray, frames: int, lag_gain: float
@@ -82,14 +83,11 @@ class Detour:
 
     def _see_target(self, x: float, y: float, size: float) -> None:
         """The ball's floor centre and radius from where its image meets the floor (its lowest
-        row) and its width there."""
-        g = self.geometry
-        fx, fy = g.floor_point(np.array(x), np.array(y + size / 2))
-        if np.isfinite(fx) and fx > 0:
-            depth = float(np.cos(g.tilt) * fx + np.sin(g.tilt))
-            self.ball_r = size / 2 * depth / g.focal
-            rng = float(np.hypot(fx, fy))
-            self.target = np.array([float(fx), float(fy)]) * (rng + self.ball_r) / rng
+        row) and its width there, as an obstacle's sighting."""
+        centre, r = sighting(self.geometry, np.array([x - size / 2, y - size / 2, size, size]),
+                             base_v=y + size / 2)
+        if np.isfinite(centre).all():
+            self.target, self.ball_r = centre, r
 
     def decide(self, memory: np.ndarray, motion: np.ndarray, target_found: bool,
                target_x: float, target_y: float, target_size: float, pursuit_action: int

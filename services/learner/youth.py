@@ -11,6 +11,7 @@ the geometric world, through pixels, and (one robot at a time) in the learner se
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 from collections.abc import Callable
@@ -243,8 +244,8 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             held[i].append(bool(on[i]))
             if mode == "youth" and unit is not None:
                 x, y, th = world.pose_of(i)
+                c, s_ = np.cos(th), np.sin(th)
                 for mx, my, mr, _ in world.memory(i):
-                    c, s_ = np.cos(th), np.sin(th)
                     marks[i].append((x + unit * (c * mx - s_ * my), y + unit * (s_ * mx + c * my),
                                      unit * mr))
             far[i] = max(far[i], float(np.hypot(xy[0] - paths[i][0][0], xy[1] - paths[i][0][1])))
@@ -267,7 +268,6 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
 
 def digest(actions: list[int]) -> str:
     """A short fingerprint of an episode's action sequence (equal runs, equal digests)."""
-    import hashlib
     return hashlib.sha1(bytes(int(a) for a in actions)).hexdigest()[:12]
 
 

@@ -192,4 +192,32 @@ def health_of(up: Up, service: str, pred, timeout: float = 15.0) -> msgs.Health:
         col.close()
 
 
-__all__ = ["Up", "Collector", "health_of", "alive", "free_endpoint"]
+def cmdline(pid: int) -> list[bytes]:
+    """A live process's command line, from /proc."""
+    with open(f"/proc/{pid}/cmdline", "rb") as fh:
+        return fh.read().split(b"\0")
+
+
+def kill_each_and_see_it_back(up: Up, victims: tuple[str, ...]) -> None:
+    """kill -9 each service in turn: the launcher starts it again with exactly the command line
+    it first had, and the learner proposes pursuit moves again (not all stops) afterwards."""
+    col = Collector(up.session(), ["behavior/pursuit", "arbiter/action"])
+    try:
+        col.wait(lambda m: len(m["arbiter/action"]) >= 50, timeout=120)
+        for victim in victims:
+            old = up.pids()[victim][-1]
+            first = cmdline(old)
+            start = len(up.lines)
+            os.kill(old, signal.SIGKILL)
+            new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
+                                   start).group(1))
+            assert cmdline(new) == first, f"{victim} came back with other flags"
+            n = len(col.snapshot("behavior/pursuit"))
+            col.wait(lambda m, n=n: sum(p.action != 12 for p in m["behavior/pursuit"][n:]) >= 20,
+                     timeout=90)  # the learner moves again: its policy is loaded
+    finally:
+        col.close()
+
+
+__all__ = ["Up", "Collector", "health_of", "alive", "free_endpoint", "cmdline",
+           "kill_each_and_see_it_back"]

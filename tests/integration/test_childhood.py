@@ -117,25 +117,9 @@ def test_pursuit_on_the_realtime_clock(policy):
 def test_restarts_keep_their_flags_and_pursuit_goes_on(policy):
     """kill -9 of each service under `up childhood --policy` (with a --learner-args flag): each
     comes back with exactly the command line it first had, and pursuit proposes moves again."""
-    import os
-    import signal as sig
+    from tests.integration.harness import kill_each_and_see_it_back
 
     with Up("childhood", "--policy", policy, "--duration", "600", "--learner-args",
             "--epsilon 0.05") as up:
-        col = Collector(up.session(), ["behavior/pursuit", "arbiter/action"])
-        col.wait(lambda m: len(m["arbiter/action"]) >= 50, timeout=120)
-        for victim in ("learner", "tracker", "arbiter", "motor", "world_sim"):
-            old = up.pids()[victim][-1]
-            with open(f"/proc/{old}/cmdline", "rb") as fh:
-                first = fh.read().split(b"\0")
-            start = len(up.lines)
-            os.kill(old, sig.SIGKILL)
-            new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
-                                   start).group(1))
-            with open(f"/proc/{new}/cmdline", "rb") as fh:
-                assert fh.read().split(b"\0") == first, f"{victim} came back with other flags"
-            n = len(col.snapshot("behavior/pursuit"))
-            col.wait(lambda m, n=n: sum(p.action != 12 for p in m["behavior/pursuit"][n:]) >= 20,
-                     timeout=90)  # pursuit moves again: the learner has its policy
-        col.close()
+        kill_each_and_see_it_back(up, ("learner", "tracker", "arbiter", "motor", "world_sim"))
         assert up.stop() == 0

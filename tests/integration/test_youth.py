@@ -120,26 +120,10 @@ def test_restarts_keep_their_flags_and_youth_goes_on(youth_policy_file, sensorim
     the launcher starts it again with exactly the command line it first had, and the learner,
     back with its policy, proposes moves again. A tracker restarted within an episode never
     heard the operator point at the ball: it reports the target unseen until the next room."""
-    import os
-    import signal as sig
+    from tests.integration.harness import cmdline, kill_each_and_see_it_back
 
     with Up("youth", "--policy", youth_policy_file, "--model", sensorimotor_file,
             "--duration", "600", "--learner-args", "--epsilon 0.05") as up:
-        col = Collector(up.session(), ["behavior/pursuit", "arbiter/action"])
-        col.wait(lambda m: len(m["arbiter/action"]) >= 50, timeout=120)
-        for victim in ("learner", "tracker", "arbiter", "motor", "world_sim"):
-            old = up.pids()[victim][-1]
-            with open(f"/proc/{old}/cmdline", "rb") as fh:
-                first = fh.read().split(b"\0")
-            assert b"--epsilon" in first or victim != "learner"
-            start = len(up.lines)
-            os.kill(old, sig.SIGKILL)
-            new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
-                                   start).group(1))
-            with open(f"/proc/{new}/cmdline", "rb") as fh:
-                assert fh.read().split(b"\0") == first, f"{victim} came back with other flags"
-            n = len(col.snapshot("behavior/pursuit"))
-            col.wait(lambda m, n=n: sum(p.action != 12 for p in m["behavior/pursuit"][n:]) >= 20,
-                     timeout=90)  # the learner proposes moves again: its policy is loaded
-        col.close()
+        assert b"--epsilon" in cmdline(up.pids()["learner"][-1])
+        kill_each_and_see_it_back(up, ("learner", "tracker", "arbiter", "motor", "world_sim"))
         assert up.stop() == 0
