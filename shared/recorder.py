@@ -1,7 +1,8 @@
 """The recorder process: subscribes to the robot's streams and writes them to MCAP.
 
 `roboinfant record` and `roboinfant up --record FILE` run it. It flushes a chunk every
-``flush_every`` seconds, so a recorder killed with SIGKILL loses at most about that much.
+``flush_every`` seconds, so a recorder killed with SIGKILL loses at most about that much, and
+what it has received but not yet written: it warns when that backlog exceeds a flush period.
 """
 
 from __future__ import annotations
@@ -104,6 +105,21 @@ def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
             return exc
 
 
+def watch_backlog(stop: threading.Event, backlog: Callable[[], int], flush_every: float,
+                  log) -> None:
+    """Until ``stop``: warn (at most every 10 s) when the writer's backlog (messages received,
+    not yet written) grew over a flush period: the disk or CPU is slower than the bus, and a kill
+    would lose that backlog on top of the flush period."""
+    before, warned = backlog(), -1e9
+    while not stop.wait(flush_every):
+        now, behind = time.monotonic(), backlog()
+        if behind > before > 0 and now - warned > 10:
+            log.warning("the writer is %d messages behind what came in (the disk or the CPU is "
+                        "slower than the bus); a kill now would lose them", behind)
+            warned = now
+        before = behind
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM; finish the file; print the loss summary."""
     p = argparse.ArgumentParser(prog="roboinfant record", description=RecorderConfig.__doc__)
@@ -159,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
             for pattern in cfg.streams:
                 node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
             node.announce()
-            stop.wait()
+            watch_backlog(stop, lambda: sum(node.received.values()) - writer.count,
+                          cfg.flush_every, node.log)
             # drain what is still on its way: until the bus is quiet for a moment (at most 2 s)
             deadline = time.monotonic() + 2.0
             while time.monotonic() < deadline and time.monotonic() - last_rx[0] < 0.2:

@@ -125,7 +125,9 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
 
 def test_killed_recorder_loses_at_most_its_flush_period_and_a_chunk(tmp_path):
     path = str(tmp_path / "killed.mcap")
-    with Up("--duration", "600") as up:
+    # a camera's pace, 200 fps (15 MB/s): the promise is the flush period's, not the disk's speed
+    # (unpaced, the world outran a slow CI disk and the unwritten backlog was lost too)
+    with Up("--duration", "600", "--clock", "realtime", "--world-sim-args", "--rate 200") as up:
         rec = subprocess.Popen(CLI + ["record", "-o", path, "--connect", up.endpoint],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
