@@ -130,15 +130,18 @@ class Detour:
             self.around = xy[k]
             self.side = -1 if across[k] > 0 else 1  # pass on the side away from its offset
         k = self._find(xy)
-        dist = float(np.hypot(*xy[k]))
-        centre = float(np.arctan2(xy[k, 1], xy[k, 0]))
-        # the tangent to the obstacle's clearance circle on the committed side (straight away
-        # round it from inside the circle)
-        off = np.arcsin(min(clear[k] / dist, 1.0)) if dist > 1e-6 else np.pi / 2
-        if dist < clear[k]:
-            off = np.pi / 2 + 0.5 * (clear[k] - dist) / clear[k]
-        want = centre + self.side * off
-        return self._steer(want, pred, gap), True
+        return self.act(xy[k], float(clear[k]), pred, gap), True
+
+    def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
+        """The action while going round the obstacle at ``around`` (robot frame) with clearance
+        radius ``clear``: toward the tangent to that circle on the committed side (straight
+        away round it from inside the circle)."""
+        dist = float(np.hypot(*around))
+        centre = float(np.arctan2(around[1], around[0]))
+        off = np.arcsin(min(clear / dist, 1.0)) if dist > 1e-6 else np.pi / 2
+        if dist < clear:
+            off = np.pi / 2 + 0.5 * (clear - dist) / clear
+        return self._steer(centre + self.side * off, pred, gap)
 
     def _steer(self, want: float, pred: np.ndarray, gap: np.ndarray) -> int:
         """The action whose predicted path turns the robot most nearly to heading ``want`` and

@@ -26,6 +26,8 @@ from roboinfant.config import doc
 from roboinfant.egomotion import FloorGeometry
 from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.detour import Detour, DetourConfig
+from roboinfant.learner.detour_learning import N_STATES as DETOUR_STATES
+from roboinfant.learner.detour_learning import LearnedDetour, SmdpLearner
 from roboinfant.learner.pursuit import PursuitConfig
 
 SOURCES = ("pursuit", "avoid")
@@ -67,6 +69,7 @@ class YouthPolicy:
     cfg: YouthConfig
     visits: np.ndarray | None = None  # (2300, 25) obstacle tracking's updates per Q(s, a)
     geometry: FloorGeometry | None = None  # babyhood's floor geometry: the detour's
+    detour_q: np.ndarray | None = None  # (DETOUR_STATES, 25) the learned detour's Q table
 
     @classmethod
     def build(cls, q_pursuit: np.ndarray, pursuit_cfg: PursuitConfig, q_track: np.ndarray,
@@ -107,6 +110,8 @@ def save(path: str, policy: YouthPolicy) -> None:
     extra = {} if policy.visits is None else {"visits": policy.visits}
     if policy.geometry is not None:
         extra["floor"] = egomotion.pack(policy.geometry)
+    if policy.detour_q is not None:
+        extra["detour_q"] = policy.detour_q
     np.savez(path, **extra, q_pursuit=policy.q_pursuit, q_track=policy.q_track,
              coeffs=policy.coeffs, labels=policy.labels, avoid=policy.avoid,
              pursuit_config=json.dumps(dataclasses.asdict(policy.pursuit_cfg)),
@@ -122,7 +127,7 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
     what = "youth policy"
     z = npzfile.read_arrays(path, ("q_pursuit", "q_track", "coeffs", "labels", "avoid",
                                    "pursuit_config", "track_config", "youth_config"), what,
-                            optional=("visits", "floor"),
+                            optional=("visits", "floor", "detour_q"),
                             texts=("pursuit_config", "track_config", "youth_config"))
     parts = {k: z[k] for k in ("q_pursuit", "q_track", "coeffs", "labels", "avoid")}
     visits = z.get("visits")
@@ -144,13 +149,18 @@ def load(path: str, cfg: YouthConfig | None = None) -> YouthPolicy:
                                or not (visits >= 0).all()):
         raise ValueError(f"{path}: visits of shape {visits.shape}, wants (2300, 25) counts "
                          ">= 0")
+    detour_q = z.get("detour_q")
+    if detour_q is not None and (detour_q.shape != (DETOUR_STATES, N_ACTIONS)
+                                 or not np.isfinite(detour_q).all()):
+        raise ValueError(f"{path}: detour_q of shape {detour_q.shape}, wants "
+                         f"({DETOUR_STATES}, 25) finite")
     floor = z.get("floor")
     try:
         geometry = None if floor is None else egomotion.unpack(floor)
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
     return YouthPolicy(parts["q_pursuit"], pcfg, parts["q_track"], tcfg, parts["labels"],
-                       parts["coeffs"], parts["avoid"], ycfg, visits, geometry)
+                       parts["coeffs"], parts["avoid"], ycfg, visits, geometry, detour_q)
 
 
 @dataclass
@@ -181,15 +191,19 @@ class Outcome:
 
 
 def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
-        detour: DetourConfig | None = None) -> Outcome:
+        detour: DetourConfig | None = None, learner: SmdpLearner | None = None,
+        epsilon: float = 0.0) -> Outcome:
     """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
     ``youth`` (the coordinated robot: pursuit, and the committed detour over the obstacle memory
-    when an obstacle is in the way), ``paper`` (§5's rule: avoidance from §4.3(b)'s clusters
-    when the obstacle's box is very large), ``pursuit`` (pursuit alone), ``avoid`` (§4.3(b)'s
-    avoidance whenever an obstacle is seen, Fig. 12(b)), ``random``, or ``reference`` (a
-    hand-made turn away over the same boxes, see REF_SWITCH_PX). The worlds are placed already
-    (the geometric world's or the pixel pipeline's ``place``); ``youth`` needs worlds that
-    remember (``memory``, ``motion`` and ``geometry``)."""
+    when an obstacle is in the way), ``learned`` (the same switch, the detour's actions from
+    its learned Q table: ``policy.detour_q``, or ``learner``'s, which then learns from each
+    decision, exploring with ``epsilon``, the episode ending at a collision), ``paper`` (§5's
+    rule: avoidance from §4.3(b)'s clusters when the obstacle's box is very large),
+    ``pursuit`` (pursuit alone), ``avoid`` (§4.3(b)'s avoidance whenever an obstacle is seen,
+    Fig. 12(b)), ``random``, or ``reference`` (a hand-made turn away over the same boxes, see
+    REF_SWITCH_PX). The worlds are placed already (the geometric world's or the pixel
+    pipeline's ``place``); ``youth`` and ``learned`` need worlds that remember (``memory``,
+    ``motion`` and ``geometry``)."""
     n = world.n
     pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
     tcfg = policy.track_cfg if policy is not None else avoid.tracking_config()
@@ -206,8 +220,18 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
     taken: list = [[] for _ in range(n)]
     unit = _metres_per_height(world)
     far = np.zeros(n)
-    detours = ([Detour(detour or DetourConfig(), world.geometry) for _ in range(n)]
-               if mode == "youth" else [])
+    dcfg = detour or DetourConfig()
+    detours: list[Detour] = []
+    if mode == "youth":
+        detours = [Detour(dcfg, world.geometry) for _ in range(n)]
+    elif mode == "learned":
+        q = learner.q if learner is not None else policy.detour_q
+        if q is None:
+            raise ValueError("the youth policy holds no learned detour (train it with "
+                             "`roboinfant train detour`)")
+        detours = [LearnedDetour(dcfg, world.geometry, q=q, epsilon=epsilon, rng=rng)
+                   for _ in range(n)]
+    t = 0
     while not done.all():
         ot, oo = world.observe(), world.observe_obstacle()
         s_p = trk_p.state(pcfg, ot.found, ot.x, ot.size)
@@ -221,7 +245,7 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             arc = np.where(side > 0, REF_ARC_RIGHT, REF_ARC_LEFT)
             a = np.where(latched > 0, arc, pursuit.greedy(policy.q_pursuit, s_p, None))
             avoided += int(((latched > 0) & ~done).sum())
-        elif mode == "youth":
+        elif mode in ("youth", "learned"):
             chase = pursuit.greedy(policy.q_pursuit, s_p, None)
             a, active = chase.copy(), np.zeros(n, bool)
             for i in np.flatnonzero(~done):
@@ -237,12 +261,15 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             a = policy.decide(s_p, s_o, active)
             avoided += int((active & ~done).sum())
         decisions += int((~done).sum())
-        on = active if mode in ("youth", "paper", "avoid") else np.zeros(n, bool)
+        on = active if mode in ("youth", "learned", "paper", "avoid") else np.zeros(n, bool)
+        if learner is not None:
+            for i in np.flatnonzero(~done):
+                learner.decided(int(i), t, detours[i].chose)
         for i in np.flatnonzero(~done):
             xy = tuple(world.pose_of(i)[:2])
             paths[i].append(xy)
             held[i].append(bool(on[i]))
-            if mode == "youth" and unit is not None:
+            if detours and unit is not None:
                 x, y, th = world.pose_of(i)
                 c, s_ = np.cos(th), np.sin(th)
                 for mx, my, mr, _ in world.memory(i):
@@ -261,9 +288,14 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             d.moved(int(a[i]), pcfg.frames_per_action)
         trk_p.prev_action = a
         trk_o.prev_action = a
-        done |= contact | (steps >= max_steps)
+        ended = (contact | (steps >= max_steps) | (collided & (learner is not None))) & ~done
+        if learner is not None:
+            for i in np.flatnonzero(ended):
+                learner.ended(int(i), t, 1.0 if contact[i] and not collided[i] else -1.0)
+        done |= ended
+        t += 1
     return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far, held,
-                   marks if mode == "youth" else None, taken)
+                   marks if detours else None, taken)
 
 
 def digest(actions: list[int]) -> str:
@@ -283,10 +315,11 @@ def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, see
              max_steps: int, seed: int = 0, reference: bool = False,
              skip_youth: bool = False, baseline: bool = True) -> dict[str, Outcome]:
     """The coordinated robot (unless ``skip_youth``: measured elsewhere), and beside it the
-    paper's rule, pursuit alone and a random policy (unless not ``baseline``: a comparison of
-    the robot alone, as with the bus), and, if asked, the hand-made reference, on the same
-    seeded rooms."""
+    learned detour (when the policy holds one), the paper's rule, pursuit alone and a random
+    policy (unless not ``baseline``: a comparison of the robot alone, as with the bus), and, if
+    asked, the hand-made reference, on the same seeded rooms."""
     modes = ((() if skip_youth else ("youth",))
+             + (("learned",) if baseline and policy.detour_q is not None else ())
              + (("paper", "pursuit", "random") if baseline else ())
              + (("reference",) if reference else ()))
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}

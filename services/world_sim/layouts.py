@@ -23,6 +23,9 @@ BALL_DISTANCE = (0.6, 0.8)  # youth: robot to ball, m
 BALL_BEARING = 0.3  # youth: rad either side of straight ahead
 BLOCKER_FRACTION = (0.5, 0.62)  # youth: the blocker's place along the line to the ball
 BLOCKER_OFFSET = (0.09, 0.17)  # youth: the blocker's centre sideways of that line, m
+# the parents' grades of youth rooms (as LEM grades starts): the blocker's offset sideways of the
+# line to the ball, m, from clear of the robot's path to the youth rooms' own and straight on it
+GRADE_OFFSETS = ((0.30, 0.40), (0.22, 0.30), (0.17, 0.22), BLOCKER_OFFSET, (0.0, 0.09))
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,8 @@ def _moving(env: Environment, rng: np.random.Generator, ob: Obstacle) -> Obstacl
                    path_radius=float(rng.uniform(0.06, 0.12)))
 
 
-def _youth(env: Environment, rng: np.random.Generator) -> Layout:
+def _youth(env: Environment, rng: np.random.Generator,
+           offset: tuple[float, float] = BLOCKER_OFFSET) -> Layout:
     while True:
         d = float(rng.uniform(*BALL_DISTANCE))
         b = float(rng.uniform(-BALL_BEARING, BALL_BEARING))
@@ -54,7 +58,7 @@ def _youth(env: Environment, rng: np.random.Generator) -> Layout:
         # the blocker: part way along the line, offset sideways less than the footprint clears
         r = float(rng.uniform(0.04, 0.07))
         f = float(rng.uniform(*BLOCKER_FRACTION))
-        off = float(rng.choice([-1, 1]) * rng.uniform(*BLOCKER_OFFSET))
+        off = float(rng.choice([-1, 1]) * rng.uniform(*offset))
         px, py = f * ball[0] - off * math.sin(b), f * ball[1] + off * math.cos(b)
         obs = [_moving(env, rng, Obstacle(px, py, r, float(rng.uniform(0.1, 0.4))))]
         for _ in range(int(rng.integers(1, 3))):  # beside or behind the ball
@@ -120,6 +124,14 @@ def _clutter(env: Environment, rng: np.random.Generator) -> Layout:
                 continue
             obs.append(moved)
     return Layout((0.0, 0.0, 0.0), None, tuple(obs))
+
+
+def graded(env: Environment, seed: int, grade: int) -> Layout:
+    """A youth room of the parents' ``grade`` (0..len(GRADE_OFFSETS)-1): as ``env``'s youth
+    rooms, the blocker offset from the line to the ball by that grade's ``GRADE_OFFSETS``."""
+    if not 0 <= grade < len(GRADE_OFFSETS):
+        raise ValueError(f"grade must be in 0..{len(GRADE_OFFSETS) - 1}, not {grade}")
+    return _youth(env, np.random.default_rng([seed, 0x6AD, grade]), GRADE_OFFSETS[grade])
 
 
 def draw(env: Environment, seed: int) -> Layout:

@@ -19,6 +19,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         from roboinfant.cli.youth import cmd_train_avoid
         args.output = args.output or "youth.npz"
         return cmd_train_avoid(args)
+    if args.task == "detour":
+        from roboinfant.cli.youth import cmd_train_detour
+        args.output = args.output or "youth.npz"
+        return cmd_train_detour(args)
     for flag, value in (("--model", args.model), ("--pursuit", args.pursuit),
                         ("--switch-px", args.switch_px)):
         if value is not None:
@@ -153,10 +157,11 @@ def add_parsers(sub) -> None:
     from roboinfant import config as cfgmod
     from roboinfant.learner.pursuit import PursuitConfig
     tr = sub.add_parser("train", help="train pursuit or obstacle tracking/avoidance (geometric)")
-    tr.add_argument("task", choices=["pursuit", "avoid"],
-                    help="pursuit (childhood) or avoid (obstacle tracking, then avoidance)")
+    tr.add_argument("task", choices=["pursuit", "avoid", "detour"],
+                    help="pursuit (childhood), avoid (obstacle tracking, then avoidance) or "
+                         "detour (the learned detour, into an existing youth policy file)")
     tr.add_argument("-o", "--output", default=None,
-                    help="policy file (default pursuit.npz, or youth.npz for avoid)")
+                    help="policy file (default pursuit.npz, or youth.npz for avoid and detour)")
     tr.add_argument("--figure", default=None, help="learning-curve PNG (default: beside -o)")
     tr.add_argument("--env", default=None, help="pursuit: target (default) or moving-target")
     tr.add_argument("--compare-uniform", action="store_true",

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from roboinfant import egomotion, npzfile
-from roboinfant.cli.errors import CliError, positive
+from roboinfant.cli.errors import CliError, at_least, positive
 
 
 def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +88,63 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     print(f"youth policy written to {args.output}; learning curve {curve_png}")
     print(f"TRAIN task=avoid steps={curve.steps[-1]} seconds={secs:.2f} "
           f"tracking_success={max(curve.success):.3f}")
+    return 0
+
+
+def cmd_train_detour(args: argparse.Namespace) -> int:
+    """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
+    to the youth policy file (-o); the TRAIN line."""
+    from roboinfant import config as cfgmod
+    from roboinfant.inprocess import GeometricYouth
+    from roboinfant.learner import childhood, detour_training, youth
+    from roboinfant.learner.detour_learning import DetourLearningConfig
+    from roboinfant.learner.pursuit import PursuitConfig
+    from roboinfant.world_sim import envs, layouts
+    from roboinfant.world_sim.geometric import GeometricWorld
+    given = cfgmod.given(PursuitConfig, args)
+    wrong = sorted(set(given) - {"seed", "envs"})
+    if wrong or args.model or args.pursuit or args.switch_px is not None or args.study:
+        raise CliError("train detour takes -o YOUTH.npz, --detour-episodes, --envs and --seed "
+                       f"(not {', '.join(wrong) or 'the avoid flags'})")
+    try:
+        cfg = DetourLearningConfig(episodes=args.detour_episodes,
+                                   envs=given.get("envs", DetourLearningConfig.envs),
+                                   seed=given.get("seed", 0))
+        cfg.validate()
+        policy = youth.load(args.output)
+        env = envs.load(args.env or "youth")
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if policy.geometry is None:
+        raise CliError(f"-o {args.output}: holds no floor geometry (an older file); train it "
+                       "again with `roboinfant train avoid`")
+    spec = env.target_spec()
+    if spec is None or env.layout != "youth":
+        raise CliError(f"--env {env.name}: the parents grade youth rooms (youth, youth-moving)")
+    table = childhood.wheel_table()
+
+    def make(seeds: list[int], grade: int) -> GeometricYouth:
+        rooms = [layouts.graded(env, s, grade) for s in seeds]
+        world = GeometricWorld(len(seeds), table, target=spec,
+                               max_obstacles=max(len(r.obstacles) for r in rooms))
+        for i, room in enumerate(rooms):
+            world.place(i, room.ball, room.obstacles)
+        return GeometricYouth(world, policy.geometry, seed=seeds[0])
+
+    def show(b) -> None:
+        print(f"  grade {b.grade}: clean success {b.success:.2f}, collisions {b.collisions:.2f}, "
+              f"exploring {b.epsilon:.2f}", flush=True)
+    print(f"training the detour (Q-learning over the memory state) in {cfg.episodes} graded "
+          f"rooms of {env.name}, {cfg.envs} at a time", flush=True)
+    t0 = time.perf_counter()
+    q, batches = detour_training.train(make, policy, cfg, len(layouts.GRADE_OFFSETS), show)
+    secs = time.perf_counter() - t0
+    policy.detour_q = q
+    youth.save(args.output, policy)
+    top = max(b.grade for b in batches)
+    print(f"learned detour written to {args.output}")
+    print(f"TRAIN task=detour episodes={cfg.episodes} seconds={secs:.2f} top_grade={top} "
+          f"last_success={batches[-1].success:.3f}")
     return 0
 
 
@@ -188,6 +245,7 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
             print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
     y = out["youth"]
     p, q, r = out.get("pursuit"), out.get("paper"), out.get("random")
+    learned = out.get("learned")
 
     def mean(o, what: str) -> float:  # a yardstick not run this time says nan, not 0
         return float("nan") if o is None else float(getattr(o, what).mean())
@@ -199,6 +257,8 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
           f"paper_collisions={mean(q, 'collided'):.3f} "
           f"pursuit_only_success={mean(p, 'success'):.3f} "
           f"pursuit_only_collisions={mean(p, 'collided'):.3f} "
+          f"learned_success={mean(learned, 'success'):.3f} "
+          f"learned_collisions={mean(learned, 'collided'):.3f} "
           f"random_success={mean(r, 'success'):.3f} random_excursion_m={r_far:.2f} "
           f"episodes={args.episodes} world={world}")
     if args.reference:
@@ -294,6 +354,8 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
     train.add_argument("--pursuit", default=None,
                        help="avoid: the pursuit policy the youth policy file carries "
                             "(default pursuit.npz)")
+    train.add_argument("--detour-episodes", type=at_least(1), default=4000,
+                       help="detour: graded rooms to learn the detour in")
     train.add_argument("--switch-px", type=positive, default=None,
                        help="avoid: the switching condition's box width, px (default "
                             f"{YouthConfig().switch_px:g})")

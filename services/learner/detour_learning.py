@@ -1,0 +1,120 @@
+"""The detour learned as the paper learns its behaviours (§4.2, §5): Q-learning over a state that
+includes the obstacle memory, in youth rooms the parents grade as LEM grades its starts.
+
+The switch and the obstacle gone round are the designed detour's (``detour.Detour``): avoidance
+takes control when a remembered obstacle is in the way to the ball's floor point. While it has
+control the action is argmax_a Q(s, a) over the 25 actions, where s is the memory state: the
+committed obstacle's bearing, its gap beyond the clearance circle, and the ball's remembered
+bearing. Learning is SMDP Q-learning between avoidance's decisions: pursuit's decisions in between
+count as time (discounted), and the episode's end pays +1 for a clean contact and -1 for a
+collision (the parents stop the robot there) or for running out of time. Pure numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roboinfant.actions import N_ACTIONS
+from roboinfant.config import doc
+from roboinfant.learner.detour import Detour
+
+BEARING_EDGES = np.array([-1.6, -0.9, -0.4, 0.0, 0.4, 0.9, 1.6])  # rad: 8 bins of the obstacle
+GAP_EDGES = np.array([0.0, 0.4, 1.0, 2.0])  # camera heights beyond clearance: 5 bins
+TARGET_EDGES = np.array([-0.8, -0.3, 0.3, 0.8])  # rad: 5 bins of the ball, and "not placed"
+N_BEARING, N_GAP, N_TARGET = len(BEARING_EDGES) + 1, len(GAP_EDGES) + 1, len(TARGET_EDGES) + 2
+N_STATES = N_BEARING * N_GAP * N_TARGET
+
+
+def state(around: np.ndarray, clear: float, target: np.ndarray | None) -> int:
+    """The memory state of a detour decision: the committed obstacle's bearing and gap beyond
+    its clearance circle (robot frame, camera heights), the ball's bearing or "not placed"."""
+    b = int(np.searchsorted(BEARING_EDGES, np.arctan2(around[1], around[0])))
+    g = int(np.searchsorted(GAP_EDGES, np.hypot(*around) - clear))
+    t = (N_TARGET - 1 if target is None
+         else int(np.searchsorted(TARGET_EDGES, np.arctan2(target[1], target[0]))))
+    return (b * N_GAP + g) * N_TARGET + t
+
+
+@dataclass(frozen=True)
+class DetourLearningConfig:
+    """Q-learning of the detour in graded youth rooms."""
+
+    episodes: int = doc("training episodes in all", 4000)
+    envs: int = doc("rooms run side by side (one batch; the parents grade per batch)", 100)
+    alpha: float = doc("learning rate", 0.2)
+    gamma: float = doc("discount per decision", 0.97)
+    epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.3)
+    promote: float = doc("a batch's clean success at which the parents make the rooms harder",
+                         0.7)
+    seed: int = doc("random seed (rooms, exploration)", 0)
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if self.episodes < 1 or self.envs < 1:
+            raise ValueError("--episodes and --envs must be >= 1")
+        if not (0 < self.alpha <= 1 and 0 < self.gamma <= 1 and 0 <= self.epsilon <= 1
+                and 0 < self.promote <= 1):
+            raise ValueError("need 0 < alpha, gamma, promote <= 1 and 0 <= epsilon <= 1")
+
+
+@dataclass
+class LearnedDetour(Detour):
+    """The detour whose action while going round is the Q table's (greedy, or
+    epsilon-greedy when learning); ``chose`` is this decision's (state, action), if it acted."""
+
+    q: np.ndarray = field(default_factory=lambda: np.zeros((N_STATES, N_ACTIONS)))
+    epsilon: float = 0.0
+    rng: np.random.Generator | None = None
+
+    def reset(self) -> None:
+        """A new episode."""
+        super().reset()
+        self.chose: tuple[int, int] | None = None
+
+    def decide(self, *args, **kwargs) -> tuple[int, bool]:
+        """As ``Detour.decide``; the action while active comes from the Q table."""
+        self.chose = None
+        return super().decide(*args, **kwargs)
+
+    def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
+        """argmax_a Q(s, a) for the memory state s (ties by the action order), or a random
+        action with probability ``epsilon``."""
+        s = state(around, clear, self.target)
+        if self.rng is not None and self.rng.random() < self.epsilon:
+            a = int(self.rng.integers(N_ACTIONS))
+        else:
+            a = int(np.argmax(self.q[s]))
+        self.chose = (s, a)
+        return a
+
+
+@dataclass
+class SmdpLearner:
+    """Q-learning between one robot's avoidance decisions (pursuit's in between are time)."""
+
+    q: np.ndarray
+    alpha: float
+    gamma: float
+    pending: dict = field(default_factory=dict)  # robot -> (state, action, decision index)
+
+    def decided(self, i: int, t: int, chose: tuple[int, int] | None) -> None:
+        """Robot ``i``'s decision ``t``: if avoidance acted, the last pending choice learns
+        from this state's value and this one waits for its own outcome."""
+        if chose is None:
+            return
+        s2, _ = chose
+        if i in self.pending:
+            s, a, t0 = self.pending[i]
+            self._update(s, a, self.gamma ** (t - t0) * self.q[s2].max())
+        self.pending[i] = (chose[0], chose[1], t)
+
+    def ended(self, i: int, t: int, reward: float) -> None:
+        """Robot ``i``'s episode ended at decision ``t`` with ``reward``."""
+        if i in self.pending:
+            s, a, t0 = self.pending.pop(i)
+            self._update(s, a, self.gamma ** max(t - t0 - 1, 0) * reward)
+
+    def _update(self, s: int, a: int, target: float) -> None:
+        self.q[s, a] += self.alpha * (target - self.q[s, a])
