@@ -40,6 +40,7 @@ class Sizes:
     babble_frames: int = 4000
     pursuit_steps: int = 2_000_000
     avoid_steps: int = 1_000_000
+    detour_episodes: int = 3000  # the learned detour's graded training rooms
     pixel_episodes: int = 8  # through pixels, each twice (the policy, random): ~20 s a pair
     bus_episodes: int = 4  # the first pixel episodes again, through the five processes
     youth_rooms: int = 4  # through pixels, each run four ways (youth, paper, pursuit, random)
@@ -50,7 +51,7 @@ class Sizes:
 
 
 FULL = Sizes()
-QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000,
+QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000, detour_episodes=100,
               pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, geometric_rooms=10,
               study_seeds=1,
               study_budget=300_000)
@@ -64,7 +65,8 @@ class Stage:
     outputs: tuple[str, ...]
     inputs: dict[str, str]
     run: Callable[[Run], dict]
-    expect_s: float  # rough seconds at full size, for the ETA
+    expect_s: float  # this stage's share of a run, in seconds on this machine at full size:
+    # the ETA scales them by the pace of the stages already run
 
 
 @dataclass
@@ -174,7 +176,11 @@ def avoid(run: Run) -> dict:
     train = _line(text, "TRAIN")
     for f in ("youth_curve.png", "youth_fig12a_categories.png"):
         os.replace(run.path(f), run.path(os.path.join("figures", f)))
-    return {"tracking_success": float(train["tracking_success"])}
+    detour = _line(_cli(["train", "detour", "-o", run.path("youth.npz"), "--detour-episodes",
+                         str(run.sizes.detour_episodes), "--seed", str(run.seed)], run.log),
+                   "TRAIN")
+    return {"tracking_success": float(train["tracking_success"]),
+            "detour_top_grade": int(detour["top_grade"])}
 
 
 def youth(run: Run) -> dict:
@@ -192,7 +198,8 @@ def youth(run: Run) -> dict:
     geo_text = _cli(ev[:-1] + ["--episodes", str(s.geometric_rooms), "--planner"], run.log)
     geo = _line(geo_text, "YOUTH")
     out.update({f"geometric_{k}": float(v) for k, v in geo.items()
-                if k in ("success", "collisions", "paper_success", "pursuit_only_success")})
+                if k in ("success", "collisions", "paper_success", "pursuit_only_success",
+                         "learned_success", "learned_collisions")})
     out["planner_success"] = float(_line(geo_text, "YOUTH_PLANNER")["success"])
     out.update(bus_success=float(bus["success"]), bus_collisions=float(bus["collisions"]),
                bus_episodes=s.bus_rooms, bus_equal_pixels=_same_episodes(bus_text, text))
@@ -226,12 +233,12 @@ def _inputs_ok(stage: Stage, run: Run) -> None:
 
 
 STAGES = (
-    Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 60),
-    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 230),
+    Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 25),
+    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 30),
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
-          avoid, 80),
+          avoid, 300),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},
-          youth, 180),
+          youth, 160),
 )
 
 
@@ -253,6 +260,7 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
             run.numbers = {}
     scale = 0.25 if quick else 1.0
     left = sum(st.expect_s for st in STAGES) * scale
+    spent = expected_done = 0.0  # this run's seconds in the stages run, and what they expected
     t_all = time.monotonic()
     timings: dict[str, float] = {}
     for i, st in enumerate(STAGES, 1):
@@ -263,8 +271,10 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
             left -= st.expect_s * scale
             continue
         _inputs_ok(st, run)
-        say(f"{head} running ... (ETA {left / 60:.1f} min for what is left; log "
-            f"{run.path('logs/' + st.name + '.log')})")
+        eta = estimate(spent, expected_done, left)
+        say(f"{head} running ..." + ("" if eta is None else
+                                     f" (ETA {eta / 60:.1f} min for what is left)")
+            + f"; log {run.path('logs/' + st.name + '.log')}")
         t0 = time.monotonic()
         with open(run.path(f"logs/{st.name}.log"), "w") as log:
             run.log = log
@@ -276,6 +286,8 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
                 raise StageError(f"stage {st.name}: {exc}") from None
         timings[st.name] = time.monotonic() - t0
         left -= st.expect_s * scale
+        spent += timings[st.name]
+        expected_done += st.expect_s * scale
         nums = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
                          for k, v in run.numbers[st.name].items())
         say(f"{head} done in {timings[st.name]:.0f} s: {nums}")
@@ -284,6 +296,14 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
     path = report.write(run, timings, time.monotonic() - t_all)
     say(f"report: {path}")
     return run
+
+
+def estimate(spent: float, expected_done: float, expected_left: float) -> float | None:
+    """Seconds left: what is left of the stages' expected seconds, at the pace this run kept in
+    the stages it has run (None before one has run: no pace yet to go by)."""
+    if expected_done <= 0 or spent <= 0:
+        return None
+    return expected_left * spent / expected_done
 
 
 def _save(run: Run, timings: dict[str, float]) -> None:

@@ -4,7 +4,7 @@ written out field by field (no loop over specs, no per-field calls) and compiled
 What each generated function does is what ``msgs.encode`` and the checked path of decoding
 (``msgs._decode_checked``, ``msgs._decode_fields_checked``) do for that type, with the same
 conversions and checks: the same bytes out, equal arrays and the same ``MessageError`` in
-(``tests/unit/test_wire.py`` compares them on thousands of mutated messages). They skip the
+(``tests/unit/shared/test_wire.py`` compares them on thousands of mutated messages). They skip the
 interpreter's work of walking the field table for every message (``benchmarks/bench_codec.py``
 times them), and, decoding, two numpy calls where there is little to do: an empty array is one
 kept per shape, and a float array of a few values is checked for finiteness in Python. Pure:

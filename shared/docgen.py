@@ -1,6 +1,6 @@
 """The generated pages of ``docs/``: the command line from the argparse parsers (``cli.md``) and
 the stream table from ``topics.STREAMS`` (``streams.md``). ``python -m roboinfant.docgen`` writes
-them; ``tests/unit/test_docgen.py`` fails when a page in the tree is stale."""
+them; ``tests/unit/shared/test_docgen.py`` fails when a page in the tree is stale."""
 
 from __future__ import annotations
 

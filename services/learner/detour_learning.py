@@ -6,8 +6,9 @@ takes control when a remembered obstacle is in the way to the ball's floor point
 control the action is argmax_a Q(s, a) over the 25 actions, where s is the memory state: the
 committed obstacle's bearing, its gap beyond the clearance circle, and the ball's remembered
 bearing. Learning is SMDP Q-learning between avoidance's decisions: pursuit's decisions in between
-count as time (discounted), and the episode's end pays +1 for a clean contact and -1 for a
-collision (the parents stop the robot there) or for running out of time. Pure numpy.
+count as time (discounted), each of avoidance's own decisions costs ``step_cost`` (going round
+should end), and the episode's end pays +1 for a clean contact and -1 for a collision (the
+parents stop the robot there) or for running out of time. Pure numpy.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ class DetourLearningConfig:
     envs: int = doc("rooms run side by side (one batch; the parents grade per batch)", 100)
     alpha: float = doc("learning rate", 0.2)
     gamma: float = doc("discount per decision", 0.97)
+    step_cost: float = doc("cost of each decision avoidance takes (a detour should end)", 0.02)
     epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.3)
     promote: float = doc("a batch's clean success at which the parents make the rooms harder",
                          0.7)
@@ -97,6 +99,7 @@ class SmdpLearner:
     q: np.ndarray
     alpha: float
     gamma: float
+    step_cost: float = 0.0
     pending: dict = field(default_factory=dict)  # robot -> (state, action, decision index)
 
     def decided(self, i: int, t: int, chose: tuple[int, int] | None) -> None:
@@ -107,14 +110,14 @@ class SmdpLearner:
         s2, _ = chose
         if i in self.pending:
             s, a, t0 = self.pending[i]
-            self._update(s, a, self.gamma ** (t - t0) * self.q[s2].max())
+            self._update(s, a, -self.step_cost + self.gamma ** (t - t0) * self.q[s2].max())
         self.pending[i] = (chose[0], chose[1], t)
 
     def ended(self, i: int, t: int, reward: float) -> None:
         """Robot ``i``'s episode ended at decision ``t`` with ``reward``."""
         if i in self.pending:
             s, a, t0 = self.pending.pop(i)
-            self._update(s, a, self.gamma ** max(t - t0 - 1, 0) * reward)
+            self._update(s, a, -self.step_cost + self.gamma ** max(t - t0 - 1, 0) * reward)
 
     def _update(self, s: int, a: int, target: float) -> None:
         self.q[s, a] += self.alpha * (target - self.q[s, a])

@@ -7,7 +7,7 @@ give numpy's streams): epsilon-greedy choice, the action held ``frames_per_actio
 (``physics.drive``), the ball's image (``physics._point_image``, ``_disc``), the state
 (§4.2.2), eq. (6), the LEM schedule, and new in-view starts for the episodes that ended. The
 Q table, the visit counts and the curve are the same bit for bit
-(``tests/unit/test_pursuit.py``). Pure, but for ``forget_stale_kernels`` (numba's cache).
+(``tests/unit/learner/test_pursuit.py``). Pure, but for ``forget_stale_kernels`` (numba's cache).
 """
 
 from __future__ import annotations

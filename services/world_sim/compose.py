@@ -1,6 +1,6 @@
 """The camera image's last touches, compiled: the far rows' blend with the blurred floor, and
 the lighting gain and sensor noise. Each equals the numpy expression it replaced bit for bit
-(float32 blend, float64 gain, int16 noise): ``tests/unit/test_world_sim.py`` compares them."""
+(float32 blend, float64 gain, int16 noise): ``tests/unit/world_sim/test_core.py`` compares them."""
 
 from __future__ import annotations
 

@@ -1,9 +1,11 @@
 """Youth on the bus: five processes, obstacle detection in the tracker, avoidance subsuming
 pursuit in the arbiter, collisions and contacts reported by world_sim."""
 
+import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from tests.integration.harness import Collector, Up
@@ -74,6 +76,35 @@ def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_pa
                                 str(tmp_path / "none.npz")], capture_output=True, text=True,
                          timeout=60)
     assert bad.returncode == 1 and "no such file" in bad.stderr
+
+
+def test_train_detour_learns_into_the_policy_file_and_eval_runs_it_beside(youth_policy_file,
+                                                                          tmp_path):
+    from roboinfant.learner import youth
+    pol = str(tmp_path / "youth.npz")
+    shutil.copy(youth_policy_file, pol)
+    r = subprocess.run(CLI + ["train", "detour", "-o", pol, "--detour-episodes", "60", "--envs",
+                              "30", "--seed", "1"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("  grade ") == 2 and "TRAIN task=detour episodes=60" in r.stdout
+    learned = youth.load(pol)
+    assert learned.detour_q is not None and np.count_nonzero(learned.detour_q) > 20
+    assert (learned.q_pursuit == youth.load(youth_policy_file).q_pursuit).all()  # kept as it was
+    ev = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "6"],
+                        capture_output=True, text=True, timeout=300)
+    assert ev.returncode == 0, ev.stderr
+    vals = dict(kv.split("=") for kv in ev.stdout.strip().splitlines()[-1].split()[1:])
+    assert 0 <= float(vals["learned_success"]) <= 1 and "  learned: success=" in ev.stdout
+    plain = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
+                                  "2", "--no-baseline"], capture_output=True, text=True,
+                           timeout=300)
+    assert "learned_success=nan" in plain.stdout  # a policy without one: not run, not zero
+    for args, says in ((["-o", str(tmp_path / "none.npz")], "none.npz: no such youth policy"),
+                       (["-o", pol, "--env", "obstacles"], "--env obstacles: the parents grade"),
+                       (["-o", pol, "--total-steps", "5"], "train detour takes")):
+        bad = subprocess.run(CLI + ["train", "detour", *args], capture_output=True, text=True,
+                             timeout=60)
+        assert bad.returncode == 1 and says in bad.stderr and "Traceback" not in bad.stderr
 
 
 @pytest.mark.timeout(900)

@@ -154,7 +154,7 @@ def test_forged_messages_on_every_stream_are_rejected_counted_never_delivered():
     import zenoh
 
     from tests.integration.harness import free_endpoint
-    from tests.unit.samples import samples
+    from tests.unit.shared.samples import samples
     by_type = {type(m): m for m in samples()}
     streams = [s for s in topics.STREAMS if s.msg in by_type and s.publisher in topics.SERVICES
                and s.name != "learner/health"]  # the receiving node's own health

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from roboinfant import msgs
-from tests.unit.samples import samples
-from tests.unit.test_msgs import _mutations
+from tests.unit.shared.samples import samples
+from tests.unit.shared.test_msgs import _mutations
 
 ODD = [None, True, False, 0, -1, 1, 2.5, -0.0, float("nan"), float("inf"), -float("inf"),
        2**62, 2**62 + 1, 2**63, -2**63, 1.7e308, 1.79e308, "", "x", "x" * 5000, "none", b"y",

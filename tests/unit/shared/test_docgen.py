@@ -6,7 +6,7 @@ import pytest
 
 from roboinfant import docgen
 
-DOCS = os.path.join(os.path.dirname(__file__), "..", "..", "docs")
+DOCS = os.path.join(__file__.rsplit("/tests/", 1)[0], "docs")
 
 
 @pytest.mark.parametrize("name", sorted(docgen.pages()))

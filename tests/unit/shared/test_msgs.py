@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from roboinfant import msgs
-from tests.unit.samples import samples
+from tests.unit.shared.samples import samples
 
 
 def test_every_type_has_a_sample():

@@ -149,7 +149,7 @@ def test_export_of_damaged_and_wrong_inputs(tmp_path):
 
 
 def test_json_schema_matches_every_message_type():
-    from tests.unit.samples import samples
+    from tests.unit.shared.samples import samples
     for m in samples():
         schema = foxglove_view.json_schema(type(m))
         doc = foxglove_view.as_json(m)
