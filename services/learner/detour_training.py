@@ -22,6 +22,7 @@ class Batch:
     """One training batch: its grade, exploration and outcome."""
 
     grade: int
+    rooms: int
     epsilon: float
     success: float
     collisions: float
@@ -44,7 +45,7 @@ def train(make_world: Callable[[list[int], int], object], policy: youth.YouthPol
         eps = cfg.epsilon * (1.0 - 0.9 * done / cfg.episodes)
         out = youth.run(make_world(seeds, grade), policy, "learned", policy.cfg.max_steps,
                         seed=cfg.seed * 7919 + done, learner=learner, epsilon=eps)
-        b = Batch(grade, eps, float(out.success.mean()), float(out.collided.mean()),
+        b = Batch(grade, n, eps, float(out.success.mean()), float(out.collided.mean()),
                   out.avoid_share)
         batches.append(b)
         if progress is not None:

@@ -192,7 +192,7 @@ class Outcome:
 
 def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
         detour: DetourConfig | None = None, learner: SmdpLearner | None = None,
-        epsilon: float = 0.0) -> Outcome:
+        epsilon: float = 0.0, progress: Callable[[int], None] | None = None) -> Outcome:
     """Run one episode per world in parallel until contact or ``max_steps``: ``mode`` is
     ``youth`` (the coordinated robot: pursuit, and the committed detour over the obstacle memory
     when an obstacle is in the way), ``learned`` (the same switch, the detour's actions from
@@ -203,7 +203,8 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
     Fig. 12(b)), ``random``, or ``reference`` (a hand-made turn away over the same boxes, see
     REF_SWITCH_PX). The worlds are placed already (the geometric world's or the pixel
     pipeline's ``place``); ``youth`` and ``learned`` need worlds that remember (``memory``,
-    ``motion`` and ``geometry``)."""
+    ``motion`` and ``geometry``). ``progress`` hears the frames each decision settled (stepped,
+    or left over by an episode that ended): n * max_steps in all."""
     n = world.n
     pcfg = policy.pursuit_cfg if policy is not None else PursuitConfig()
     tcfg = policy.track_cfg if policy is not None else avoid.tracking_config()
@@ -276,8 +277,10 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
                     marks[i].append((x + unit * (c * mx - s_ * my), y + unit * (s_ * mx + c * my),
                                      unit * mr))
             far[i] = max(far[i], float(np.hypot(xy[0] - paths[i][0][0], xy[1] - paths[i][0][1])))
+        stepped = 0
         for _ in range(pcfg.frames_per_action):  # an episode is at most max_steps frames
             live = ~done & ~contact & (steps < max_steps)
+            stepped += int(live.sum())
             for i in np.flatnonzero(live):
                 taken[i].append(int(a[i]))
             onset = world.step(np.where(live, a, STOP_ACTION))
@@ -293,6 +296,8 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
             for i in np.flatnonzero(ended):
                 learner.ended(int(i), t, 1.0 if contact[i] and not collided[i] else -1.0)
         done |= ended
+        if progress is not None:
+            progress(stepped + int((max_steps - steps[ended]).sum()))
         t += 1
     return Outcome(contact, collided, steps, avoided / max(decisions, 1), paths, far, held,
                    marks if detours else None, taken)
@@ -313,16 +318,23 @@ def _metres_per_height(world) -> float | None:
 
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
              max_steps: int, seed: int = 0, reference: bool = False,
-             skip_youth: bool = False, baseline: bool = True) -> dict[str, Outcome]:
+             skip_youth: bool = False, baseline: bool = True,
+             progress: Callable[[int], None] | None = None) -> dict[str, Outcome]:
     """The coordinated robot (unless ``skip_youth``: measured elsewhere), and beside it the
     learned detour (when the policy holds one), the paper's rule, pursuit alone and a random
     policy (unless not ``baseline``: a comparison of the robot alone, as with the bus), and, if
     asked, the hand-made reference, on the same seeded rooms."""
-    modes = ((() if skip_youth else ("youth",))
-             + (("learned",) if baseline and policy.detour_q is not None else ())
-             + (("paper", "pursuit", "random") if baseline else ())
-             + (("reference",) if reference else ()))
-    return {mode: run(make_world(seeds), policy, mode, max_steps, seed) for mode in modes}
+    return {mode: run(make_world(seeds), policy, mode, max_steps, seed, progress=progress)
+            for mode in modes_of(policy, skip_youth, baseline, reference)}
+
+
+def modes_of(policy: YouthPolicy, skip_youth: bool, baseline: bool, reference: bool
+             ) -> tuple[str, ...]:
+    """The modes ``evaluate`` runs, in order."""
+    return ((() if skip_youth else ("youth",))
+            + (("learned",) if baseline and policy.detour_q is not None else ())
+            + (("paper", "pursuit", "random") if baseline else ())
+            + (("reference",) if reference else ()))
 
 
 @dataclass

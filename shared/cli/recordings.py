@@ -201,9 +201,14 @@ def cmd_video(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     rec = record.Recording(existing_file(args.file))
+    from tqdm import tqdm  # a terminal's progress, none in logs and pipes
     try:
-        n, fitted = video.write_video(args.output, (video.annotate(v) for v in video.views(
-            args.file, args.robot, args.start, args.end, rec)), fps=args.fps)
+        with tqdm(desc="video", unit="frame", disable=None, leave=False, file=sys.stderr) as bar:
+            def frames():
+                for view in video.views(args.file, args.robot, args.start, args.end, rec):
+                    bar.update()
+                    yield video.annotate(view)
+            n, fitted = video.write_video(args.output, frames(), fps=args.fps)
     except record.RecordingError as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:

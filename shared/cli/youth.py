@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
@@ -91,6 +92,13 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     return 0
 
 
+def frames_bar(total: int, what: str):
+    """A progress bar on stderr (a terminal only: none in logs and pipes), counting frames."""
+    from tqdm import tqdm
+    return tqdm(total=total, desc=what, unit="frame", unit_scale=True, disable=None,
+                leave=False, file=sys.stderr)
+
+
 def cmd_train_detour(args: argparse.Namespace) -> int:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file (-o); the TRAIN line."""
@@ -131,13 +139,19 @@ def cmd_train_detour(args: argparse.Namespace) -> int:
             world.place(i, room.ball, room.obstacles)
         return GeometricYouth(world, policy.geometry, seed=seeds[0])
 
+    from tqdm import tqdm
+    bar = tqdm(total=cfg.episodes, desc="train detour", unit="room", disable=None, leave=False,
+               file=sys.stderr)
+
     def show(b) -> None:
-        print(f"  grade {b.grade}: clean success {b.success:.2f}, collisions {b.collisions:.2f}, "
-              f"exploring {b.epsilon:.2f}", flush=True)
+        bar.update(b.rooms)
+        bar.write(f"  grade {b.grade}: clean success {b.success:.2f}, collisions "
+                  f"{b.collisions:.2f}, exploring {b.epsilon:.2f}", file=sys.stdout)
     print(f"training the detour (Q-learning over the memory state) in {cfg.episodes} graded "
           f"rooms of {env.name}, {cfg.envs} at a time", flush=True)
     t0 = time.perf_counter()
-    q, batches = detour_training.train(make, policy, cfg, len(layouts.GRADE_OFFSETS), show)
+    with bar:
+        q, batches = detour_training.train(make, policy, cfg, len(layouts.GRADE_OFFSETS), show)
     secs = time.perf_counter() - t0
     policy.detour_q = q
     youth.save(args.output, policy)
@@ -201,8 +215,12 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         def make(s: list[int]) -> GeometricYouth:
             return GeometricYouth(rooms(s), policy.geometry)
     t0 = time.perf_counter()
-    out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
-                         reference=args.reference, skip_youth=bus, baseline=args.baseline)
+    modes = youth.modes_of(policy, bus, args.baseline, args.reference)
+    with frames_bar(len(modes) * len(seeds) * policy.cfg.max_steps,
+                    f"eval youth ({', '.join(modes)})") as bar:
+        out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
+                             reference=args.reference, skip_youth=bus, baseline=args.baseline,
+                             progress=bar.update)
     if bus:
         out["youth"] = _bus_youth(args, policy, seeds)
     world = "bus" if bus else "pixels" if args.pixels else "geometric"

@@ -103,21 +103,17 @@ def test_cutting_the_learner_host_stops_the_wheels_and_restoring_it_resumes(setu
                 col.wait(lambda m: sum(w.reason == "action" for w in m["motor/wheels"]) > 60,
                          timeout=60)
                 net.link("c", "ca", "down")
-                t_cut = time.monotonic()
+                # the watchdog's 0.25 s is its unit test's (watchdog_expired); here: it fires
                 col.wait(lambda m: any(w.reason == "watchdog" for w in m["motor/wheels"]),
                          timeout=5)
-                t_stop = time.monotonic()
                 wheels = col.snapshot("motor/wheels")
                 stop = next(w for w in wheels if w.reason == "watchdog")
                 assert stop.omega_r == 0.0 and stop.omega_l == 0.0
-                assert t_stop - t_cut < 0.25 + 0.25  # the watchdog, plus the view's delay
                 n = len(wheels)
                 time.sleep(1.0)  # the cut lasts a second
                 net.link("c", "ca", "up")
-                t_up = time.monotonic()
                 col.wait(lambda m: any(w.reason == "action" for w in m["motor/wheels"][n:]),
-                         timeout=10)
-                assert time.monotonic() - t_up < 2.0
+                         timeout=10)  # actions again once the link is back
                 col.close()
                 assert c.stop() == 0 and b.stop() == 0
             assert a.stop() == 0

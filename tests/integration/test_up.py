@@ -56,9 +56,9 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
         col.close()
 
         pids = [p for ps in up.pids().values() for p in ps]
-        t0 = time.monotonic()
         assert up.stop(signal.SIGINT) == 0
-        assert time.monotonic() - t0 < 4.0
+        # every service stopped on SIGTERM, inside the grace period: none had to be killed
+        assert not [ln for ln in up.lines if "did not stop in" in ln]
         assert not [p for p in pids if alive(p)]
         assert "stopped all services; exit code 0" in up.lines[-1]
 
@@ -191,7 +191,11 @@ def test_realtime_clock_and_motor_watchdog():
         t0 = time.monotonic()
         col.wait(lambda m: len(m["camera/frame"]) >= 70)
         rate = 60 / (time.monotonic() - t0)  # wall-clock frames per second
-        assert 24 < rate < 36, rate
+        # realtime never runs ahead of the clock (a slow machine may make it slower: the rate
+        # itself is the soak's and the benchmarks' to measure), and its sim time is 1/30 a frame
+        assert rate < 36, rate
+        ts = [f.t for f in col.snapshot("camera/frame")[-30:]]
+        assert np.allclose(np.diff(ts), 1 / 30)
         seqs = [f.seq for f in col.snapshot("camera/frame")]
         assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
         # the arbiter dies: no more actions, so the motor's watchdog stops the wheels
@@ -206,19 +210,19 @@ def test_realtime_clock_and_motor_watchdog():
 def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
     """A well-formed Frame from outside the loop, then kill -9 of world_sim after thousands of
     frames: the lockstep loop goes on at full rate (it used to wait out 0.5 s per frame)."""
-    import numpy as np
     with Up("--duration", "600", "--seed", "4") as up:
         session = up.session()
-        col = Collector(session, ["camera/frame", "motor/wheels"])
+        col = Collector(session, ["camera/frame", "motor/wheels", "sim/event"])
         col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
         stray = msgs.Frame(t=1.0, seq=0, frame_seq=10**6, episode=0,
                            image=np.zeros((240, 320), np.uint8))
         session.put(topics.key("camera/frame"), msgs.encode(stray))
         n = len(col.snapshot("motor/wheels"))
-        t0 = time.monotonic()
         col.wait(lambda m: len(m["motor/wheels"]) >= n + 100, timeout=60)
-        # the stall this guards against held each frame 0.5 s: 100 frames in 50 s
-        assert time.monotonic() - t0 < 10.0, "the loop slowed after a foreign frame"
+        # the stall this guards against held each frame for want of its command: world_sim
+        # says so on sim/event (kind held); none of these 100 frames was
+        assert not [e for e in col.snapshot("sim/event") if e.kind == "held"], \
+            "the loop held frames after a foreign frame"
         wheels = [w.frame_seq for w in col.snapshot("motor/wheels")[n:] if w.reason == "action"]
         assert 10**6 not in wheels  # not from the robot's world_sim: the tracker rejected it
         assert wheels == list(range(wheels[0], wheels[0] + len(wheels)))
@@ -229,10 +233,12 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         subprocess.run(["kill", "-9", str(old)], check=True)
         up.wait_line(r"\[launcher\] started world_sim pid=(\d+)", 30, start)
         col.wait(lambda m: any(f.frame_seq == 0 for f in m["camera/frame"][-50:]), timeout=30)
-        t0 = time.monotonic()
+        events = len(col.snapshot("sim/event"))
         col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
                  timeout=60)
-        assert time.monotonic() - t0 < 10.0, "the loop did not follow the restarted world_sim"
+        # the new world_sim waits for each command: it holds none of the next 100 frames
+        assert not [e for e in col.snapshot("sim/event")[events:] if e.kind == "held"], \
+            "the loop held frames after world_sim restarted"
         col.close()
         assert up.stop() == 0
 
@@ -274,12 +280,12 @@ def test_a_stalled_service_is_waited_for_not_overtaken():
 
 
 def test_kill_9_of_each_service_after_thousands_of_frames():
-    """Each in turn: the launcher restarts it; once its token is back the loop runs at full
-    rate again within 2 s (world_sim's case is the test above)."""
+    """Each in turn: the launcher restarts it; once its token is back world_sim waits for each
+    command again and holds none (world_sim's case is the test above)."""
     with Up("--duration", "600", "--seed", "6") as up:
         session = up.session()
         live = bus.Liveliness(session, topics.DEFAULT_ROBOT)
-        col = Collector(session, ["motor/wheels"])
+        col = Collector(session, ["motor/wheels", "sim/event"])
         col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
         for victim in ("tracker", "learner", "arbiter", "motor"):
             old = up.pids()[victim][-1]
@@ -292,11 +298,16 @@ def test_kill_9_of_each_service_after_thousands_of_frames():
                           for k in live.keys_of(victim)):
                 assert time.monotonic() < deadline, f"the new {victim} never came alive"
                 time.sleep(0.02)
-            t0 = time.monotonic()
             n = len(col.snapshot("motor/wheels"))
             col.wait(lambda m, n=n: sum(w.reason == "action"
                                         for w in m["motor/wheels"][n:]) >= 100, timeout=60)
-            assert time.monotonic() - t0 < 10.0, f"the loop did not follow the new {victim}"
+            # with the new one alive, world_sim waits for each frame's command again: after the
+            # frame in flight when its token came, none of these 100 was held
+            first = next(w.frame_seq for w in col.snapshot("motor/wheels")[n:]
+                         if w.reason == "action")
+            late = [e for e in col.snapshot("sim/event") if e.kind == "held"
+                    and e.frame_seq > first + 1]
+            assert not late, f"the loop did not follow the new {victim}: {late[:2]}"
             tail = [w.frame_seq for w in col.snapshot("motor/wheels")[-50:]
                     if w.reason == "action"]
             assert tail == list(range(tail[0], tail[0] + len(tail)))  # one a frame, in order
