@@ -46,7 +46,9 @@ class DetourLearningConfig:
     envs: int = doc("rooms run side by side (one batch; the parents grade per batch)", 100)
     alpha: float = doc("learning rate", 0.2)
     gamma: float = doc("discount per decision", 0.97)
-    step_cost: float = doc("cost of each decision avoidance takes (a detour should end)", 0.02)
+    step_cost: float = doc("cost of each decision avoidance takes (a detour should end)", 0.0)
+    shaping: float = doc("potential-based shaping: the ball's remembered distance, camera "
+                         "heights, times this (0: the contact and collision alone)", 0.0)
     epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.3)
     promote: float = doc("a batch's clean success at which the parents make the rooms harder",
                          0.7)
@@ -75,20 +77,26 @@ class LearnedDetour(Detour):
         super().reset()
         self.chose: tuple[int, int] | None = None
 
-    def decide(self, *args, **kwargs) -> tuple[int, bool]:
+    def decide(self, memory: np.ndarray, motion: np.ndarray, target_found: bool,
+               target_x: float, target_y: float, target_size: float, pursuit_action: int
+               ) -> tuple[int, bool]:
         """As ``Detour.decide``; the action while active comes from the Q table."""
-        self.chose = None
-        return super().decide(*args, **kwargs)
+        self.chose, self._chase = None, pursuit_action
+        return super().decide(memory, motion, target_found, target_x, target_y, target_size,
+                              pursuit_action)
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
-        """argmax_a Q(s, a) for the memory state s (ties by the action order), or a random
-        action with probability ``epsilon``."""
+        """argmax_a Q(s, a) for the memory state s (ties by the action order; pursuit's action
+        in a state never learned), or a random action with probability ``epsilon``."""
         s = state(around, clear, self.target)
         if self.rng is not None and self.rng.random() < self.epsilon:
             a = int(self.rng.integers(N_ACTIONS))
+        elif not self.q[s].any():
+            a = int(self._chase)
         else:
             a = int(np.argmax(self.q[s]))
-        self.chose = (s, a)
+        far = 0.0 if self.target is None else float(np.hypot(*self.target))
+        self.chose = (s, a, far)
         return a
 
 
@@ -100,24 +108,30 @@ class SmdpLearner:
     alpha: float
     gamma: float
     step_cost: float = 0.0
-    pending: dict = field(default_factory=dict)  # robot -> (state, action, decision index)
+    shaping: float = 0.0
+    pending: dict = field(default_factory=dict)  # robot -> (state, action, distance, decision)
 
-    def decided(self, i: int, t: int, chose: tuple[int, int] | None) -> None:
-        """Robot ``i``'s decision ``t``: if avoidance acted, the last pending choice learns
-        from this state's value and this one waits for its own outcome."""
+    def decided(self, i: int, t: int, chose: tuple[int, int, float] | None) -> None:
+        """Robot ``i``'s decision ``t``: if avoidance acted (state, action, the ball's
+        remembered distance), the last pending choice learns from this state's value and this
+        one waits for its own outcome."""
         if chose is None:
             return
-        s2, _ = chose
+        s2, a2, far2 = chose
         if i in self.pending:
-            s, a, t0 = self.pending[i]
-            self._update(s, a, -self.step_cost + self.gamma ** (t - t0) * self.q[s2].max())
-        self.pending[i] = (chose[0], chose[1], t)
+            s, a, far, t0 = self.pending[i]
+            g = self.gamma ** (t - t0)
+            # potential-based shaping, phi = -shaping * the ball's distance (policy-invariant)
+            shaped = self.shaping * (far - g * far2)
+            self._update(s, a, -self.step_cost + shaped + g * self.q[s2].max())
+        self.pending[i] = (s2, a2, far2, t)
 
     def ended(self, i: int, t: int, reward: float) -> None:
         """Robot ``i``'s episode ended at decision ``t`` with ``reward``."""
         if i in self.pending:
-            s, a, t0 = self.pending.pop(i)
-            self._update(s, a, -self.step_cost + self.gamma ** max(t - t0 - 1, 0) * reward)
+            s, a, far, t0 = self.pending.pop(i)
+            self._update(s, a, -self.step_cost + self.shaping * far
+                         + self.gamma ** max(t - t0 - 1, 0) * reward)
 
     def _update(self, s: int, a: int, target: float) -> None:
         self.q[s, a] += self.alpha * (target - self.q[s, a])

@@ -36,7 +36,7 @@ def train(make_world: Callable[[list[int], int], object], policy: youth.YouthPol
     from ``make_world(seeds, grade)``; the parents move to the next of ``grades`` when a batch
     succeeds cleanly in ``cfg.promote`` of its rooms. Returns the Q table and each batch."""
     q = np.zeros((N_STATES, N_ACTIONS))
-    learner = SmdpLearner(q, cfg.alpha, cfg.gamma, cfg.step_cost)
+    learner = SmdpLearner(q, cfg.alpha, cfg.gamma, cfg.step_cost, cfg.shaping)
     grade, done, batches = 0, 0, []
     while done < cfg.episodes:
         n = min(cfg.envs, cfg.episodes - done)

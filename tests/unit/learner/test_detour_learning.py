@@ -35,14 +35,26 @@ def test_smdp_updates_bootstrap_across_pursuits_decisions_and_pay_the_end():
     q = np.zeros((dl.N_STATES, 25))
     q[7, 3] = 0.5
     lr = dl.SmdpLearner(q, alpha=1.0, gamma=0.9)
-    lr.decided(0, 0, (5, 2))
+    lr.decided(0, 0, (5, 2, 3.0))
     lr.decided(0, 1, None)  # pursuit's decision: time passes, nothing is learned
-    lr.decided(0, 3, (7, 3))  # three decisions later: Q(5, 2) <- 0.9^3 * max Q(7)
+    lr.decided(0, 3, (7, 3, 2.0))  # three decisions later: Q(5, 2) <- 0.9^3 * max Q(7)
     assert q[5, 2] == pytest.approx(0.9 ** 3 * 0.5)
     lr.ended(0, 4, -1.0)  # the collision one decision after: Q(7, 3) <- -1
     assert q[7, 3] == pytest.approx(-1.0) and not lr.pending
     lr.ended(1, 9, 1.0)  # a robot with nothing pending learns nothing
     assert np.count_nonzero(q) == 2
+
+
+def test_shaping_pays_the_way_to_the_ball_and_no_more_than_its_potential():
+    q = np.zeros((dl.N_STATES, 25))
+    lr = dl.SmdpLearner(q, alpha=1.0, gamma=1.0, shaping=0.5)
+    lr.decided(0, 0, (1, 0, 3.0))
+    lr.decided(0, 1, (2, 0, 2.0))  # one camera height nearer: +0.5
+    assert q[1, 0] == pytest.approx(0.5)
+    lr.decided(0, 2, (3, 0, 2.5))  # back away: -0.25
+    assert q[2, 0] == pytest.approx(-0.25)
+    lr.ended(0, 3, 1.0)  # the end's potential is 0: what is left of the way, and the contact
+    assert q[3, 0] == pytest.approx(0.5 * 2.5 + 1.0)
 
 
 def test_the_learned_action_is_the_tables_and_only_while_avoidance_has_control(geometry):
@@ -53,7 +65,8 @@ def test_the_learned_action_is_the_tables_and_only_while_avoidance_has_control(g
     mem = np.array([[1.6, 0.3, 0.2, 0]], float)  # in the way straight ahead
     a, active = d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)
     s = d.chose[0]
-    assert active and d.chose == (s, a)
+    assert active and d.chose[:2] == (s, a)
+    assert a == 7  # a state never learned: pursuit's action
     q[s] = 0.0
     q[s, 19] = 1.0
     d2 = dl.LearnedDetour(DetourConfig(), geometry, q=q)
