@@ -40,6 +40,8 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("childhood", "lem_speedup_hardest", "LEM: learning time about linear in the task size, "
      "uniform's growing faster (the study, hardest task)", ">= 3"),
     ("avoid", "tracking_success", "obstacle tracking learned as pursuit (§4.3(b))", ""),
+    ("avoid", "detour_top_grade", "the hardest grade of rooms the learned detour reached "
+     "(the parents grade by the blocker's offset, 0-4)", ""),
     ("youth", "success", "through pixels: contact with no collision in the episode, the "
      "committed detour over the obstacle memory (§5, Fig. 13)", ">= 0.50"),
     ("youth", "contacts", "through pixels: any contact", ""),
@@ -52,6 +54,9 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("youth", "geometric_collisions", "", "<= 0.10"),
     ("youth", "geometric_paper_success", "the paper's rule there", ""),
     ("youth", "geometric_pursuit_only_success", "pursuit alone there", ""),
+    ("youth", "geometric_learned_success", "the detour Q-learned over the memory state in "
+     "graded rooms, there (beside the designed one)", ""),
+    ("youth", "geometric_learned_collisions", "", ""),
     ("youth", "planner_success", "a planner that knows the room (grid distance), same 100 "
      "rooms", ">= 0.95"),
     ("youth", "bus_success", "the coordinated robot on the bus", "= pixels, room by room"),

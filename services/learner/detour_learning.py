@@ -28,6 +28,14 @@ N_BEARING, N_GAP, N_TARGET = len(BEARING_EDGES) + 1, len(GAP_EDGES) + 1, len(TAR
 N_STATES = N_BEARING * N_GAP * N_TARGET
 
 
+def forward_actions(geometry) -> np.ndarray:
+    """The actions the learned detour chooses among: those babyhood's motion says carry the
+    robot forward (a step at least a quarter of the fastest); going round never needs
+    backing away, and standing still only dithers."""
+    tau = np.asarray(geometry.tau, float)
+    return np.flatnonzero(tau >= 0.25 * tau.max())
+
+
 def state(around: np.ndarray, clear: float, target: np.ndarray | None) -> int:
     """The memory state of a detour decision: the committed obstacle's bearing and gap beyond
     its clearance circle (robot frame, camera heights), the ball's bearing or "not placed"."""
@@ -52,12 +60,15 @@ class DetourLearningConfig:
     epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.3)
     promote: float = doc("a batch's clean success at which the parents make the rooms harder",
                          0.7)
+    episode_frames: int = doc("frames before a training room ends without contact (a room "
+                              "run out counts as a failure; shorter than evaluation's, so that "
+                              "loitering costs within the discount's reach)", 480)
     seed: int = doc("random seed (rooms, exploration)", 0)
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
-        if self.episodes < 1 or self.envs < 1:
-            raise ValueError("--episodes and --envs must be >= 1")
+        if self.episodes < 1 or self.envs < 1 or self.episode_frames < 1:
+            raise ValueError("--episodes, --envs and episode_frames must be >= 1")
         if not (0 < self.alpha <= 1 and 0 < self.gamma <= 1 and 0 <= self.epsilon <= 1
                 and 0 < self.promote <= 1):
             raise ValueError("need 0 < alpha, gamma, promote <= 1 and 0 <= epsilon <= 1")
@@ -66,16 +77,25 @@ class DetourLearningConfig:
 @dataclass
 class LearnedDetour(Detour):
     """The detour whose action while going round is the Q table's (greedy, or
-    epsilon-greedy when learning); ``chose`` is this decision's (state, action), if it acted."""
+    epsilon-greedy when learning), chosen when the memory state changes (or after ``hold``
+    decisions in one): a coarse state seen again and again would teach each action the value
+    of the state itself. ``chose`` is this decision's (state, action, the ball's remembered
+    distance) when it chose anew."""
 
     q: np.ndarray = field(default_factory=lambda: np.zeros((N_STATES, N_ACTIONS)))
     epsilon: float = 0.0
     rng: np.random.Generator | None = None
+    hold: int = 8  # decisions an action is kept while the memory state stays the same
+
+    def __post_init__(self) -> None:
+        self.allowed = forward_actions(self.geometry)
+        super().__post_init__()
 
     def reset(self) -> None:
         """A new episode."""
         super().reset()
-        self.chose: tuple[int, int] | None = None
+        self.chose: tuple[int, int, float] | None = None
+        self._held: tuple[int, int, int] | None = None  # (state, action, decisions held)
 
     def decide(self, memory: np.ndarray, motion: np.ndarray, target_found: bool,
                target_x: float, target_y: float, target_size: float, pursuit_action: int
@@ -86,17 +106,22 @@ class LearnedDetour(Detour):
                               pursuit_action)
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
-        """argmax_a Q(s, a) for the memory state s (ties by the action order; pursuit's action
-        in a state never learned), or a random action with probability ``epsilon``."""
+        """argmax_a Q(s, a) over the forward actions for the memory state s (ties by the action
+        order; pursuit's action in a state never learned), or a random forward action with
+        probability ``epsilon``."""
         s = state(around, clear, self.target)
+        if self._held is not None and self._held[0] == s and self._held[2] < self.hold:
+            self._held = (s, self._held[1], self._held[2] + 1)  # the same state: keep on
+            return self._held[1]
         if self.rng is not None and self.rng.random() < self.epsilon:
-            a = int(self.rng.integers(N_ACTIONS))
-        elif not self.q[s].any():
+            a = int(self.rng.choice(self.allowed))
+        elif not self.q[s, self.allowed].any():
             a = int(self._chase)
         else:
-            a = int(np.argmax(self.q[s]))
+            a = int(self.allowed[np.argmax(self.q[s, self.allowed])])
         far = 0.0 if self.target is None else float(np.hypot(*self.target))
         self.chose = (s, a, far)
+        self._held = (s, a, 1)
         return a
 
 
@@ -109,6 +134,7 @@ class SmdpLearner:
     gamma: float
     step_cost: float = 0.0
     shaping: float = 0.0
+    allowed: np.ndarray | None = None  # the actions chosen among (None: all)
     pending: dict = field(default_factory=dict)  # robot -> (state, action, distance, decision)
 
     def decided(self, i: int, t: int, chose: tuple[int, int, float] | None) -> None:
@@ -123,7 +149,8 @@ class SmdpLearner:
             g = self.gamma ** (t - t0)
             # potential-based shaping, phi = -shaping * the ball's distance (policy-invariant)
             shaped = self.shaping * (far - g * far2)
-            self._update(s, a, -self.step_cost + shaped + g * self.q[s2].max())
+            best = self.q[s2].max() if self.allowed is None else self.q[s2, self.allowed].max()
+            self._update(s, a, -self.step_cost + shaped + g * best)
         self.pending[i] = (s2, a2, far2, t)
 
     def ended(self, i: int, t: int, reward: float) -> None:

@@ -12,7 +12,12 @@ import numpy as np
 
 from roboinfant.actions import N_ACTIONS
 from roboinfant.learner import youth
-from roboinfant.learner.detour_learning import N_STATES, DetourLearningConfig, SmdpLearner
+from roboinfant.learner.detour_learning import (
+    N_STATES,
+    DetourLearningConfig,
+    SmdpLearner,
+    forward_actions,
+)
 
 TRAINING_SEEDS = 1_000_000  # training rooms' seeds start here: apart from every evaluation's
 
@@ -36,14 +41,15 @@ def train(make_world: Callable[[list[int], int], object], policy: youth.YouthPol
     from ``make_world(seeds, grade)``; the parents move to the next of ``grades`` when a batch
     succeeds cleanly in ``cfg.promote`` of its rooms. Returns the Q table and each batch."""
     q = np.zeros((N_STATES, N_ACTIONS))
-    learner = SmdpLearner(q, cfg.alpha, cfg.gamma, cfg.step_cost, cfg.shaping)
+    learner = SmdpLearner(q, cfg.alpha, cfg.gamma, cfg.step_cost, cfg.shaping,
+                           forward_actions(policy.geometry))
     grade, done, batches = 0, 0, []
     while done < cfg.episodes:
         n = min(cfg.envs, cfg.episodes - done)
         seeds = list(range(TRAINING_SEEDS + cfg.seed * cfg.episodes + done,
                            TRAINING_SEEDS + cfg.seed * cfg.episodes + done + n))
         eps = cfg.epsilon * (1.0 - 0.9 * done / cfg.episodes)
-        out = youth.run(make_world(seeds, grade), policy, "learned", policy.cfg.max_steps,
+        out = youth.run(make_world(seeds, grade), policy, "learned", cfg.episode_frames,
                         seed=cfg.seed * 7919 + done, learner=learner, epsilon=eps)
         b = Batch(grade, n, eps, float(out.success.mean()), float(out.collided.mean()),
                   out.avoid_share)

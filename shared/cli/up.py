@@ -283,7 +283,8 @@ def cmd_bringup(args: argparse.Namespace) -> int:
                         ("avoid", ("tracking_success",)),
                         ("youth", ("success", "contacts", "collisions", "paper_success",
                                    "pursuit_only_success", "geometric_success",
-                                   "geometric_collisions", "planner_success", "bus_success"))):
+                                   "geometric_collisions", "geometric_learned_success",
+                                   "planner_success", "bus_success"))):
         vals = " ".join(f"{k}={n.get(stage, {}).get(k, float('nan')):.3f}" for k in keys)
         print(f"BRINGUP stage={stage} {vals}")
     print(f"report: {os.path.join(args.out, 'report.html')}")

@@ -44,6 +44,9 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
     numbers = json.loads((out / "numbers.json").read_text())["stages"]
     for stage in ("childhood", "youth"):  # the bus episodes are the pixel episodes
         assert numbers[stage]["bus_equal_pixels"] == 1.0, numbers[stage]
+    # the learned detour was trained into youth.npz and measured beside the designed one
+    assert 0 <= numbers["avoid"]["detour_top_grade"] <= 4
+    assert 0 <= numbers["youth"]["geometric_learned_success"] <= 1
     page = (out / "report.html").read_text()
     from roboinfant import report
     for name, _caption in report.FIGURES:

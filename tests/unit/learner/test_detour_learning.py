@@ -67,14 +67,31 @@ def test_the_learned_action_is_the_tables_and_only_while_avoidance_has_control(g
     s = d.chose[0]
     assert active and d.chose[:2] == (s, a)
     assert a == 7  # a state never learned: pursuit's action
+    forward = dl.forward_actions(geometry)
+    assert 0 in forward and not (geometry.tau[forward] <= 0).any()  # forward moves only
     q[s] = 0.0
-    q[s, 19] = 1.0
+    q[s, forward[-1]] = 1.0
+    q[s, 24] = 5.0  # a backward action is never the detour's, whatever its value
     d2 = dl.LearnedDetour(DetourConfig(), geometry, q=q)
-    assert d2.decide(mem, np.zeros(2), False, 0, 0, 0, 7) == (19, True)
+    assert d2.decide(mem, np.zeros(2), False, 0, 0, 0, 7) == (forward[-1], True)
     explore = dl.LearnedDetour(DetourConfig(), geometry, q=q, epsilon=1.0,
-                               rng=np.random.default_rng(0))
+                               rng=np.random.default_rng(0), hold=1)
     picks = {explore.decide(mem, np.zeros(2), False, 0, 0, 0, 7)[0] for _ in range(60)}
-    assert len(picks) > 10
+    assert picks == set(forward.tolist())
+
+
+def test_an_action_is_kept_while_the_memory_state_stays_the_same(geometry):
+    d = dl.LearnedDetour(DetourConfig(), geometry, epsilon=1.0, rng=np.random.default_rng(1),
+                         hold=4)
+    mem = np.array([[1.6, 0.3, 0.2, 0]], float)
+    first = d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)[0]
+    assert d.chose is not None
+    for _ in range(3):  # the same state: the same action, and no new choice to learn from
+        assert d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)[0] == first and d.chose is None
+    d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)  # held long enough: chosen anew
+    assert d.chose is not None
+    d.decide(np.array([[1.0, 0.2, 0.2, 0]], float), np.zeros(2), False, 0, 0, 0, 7)
+    assert d.chose is not None  # another state: chosen anew at once
 
 
 def test_the_parents_grade_the_blockers_offset_from_the_line_to_the_ball():
