@@ -48,17 +48,18 @@ def main(rounds: int = 5, hops: int = 200) -> int:
                     raise RuntimeError("message lost")
                 return time.perf_counter() - t0
 
-            ours: list[float] = []
+            ours: list[float] = []  # each round's median hop, the rounds alternating
             raw: list[float] = []
             for _ in range(rounds):
-                ours += [hop(lambda: pub.put(frame)) for _ in range(hops)]
-                raw += [hop(lambda: raw_pub.put(raw_bytes)) for _ in range(hops)]
+                ours.append(1e6 * statistics.median(hop(lambda: pub.put(frame))
+                                                    for _ in range(hops)))
+                raw.append(1e6 * statistics.median(hop(lambda: raw_pub.put(raw_bytes))
+                                                   for _ in range(hops)))
             raw_sub.undeclare()
             raw_pub.undeclare()
     finally:
         router.close()
-    report("bus-hop-local", statistics.median(ours) * 1e6, statistics.median(raw) * 1e6, "us",
-           higher_is_better=False)
+    report("bus-hop-local", ours, raw, "us", higher_is_better=False)
     return 0
 
 

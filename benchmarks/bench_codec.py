@@ -13,7 +13,7 @@ import sys
 import msgpack
 import numpy as np
 
-from benchmarks.common import best_time, report
+from benchmarks.common import best_time, interleaved, report
 from roboinfant import msgs
 
 
@@ -55,9 +55,9 @@ def main() -> int:
 
     for m, b in zip(mix, wire, strict=True):  # the same bytes as msgpack writes
         assert msgs.encode(m) == msgpack.packb(msgpack.unpackb(b), use_bin_type=True)
-    t_ours = min(best_time(ours, number=200) for _ in range(3))
-    t_plain = min(best_time(plain, number=200) for _ in range(3))
-    report("codec", t_ours * 1e6, t_plain * 1e6, "us/step", higher_is_better=False)
+    t_ours, t_plain = interleaved(lambda: 1e6 * best_time(ours, repeat=3, number=200),
+                                  lambda: 1e6 * best_time(plain, repeat=3, number=200))
+    report("codec", t_ours, t_plain, "us/step", higher_is_better=False)
     return 0
 
 

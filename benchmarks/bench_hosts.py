@@ -13,7 +13,7 @@ import sys
 import tempfile
 import time
 
-from benchmarks.common import report
+from benchmarks.common import REPEATS, report
 from tests.integration.harness import Collector, Up
 from tests.integration.netns import A_B, A_C, A_ROOT, PORT, Hosts, graph_file, three
 
@@ -29,7 +29,7 @@ def rate(up: Up, seconds: float) -> float:
     return (n1 - n0) / (t1 - t0)
 
 
-def main(seconds: float = 8.0) -> int:
+def main(seconds: float = 4.0, repeats: int = REPEATS) -> int:
     if os.geteuid() != 0 or shutil.which("ip") is None:
         print("loop-hosts: skipped (needs root and iproute2 for network namespaces)")
         return 0
@@ -38,17 +38,20 @@ def main(seconds: float = 8.0) -> int:
         subprocess.run([sys.executable, "-m", "roboinfant.cli", "certs", certs, "--hosts",
                         f"{A_ROOT},{A_B},{A_C}"], check=True, capture_output=True)
         g = graph_file(pathlib.Path(d) / "abc.toml", certs)
-        with Up(g, "--duration", "600", certs=certs) as one:
-            base = rate(one, seconds)
-            one.stop()
-        with Hosts() as net:
-            with three(net, g, "--duration", "600") as a, \
-                    Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")), \
-                    Up(g, "--host", "c", connect=f"tls/{A_C}:{PORT}", prefix=net.run("c")):
-                ours = rate(a, seconds)
+        ours, base = [], []
+        for _ in range(repeats):  # one host, then three, brought up afresh each time
+            with Up(g, "--duration", "600", certs=certs) as one:
+                base.append(rate(one, seconds))
+                one.stop()
+            with Hosts() as net:
+                with three(net, g, "--duration", "600") as a, \
+                        Up(g, "--host", "b", connect=f"tls/{A_B}:{PORT}", prefix=net.run("b")), \
+                        Up(g, "--host", "c", connect=f"tls/{A_C}:{PORT}", prefix=net.run("c")):
+                    ours.append(rate(a, seconds))
     report("loop-hosts", ours, base, "steps/s", higher_is_better=True)
-    print(f"loop-hosts: {ours:.0f} steps/s on three namespaces, {base:.0f} on one host "
-          "(target >= 0.8x)", flush=True)
+    print(f"loop-hosts: runs on three namespaces {', '.join(f'{r:.0f}' for r in ours)} "
+          f"steps/s, on one host {', '.join(f'{r:.0f}' for r in base)} (target >= 0.8x)",
+          flush=True)
     return 0
 
 

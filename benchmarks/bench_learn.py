@@ -15,7 +15,7 @@ import dataclasses
 import sys
 import time
 
-from benchmarks.common import report
+from benchmarks.common import REPEATS, report
 from roboinfant.learner import childhood, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
@@ -30,9 +30,11 @@ def rate(cfg: PursuitConfig) -> float:
 
 def main() -> int:
     base = PursuitConfig(eval_every=10**12, envs=64, total_steps=2_000_000)  # no evaluations
-    ours = rate(base)
-    single = rate(dataclasses.replace(base, envs=1, total_steps=200_000))
-    loop = rate(dataclasses.replace(base, compiled=False, total_steps=400_000))
+    ours, single, loop = [], [], []
+    for _ in range(REPEATS):  # the three side by side in each repeat's minute
+        ours.append(rate(base))
+        single.append(rate(dataclasses.replace(base, envs=1, total_steps=200_000)))
+        loop.append(rate(dataclasses.replace(base, compiled=False, total_steps=400_000)))
     report("learn-steps", ours, single, "steps/s", higher_is_better=True)
     report("learn-compiled", ours, loop, "steps/s", higher_is_better=True)
     return 0

@@ -133,12 +133,12 @@ def main(repeats: int = 5, rounds: int = 500) -> int:
               f" raw zenoh {med['raw-main', name]:.0f} us (median of {repeats} x {rounds})")
     for name in SIZES:
         if dora:
-            report(f"peer-dora-{name}", med["ours", name], med["dora", name], "us",
+            report(f"peer-dora-{name}", res["ours", name], res["dora", name], "us",
                    higher_is_better=False)
         else:
             print(f"peer-dora-{name}: skipped (dora-rs is not installed: "
                   "pip install -e '.[bench]')")
-    report("bus-hop", med["ours", "frame"], med["raw", "frame"], "us", higher_is_better=False)
+    report("bus-hop", res["ours", "frame"], res["raw", "frame"], "us", higher_is_better=False)
     return 0
 
 

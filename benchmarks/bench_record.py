@@ -27,7 +27,7 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
 from benchmarks.bench_loop import over_bus
-from benchmarks.common import report
+from benchmarks.common import REPEATS, report
 from roboinfant import bus, msgs, record, topics
 from roboinfant.learner import offline
 from tests.integration.harness import free_endpoint
@@ -143,7 +143,7 @@ def plain_writer_mbps(mix: list[list[tuple[str, bytes]]], steps: int = 2000) -> 
 def record_mbps() -> None:
     mix = step_mix(image_pool())
     baseline = plain_writer_mbps(mix)
-    best = 0.0
+    best, top = 0.0, 300
     with tempfile.TemporaryDirectory() as tmp:
         for steps in (300, 600, 900, 1200, 1600, 2000, 2500, 3000, 4000):
             ok, _, mbps = keeps_up(steps, 4.0, tmp, mix)
@@ -152,7 +152,16 @@ def record_mbps() -> None:
             if not ok:
                 break
             best = max(best, mbps)
-    report("record-mbps", best, baseline, "MB/s", higher_is_better=True)
+            top = steps
+        # then the highest lossless rate again, beside the plain writer, repeat by repeat
+        ours, plain = [], []
+        for _ in range(REPEATS):
+            ok, _, mbps = keeps_up(top, 4.0, tmp, mix)
+            ours.append(mbps if ok else 0.0)
+            plain.append(plain_writer_mbps(mix))
+    print(f"record-mbps: the search's best {best:.0f} MB/s at {top} steps/s; the plain mcap "
+          f"writer {baseline:.0f} MB/s before it", flush=True)
+    report("record-mbps", ours, plain, "MB/s", higher_is_better=True)
 
 
 def record_rate() -> None:
@@ -168,13 +177,28 @@ def record_rate() -> None:
             best = rate
             if best >= 1.5 * loop:  # past what the loop makes, with room: enough shown
                 break
-    report("record-rate", best, loop, "msg/s", higher_is_better=True)
+    # a capacity, not a speedup: the search stops once past 1.5x what the loop makes
+    print(f"CAPACITY name=record-rate at_least={best:.0f} unit=msg/s loop_makes={loop:.0f} "
+          f"enough={int(best >= loop)}", flush=True)
+
+
+def library_indexed_pairs(path: str) -> int:
+    """The comparison: the mcap library's own indexed read of the three streams
+    (``make_reader(...).iter_messages(topics=...)``, through the summary's chunk index), each
+    message decoded, as ``babyhood fit`` needs them. (Not ``record.scan``: that is ours.)"""
+    from mcap.reader import make_reader
+    keys = [topics.key("tracker/flow"), topics.key("motor/wheels"), topics.key("sim/truth")]
+    n = 0
+    with open(path, "rb") as fh:
+        for _schema, _channel, message in make_reader(fh).iter_messages(topics=keys):
+            msgs.decode(message.data)
+            n += 1
+    return n
 
 
 def full_scan_pairs(path: str):
-    """The comparison: the mcap library's reader through every record of the file (CRCs
-    checked), keeping and decoding the three streams. (Not ``record.scan``: that is ours, and
-    made quicker would move the baseline.)"""
+    """The mcap library's reader through every record of the file (CRCs checked), keeping and
+    decoding the three streams: what reading without an index costs (printed, not the line)."""
     keys = {topics.key("tracker/flow"), topics.key("motor/wheels"), topics.key("sim/truth")}
     channels: dict[int, str] = {}
     n = 0
@@ -201,15 +225,21 @@ def fit_indexed(n_messages: int = 102_000) -> None:
             if k % 135 == 134:  # the recorder flushes every 0.5 s; lockstep makes ~270 steps/s
                 w.flush()
         w.close()
-        t0 = time.perf_counter()
-        pairs, *_ = offline.read_pairs(path)
-        t_index = time.perf_counter() - t0
+        t_index, t_lib = [], []
+        for _ in range(REPEATS):  # ours and the library's indexed read, alternating
+            t0 = time.perf_counter()
+            pairs, *_ = offline.read_pairs(path)
+            t_index.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            library_indexed_pairs(path)
+            t_lib.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         full_scan_pairs(path)
         t_scan = time.perf_counter() - t0
         print(f"fit-indexed: {6 * steps} messages, {os.path.getsize(path) / 1e6:.0f} MB, "
-              f"{len(pairs.actions)} pairs", flush=True)
-    report("fit-indexed", t_index, t_scan, "s", higher_is_better=False)
+              f"{len(pairs.actions)} pairs; a full scan without the index {t_scan:.2f} s",
+              flush=True)
+    report("fit-indexed", t_index, t_lib, "s", higher_is_better=False)
 
 
 def main() -> int:

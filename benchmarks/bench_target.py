@@ -18,7 +18,7 @@ import time
 import cv2
 import numpy as np
 
-from benchmarks.common import report
+from benchmarks.common import interleaved, report
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.envs import PRESETS
@@ -100,9 +100,9 @@ def main() -> int:
         for img, (x, y, s) in zip(pics, states, strict=True):
             exhaustive(tr, img, window(cfg, x, y, s, img), s)
 
-    t_ours, t_base = timed(ours_local), timed(base_local)
-    report("target-local", t_ours / len(pics) * 1e3, t_base / len(pics) * 1e3, "ms/frame",
-           higher_is_better=False)
+    t_ours, t_base = interleaved(lambda: timed(ours_local, 2) / len(pics) * 1e3,
+                                 lambda: timed(base_local, 2) / len(pics) * 1e3)
+    report("target-local", t_ours, t_base, "ms/frame", higher_is_better=False)
 
     some = list(zip(pics, states, strict=True))[::8]
     for img, (x, y, s) in some:  # lost: the whole image, found where the exhaustive one is
@@ -120,9 +120,9 @@ def main() -> int:
         for img, (_x, _y, s) in some:
             exhaustive(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
 
-    t_ours, t_base = timed(ours_search, 2), timed(base_search, 2)
-    report("target-search", t_ours / len(some) * 1e3, t_base / len(some) * 1e3, "ms/frame",
-           higher_is_better=False)
+    t_ours, t_base = interleaved(lambda: timed(ours_search, 1) / len(some) * 1e3,
+                                 lambda: timed(base_search, 1) / len(some) * 1e3)
+    report("target-search", t_ours, t_base, "ms/frame", higher_is_better=False)
     return 0
 
 

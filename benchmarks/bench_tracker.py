@@ -11,7 +11,7 @@ import sys
 import cv2
 import numpy as np
 
-from benchmarks.common import best_time, report
+from benchmarks.common import REPEATS, best_time, interleaved, report
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH, match_blocks
 from roboinfant.world_sim.core import World
@@ -42,9 +42,10 @@ def run(windows: int) -> str:
     ours_dy, ours_dx, _, _ = match_blocks(prev, cur, ys, xs)
     base_dy, base_dx = opencv_loop(prev, cur, ys, xs)
     assert np.array_equal(ours_dy, base_dy) and np.array_equal(ours_dx, base_dx)
-    t_ours = best_time(lambda: match_blocks(prev, cur, ys, xs), number=200)
-    t_base = best_time(lambda: opencv_loop(prev, cur, ys, xs), number=100)
-    return report(f"tracker-{windows}", t_ours * 1e3, t_base * 1e3, "ms/frame",
+    t_ours, t_base = interleaved(
+        lambda: 1e3 * best_time(lambda: match_blocks(prev, cur, ys, xs), repeat=3, number=200),
+        lambda: 1e3 * best_time(lambda: opencv_loop(prev, cur, ys, xs), repeat=3, number=100))
+    return report(f"tracker-{windows}", t_ours, t_base, "ms/frame",
                   higher_is_better=False)
 
 
@@ -90,15 +91,17 @@ def run_obstacles() -> tuple[str, str]:
     match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[base],  # noqa: E731
                                       offsets=np.round(expected[:, ::-1]))
     rows_ys, rows_xs = grid(TrackerConfig(rows=10, cols=14), *size)
-    t_ours = best_time(ours, number=len(frames))
-    t_flow49 = best_time(lambda: compute_flow(cfg, frames[0], frames[1]), number=100)
-    t_match = best_time(match_only, number=100)
-    t_base = best_time(lambda: opencv_loop(frames[0], frames[1], rows_ys, rows_xs), number=50)
-    line = report("tracker-obstacles", t_ours * 1e3, t_base * 1e3, "ms/frame",
-                  higher_is_better=False)
-    rest = max(t_ours - t_flow49 - t_match, 0.0)
-    share = report("detection-overhead", rest * 1e3, t_match * 1e3, "ms/frame",
-                   higher_is_better=False)
+    t_ours, t_flow49, t_match, t_base = [], [], [], []
+    for _ in range(REPEATS):  # the four timings of each repeat side by side in its minute
+        t_ours.append(1e3 * best_time(ours, repeat=3, number=len(frames)))
+        t_flow49.append(1e3 * best_time(lambda: compute_flow(cfg, frames[0], frames[1]),
+                                        repeat=3, number=100))
+        t_match.append(1e3 * best_time(match_only, repeat=3, number=100))
+        t_base.append(1e3 * best_time(lambda: opencv_loop(frames[0], frames[1], rows_ys,
+                                                          rows_xs), repeat=3, number=50))
+    line = report("tracker-obstacles", t_ours, t_base, "ms/frame", higher_is_better=False)
+    rest = [max(o - f - m, 1e-6) for o, f, m in zip(t_ours, t_flow49, t_match, strict=True)]
+    share = report("detection-overhead", rest, t_match, "ms/frame", higher_is_better=False)
     return line, share
 
 

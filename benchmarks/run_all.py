@@ -16,10 +16,18 @@ def main() -> int:
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
     failed = 0
+    print("LOAD before " + load(), flush=True)
     for mod in BENCHES:
         print(f"== {mod}", flush=True)
         failed |= subprocess.run([sys.executable, "-m", mod], cwd=root, env=env).returncode
+    print("LOAD after " + load(), flush=True)
     return 1 if failed else 0
+
+
+def load() -> str:
+    """This machine's load average (1, 5, 15 min) and cores: what else was running."""
+    one, five, fifteen = os.getloadavg()
+    return f"load1={one:.2f} load5={five:.2f} load15={fifteen:.2f} cores={os.cpu_count()}"
 
 
 if __name__ == "__main__":

@@ -53,11 +53,11 @@ class DetourLearningConfig:
     episodes: int = doc("training episodes in all", 4000)
     envs: int = doc("rooms run side by side (one batch; the parents grade per batch)", 100)
     alpha: float = doc("learning rate", 0.2)
-    gamma: float = doc("discount per decision", 0.97)
+    gamma: float = doc("discount per decision (a room runs out within its reach)", 0.99)
     step_cost: float = doc("cost of each decision avoidance takes (a detour should end)", 0.0)
     shaping: float = doc("potential-based shaping: the ball's remembered distance, camera "
                          "heights, times this (0: the contact and collision alone)", 0.0)
-    epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.3)
+    epsilon: float = doc("exploration at the start (falls linearly to a tenth of it)", 0.15)
     promote: float = doc("a batch's clean success at which the parents make the rooms harder",
                          0.7)
     episode_frames: int = doc("frames before a training room ends without contact (a room "
