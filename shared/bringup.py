@@ -40,7 +40,7 @@ class Sizes:
     babble_frames: int = 4000
     pursuit_steps: int = 2_000_000
     avoid_steps: int = 1_000_000
-    detour_episodes: int = 3000  # the learned detour's graded training rooms
+    detour_episodes: int = 1500  # the learned detour's graded training rooms
     pixel_episodes: int = 8  # through pixels, each twice (the policy, random): ~20 s a pair
     bus_episodes: int = 4  # the first pixel episodes again, through the five processes
     youth_rooms: int = 4  # through pixels, each run four ways (youth, paper, pursuit, random)
@@ -189,12 +189,13 @@ def youth(run: Run) -> dict:
     ev = ["eval", "youth", "--policy", run.path("youth.npz"), "--model",
           run.path("sensorimotor.npz"), "--seed", str(100 + run.seed), "--list"]
     text = _cli(ev + ["--pixels", "--episodes", str(s.youth_rooms), "--figures",
-                      run.path("figures")], run.log)
+                      run.path("figures"), "--no-learned"], run.log)  # learned: geometric
     y = _line(text, "YOUTH")
     bus_text = _cli(ev + ["--bus", "--no-baseline", "--episodes", str(s.bus_rooms), "--listen",
                           run.listen, "--record", run.path("youth.mcap")], run.log)
     bus = _line(bus_text, "YOUTH")
-    out = {k: float(v) for k, v in y.items() if k not in ("episodes", "world")}
+    out = {k: float(v) for k, v in y.items()  # the learned detour: the geometric rooms'
+           if k not in ("episodes", "world") and not k.startswith("learned_")}
     geo_text = _cli(ev[:-1] + ["--episodes", str(s.geometric_rooms), "--planner"], run.log)
     geo = _line(geo_text, "YOUTH")
     out.update({f"geometric_{k}": float(v) for k, v in geo.items()
@@ -236,9 +237,9 @@ STAGES = (
     Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 25),
     Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 30),
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
-          avoid, 300),
+          avoid, 170),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},
-          youth, 160),
+          youth, 230),
 )
 
 

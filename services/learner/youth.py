@@ -319,20 +319,22 @@ def _metres_per_height(world) -> float | None:
 def evaluate(make_world: Callable[[list[int]], object], policy: YouthPolicy, seeds: list[int],
              max_steps: int, seed: int = 0, reference: bool = False,
              skip_youth: bool = False, baseline: bool = True,
-             progress: Callable[[int], None] | None = None) -> dict[str, Outcome]:
+             progress: Callable[[int], None] | None = None, learned: bool = True
+             ) -> dict[str, Outcome]:
     """The coordinated robot (unless ``skip_youth``: measured elsewhere), and beside it the
     learned detour (when the policy holds one), the paper's rule, pursuit alone and a random
     policy (unless not ``baseline``: a comparison of the robot alone, as with the bus), and, if
     asked, the hand-made reference, on the same seeded rooms."""
     return {mode: run(make_world(seeds), policy, mode, max_steps, seed, progress=progress)
-            for mode in modes_of(policy, skip_youth, baseline, reference)}
+            for mode in modes_of(policy, skip_youth, baseline, reference, learned)}
 
 
-def modes_of(policy: YouthPolicy, skip_youth: bool, baseline: bool, reference: bool
-             ) -> tuple[str, ...]:
-    """The modes ``evaluate`` runs, in order."""
+def modes_of(policy: YouthPolicy, skip_youth: bool, baseline: bool, reference: bool,
+             learned: bool = True) -> tuple[str, ...]:
+    """The modes ``evaluate`` runs, in order (the learned detour with the baseline, when the
+    policy holds one and ``learned``)."""
     return ((() if skip_youth else ("youth",))
-            + (("learned",) if baseline and policy.detour_q is not None else ())
+            + (("learned",) if baseline and learned and policy.detour_q is not None else ())
             + (("paper", "pursuit", "random") if baseline else ())
             + (("reference",) if reference else ()))
 

@@ -147,6 +147,7 @@ def cmd_train_detour(args: argparse.Namespace) -> int:
         bar.update(b.rooms)
         bar.write(f"  grade {b.grade}: clean success {b.success:.2f}, collisions "
                   f"{b.collisions:.2f}, exploring {b.epsilon:.2f}", file=sys.stdout)
+        sys.stdout.flush()  # a log sees each batch as it ends
     print(f"training the detour (Q-learning over the memory state) in {cfg.episodes} graded "
           f"rooms of {env.name}, {cfg.envs} at a time", flush=True)
     t0 = time.perf_counter()
@@ -215,12 +216,12 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
         def make(s: list[int]) -> GeometricYouth:
             return GeometricYouth(rooms(s), policy.geometry)
     t0 = time.perf_counter()
-    modes = youth.modes_of(policy, bus, args.baseline, args.reference)
+    modes = youth.modes_of(policy, bus, args.baseline, args.reference, args.learned)
     with frames_bar(len(modes) * len(seeds) * policy.cfg.max_steps,
                     f"eval youth ({', '.join(modes)})") as bar:
         out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
                              reference=args.reference, skip_youth=bus, baseline=args.baseline,
-                             progress=bar.update)
+                             progress=bar.update, learned=args.learned)
     if bus:
         out["youth"] = _bus_youth(args, policy, seeds)
     world = "bus" if bus else "pixels" if args.pixels else "geometric"
@@ -382,6 +383,9 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
                                "detection")
     evaluate.add_argument("--figures", default=None, metavar="DIR",
                           help="youth: write top-view figures here")
+    evaluate.add_argument("--learned", action=argparse.BooleanOptionalAction, default=True,
+                          help="youth: with the yardsticks, also the learned detour when the "
+                               "policy holds one (`train detour`)")
     evaluate.add_argument("--reference", action="store_true",
                           help="youth: also run the hand-made avoidance over the same "
                                "observations (a yardstick, not the paper's rule)")

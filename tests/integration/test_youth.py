@@ -95,6 +95,9 @@ def test_train_detour_learns_into_the_policy_file_and_eval_runs_it_beside(youth_
     assert ev.returncode == 0, ev.stderr
     vals = dict(kv.split("=") for kv in ev.stdout.strip().splitlines()[-1].split()[1:])
     assert 0 <= float(vals["learned_success"]) <= 1 and "  learned: success=" in ev.stdout
+    off = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "2",
+                                "--no-learned"], capture_output=True, text=True, timeout=300)
+    assert "learned_success=nan" in off.stdout and "  learned:" not in off.stdout
     plain = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
                                   "2", "--no-baseline"], capture_output=True, text=True,
                            timeout=300)
