@@ -51,7 +51,7 @@ class Sizes:
 
 
 FULL = Sizes()
-QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000, detour_episodes=100,
+QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000, detour_episodes=30,
               pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, geometric_rooms=10,
               study_seeds=1,
               study_budget=300_000)

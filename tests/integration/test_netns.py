@@ -14,10 +14,9 @@ from roboinfant import msgs, record
 from tests.integration.harness import Collector, Up
 from tests.integration.netns import A_B, A_C, A_ROOT, PORT, Hosts, graph_file, three
 
-pytestmark = [pytest.mark.skipif(os.geteuid() != 0 or shutil.which("ip") is None,
-                                 reason="needs root and iproute2 to create network namespaces"),
-              # one worker at a time: every Hosts() puts the same addresses on the root side
-              pytest.mark.xdist_group("netns")]
+pytestmark = pytest.mark.skipif(
+    os.geteuid() != 0 or shutil.which("ip") is None,
+    reason="needs root and iproute2 to create network namespaces")
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
 FRAMES = 300

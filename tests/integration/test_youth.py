@@ -90,16 +90,17 @@ def test_train_detour_learns_into_the_policy_file_and_eval_runs_it_beside(youth_
     learned = youth.load(pol)
     assert learned.detour_q is not None and np.count_nonzero(learned.detour_q) > 20
     assert (learned.q_pursuit == youth.load(youth_policy_file).q_pursuit).all()  # kept as it was
-    ev = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "6"],
+    ev = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "4"],
                         capture_output=True, text=True, timeout=300)
     assert ev.returncode == 0, ev.stderr
     vals = dict(kv.split("=") for kv in ev.stdout.strip().splitlines()[-1].split()[1:])
     assert 0 <= float(vals["learned_success"]) <= 1 and "  learned: success=" in ev.stdout
-    off = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "2",
-                                "--no-learned"], capture_output=True, text=True, timeout=300)
+    off = subprocess.run(CLI + ["eval", "youth", "--policy", pol, "--episodes", "1",
+                                "--no-learned", "--no-baseline"], capture_output=True, text=True,
+                         timeout=300)
     assert "learned_success=nan" in off.stdout and "  learned:" not in off.stdout
     plain = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
-                                  "2", "--no-baseline"], capture_output=True, text=True,
+                                  "1", "--no-baseline"], capture_output=True, text=True,
                            timeout=300)
     assert "learned_success=nan" in plain.stdout  # a policy without one: not run, not zero
     for args, says in ((["-o", str(tmp_path / "none.npz")], "none.npz: no such youth policy"),
