@@ -61,10 +61,12 @@ class ExportStats:
     problems: list[str] = field(default_factory=list)
 
 
-def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT) -> ExportStats:
+def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
+           progress: Callable[[], None] | None = None) -> ExportStats:
     """Write ``src``'s messages of ``robot`` as Foxglove views into a new MCAP ``dst`` (through
     ``dst.part``, renamed when done, so an existing ``dst`` survives a failure); RecordingError
-    if ``src`` is not a recording. A damaged recording exports what came before the damage."""
+    if ``src`` is not a recording. A damaged recording exports what came before the damage.
+    ``progress`` hears each message read."""
     stats = ExportStats()
     rec = record.Recording(src)
     part = dst + ".part"
@@ -73,6 +75,8 @@ def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT) -> ExportStats
     sink = Sink(ctx, robot)
     try:
         for ch, m in record.messages(src, None, rec):
+            if progress is not None:
+                progress()
             stream = topics.stream_of(ch.topic, robot)
             if stream is None:
                 continue

@@ -237,8 +237,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     parent = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(parent):
         raise CliError(f"-o {args.output}: no directory {parent}")
+    from tqdm import tqdm  # a terminal's progress, none in logs and pipes
     try:
-        st = foxglove_sink.export(src, args.output, args.robot)
+        with tqdm(desc="export", unit="msg", disable=None, leave=False, file=sys.stderr) as bar:
+            st = foxglove_sink.export(src, args.output, args.robot, bar.update)
     except record.RecordingError as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:
