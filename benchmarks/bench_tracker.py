@@ -86,7 +86,7 @@ def run_obstacles() -> tuple[str, str]:
 
     for _ in range(10):
         ours()
-    expected = sum(f for _, f in list(det.ring)[1:])
+    expected = sum(f for _, f, _ in list(det.ring)[1:])  # as the detector sums it
     base = det.cfg.baseline
     match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[base],  # noqa: E731
                                       offsets=np.round(expected[:, ::-1]))
