@@ -93,7 +93,8 @@ def babble_model(frames: int = 3000, seed: int = 0, env: str = "empty", hold: in
 
 
 def geometric_youth(env: str, wheel_table: np.ndarray, noise_px: float = 0.0):
-    """A factory of geometric worlds placed in ``env``'s rooms, one per seed."""
+    """A factory of geometric worlds placed in ``env``'s rooms, one per seed (or, given a
+    grade, in the parents' graded youth rooms of that grade, ``layouts.graded``)."""
     from roboinfant.world_sim import layouts
     from roboinfant.world_sim.geometric import GeometricWorld
     environment = envs.load(env)
@@ -101,8 +102,9 @@ def geometric_youth(env: str, wheel_table: np.ndarray, noise_px: float = 0.0):
     if spec is None:
         raise ValueError(f"environment {env!r} has no target")
 
-    def make(seeds: list[int]) -> GeometricWorld:
-        rooms = [layouts.draw(environment, s) for s in seeds]
+    def make(seeds: list[int], grade: int | None = None) -> GeometricWorld:
+        rooms = [layouts.draw(environment, s) if grade is None
+                 else layouts.graded(environment, s, grade) for s in seeds]
         slots = max([len(r.obstacles) for r in rooms] + [1])
         world = GeometricWorld(len(seeds), wheel_table, target=spec, noise_px=noise_px,
                                max_obstacles=slots)

@@ -3,12 +3,13 @@ includes the obstacle memory, in youth rooms the parents grade as LEM grades its
 
 The switch and the obstacle gone round are the designed detour's (``detour.Detour``): avoidance
 takes control when a remembered obstacle is in the way to the ball's floor point. While it has
-control the action is argmax_a Q(s, a) over the 25 actions, where s is the memory state: the
-committed obstacle's bearing, its gap beyond the clearance circle, and the ball's remembered
-bearing. Learning is SMDP Q-learning between avoidance's decisions: pursuit's decisions in between
-count as time (discounted), each of avoidance's own decisions costs ``step_cost`` (going round
-should end), and the episode's end pays +1 for a clean contact and -1 for a collision (the
-parents stop the robot there) or for running out of time. Pure numpy.
+control the action is argmax_a Q(s, a) over the forward actions (``forward_actions``), where s
+is the memory state: the committed obstacle's bearing, its gap beyond the clearance circle, and
+the ball's remembered bearing, an action kept while that state stays the same. Learning is SMDP
+Q-learning between avoidance's choices: decisions in between count as time (discounted), each
+choice costs ``step_cost`` (going round should end), and the episode's end pays +1 for a clean
+contact and -1 for a collision (the parents stop the robot there) or for running out of time.
+Pure numpy.
 """
 
 from __future__ import annotations

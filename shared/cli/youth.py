@@ -103,12 +103,11 @@ def cmd_train_detour(args: argparse.Namespace) -> int:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file (-o); the TRAIN line."""
     from roboinfant import config as cfgmod
-    from roboinfant.inprocess import GeometricYouth
+    from roboinfant.inprocess import GeometricYouth, geometric_youth
     from roboinfant.learner import childhood, detour_training, youth
     from roboinfant.learner.detour_learning import DetourLearningConfig
     from roboinfant.learner.pursuit import PursuitConfig
     from roboinfant.world_sim import envs, layouts
-    from roboinfant.world_sim.geometric import GeometricWorld
     given = cfgmod.given(PursuitConfig, args)
     wrong = sorted(set(given) - {"seed", "envs"})
     if wrong or args.model or args.pursuit or args.switch_px is not None or args.study:
@@ -126,18 +125,12 @@ def cmd_train_detour(args: argparse.Namespace) -> int:
     if policy.geometry is None:
         raise CliError(f"-o {args.output}: holds no floor geometry (an older file); train it "
                        "again with `roboinfant train avoid`")
-    spec = env.target_spec()
-    if spec is None or env.layout != "youth":
+    if env.target_spec() is None or env.layout != "youth":
         raise CliError(f"--env {env.name}: the parents grade youth rooms (youth, youth-moving)")
-    table = childhood.wheel_table()
+    rooms = geometric_youth(args.env or "youth", childhood.wheel_table())
 
     def make(seeds: list[int], grade: int) -> GeometricYouth:
-        rooms = [layouts.graded(env, s, grade) for s in seeds]
-        world = GeometricWorld(len(seeds), table, target=spec,
-                               max_obstacles=max(len(r.obstacles) for r in rooms))
-        for i, room in enumerate(rooms):
-            world.place(i, room.ball, room.obstacles)
-        return GeometricYouth(world, policy.geometry, seed=seeds[0])
+        return GeometricYouth(rooms(seeds, grade), policy.geometry, seed=seeds[0])
 
     from tqdm import tqdm
     bar = tqdm(total=cfg.episodes, desc="train detour", unit="room", disable=None, leave=False,
