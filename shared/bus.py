@@ -172,6 +172,24 @@ def open_session(cfg: BusConfig) -> zenoh.Session:
         raise ConnectionError(session_error(cfg, str(exc))) from None
 
 
+def drain(session: zenoh.Session, robot: str = topics.DEFAULT_ROBOT,
+          timeout: float = 30.0) -> bool:
+    """Wait until the router (or the peers) has taken every put this session made so far.
+
+    A liveliness query travels the same link behind the puts and is answered only after the
+    other end has routed them, so closing the session afterwards loses nothing that is still in
+    its own send queue. False when no answer came within ``timeout`` (the far end is stuck)."""
+    try:
+        replies = session.liveliness().get(topics.liveliness_key("**", robot),
+                                           timeout=timeout)
+        t0 = time.monotonic()
+        for _ in replies:
+            pass
+        return time.monotonic() - t0 < timeout
+    except zenoh.ZError:
+        return False
+
+
 def session_error(cfg: BusConfig, text: str) -> str:
     """One line a user can act on, from zenoh's error text (its Rust source path dropped)."""
     text = " ".join(re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).split())

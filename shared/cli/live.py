@@ -145,6 +145,7 @@ def cmd_pub(args: argparse.Namespace) -> int:
             pub.put(msgs.encode(msg, seq=i))
             if i + 1 < args.count:
                 time.sleep(1.0 / args.rate)  # the asked-for rate, not a readiness wait
+        bus.drain(session, args.robot)
         pub.undeclare()
     finally:
         session.close()

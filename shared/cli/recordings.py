@@ -107,6 +107,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
             if not args.loop or stop.is_set() or sent == 0:
                 break
     finally:
+        # the last puts may still sit in this session's send queue (behind a slow subscriber)
+        if not bus.drain(session, args.robot):
+            print("roboinfant replay: the bus did not take the last messages within 30 s; "
+                  "some may be lost", file=sys.stderr)
         for tok in tokens:
             tok.undeclare()
         session.close()

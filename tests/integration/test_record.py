@@ -91,21 +91,22 @@ def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_
 def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(recording):
     """A replay exits right after its last put; what a slow subscriber has not read yet must
     still reach it. (With zenoh's shared memory the frames are the sender's buffers and died
-    with it: the tail of a replay went missing behind a busy tracker.)"""
+    with it; without it, closing the session dropped what was still in its own send queue behind
+    the blocked router: the tail of a replay went missing behind a busy tracker.)"""
     router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
     sub_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
     got: list[int] = []
     done = threading.Condition()
 
-    def slow(sample) -> None:  # a subscriber that takes 10 ms a frame: the frames queue up
-        time.sleep(0.01)
+    def slow(sample) -> None:  # a subscriber that takes 30 ms a frame: the frames queue up
+        time.sleep(0.03)
         with done:
             got.append(msgs.decode(sample.payload.to_bytes(), msgs.Frame).frame_seq)
             done.notify_all()
     try:
         sub = sub_session.declare_subscriber(topics.key("camera/frame"), slow)
         r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
-                                  "--end", "8", "--connect", endpoint],
+                                  "--end", "3", "--connect", endpoint],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         sent = int(r.stdout.split("replayed ")[1].split()[0])
