@@ -20,12 +20,13 @@ import threading
 import time
 import traceback
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import zenoh
 
 from roboinfant import msgs, topics
+from roboinfant.join import Join, subscribe_joined
 from roboinfant.signals import StopSignals
 
 log = logging.getLogger("roboinfant.bus")
@@ -430,7 +431,7 @@ class Node:
                         or not live.speaks_for(_by, zid)):
                     self._park(zid, _s, sample.payload.to_bytes())
                     return
-                self._deliver(_s, _cls, _h, sample.payload.to_bytes())
+                deliver(self, _s, _cls, _h, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(
             topics.key(stream, self.robot), _on_sample))
@@ -518,6 +519,20 @@ class Node:
 
         self._entities.append(self.session.declare_subscriber(key_expr, _on_sample))
 
+    def join(self, streams: Sequence[str], handler: Callable[[dict[str, msgs.Message]], None],
+             window: int = 64) -> Join:
+        """Call ``handler({stream: msg})`` once each of ``streams`` has delivered its message
+        for a frame (by frame_seq), on the spin thread as ``subscribe`` does (``join.Join``)."""
+        return subscribe_joined(self, streams, handler, window)
+
+    def request(self, name: str, payload: bytes, timeout: float = 5.0) -> list[bytes | None]:
+        """Ask this robot's queryable ``name``; each reply's bytes (None: an error reply).
+        Blocks: call it from a worker thread, never from a handler."""
+        assert self.session is not None
+        return [None if r.ok is None else r.ok.payload.to_bytes()
+                for r in self.session.get(topics.key(name, self.robot), payload=payload,
+                                          timeout=timeout)]
+
     def queryable(self, name: str, handler: Callable[[bytes], bytes]) -> None:
         """Answer queries on ``name`` with ``handler(payload) -> reply bytes``."""
         assert self.session is not None
@@ -551,27 +566,7 @@ class Node:
         cls, handler = self._handlers[stream]
         with self._lock:
             if not self.stop_event.is_set():  # closing: its publishers are being undeclared
-                self._deliver(stream, cls, handler, data)
-
-    def _deliver(self, stream: str, cls: type[msgs.Message], handler: Handler,
-                 data: bytes) -> None:
-        """Count, decode and hand a message to its handler (under the lock); a bad message or
-        a failing handler is counted, logged and dropped."""
-        self.received[stream] += 1
-        try:
-            msg = msgs.decode(data, cls)
-        except msgs.MessageError as exc:
-            self.rejected[stream] += 1
-            self.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
-            return
-        if msg.t > self.sim_time:
-            self.sim_time = msg.t
-        try:
-            handler(msg)
-        except Exception:
-            self.rejected[stream] += 1
-            self.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
-                                 + traceback.format_exc(limit=4))
+                deliver(self, stream, cls, handler, data)
 
     def spin(self, tick: Callable[[], None] | None = None, tick_period: float = 0.05) -> None:
         """Serve until stopped; call ``tick()`` (under the handler lock) every ``tick_period``."""
@@ -600,6 +595,29 @@ class Node:
 
 class AlreadyRunning(ConnectionError):
     """Another instance of this service of this robot is alive on the bus."""
+
+
+def deliver(node: Any, stream: str, cls: type[msgs.Message], handler: Handler,
+            data: bytes) -> None:
+    """Count, decode and hand a message to its handler (under the node's lock); a bad message
+    or a failing handler is counted on ``node``, logged and dropped (the real node and the
+    test double both deliver through this)."""
+    node.received[stream] += 1
+    try:
+        msg = msgs.decode(data, cls)
+    except msgs.MessageError as exc:
+        node.rejected[stream] += 1
+        node.bad_log.warning(stream, f"rejected message on {stream}: {exc}")
+        return
+    if msg.t > node.sim_time:
+        node.sim_time = msg.t
+    try:
+        handler(msg)
+    except Exception:
+        node.rejected[stream] += 1
+        node.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
+                             + traceback.format_exc(limit=4))
+
 
 
 def token_where(key: str) -> tuple[str, int] | None:

@@ -29,7 +29,7 @@ from roboinfant.service import EXIT_CONFIG, EXIT_REPLACED
 from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
-CLOCKED = {"world_sim", "motor", "tracker"}
+CLOCKED = {"world_sim", "motor"}
 STOP_GRACE = 2.5  # seconds between SIGTERM and SIGKILL (the whole stop stays under 3 s)
 
 

@@ -74,6 +74,21 @@ class Frame(Message):
     TYPE: ClassVar[str] = "Frame"
     episode: int = _f("int", "episode number; a change breaks the flow chain", lo=0, hi=MAX_INT)
     image: np.ndarray = _f("array", "grayscale image", dtype="|u1", shape=(None, None))
+    # the frame's causes, so that no reader joins them back from other streams
+    action: int = _f("int", "the action the world stepped with into this frame; -1: none (an "
+                     "episode's first frame, or an older sender)", lo=-1, hi=N_ACTIONS - 1,
+                     factory=lambda: -1)
+    held: bool = _f("bool", "lockstep: no command came for the last frame in time; the world "
+                    "held the last one", factory=lambda: False)
+    pointed: bool = _f("bool", "the operator points at the target in this frame (once per "
+                       "episode, its first frame)", factory=lambda: False)
+    box: np.ndarray = _f("array", "pointed: the target's image box x, y, w, h (px); empty when "
+                         "it is not in view or not pointed", dtype="<f4", shape=(None,),
+                         factory=_no_box)
+    contact: bool = _f("bool", "the robot touched the ball in the step into this frame (the "
+                       "episode's first touch)", factory=lambda: False)
+    collision: bool = _f("bool", "the robot hit an obstacle in the step into this frame",
+                         factory=lambda: False)
 
 
 @dataclass(frozen=True)
@@ -105,6 +120,10 @@ class TargetObservation(Message):
     score: float = _f("float", "normalised match error, 0 best", lo=0.0)
     episode: int = _f("int", "episode of the frame it was seen in; -1: not said (older "
                       "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
+    pointed: bool = _f("bool", "its frame carried the operator's pointing: the episode's "
+                       "first frame", factory=lambda: False)
+    contact: bool = _f("bool", "its frame's step touched the ball", factory=lambda: False)
+    collision: bool = _f("bool", "its frame's step hit an obstacle", factory=lambda: False)
 
 
 @dataclass(frozen=True)
@@ -116,6 +135,10 @@ class ObstacleCandidates(Message):
     scores: np.ndarray = _f("array", "(n,) flow difference in pixels", dtype="<f4", shape=("n",))
     episode: int = _f("int", "episode of the frame they were seen in; -1: not said (older "
                       "senders)", lo=-1, hi=MAX_INT, factory=lambda: -1)
+    pointed: bool = _f("bool", "its frame carried the operator's pointing: the episode's "
+                       "first frame", factory=lambda: False)
+    contact: bool = _f("bool", "its frame's step touched the ball", factory=lambda: False)
+    collision: bool = _f("bool", "its frame's step hit an obstacle", factory=lambda: False)
     base: np.ndarray = _f("array", "(n,) image row where each box meets the floor, px; -1: not "
                           "measured this frame", dtype="<f4", shape=(None,), factory=_no_box)
     memory: np.ndarray = _f("array", "(m, 4) remembered obstacles: floor centre x, y and radius "

@@ -30,7 +30,8 @@ class Stream:
 
 STREAMS: tuple[Stream, ...] = (
     Stream("camera/frame", msgs.Frame, "world_sim", ("tracker",), "data",
-           "grayscale camera image, one per sim step"),
+           "grayscale camera image, one per sim step, with its causes: the action stepped "
+           "into it, the operator's pointing, contact and collision"),
     Stream("tracker/flow", msgs.FlowField, "tracker", ("learner",), "data",
            "7x7 block-matching flow field of the floor (pmvf sample)"),
     Stream("tracker/target", msgs.TargetObservation, "tracker", ("learner",), "data",
@@ -47,10 +48,11 @@ STREAMS: tuple[Stream, ...] = (
            "each decision's state tuple: state, situation, previous action, reward, action"),
     Stream("arbiter/action", msgs.Action, "arbiter", ("motor",), "data",
            "the action chosen by subsumption"),
-    Stream("motor/wheels", msgs.WheelCommand, "motor", ("world_sim", "tracker"), "data",
+    Stream("motor/wheels", msgs.WheelCommand, "motor", ("world_sim",), "data",
            "wheel angular velocities, eq. (1) inputs"),
-    Stream("sim/event", msgs.SimEvent, "world_sim", ("tracker", "learner"), "data",
-           "episode start/end, contact, collision, reset; operator's target box"),
+    Stream("sim/event", msgs.SimEvent, "world_sim", (), "data",
+           "the world's log: episode start/end, contact, collision, reset, held; operator's "
+           "target box (no service reads it: a frame carries its own events)"),
     Stream("sim/truth", msgs.SimTruth, "world_sim", (), "data",
            "ground truth for evaluation only; no behaviour reads it"),
 ) + tuple(

@@ -1,19 +1,18 @@
-"""Learner adapter. babble: tracker/flow in, behavior/babble out. pursuit: tracker/target and
-sim/event in, behavior/pursuit out, sim/reset asked at each episode's end."""
+"""Learner adapter. babble: tracker/flow in, behavior/babble out. pursuit: tracker/target in
+(each observation carries its frame's events), behavior/pursuit out, sim/reset asked at each
+episode's end."""
 
 from __future__ import annotations
 
 import queue
 import threading
-import time
 from collections.abc import Callable
 
 import numpy as np
 
-from roboinfant import bus, msgs, topics
+from roboinfant import bus, msgs
 from roboinfant.learner.babble import Babbler
 from roboinfant.learner.core import LearnerConfig, parse_starts
-from roboinfant.learner.gate import EpisodeGate
 
 ZERO_VALUES = np.zeros(25, np.float32)
 
@@ -69,13 +68,11 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
             except queue.Empty:
                 continue
             try:
-                replies = node.session.get(topics.key("sim/reset", node.robot),
-                                           payload=msgs.encode(req), timeout=5.0)
-                for r in replies:
-                    why = "no reply" if r.ok is None else ""
-                    if r.ok is not None:
+                for reply in node.request("sim/reset", msgs.encode(req), timeout=5.0):
+                    why = "no reply" if reply is None else ""
+                    if reply is not None:
                         try:
-                            ans = msgs.decode(r.ok.payload.to_bytes(), msgs.ResetReply)
+                            ans = msgs.decode(reply, msgs.ResetReply)
                             why = "" if ans.ok else ans.error
                         except msgs.MessageError as exc:
                             why = f"unreadable reply: {exc}"
@@ -85,17 +82,16 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
                 if not node.stop_event.is_set():
                     node.log.warning("sim/reset failed: %s", exc)
 
-    if hasattr(node, "session"):  # a FakeNode has no session: requests are only queued
-        worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
-        worker.start()
-        node.on_close(lambda: worker.join(timeout=2.0))
+    worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
+    worker.start()
+    node.on_close(lambda: worker.join(timeout=2.0))
     return resets.put
 
 
-def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
+def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread).
-    What the tracker saw in an episode is handled after that episode's operator event (the
-    gate), whichever came first; the tick hands on what waited for an event that never came."""
+    Each observation carries its frame's events: the operator's pointing begins an episode,
+    a contact is its reward."""
     from roboinfant.learner import policy_file, pursuit
     from roboinfant.learner.online import EpisodeEnd, PursuitAgent
 
@@ -132,39 +128,28 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
                       len(done), "contact" if end.success else "timeout", end.frames,
                       min(len(done), 20), rate)
 
-    gate = EpisodeGate()
+    midway = {"asked": False, "heard": -1}  # heard: the last episode whose pointing came
 
-    def on_event(ev: msgs.SimEvent) -> None:
-        if ev.kind == "operator":
+    def on_target(obs: msgs.TargetObservation) -> None:
+        if obs.pointed:  # the episode's first frame: the operator pointed at the target
+            midway["heard"] = max(midway["heard"], obs.episode)
             if ours["next"]:
                 end = agent.close()  # the world ended it first (the parents on their own)
                 if end is not None:
                     ended(end)
-                agent.begin(ev.frame_seq)
+                agent.begin(obs.frame_seq)
             elif todo:  # world_sim's own first episode: ask for the first of ours
                 next_episode()
-            for obs in gate.opened(ev.episode):
-                observe(obs)
-        elif ev.kind == "contact":
-            agent.contact(ev.frame_seq)
-
-    def on_target(obs: msgs.TargetObservation) -> None:
-        if gate.admit(obs.episode, obs, time.monotonic()):
-            observe(obs)
-
-    midway = {"asked": False}
-
-    def tick() -> None:
-        late = gate.expired(time.monotonic())
-        for obs in late:
-            observe(obs)
-        if late and agent.start_frame is None and not midway["asked"] and (
-                todo is not None or cfg.resets == "learner"):
-            # started in the middle of an episode (a restart): no operator event will come
-            # for it, so ask for the next one rather than idle until the world's end
+        elif (obs.episode > midway["heard"] and agent.start_frame is None
+              and not midway["asked"] and (todo is not None or cfg.resets == "learner")):
+            # started in the middle of an episode (a restart): no pointing will come for it,
+            # so ask for the next one rather than idle until the world's end
             midway["asked"] = True
             node.log.info("started within an episode: asking sim/reset for the next one")
             next_episode()
+        if obs.contact:
+            agent.contact(obs.frame_seq)
+        observe(obs)
 
     def observe(obs: msgs.TargetObservation) -> None:
         action, end = agent.observe(obs.frame_seq, obs.found, obs.x, obs.size)
@@ -183,6 +168,5 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
             node.log.info("Q table written to %s", cfg.save)
 
     node.on_close(save)
-    node.subscribe("sim/event", on_event)
     node.subscribe("tracker/target", on_target)
-    return tick
+    return None

@@ -1,26 +1,22 @@
-"""Learner adapter, youth mode: tracker/target, tracker/obstacles and sim/event in;
+"""Learner adapter, youth mode: tracker/target and tracker/obstacles in (joined by frame);
 behavior/pursuit and behavior/avoid out (the arbiter lets avoidance subsume pursuit when it is
 active); sim/reset asked for the next seeded room at each episode's end."""
 
 from __future__ import annotations
 
 import dataclasses
-import time
-from collections.abc import Callable
 
 import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig, parse_rooms
-from roboinfant.learner.gate import EpisodeGate
 from roboinfant.learner.node import ZERO_VALUES, publish_state, reset_request, reset_requests
 
 
-def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
-    """Pair each frame's target observation and obstacle candidates, decide, propose; what
-    the tracker saw in an episode waits for that episode's operator event (the gate, whose
-    tick hands on what waited for an event that never came)."""
+def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
+    """Decide on each frame's target observation and obstacle candidates, joined by the
+    runtime (each carries its frame's events), and propose."""
     if not cfg.policy:
         raise ValueError("--mode youth needs --policy FILE.npz (roboinfant train avoid)")
     policy = youth.load(cfg.policy)
@@ -36,7 +32,6 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
     avoid_pub = node.publisher("behavior/avoid")
     states = node.publisher("learner/state")
     resets = reset_requests(node)
-    pending: dict[int, dict] = {}
     episode = {"seed": cfg.seed}
     # evaluation (--rooms): the rooms asked for one by one; world_sim's own first episode and
     # the one after the last are not ours
@@ -55,16 +50,34 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
             episode["seed"] += 1
             resets(reset_request(cfg.env, seed=int(episode["seed"])))
 
-    def decide(frame_seq: int, t: float) -> None:
-        got = pending.pop(frame_seq)
-        tgt = got.get("target")
-        cand: msgs.ObstacleCandidates = got["obstacles"]
+    midway = {"asked": False, "heard": -1}  # heard: the last episode whose pointing came
+
+    def on_frame(parts: dict[str, msgs.Message]) -> None:
+        """One frame's observation and candidates (the runtime's join), with their events."""
+        tgt: msgs.TargetObservation = parts["tracker/target"]  # type: ignore[assignment]
+        cand: msgs.ObstacleCandidates = parts["tracker/obstacles"]  # type: ignore[assignment]
+        frame_seq, t = tgt.frame_seq, tgt.t
+        if tgt.pointed:  # the episode's first frame: the operator pointed at the target
+            midway["heard"] = max(midway["heard"], tgt.episode)
+            if ours["next"]:
+                agent.begin(frame_seq)
+            elif todo:  # world_sim's own first episode: ask for the first of ours
+                next_episode()
+        elif tgt.episode > midway["heard"] and agent.start_frame is None and not midway["asked"]:
+            # started in the middle of an episode (a restart): no pointing will come for it,
+            # so ask for the next room rather than idle until the world's end
+            midway["asked"] = True
+            node.log.info("started within an episode: asking sim/reset for the next room")
+            next_episode()
+        if tgt.contact:
+            agent.contact(frame_seq)
+        if tgt.collision:
+            agent.collision()
         o_found = len(cand.boxes) > 0
         b = cand.boxes[0] if o_found else np.zeros(4)  # the largest comes first
         a_p, a_o, active, end = agent.observe(
-            frame_seq, bool(tgt.found) if tgt else False, tgt.x if tgt else 0.0,
-            tgt.size if tgt else 0.0, o_found, float(b[0] + b[2] / 2), float(b[2]),
-            t_y=tgt.y if tgt else 0.0, memory=cand.memory, motion=cand.motion)
+            frame_seq, bool(tgt.found), tgt.x, tgt.size, o_found, float(b[0] + b[2] / 2),
+            float(b[2]), t_y=tgt.y, memory=cand.memory, motion=cand.motion)
         pursuit_pub.put(msgs.BehaviorProposal(t=t, seq=0, frame_seq=frame_seq,
                                               behavior="pursuit", action=a_p, values=ZERO_VALUES,
                                               active=True))
@@ -80,55 +93,4 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None]:
                           np.mean([r[0] for r in done[-20:]]))
             next_episode()
 
-    def ready(frame_seq: int) -> bool:
-        got = pending.get(frame_seq, {})
-        in_episode = agent.start_frame is not None and frame_seq >= agent.start_frame
-        return "obstacles" in got and ("target" in got or not in_episode)
-
-    def arrived(frame_seq: int, part: str, msg: msgs.Message) -> None:
-        pending.setdefault(frame_seq, {})[part] = msg
-        while len(pending) > 64:  # frames whose other half never came (or strays)
-            del pending[next(iter(pending))]
-        if ready(frame_seq):
-            decide(frame_seq, msg.t)
-
-    gate = EpisodeGate()
-
-    def on_target(obs: msgs.TargetObservation) -> None:
-        if gate.admit(obs.episode, ("target", obs), time.monotonic()):
-            arrived(obs.frame_seq, "target", obs)
-
-    def on_obstacles(c: msgs.ObstacleCandidates) -> None:
-        if gate.admit(c.episode, ("obstacles", c), time.monotonic()):
-            arrived(c.frame_seq, "obstacles", c)
-
-    midway = {"asked": False}
-
-    def tick() -> None:
-        late = gate.expired(time.monotonic())
-        for part, msg in late:
-            arrived(msg.frame_seq, part, msg)
-        if late and agent.start_frame is None and not midway["asked"]:
-            # started in the middle of an episode (a restart): no operator event will come
-            # for it, so ask for the next room rather than idle until the world's end
-            midway["asked"] = True
-            node.log.info("started within an episode: asking sim/reset for the next room")
-            next_episode()
-
-    def on_event(ev: msgs.SimEvent) -> None:
-        if ev.kind == "operator":
-            if ours["next"]:
-                agent.begin(ev.frame_seq)
-            elif todo:  # world_sim's own first episode: ask for the first of ours
-                next_episode()
-            for part, msg in gate.opened(ev.episode):
-                arrived(msg.frame_seq, part, msg)
-        elif ev.kind == "contact":
-            agent.contact(ev.frame_seq)
-        elif ev.kind == "collision":
-            agent.collision()
-
-    node.subscribe("sim/event", on_event)
-    node.subscribe("tracker/target", on_target)
-    node.subscribe("tracker/obstacles", on_obstacles)
-    return tick
+    node.join(("tracker/target", "tracker/obstacles"), on_frame)

@@ -25,9 +25,6 @@ class TrackerConfig:
                      "(§4.3(a)) and publish tracker/obstacles; empty: no detection", "")
     obstacle_threshold: float = doc("obstacle detection: flow difference that flags a window, "
                                     "px", 2.0)
-    clock: str = doc("lockstep: a frame's obstacle detection waits for the command that moved "
-                     "the robot into it until world_sim says it held (no timer); realtime: at "
-                     "most 0.25 s", "lockstep")
 
     def validate(self) -> None:
         """Raise ValueError naming a bad setting."""
@@ -35,8 +32,6 @@ class TrackerConfig:
             raise ValueError("--rows and --cols must be in 1..64")
         if self.margin < 0:
             raise ValueError("--margin must be >= 0")
-        if self.clock not in ("lockstep", "realtime"):
-            raise ValueError(f"--clock must be lockstep or realtime, not {self.clock!r}")
 
 
 def grid(cfg: TrackerConfig, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,5 @@
-"""world_sim adapter: motor/wheels in; camera/frame, sim/truth, sim/event out; sim/reset."""
+"""world_sim adapter: motor/wheels in; camera/frame (with its causes), sim/truth, sim/event
+out; sim/reset."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from roboinfant import bus, msgs
+from roboinfant.actions import STOP_ACTION
 from roboinfant.world_sim import compose, envs, physics
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.parents import Parents
@@ -30,6 +32,7 @@ class SimNode:
         self.truth = node.publisher("sim/truth")
         self.events = node.publisher("sim/event")
         self.command = (0.0, 0.0)
+        self.command_action = STOP_ACTION  # the held command's action (a watchdog stop: STOP)
         self.episode = 0
         self.frame_seq = -1
         self.sent_at = 0.0
@@ -64,8 +67,10 @@ class SimNode:
                                       detail=self.world.env.name))
         self.publish_frame()
 
-    def publish_frame(self) -> None:
-        """Render and publish the current frame, its ground truth and any contact."""
+    def publish_frame(self, action: int = -1, held: bool = False) -> None:
+        """Render and publish the current frame with its causes (the ``action`` stepped into
+        it, ``held`` when that was the last command held, the operator's pointing, contact,
+        collision), its ground truth, and the events."""
         if self.cfg.max_frames and self.frames.seq >= self.cfg.max_frames:
             self.frame_seq = -2  # done: accept no more commands
             self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
@@ -81,13 +86,16 @@ class SimNode:
         if ball is not None and ball[3]:
             u, v, d, _ = ball
             box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
-        if st.collisions > self.collisions:
+        collided = st.collisions > self.collisions
+        contact = bool(st.touched and not self.touched)
+        pointed = self.select_target
+        if collided:
             self.collisions = st.collisions
             hit = np.flatnonzero(st.colliding).tolist()
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
                                           kind="collision", episode=self.episode,
                                           detail=f"obstacle {hit[0] if hit else '?'}"))
-        if st.touched and not self.touched:
+        if contact:
             self.touched = True
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
                                           kind="contact", episode=self.episode,
@@ -98,7 +106,10 @@ class SimNode:
                 t=st.t, seq=0, frame_seq=self.frame_seq, kind="operator", episode=self.episode,
                 detail="target box", box=np.asarray(box, np.float32).reshape(-1)))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
-                                   episode=self.episode, image=self.world.render()))
+                                   episode=self.episode, image=self.world.render(),
+                                   action=action, held=held, pointed=pointed,
+                                   box=box if pointed else EMPTY_F4, contact=contact,
+                                   collision=collided))
         # the rest of the ground truth after the frame: the tracker starts on it meanwhile
         w = self.world
         obs = w.obstacle_table()
@@ -111,23 +122,24 @@ class SimNode:
             collisions=st.collisions))
         self.sent_at = time.monotonic()
 
-    def step(self) -> None:
+    def step(self, held: bool = False) -> None:
         """Advance the world one step with the held command and publish the next frame; with
         the parents on their own, a finished episode is followed by their next one instead."""
         if self.own_episode_over():
             self.parents_next("contact" if self.touched else "timeout")
             return
         self.world.step(*self.command)
-        self.publish_frame()
+        self.publish_frame(self.command_action, held)
 
     def on_wheels(self, cmd: msgs.WheelCommand) -> None:
         """Realtime: the latest command holds. Lockstep: only the command for the current frame
         counts, and steps the world (one for another frame, a stray or a late one, is
         ignored)."""
+        action = cmd.action if cmd.action >= 0 else STOP_ACTION
         if self.cfg.clock != "lockstep":
-            self.command = (cmd.omega_r, cmd.omega_l)
+            self.command, self.command_action = (cmd.omega_r, cmd.omega_l), action
         elif self.started and cmd.frame_seq == self.frame_seq:
-            self.command = (cmd.omega_r, cmd.omega_l)
+            self.command, self.command_action = (cmd.omega_r, cmd.omega_l), action
             self.step()
 
     def on_reset(self, payload: bytes) -> bytes:
@@ -197,7 +209,7 @@ class SimNode:
         self.world.state.t = self.world.t0 = t  # sim time runs on; motion starts anew
         self.episode += 1
         self.episode_start_seq = self.frames.seq
-        self.command = (0.0, 0.0)
+        self.command, self.command_action = (0.0, 0.0), STOP_ACTION
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
                                       episode=self.episode, detail=detail))
         self.start()
@@ -261,14 +273,14 @@ class SimNode:
         self.returned = (service, time.monotonic())
 
     def hold(self, why: str) -> None:
-        """Lockstep without the frame's command: step with the last one, and say so on
-        sim/event (kind held) so the tracker need not wait for a command that never comes."""
+        """Lockstep without the frame's command: step with the last one, and say so in the
+        next frame (``held``) and on sim/event (kind held, for the log)."""
         self.held += 1
         self.node.bad_log.warning("lockstep", f"no wheel command for frame {self.frame_seq} "
                                   f"({why}); holding the last one")
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
                                       kind="held", episode=self.episode, detail=why))
-        self.step()
+        self.step(held=True)
 
 
 def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:

@@ -46,8 +46,7 @@ def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file, rule):
     learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file,
                                            youth_rule=rule))
     h = dict(t=0.0, seq=0)
-    node.feed("sim/event", msgs.SimEvent(**h, frame_seq=0, kind="operator", episode=0,
-                                         detail=""))
+    assert node.subscriptions == {"tracker/target", "tracker/obstacles"}  # no sim/event
     # paper: a very wide box; detour: a remembered obstacle straight in the way (the box
     # alone would not do)
     boxes = np.array([[100, 0, 150, 120]] if rule == "paper" else [[150, 0, 20, 20]],
@@ -55,12 +54,12 @@ def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file, rule):
     memory = np.array([[1.5, 0.0, 0.2, 0]] if rule == "detour" else np.zeros((0, 4)),
                       np.float32)
     big = msgs.ObstacleCandidates(**h, frame_seq=0, boxes=boxes, scores=np.ones(1, np.float32),
-                                  memory=memory)
+                                  memory=memory, episode=0, pointed=True)
     node.feed("tracker/obstacles", big)
     assert not node.sent["behavior/avoid"]  # in an episode: waits for the target as well
     node.feed("tracker/target", msgs.TargetObservation(
         **h, frame_seq=0, found=True, lost_side="none", x=160.0, y=40.0, size=36.0,
-        size_level=0, score=0.1))
+        size_level=0, score=0.1, episode=0, pointed=True))  # the episode's first frame
     avoid_p, pursuit_p = node.sent["behavior/avoid"][-1], node.sent["behavior/pursuit"][-1]
     assert avoid_p.frame_seq == pursuit_p.frame_seq == 0
     assert avoid_p.active  # a 150 px candidate is very large; a remembered one in the way

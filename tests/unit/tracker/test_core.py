@@ -131,8 +131,9 @@ def test_node_publishes_one_flow_per_frame_and_survives_bad_input():
     assert node.rejected["camera/frame"] == 1
 
 
-def test_operator_event_after_its_frame_still_selects_the_target():
-    """Zenoh may run the frame's callback before the event's: the tracker keeps recent frames."""
+def test_a_pointed_frame_selects_its_target_and_every_observation_carries_its_frame():
+    """The frame carries the operator's pointing: the tracker reads camera/frame alone, and
+    hands each frame's episode and events on with what it saw."""
 
     from roboinfant.world_sim import envs
     from roboinfant.world_sim.core import World as W
@@ -140,33 +141,46 @@ def test_operator_event_after_its_frame_still_selects_the_target():
     w = W(envs.load("target"), seed=0)
     w.reset((0, 0, 0), (0.5, 0.0))
     u, v, d, _ = w.target_image()
-    for late in (False, True):
-        node = FakeNode("tracker")
-        tracker_node.setup(node, TrackerConfig())
-        frame = msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0, image=w.render())
-        event = msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
-                              detail="target box",
-                              box=np.array([u - d / 2, v - d / 2, d, d], np.float32))
-        for stream, m in ([("camera/frame", frame), ("sim/event", event)] if late
-                          else [("sim/event", event), ("camera/frame", frame)]):
-            node.feed(stream, m)
-        seen = node.sent["tracker/target"]
-        assert len(seen) == 1 and seen[0].found and seen[0].frame_seq == 0
-        assert abs(seen[0].x - u) < 2 and abs(seen[0].y - v) < 2
+    node = FakeNode("tracker")
+    tracker_node.setup(node, TrackerConfig())
+    assert node.subscriptions == {"camera/frame"}
+    node.feed("camera/frame", msgs.Frame(
+        t=0.0, seq=0, frame_seq=0, episode=3, image=w.render(), pointed=True,
+        box=np.array([u - d / 2, v - d / 2, d, d], np.float32)))
+    node.feed("camera/frame", msgs.Frame(t=0.1, seq=1, frame_seq=1, episode=3,
+                                         image=w.render(), action=12, contact=True,
+                                         collision=True))
+    first, second = node.sent["tracker/target"]
+    assert first.found and first.frame_seq == 0 and first.pointed and first.episode == 3
+    assert abs(first.x - u) < 2 and abs(first.y - v) < 2
+    assert second.found and not second.pointed and second.contact and second.collision
+    assert not first.contact and not first.collision
 
 
 def test_operator_without_a_box_means_lost_reports():
     node = FakeNode("tracker")
     tracker_node.setup(node, TrackerConfig())
-    node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=0, kind="operator", episode=0,
-                                         detail="target box"))
     node.feed("camera/frame", msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
-                                         image=_texture()))
-    node.feed("sim/event", msgs.SimEvent(t=0.0, seq=0, frame_seq=1, kind="operator", episode=0,
-                                         detail="", box=np.ones(3, np.float32)))
-    (seen,) = node.sent["tracker/target"]
-    assert not seen.found
+                                         image=_texture(), pointed=True))
+    node.feed("camera/frame", msgs.Frame(t=0.0, seq=1, frame_seq=1, episode=1,
+                                         image=_texture(), pointed=True,
+                                         box=np.ones(3, np.float32)))
+    seen = node.sent["tracker/target"]
+    assert len(seen) == 2 and not any(s.found for s in seen)
     assert node.rejected == {}  # a box of three numbers is logged, not a rejected message
+
+
+def test_a_frame_of_an_episode_never_pointed_in_is_reported_unseen_at_once():
+    """A tracker started mid-episode never hears that episode's pointing: every frame still
+    gets its observation (the behaviours go on, searching), found False."""
+    node = FakeNode("tracker")
+    tracker_node.setup(node, TrackerConfig())
+    for k in range(3):
+        node.feed("camera/frame", msgs.Frame(t=0.1 * k, seq=k, frame_seq=40 + k, episode=2,
+                                             image=_texture()))
+    seen = node.sent["tracker/target"]
+    assert [s.frame_seq for s in seen] == [40, 41, 42]
+    assert not any(s.found or s.pointed for s in seen) and {s.episode for s in seen} == {2}
 
 
 def test_compiled_block_texture_equals_numpys_std():

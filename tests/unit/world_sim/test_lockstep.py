@@ -1,5 +1,6 @@
 """Lockstep's waiting rules: world_sim waits for a live, slow service and holds for a gone or
-restarted one; the tracker's parked detection waits for the command or world_sim's word."""
+restarted one; each frame says which action moved the world into it, and the tracker's
+detection uses it at once."""
 
 import types
 
@@ -98,8 +99,42 @@ def test_patience_below_the_timeout_is_refused():
 
 
 @pytest.mark.parametrize("clock", ["lockstep", "realtime"])
-def test_a_parked_detection_waits_for_its_command_or_for_world_sim_holding_it(
-        sensorimotor_file, monkeypatch, clock):
+def test_each_frame_carries_the_action_that_moved_the_world_into_it(monkeypatch, clock):
+    """A frame's causes travel with it: the action stepped into it (a watchdog stop is the
+    stop action; an episode's first frame has none) and whether lockstep held the last one."""
+    from roboinfant.actions import STOP_ACTION
+    node, watch, tick, now = _sim(WorldSimConfig(env="target", clock=clock, lockstep_timeout=0.5),
+                                  monkeypatch)
+
+    def wheels(k: int, action: int) -> None:
+        node.feed("motor/wheels", msgs.WheelCommand(
+            t=0, seq=k, frame_seq=k, action=action, omega_r=4.0 if action >= 0 else 0.0,
+            omega_l=4.0 if action >= 0 else 0.0,
+            reason="action" if action >= 0 else "watchdog"))
+        if clock == "realtime":
+            now[0] += 1.0  # the next step is due
+            tick()
+
+    wheels(0, 7)
+    wheels(1, -1)
+    if clock == "lockstep":
+        watch.gone_now = {"learner"}
+        now[0] += 1.0
+        tick()  # no command for frame 2: held
+    frames = node.sent["camera/frame"]
+    assert [f.action for f in frames[:3]] == [-1, 7, STOP_ACTION]
+    assert frames[0].pointed and not any(f.pointed for f in frames[1:])
+    assert not any(f.held for f in frames[:3])
+    if clock == "lockstep":
+        assert frames[3].held and frames[3].action == STOP_ACTION
+
+
+def test_a_detection_goes_out_with_its_frame_given_the_frames_action(sensorimotor_file,
+                                                                     monkeypatch):
+    """No waiting for the command on another stream: each frame's candidates go out as it is
+    handled, computed for the action the frame says moved the robot (none at an episode's
+    first frame, or where the flow is not valid)."""
+    from roboinfant.tracker.obstacles import ObstacleDetector
     from roboinfant.world_sim import envs
     from roboinfant.world_sim.core import World
 
@@ -108,39 +143,18 @@ def test_a_parked_detection_waits_for_its_command_or_for_world_sim_holding_it(
     for _ in range(4):
         images.append(w.render())
         w.step(4.0, 4.0)
-    now = [0.0]
-    monkeypatch.setattr(tracker_node, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
+    given: list = []
+    update = ObstacleDetector.update
+    monkeypatch.setattr(ObstacleDetector, "update",
+                        lambda self, image, v, valid, action, box: (given.append(action),
+                                                                    update(self, image, v, valid,
+                                                                           action, box))[1])
     node = FakeNode("tracker")
-    tick = tracker_node.setup(node, TrackerConfig(model=sensorimotor_file, clock=clock))
-
-    def frame(k: int) -> None:
+    assert tracker_node.setup(node, TrackerConfig(model=sensorimotor_file)) is None
+    assert node.subscriptions == {"camera/frame"}
+    for k, action in enumerate((-1, 24, 24, 12)):
         node.feed("camera/frame", msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
-                                             image=images[k]))
-
-    def wheels(k: int) -> None:
-        node.feed("motor/wheels", msgs.WheelCommand(t=k / 30, seq=k, frame_seq=k, action=0,
-                                                    omega_r=4.0, omega_l=4.0, reason="action"))
-
-    def detected() -> list[int]:
-        return [c.frame_seq for c in node.sent["tracker/obstacles"]]
-
-    frame(0)
-    wheels(0)
-    frame(1)
-    assert detected() == [0, 1]
-    frame(2)  # before the command for frame 1: parked
-    tick()
-    assert detected() == [0, 1]
-    wheels(1)  # the command comes: its detection goes ahead
-    assert detected() == [0, 1, 2]
-    frame(3)  # no command for frame 2 ever comes: world_sim held it
-    now[0] += 60.0
-    tick()
-    if clock == "realtime":  # at most 0.25 s
-        assert detected() == [0, 1, 2, 3]
-        return
-    assert detected() == [0, 1, 2]  # lockstep has no timer
-    node.feed("sim/event", msgs.SimEvent(t=0.1, seq=0, frame_seq=2, kind="held", episode=0,
-                                         detail="learner not alive"))
-    assert detected() == [0, 1, 2, 3]
+                                             image=images[k], action=action, held=k == 3))
+        assert [c.frame_seq for c in node.sent["tracker/obstacles"]] == list(range(k + 1))
+    assert given[0] is None and given[1:] == [24, 24, 12]
     assert np.all(np.isfinite(node.sent["tracker/obstacles"][-1].boxes))
