@@ -1,31 +1,24 @@
-"""Learner adapter. babble: tracker/flow in, behavior/babble out. pursuit: tracker/target in
-(each observation carries its frame's events), behavior/pursuit out, sim/reset asked at each
-episode's end."""
+"""Learner adapter: the mode's node. babble: tracker/flow in, behavior/babble out; pursuit
+(``pursuit_node``) and youth (``youth_node``): the learned behaviours."""
 
 from __future__ import annotations
 
-import queue
-import threading
-from collections.abc import Callable
-
-import numpy as np
-
 from roboinfant import bus, msgs
+from roboinfant.learner import pursuit
 from roboinfant.learner.babble import Babbler
-from roboinfant.learner.core import LearnerConfig, parse_starts
+from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.episodes import ZERO_VALUES
+from roboinfant.learner.pursuit_node import setup_pursuit
+from roboinfant.learner.youth_node import setup_youth
 
-ZERO_VALUES = np.zeros(25, np.float32)
 
-
-def setup(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None] | None:
-    """Declare the mode's streams; the tick of a mode that has one."""
+def setup(node: bus.Node, cfg: LearnerConfig) -> None:
+    """Declare the mode's streams."""
     if cfg.mode in ("pursuit", "youth"):
-        from roboinfant.learner import pursuit
         pursuit.warm_up()  # a late first decision would make a lockstep world hold a command
     if cfg.mode == "pursuit":
         return setup_pursuit(node, cfg)
     if cfg.mode == "youth":
-        from roboinfant.learner.youth_node import setup_youth
         return setup_youth(node, cfg)
     babbler = Babbler(hold=cfg.hold, seed=cfg.seed)
     pub = node.publisher("behavior/babble")
@@ -36,137 +29,3 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> Callable[[], None] | None:
                                       values=ZERO_VALUES, active=True))
 
     node.subscribe("tracker/flow", on_flow)
-
-
-def publish_state(pub, t: float, frame_seq: int, behavior: str, state: int, prev: int,
-                  reward: float, action: int) -> None:
-    """One decision's tuple on learner/state (the situation is the state's 92-way part)."""
-    pub.put(msgs.StateTuple(t=t, seq=0, frame_seq=frame_seq, behavior=behavior, state=state,
-                            situation=state // 25 if state >= 0 else -1, prev_action=prev,
-                            reward=reward, action=action))
-
-
-def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None,
-                  parents: str = "") -> msgs.ResetRequest:
-    """A sim/reset request: ``env`` (empty: keep), ``seed`` (-1: world_sim's), ``start``
-    (distance, bearing of the ball), or ``parents`` (lem, whole: their choice)."""
-    none = np.zeros(0)
-    return msgs.ResetRequest(t=0.0, seq=0, frame_seq=-1, env=env, seed=seed, pose=none,
-                             target=none, start=np.asarray(start if start else (), float),
-                             parents=parents)
-
-
-def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
-    """A function that asks sim/reset for a new episode from a worker thread (a zenoh query
-    must not block the callback that decided it)."""
-    resets: queue.SimpleQueue = queue.SimpleQueue()
-
-    def reset_worker() -> None:
-        while not node.stop_event.is_set():
-            try:
-                req = resets.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            try:
-                for reply in node.request("sim/reset", msgs.encode(req), timeout=5.0):
-                    why = "no reply" if reply is None else ""
-                    if reply is not None:
-                        try:
-                            ans = msgs.decode(reply, msgs.ResetReply)
-                            why = "" if ans.ok else ans.error
-                        except msgs.MessageError as exc:
-                            why = f"unreadable reply: {exc}"
-                    if why:
-                        node.log.warning("sim/reset refused (%s): %s", why, req)
-            except Exception as exc:  # the session closing under us at shutdown
-                if not node.stop_event.is_set():
-                    node.log.warning("sim/reset failed: %s", exc)
-
-    worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
-    worker.start()
-    node.on_close(lambda: worker.join(timeout=2.0))
-    return resets.put
-
-
-def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
-    """The pursuit agent on the bus; episodes restarted through sim/reset (a worker thread).
-    Each observation carries its frame's events: the operator's pointing begins an episode,
-    a contact is its reward."""
-    from roboinfant.learner import policy_file, pursuit
-    from roboinfant.learner.online import EpisodeEnd, PursuitAgent
-
-    if cfg.policy:
-        q, pcfg = policy_file.load_policy(cfg.policy)
-    else:
-        pcfg, q = pursuit.PursuitConfig(), np.zeros((pursuit.N_STATES, pursuit.N_ACTIONS))
-    agent = PursuitAgent(pcfg, q.copy(), learn=cfg.learn or not cfg.policy,
-                         epsilon=cfg.epsilon, seed=cfg.seed)
-    pub = node.publisher("behavior/pursuit")
-    states = node.publisher("learner/state")
-    resets = reset_requests(node)
-    # evaluation (--starts): the episodes asked for one by one; world_sim's own first episode
-    # and the one after the last are not ours
-    todo = parse_starts(cfg.starts) if cfg.starts else None
-    ours = {"next": todo is None}
-
-    def next_episode() -> None:
-        if todo:
-            seed, d, b = todo.pop(0)
-            resets(reset_request(cfg.env, seed=seed, start=(d, b)))
-            ours["next"] = True
-        elif todo is not None:  # all asked for: end the last one, then idle
-            resets(reset_request(cfg.env))
-            ours["next"] = False
-        elif cfg.resets == "learner":  # the parents' choice (LEM is the environment's, §4.1)
-            resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
-        # else the parents start the next episode on their own
-
-    def ended(end: EpisodeEnd) -> None:
-        done = agent.results
-        rate = np.mean([r.success for r in done[-20:]])
-        node.log.info("episode %d: %s after %d frames; success over the last %d: %.2f",
-                      len(done), "contact" if end.success else "timeout", end.frames,
-                      min(len(done), 20), rate)
-
-    midway = {"asked": False, "heard": -1}  # heard: the last episode whose pointing came
-
-    def on_target(obs: msgs.TargetObservation) -> None:
-        if obs.pointed:  # the episode's first frame: the operator pointed at the target
-            midway["heard"] = max(midway["heard"], obs.episode)
-            if ours["next"]:
-                end = agent.close()  # the world ended it first (the parents on their own)
-                if end is not None:
-                    ended(end)
-                agent.begin(obs.frame_seq)
-            elif todo:  # world_sim's own first episode: ask for the first of ours
-                next_episode()
-        elif (obs.episode > midway["heard"] and agent.start_frame is None
-              and not midway["asked"] and (todo is not None or cfg.resets == "learner")):
-            # started in the middle of an episode (a restart): no pointing will come for it,
-            # so ask for the next one rather than idle until the world's end
-            midway["asked"] = True
-            node.log.info("started within an episode: asking sim/reset for the next one")
-            next_episode()
-        if obs.contact:
-            agent.contact(obs.frame_seq)
-        observe(obs)
-
-    def observe(obs: msgs.TargetObservation) -> None:
-        action, end = agent.observe(obs.frame_seq, obs.found, obs.x, obs.size)
-        pub.put(msgs.BehaviorProposal(t=obs.t, seq=0, frame_seq=obs.frame_seq,
-                                      behavior="pursuit", action=action,
-                                      values=agent.values, active=True))
-        if agent.decided is not None:
-            publish_state(states, obs.t, obs.frame_seq, "pursuit", *agent.decided)
-        if end is not None:
-            ended(end)
-            next_episode()
-
-    def save() -> None:
-        if cfg.save:
-            policy_file.save_policy(cfg.save, agent.q, pcfg, pursuit.Curve())
-            node.log.info("Q table written to %s", cfg.save)
-
-    node.on_close(save)
-    node.subscribe("tracker/target", on_target)
-    return None

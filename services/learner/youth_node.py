@@ -11,7 +11,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.core import LearnerConfig, parse_rooms
-from roboinfant.learner.node import ZERO_VALUES, publish_state, reset_request, reset_requests
+from roboinfant.learner.episodes import ZERO_VALUES, publish_state, reset_request, reset_requests
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
