@@ -21,10 +21,11 @@ import numpy as np
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import report_loop
 from roboinfant.arbiter.core import Subsumption
-from roboinfant.learner import childhood, policy_file, pursuit
-from roboinfant.learner.core import format_starts
+from roboinfant.lab import childhood, pursuit_training
+from roboinfant.learner import policy_file, pursuit
 from roboinfant.learner.online import PursuitAgent
 from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.learner.settings import format_starts
 from roboinfant.motor.core import MotorConfig, wheel_velocities
 from roboinfant.tracker.core import FlowTracker, TrackerConfig
 from roboinfant.tracker.target import TargetConfig, TargetTracker
@@ -68,7 +69,7 @@ def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) 
 
 def main(seconds: float = 6.0) -> int:
     cfg = PursuitConfig()
-    q, _ = pursuit.train(cfg, childhood.geometric_maker(cfg))
+    q, _ = pursuit_training.train(cfg, childhood.geometric_maker(cfg))
     starts = childhood.eval_starts(cfg, 60, ENV, seed=0)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "pursuit.npz")

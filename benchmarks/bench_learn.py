@@ -16,15 +16,16 @@ import sys
 import time
 
 from benchmarks.common import REPEATS, report
-from roboinfant.learner import childhood, pursuit
+from roboinfant.lab import childhood, pursuit_training
 from roboinfant.learner.pursuit import PursuitConfig
 
 
 def rate(cfg: PursuitConfig) -> float:
     """Environment frames per second of one ``pursuit.train`` of ``cfg``, after a short one."""
-    pursuit.train(dataclasses.replace(cfg, total_steps=2_000), childhood.geometric_maker(cfg))
+    pursuit_training.train(dataclasses.replace(cfg, total_steps=2_000),
+                           childhood.geometric_maker(cfg))
     t0 = time.perf_counter()
-    _, curve = pursuit.train(cfg, childhood.geometric_maker(cfg))
+    _, curve = pursuit_training.train(cfg, childhood.geometric_maker(cfg))
     return curve.steps[-1] / (time.perf_counter() - t0)
 
 

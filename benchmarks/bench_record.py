@@ -29,7 +29,7 @@ from mcap.stream_reader import StreamReader
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import REPEATS, report
 from roboinfant import bus, msgs, record, topics
-from roboinfant.learner import offline
+from roboinfant.lab import offline
 from tests.integration.harness import free_endpoint
 
 

@@ -57,7 +57,7 @@ def run_obstacles() -> tuple[str, str]:
     import os
     import tempfile
 
-    from roboinfant.inprocess import babble_model
+    from roboinfant.lab.inprocess import babble_model
     from roboinfant.learner import babyhood
     from roboinfant.tracker.core import FlowTracker, compute_flow, empty_flow
     from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model

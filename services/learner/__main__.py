@@ -2,8 +2,8 @@
 
 import sys
 
-from roboinfant.learner.core import LearnerConfig
 from roboinfant.learner.node import setup
+from roboinfant.learner.settings import LearnerConfig
 from roboinfant.service import run_service
 
 

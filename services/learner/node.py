@@ -6,9 +6,9 @@ from __future__ import annotations
 from roboinfant import bus, msgs
 from roboinfant.learner import pursuit
 from roboinfant.learner.babble import Babbler
-from roboinfant.learner.core import LearnerConfig
 from roboinfant.learner.episodes import ZERO_VALUES
 from roboinfant.learner.pursuit_node import setup_pursuit
+from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_node import setup_youth
 
 

@@ -7,9 +7,9 @@ import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.learner import policy_file, pursuit
-from roboinfant.learner.core import LearnerConfig, parse_starts
 from roboinfant.learner.episodes import publish_state, reset_request, reset_requests
 from roboinfant.learner.online import EpisodeEnd, PursuitAgent
+from roboinfant.learner.settings import LearnerConfig, parse_starts
 
 
 def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:

@@ -10,8 +10,8 @@ import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
-from roboinfant.learner.core import LearnerConfig, parse_rooms
 from roboinfant.learner.episodes import ZERO_VALUES, publish_state, reset_request, reset_requests
+from roboinfant.learner.settings import LearnerConfig, parse_rooms
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from roboinfant.world_sim import compose, layouts, physics
-from roboinfant.world_sim import target as tgt
+from roboinfant.world_sim import ball as tgt
+from roboinfant.world_sim import exposure, layouts, physics
 from roboinfant.world_sim.camera import Camera
+from roboinfant.world_sim.cylinders import draw_cylinder, obstacle_texture
 from roboinfant.world_sim.envs import Environment, Obstacle
-from roboinfant.world_sim.obstacles import draw_cylinder, obstacle_texture
 from roboinfant.world_sim.physics import TrueParams, motor_lag, pws_velocity
 
 __all__ = ["Camera", "TrueParams", "World", "pws_velocity", "motor_lag", "integrate_pose"]
@@ -265,7 +265,7 @@ class World:
             blur = cv2.warpPerspective(self._blurred, m, (size[0], top),
                                        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                        borderMode=self._border)
-            compose.blend_far(img, blur, far)
+            exposure.blend_far(img, blur, far)
         self.labels = np.full(img.shape, LABEL_FLOOR, np.int8)
         # a depth per pixel only when an obstacle is drawn against what is nearer
         depth = np.full(img.shape, np.inf) if len(self._obs_r) else None
@@ -291,5 +291,5 @@ class World:
             return img
         noise = None if self._noise_bank is None else self._noise_bank[
             int(self.rng.integers(len(self._noise_bank)))]
-        return compose.sensor(img, gain, noise)
+        return exposure.sensor(img, gain, noise)
 

@@ -75,7 +75,7 @@ class Environment:
         """The ball of this environment, or None."""
         if self.target == "none":
             return None
-        from roboinfant.world_sim.target import TargetSpec
+        from roboinfant.world_sim.ball import TargetSpec
         return TargetSpec(radius=self.target_radius, motion=self.target,
                           speed=self.target_speed)
 

@@ -14,10 +14,10 @@ import numpy as np
 
 from roboinfant.actions import STOP_ACTION
 from roboinfant.world_sim import physics
+from roboinfant.world_sim.ball import TargetSpec
 from roboinfant.world_sim.camera import Camera
 from roboinfant.world_sim.envs import Obstacle
 from roboinfant.world_sim.physics import TrueParams, motor_lag, pws_velocity
-from roboinfant.world_sim.target import TargetSpec
 
 MAX_OBSTACLES = 8  # slots per world by default (more cost more; ``place`` needs enough)
 
@@ -27,7 +27,7 @@ class ObstacleSensor:
     """How the tracker's flow-difference detection reports an obstacle whose true image box is
     w px wide: found with probability ``1 - miss`` per decision, its box ``gain * w`` wide, at
     most ``cap`` (it flags the obstacle's upper, faster-moving part, not its rims). Measured
-    through pixels by ``roboinfant.inprocess.sensor_calibration``; gain 1, cap inf, miss 0 is
+    through pixels by ``roboinfant.lab.inprocess.sensor_calibration``; gain 1, cap inf, miss 0 is
     the truth."""
 
     gain: float = 0.7

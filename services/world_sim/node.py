@@ -10,7 +10,7 @@ import numpy as np
 
 from roboinfant import bus, msgs
 from roboinfant.actions import STOP_ACTION
-from roboinfant.world_sim import compose, envs, physics
+from roboinfant.world_sim import envs, exposure, physics
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.parents import Parents
 from roboinfant.world_sim.settings import WorldSimConfig
@@ -286,7 +286,7 @@ class SimNode:
 def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
     """Build the sim; it starts once the services it waits for are alive."""
     physics.warm_up()  # the compiled kernels loaded before the first frame and step
-    compose.warm_up()
+    exposure.warm_up()
     sim = SimNode(node, cfg)
     live = node.watch_liveliness()
     state = {"waiting": True, "since": time.monotonic()}

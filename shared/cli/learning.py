@@ -30,8 +30,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     args.output = args.output or "pursuit.npz"
     args.env = args.env or "target"
     from roboinfant import config as cfgmod
-    from roboinfant.learner import childhood, policy_file
-    from roboinfant.learner.pursuit import PursuitConfig, timed_train
+    from roboinfant.lab import childhood
+    from roboinfant.lab.pursuit_training import timed_train
+    from roboinfant.learner import policy_file
+    from roboinfant.learner.pursuit import PursuitConfig
     try:
         cfg = cfgmod.from_args(PursuitConfig, args)
         make = childhood.geometric_maker(cfg, args.env, seed=cfg.seed)
@@ -69,7 +71,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
     """`train pursuit --study lem`: steps to 80 % with LEM and uniform starts per task size."""
-    from roboinfant.learner import childhood, lem_study
+    from roboinfant.lab import childhood, lem_study
     seeds = list(range(cfg.seed, cfg.seed + args.study_seeds))
     budget = cfg.total_steps
     print(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
@@ -106,7 +108,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         return cmd_eval_youth(args)
     if args.env is None:
         args.env = "target"
-    from roboinfant.learner import childhood, policy_file
+    from roboinfant.lab import childhood
+    from roboinfant.learner import policy_file
     if args.bus and args.pixels:
         raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
     try:
@@ -142,8 +145,8 @@ def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
     childhood`, embedded router)."""
     import numpy as np
 
-    from roboinfant import bus_eval
     from roboinfant.cli.common import on_bus
+    from roboinfant.lab import bus_eval
     eps = on_bus(args, lambda log: bus_eval.run_pursuit(
         os.path.abspath(args.policy), starts, args.env, cfg.max_steps, args.listen, log,
         timeout=60 + 30 * len(starts), record=args.record))

@@ -148,7 +148,8 @@ def cmd_diff(args: argparse.Namespace) -> int:
 def cmd_babyhood_fit(args: argparse.Namespace) -> int:
     """§3 off-line: averaged pmvfs (LMedS), SVD, principal motions, coefficients, figures."""
     from roboinfant import record
-    from roboinfant.learner import babyhood, offline
+    from roboinfant.lab import offline
+    from roboinfant.learner import babyhood
     try:
         res = offline.fit_file(existing_file(args.file), args.robot)
     except (record.RecordingError, ValueError) as exc:

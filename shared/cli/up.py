@@ -266,7 +266,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_bringup(args: argparse.Namespace) -> int:
     """Babyhood, childhood and youth in order, each from the last one's files; the report."""
-    from roboinfant import bringup
+    from roboinfant.lab import bringup
     t0 = time.monotonic()
     try:
         run = bringup.bringup(args.out, args.seed, args.quick, args.force, args.listen,
@@ -315,7 +315,7 @@ def add_parsers(sub) -> None:
     run.add_argument("service", help=", ".join(SERVICES))
     bu = sub.add_parser("bringup", help="the whole upbringing: babyhood, childhood, youth, "
                         "and a report")
-    from roboinfant import bringup as bringup_mod
+    from roboinfant.lab import bringup as bringup_mod
     bringup_mod.add_arguments(bu)
 
 

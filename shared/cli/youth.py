@@ -30,15 +30,8 @@ def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
 def cmd_train_avoid(args: argparse.Namespace) -> int:
     """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
     from roboinfant import config as cfgmod
-    from roboinfant.learner import (
-        avoid,
-        avoid_training,
-        childhood,
-        policy_file,
-        pursuit,
-        youth,
-        youth_figures,
-    )
+    from roboinfant.lab import avoid_training, childhood, pursuit_training, youth_figures
+    from roboinfant.learner import avoid, policy_file, pursuit, youth
     from roboinfant.learner.pursuit import PursuitConfig
     from roboinfant.world_sim.geometric import GeometricWorld
     for flag, value in (("--env", args.env), ("--compare-uniform", args.compare_uniform or None),
@@ -66,7 +59,8 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
           f"{t_cfg.envs} geometric worlds", flush=True)
     t0 = time.perf_counter()
     visits = np.zeros((pursuit.N_STATES, 25), np.int64)
-    q_t, curve = pursuit.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps), visits)
+    q_t, curve = pursuit_training.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps),
+                                        visits)
     secs = time.perf_counter() - t0
     ycfg = youth.YouthConfig() if args.switch_px is None else youth.YouthConfig(
         switch_px=args.switch_px)
@@ -103,8 +97,9 @@ def cmd_train_detour(args: argparse.Namespace) -> int:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file (-o); the TRAIN line."""
     from roboinfant import config as cfgmod
-    from roboinfant.inprocess import GeometricYouth, geometric_youth
-    from roboinfant.learner import childhood, detour_training, youth
+    from roboinfant.lab import childhood, detour_training
+    from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
+    from roboinfant.learner import youth
     from roboinfant.learner.detour_learning import DetourLearningConfig
     from roboinfant.learner.pursuit import PursuitConfig
     from roboinfant.world_sim import envs, layouts
@@ -167,8 +162,9 @@ def _line(o) -> str:
 def cmd_eval_youth(args: argparse.Namespace) -> int:
     """The coordinated robot beside the paper's rule, pursuit alone and random on seeded
     rooms; the YOUTH line (a success: a contact in an episode with no collision)."""
-    from roboinfant.inprocess import GeometricYouth, PixelYouth, geometric_youth
-    from roboinfant.learner import childhood, youth, youth_figures
+    from roboinfant.lab import childhood, youth_figures
+    from roboinfant.lab.inprocess import GeometricYouth, PixelYouth, geometric_youth
+    from roboinfant.learner import youth
     from roboinfant.world_sim import envs, layouts
     try:
         policy = youth.load(args.policy)
@@ -288,7 +284,7 @@ def cmd_eval_detection(args: argparse.Namespace) -> int:
     """Obstacle detection through pixels against the renderer's labels (§4.3(a)): windows'
     precision and recall by distance, the memory's hold on the obstacle in the footprint's
     path, the floor sightings' distance error; the DETECTION line."""
-    from roboinfant.inprocess import detection_study
+    from roboinfant.lab.inprocess import detection_study
     if not args.model:
         raise CliError("eval detection needs --model sensorimotor.npz (the expected flow)")
     _load_babyhood(args.model)
@@ -314,8 +310,8 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
     """The coordinated behaviour's episodes through the five processes (`up youth`)."""
     import numpy as np
 
-    from roboinfant import bus_eval
     from roboinfant.cli.common import on_bus
+    from roboinfant.lab import bus_eval
     from roboinfant.learner import youth
     eps = on_bus(args, lambda log: bus_eval.run_youth(
         os.path.abspath(args.policy), os.path.abspath(args.model), seeds, args.env,
@@ -332,8 +328,9 @@ def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
 def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed: int,
                       policy) -> str:
     """Fig. 11: a frame of the pixel pipeline, pursuing in a room, with its candidates."""
-    from roboinfant.inprocess import PixelYouth
-    from roboinfant.learner import pursuit, youth_figures
+    from roboinfant.lab import youth_figures
+    from roboinfant.lab.inprocess import PixelYouth
+    from roboinfant.learner import pursuit
     world = PixelYouth([seed], table, args.env, args.model)
     trk = pursuit.Tracker(1, policy.pursuit_cfg.width)
     rng = np.random.default_rng(seed)

@@ -48,7 +48,7 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
     assert 0 <= numbers["avoid"]["detour_top_grade"] <= 4
     assert 0 <= numbers["youth"]["geometric_learned_success"] <= 1
     page = (out / "report.html").read_text()
-    from roboinfant import report
+    from roboinfant.lab import report
     for name, _caption in report.FIGURES:
         assert f'<figure id="{name}"><img src="data:image/png;base64,' in page, name
     for stem in ("pursuit", "youth"):
@@ -80,7 +80,7 @@ def test_the_report_shown_in_a_browser(quick_run):
     browser.chromium()  # pytest.skip with the reason where there is none
     out, r = quick_run
     assert r.returncode == 0
-    from roboinfant import report
+    from roboinfant.lab import report
     seen = browser.render(str(out / "report.kept.html"), screenshot=str(out / "report.png"))
     widths = {i["id"]: i["width"] for i in seen["imgs"]}
     for name, _caption in report.FIGURES:

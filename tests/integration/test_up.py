@@ -69,8 +69,9 @@ def test_malformed_messages_are_counted_never_fatal():
         col = Collector(s, ["motor/wheels"])
         col.wait(lambda m: len(m["motor/wheels"]) >= 10)
         # what the babyhood graph's services subscribe to (pursuit streams have no reader here)
-        subscribed = {"camera/frame": ("tracker",), "tracker/flow": ("learner",), "behavior/babble": ("arbiter",),
-                      "arbiter/action": ("motor",), "motor/wheels": ("world_sim",)}
+        subscribed = {"camera/frame": ("tracker",), "tracker/flow": ("learner",),
+                      "behavior/babble": ("arbiter",), "arbiter/action": ("motor",),
+                      "motor/wheels": ("world_sim",)}
         assert all(set(v) <= set(topics.lookup(k).subscribers) for k, v in subscribed.items())
         wrong_type = msgs.encode(msgs.Action(t=0, seq=0, frame_seq=0, action=1, source="x"))
         bad = [b"\x00\xff garbage", msgpack.packb({"_type": "Frame", "_v": 1}), wrong_type,

@@ -63,7 +63,7 @@ def test_non_finite_flows_and_speeds_are_skipped_and_counted(tmp_path):
     or truth message is dropped and counted, and every good one is kept, as decode would."""
     from benchmarks.bench_record import step_messages
     from roboinfant import record, topics
-    from roboinfant.learner import offline
+    from roboinfant.lab import offline
 
     def poisoned(path, bad_flow: int | None, bad_truth: int | None, drop: bool = False
                  ) -> None:
@@ -102,7 +102,7 @@ def test_flows_of_another_grid_are_skipped_and_named(tmp_path):
     failing on arrays of two shapes."""
     from benchmarks.bench_record import step_messages
     from roboinfant import record, topics
-    from roboinfant.learner import offline
+    from roboinfant.lab import offline
 
     def recording(path, others: bool) -> None:
         """200 steps; from frame 120 on the flows are 13x13 (``others``) or absent."""
@@ -133,7 +133,7 @@ def _true_floor_flow(centers: np.ndarray) -> np.ndarray:
     """(25, w, 2) the renderer's own floor flow of each action over one frame at steady
     wheels: the true camera's homography and eq. (1) with the true wheels (the test reads the
     truth; the robot never does)."""
-    from roboinfant.learner import childhood
+    from roboinfant.lab import childhood
     from roboinfant.world_sim.camera import Camera
     from roboinfant.world_sim.physics import TrueParams
     cam, p, dt = Camera(), TrueParams(), 1 / 30

@@ -6,7 +6,7 @@ import logging
 from roboinfant import msgs
 from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import node as learner_node
-from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.settings import LearnerConfig
 from roboinfant.testing import FakeNode
 
 

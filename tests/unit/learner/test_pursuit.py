@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from roboinfant import curriculum
-from roboinfant.learner import childhood, policy_file, pursuit
+from roboinfant.lab import childhood, pursuit_training
+from roboinfant.learner import policy_file, pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 from roboinfant.world_sim.geometric import GeometricWorld
 
@@ -65,7 +66,7 @@ def test_lem_moves_on_when_success_is_high():
 @pytest.fixture(scope="module")
 def trained():
     cfg = PursuitConfig(seed=0)
-    q, curve, secs = pursuit.timed_train(cfg, childhood.geometric_maker(cfg))
+    q, curve, secs = pursuit_training.timed_train(cfg, childhood.geometric_maker(cfg))
     return q, cfg, curve, secs
 
 
@@ -111,7 +112,7 @@ def test_geometric_world_contact_and_view():
 
 def test_moving_target():
     cfg = PursuitConfig(seed=1, target_motion="circle")
-    q, _curve = pursuit.train(cfg, childhood.geometric_maker(cfg, env="moving-target"))
+    q, _curve = pursuit_training.train(cfg, childhood.geometric_maker(cfg, env="moving-target"))
     success, _ = childhood.evaluate(q, cfg, 100, pixels=False, env="moving-target", seed=100)
     assert success >= 0.8
 
@@ -142,7 +143,7 @@ def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, win
     """The compiled chunks and evaluations (``pursuit_compiled``) replace ``train``'s Python
     loops: the same draws from the same generators give the same table, visits and curve (the
     evaluations' greedy success), bit for bit."""
-    from roboinfant.learner import pursuit_compiled
+    from roboinfant.lab import pursuit_compiled
     chunks, evaluations = [], []
     real_run, real_evaluate = pursuit_compiled.Trainer.run, pursuit_compiled.Trainer.evaluate
 
@@ -162,7 +163,7 @@ def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, win
     for compiled in (True, False):
         c = PursuitConfig(**{**cfg.__dict__, "compiled": compiled})
         visits = np.zeros((pursuit.N_STATES, 25), np.int64)
-        q, curve = pursuit.train(c, childhood.geometric_maker(c, env), visits=visits)
+        q, curve = pursuit_training.train(c, childhood.geometric_maker(c, env), visits=visits)
         out[compiled] = q, visits, curve
         assert len(chunks) == 3, "one compiled chunk per evaluation, none without --compiled"
         assert len(evaluations) == 4, "every evaluation compiled, none without --compiled"
@@ -175,7 +176,7 @@ def test_compiled_training_equals_the_loop_in_python(monkeypatch, env, envs, win
 
 
 def test_worlds_with_obstacles_train_in_python():
-    from roboinfant.learner import avoid_training, pursuit_compiled
+    from roboinfant.lab import avoid_training, pursuit_compiled
     from roboinfant.world_sim.envs import Obstacle
     cfg = PursuitConfig(envs=4)
     world = childhood.geometric_maker(cfg)(4)
@@ -196,7 +197,7 @@ def test_cached_kernels_are_dropped_when_a_module_they_build_on_changes(monkeypa
 
     import numba
 
-    from roboinfant.learner import pursuit_compiled
+    from roboinfant.lab import pursuit_compiled
     flushed = []
     kernels = [f for f in vars(pursuit_compiled).values()
                if isinstance(f, numba.core.registry.CPUDispatcher)]

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from roboinfant import egomotion
-from roboinfant.inprocess import GeometricYouth, geometric_youth
-from roboinfant.learner import childhood, youth
+from roboinfant.lab import childhood
+from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
+from roboinfant.learner import youth
 
 
 def test_a_success_is_a_contact_in_an_episode_with_no_collision():

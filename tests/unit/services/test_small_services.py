@@ -8,7 +8,7 @@ from roboinfant.arbiter import node as arbiter_node
 from roboinfant.arbiter.core import STOP_ACTION, ArbiterConfig, Subsumption
 from roboinfant.learner import node as learner_node
 from roboinfant.learner.babble import Babbler
-from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.settings import LearnerConfig
 from roboinfant.motor import node as motor_node
 from roboinfant.motor.core import MotorConfig, split_action, watchdog_expired, wheel_velocities
 from roboinfant.testing import FakeNode
@@ -160,7 +160,7 @@ def test_bad_resets_change_nothing():
 
 
 def test_learner_starts_parse_and_refuse_clearly():
-    from roboinfant.learner.core import LearnerConfig, format_starts, parse_starts
+    from roboinfant.learner.settings import LearnerConfig, format_starts, parse_starts
     starts = [(100, 0.7213, 0.29), (101, 0.5, -0.4)]
     assert parse_starts(format_starts(starts)) == starts  # floats exactly
     for text, words in (("1,0.5", "not seed,distance,bearing"), ("x,0.5,0.1", "not seed"),

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from roboinfant import egomotion
-from roboinfant.learner import childhood
+from roboinfant.lab import childhood
 from roboinfant.world_sim.camera import Camera
 from roboinfant.world_sim.physics import TrueParams
 

@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from mcap.records import Message
 
 from roboinfant import mcap_salvage, msgs, record
-from roboinfant.learner import offline
+from roboinfant.lab import offline
 
 STREAMS = ("camera/frame", "tracker/flow", "motor/wheels")
 FLUSHES = 8

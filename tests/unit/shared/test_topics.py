@@ -24,7 +24,7 @@ def _setup(service):
     obstacle detection on."""
     if service == "learner":
         from roboinfant.learner import node as learner_node
-        from roboinfant.learner.core import MODES, LearnerConfig
+        from roboinfant.learner.settings import MODES, LearnerConfig
         node = FakeNode("learner")
         for mode in MODES:
             learner_node.setup(node, LearnerConfig(mode=mode, policy=POLICY if mode == "youth"
@@ -50,7 +50,7 @@ def _setup(service):
     cfg_cls = {
         "world_sim": "roboinfant.world_sim.settings:WorldSimConfig",
         "tracker": "roboinfant.tracker.core:TrackerConfig",
-        "learner": "roboinfant.learner.core:LearnerConfig",
+        "learner": "roboinfant.learner.settings:LearnerConfig",
         "arbiter": "roboinfant.arbiter.core:ArbiterConfig",
         "motor": "roboinfant.motor.core:MotorConfig",
     }[service]

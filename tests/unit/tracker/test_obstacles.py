@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roboinfant.inprocess import detection_study
+from roboinfant.lab.inprocess import detection_study
 from roboinfant.tracker.core import TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import ExpectedFlow, blend, load_model
 

@@ -7,8 +7,8 @@ import pytest
 from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
-from roboinfant.world_sim import compose, core, envs, physics
-from roboinfant.world_sim import target as tgt
+from roboinfant.world_sim import ball as tgt
+from roboinfant.world_sim import core, envs, exposure, physics
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -210,7 +210,7 @@ def test_compiled_image_touches_equal_the_numpy_expressions():
         blur = rng.integers(0, 256, (top, 320), dtype=np.uint8)
         want = img.copy()
         want[:top] = (img[:top] * (1 - wgt[:top]) + blur * wgt[:top] + 0.5).astype(np.uint8)
-        compose.blend_far(img, blur, wgt)
+        exposure.blend_far(img, blur, wgt)
         assert np.array_equal(img, want)
     bank = np.round(rng.normal(0.0, 40.0, (240, 320))).astype(np.int16)  # reaches both clips
     for gain in (1.0, 0.93, 1.0 + 1e-9, 1.17):
@@ -221,7 +221,7 @@ def test_compiled_image_touches_equal_the_numpy_expressions():
                 out = (out * gain).astype(np.int16)
             if noise is not None:
                 out += noise
-            assert np.array_equal(compose.sensor(img, gain, noise),
+            assert np.array_equal(exposure.sensor(img, gain, noise),
                                   np.clip(out, 0, 255).astype(np.uint8))
 
 

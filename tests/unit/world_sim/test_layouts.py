@@ -3,8 +3,8 @@ straight drive would hit, with room to go round on either side."""
 
 import numpy as np
 
-from roboinfant.inprocess import geometric_youth
-from roboinfant.learner import childhood
+from roboinfant.lab import childhood
+from roboinfant.lab.inprocess import geometric_youth
 from roboinfant.world_sim import envs, layouts
 
 

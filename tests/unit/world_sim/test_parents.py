@@ -58,7 +58,7 @@ def test_the_learner_service_does_not_import_the_simulator(youth_policy_file):
 import sys
 from roboinfant.testing import FakeNode
 from roboinfant.learner import node
-from roboinfant.learner.core import LearnerConfig
+from roboinfant.learner.settings import LearnerConfig
 for cfg in (LearnerConfig(mode="babble"), LearnerConfig(mode="pursuit"),
             LearnerConfig(mode="youth", policy={str(youth_policy_file)!r})):
     node.setup(FakeNode("learner"), cfg)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from roboinfant.learner import childhood
+from roboinfant.lab import childhood
 from roboinfant.motor.core import MotorConfig
 from roboinfant.world_sim import envs, layouts, physics
 from roboinfant.world_sim.core import World
@@ -114,9 +114,9 @@ def test_the_robot_is_one_consistent_body():
     """The wheels sit inside the bumper, and every LEM start of the pursuit task leaves the ball
     beyond touching reach and whole in view straight ahead."""
     from roboinfant import curriculum
+    from roboinfant.world_sim.ball import TargetSpec
     from roboinfant.world_sim.camera import Camera
     from roboinfant.world_sim.physics import TrueParams
-    from roboinfant.world_sim.target import TargetSpec
     assert TrueParams().wheel_base / 2 < physics.ROBOT_RADIUS
     reach = physics.ROBOT_RADIUS + TargetSpec().radius
     for level in range(5):
@@ -186,7 +186,7 @@ def test_the_planner_goes_around_a_blocker_that_a_straight_drive_hits():
 
 def test_holding_an_action_in_one_call_equals_stepping_frame_by_frame():
     from roboinfant.learner import pursuit
-    from roboinfant.world_sim.target import TargetSpec
+    from roboinfant.world_sim.ball import TargetSpec
     rng = np.random.default_rng(4)
 
     def world() -> GeometricWorld:  # the same 64 starts each time

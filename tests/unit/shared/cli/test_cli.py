@@ -232,8 +232,8 @@ def test_an_interrupted_command_says_so_and_an_interrupted_stage_ends_the_bring_
         monkeypatch, tmp_path, capsys):
     import pytest
 
-    from roboinfant import bringup
     from roboinfant.cli import live
+    from roboinfant.lab import bringup
 
     def interrupted(args):
         raise KeyboardInterrupt

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from roboinfant.learner import pursuit
+from roboinfant.lab import pursuit_training
 from roboinfant.learner.pursuit import PursuitConfig
 
 # (farthest start m, widest bearing rad): the camera sees about ±0.67 rad and 1 m
@@ -48,7 +48,7 @@ def study(base: PursuitConfig, make_world: Callable[[PursuitConfig], Callable[[i
                 cfg = replace(base, task_distance=far, task_bearing=wide, in_view=False,
                               lem=lem, seed=seed, total_steps=budget, stop_at=rate,
                               keep_best=False, max_steps=EPISODE_FRAMES)
-                _, curve = pursuit.train(cfg, make_world(cfg))
+                _, curve = pursuit_training.train(cfg, make_world(cfg))
                 got[lem].append(curve.steps_to(rate))
                 if progress is not None:
                     progress(f"size {k} ({far} m, ±{wide} rad) {'LEM' if lem else 'uniform'} "

@@ -99,7 +99,7 @@ def run_pursuit(policy: str, starts: list[tuple[int, float, float]], env: str, m
                 listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
                 ) -> list[Episode]:
     """The episode of each start (seed, distance, bearing), through `up childhood`."""
-    from roboinfant.learner.core import format_starts
+    from roboinfant.learner.settings import format_starts
     extra = {"learner": ["--policy", policy, "--env", env, "--starts", format_starts(starts)],
              "world_sim": ["--env", env]}
     return episodes_on_bus("childhood", extra, len(starts), listen, log, timeout, record=record)

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import roboinfant.envs  # noqa: F401  (registers the environments)
-from roboinfant.learner import childhood, pursuit
+import roboinfant.lab.gymnasium_envs  # noqa: F401  (registers the environments)
+from roboinfant.lab import childhood, pursuit_training
+from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 
 IDS = ["RoboInfant/Pursuit-v0", "RoboInfant/PursuitPixels-v0", "RoboInfant/Youth-v0",
@@ -59,7 +60,7 @@ def test_seeded_determinism(env_id):
 def test_plain_loop_over_the_env_equals_the_trainers_evaluation():
     cfg = PursuitConfig(total_steps=300_000, eval_every=100_000, seed=2)
     make = childhood.geometric_maker(cfg, "target", noise=0.0)
-    q, _ = pursuit.train(cfg, childhood.geometric_maker(cfg, "target", seed=2))
+    q, _ = pursuit_training.train(cfg, childhood.geometric_maker(cfg, "target", seed=2))
     env = gym.make("RoboInfant/Pursuit-v0")
     starts, ours = [], []
     for seed in range(12):

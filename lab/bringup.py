@@ -247,7 +247,7 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
             say: Callable[[str], None] = print) -> Run:
     """Run (or skip) every stage in order, then write the report; StageError on a failure
     (what earlier stages wrote is kept)."""
-    from roboinfant import report
+    from roboinfant.lab import report
     sizes = QUICK if quick else FULL
     run = Run(out, seed, sizes, listen)
     os.makedirs(run.path("logs"), exist_ok=True)

@@ -289,14 +289,14 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             "sightings": len(errors), "phantom_sightings": phantom}
 
 
-def sensor_calibration(model: str, policy, seeds: list[int], decisions: int = 60,
-                       env: str = "youth") -> dict:
+def sensor_calibration(model: str, policy, seeds: list[int], wheel_table: np.ndarray,
+                       decisions: int = 60, env: str = "youth") -> dict:
     """How the pixel pipeline's obstacle detection reports the nearest obstacle, against its
     true image box (evaluation only), while pursuing in seeded rooms: per band of true box
     width, how often a candidate is found and the median reported width (the numbers behind
     ``geometric.ObstacleSensor``)."""
-    from roboinfant.learner import childhood, pursuit
-    world = PixelYouth(seeds, childhood.wheel_table(), env, model)
+    from roboinfant.learner import pursuit
+    world = PixelYouth(seeds, wheel_table, env, model)
     trk = pursuit.Tracker(len(seeds), policy.pursuit_cfg.width)
     rng = np.random.default_rng(seeds[0])
     pairs = []

@@ -23,7 +23,8 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, N_ACTIONS
-from roboinfant.learner import childhood, pursuit
+from roboinfant.lab import childhood
+from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import N_STATES, PursuitConfig
 
 
@@ -249,7 +250,7 @@ class YouthEnv(gym.Env):
 
     def __init__(self, env: str = "youth", max_steps: int = 900, frames_per_action: int = 4,
                  render_mode: str | None = None) -> None:
-        from roboinfant.inprocess import geometric_youth
+        from roboinfant.lab.inprocess import geometric_youth
         from roboinfant.learner import avoid
         self.cfg = _config(max_steps, frames_per_action)
         self.track_cfg = avoid.tracking_config(frames_per_action=frames_per_action)
@@ -298,7 +299,7 @@ class YouthEnv(gym.Env):
 
 
 def _register() -> None:
-    here = "roboinfant.envs"
+    here = "roboinfant.lab.gymnasium_envs"
     specs = {
         "RoboInfant/Pursuit-v0": dict(entry_point=f"{here}:PursuitEnv",
                                       vector_entry_point=f"{here}:PursuitVectorEnv"),

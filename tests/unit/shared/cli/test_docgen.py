@@ -1,10 +1,11 @@
-"""docs/cli.md and docs/streams.md are what the code says now (`python -m roboinfant.docgen`)."""
+"""docs/cli.md and docs/streams.md are what the code says now
+(`python -m roboinfant.cli.docgen`)."""
 
 import os
 
 import pytest
 
-from roboinfant import docgen
+from roboinfant.cli import docgen
 
 DOCS = os.path.join(__file__.rsplit("/tests/", 1)[0], "docs")
 
@@ -14,7 +15,7 @@ def test_generated_page_is_current(name):
     with open(os.path.join(DOCS, name), encoding="utf-8") as f:
         on_disk = f.read()
     assert on_disk == docgen.pages()[name], (
-        f"docs/{name} is stale: run `.venv/bin/python -m roboinfant.docgen`")
+        f"docs/{name} is stale: run `.venv/bin/python -m roboinfant.cli.docgen`")
 
 
 def test_every_subcommand_and_stream_is_documented():

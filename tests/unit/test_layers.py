@@ -1,0 +1,128 @@
+"""The house's floors, read from the imports (an import inside a function counts):
+
+0. the floor: messages, topics, the bus runtime, configuration (``shared/`` but the tools);
+1. the services (``services/*``): each imports the floor only, never another service;
+2. the tools (recording, replay, the launcher, the monitor, Foxglove, video);
+3. the lab (``lab/``): trainers, studies, the one-process runner, the bring-up, its report;
+4. the command line (``roboinfant.cli``).
+
+No module imports one on a higher floor, and no modules import each other in a circle.
+"""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SERVICES = ("tracker", "motor", "world_sim", "learner", "arbiter")
+TOOLS = {"foxglove_view", "foxglove_sink", "foxglove_layout", "launcher", "monitor", "recorder",
+         "replay", "record", "mcap_salvage", "video"}
+# the one arrow still running up, named so that no other can join it unseen: the bring-up runs
+# the stages' commands through the CLI and reads their printed numbers (issue 28 keeps it open)
+KNOWN_UP = {("roboinfant.lab.bringup", "roboinfant.cli"),
+            ("roboinfant.lab.bringup", "roboinfant.cli.errors")}
+
+
+def modules() -> dict[str, pathlib.Path]:
+    """Every module of the package, by dotted name."""
+    roots = {"roboinfant": ROOT / "shared", "roboinfant.lab": ROOT / "lab",
+             **{f"roboinfant.{s}": ROOT / "services" / s for s in SERVICES}}
+    out = {}
+    for pkg, base in roots.items():
+        for path in base.rglob("*.py"):
+            rel = path.relative_to(base).with_suffix("").parts
+            if rel[-1] == "__init__":
+                rel = rel[:-1]
+            out[".".join((pkg, *rel))] = path
+    return out
+
+
+def floor(name: str) -> int:
+    """The floor a module stands on."""
+    parts = name.split(".")
+    if len(parts) > 1 and parts[1] in SERVICES:
+        return 1
+    if len(parts) > 1 and parts[1] == "lab":
+        return 3
+    if len(parts) > 1 and parts[1] == "cli":
+        return 4
+    return 2 if len(parts) > 1 and parts[1] in TOOLS else 0
+
+
+def imports(mods: dict[str, pathlib.Path]) -> dict[str, set[str]]:
+    """module -> the package's modules it imports, anywhere in its text."""
+    edges: dict[str, set[str]] = {m: set() for m in mods}
+    for m, path in mods.items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            edges[m] |= {n for n in names if n in mods and n != m}
+    return edges
+
+
+def circles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected groups of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                out.append(sorted(group))
+
+    for v in edges:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_module_imports_one_on_a_higher_floor():
+    edges = imports(modules())
+    up = {(a, b) for a, bs in edges.items() for b in bs if floor(b) > floor(a)}
+    assert up - KNOWN_UP == set(), sorted(up - KNOWN_UP)
+    assert KNOWN_UP <= up, "a known arrow is gone: take it off KNOWN_UP"
+
+
+def test_services_import_no_other_service():
+    edges = imports(modules())
+    sideways = sorted((a, b) for a, bs in edges.items() for b in bs
+                      if floor(a) == floor(b) == 1 and a.split(".")[1] != b.split(".")[1])
+    assert sideways == []
+
+
+def test_no_import_circles_but_the_bring_ups():
+    found = circles(imports(modules()))
+    assert all("roboinfant.lab.bringup" in group for group in found), found
+    assert len(found) <= 1
+
+
+def test_the_reader_sees_an_import_inside_a_function(tmp_path):
+    """The test's own reader: an import in a function body is an edge like any other."""
+    src = tmp_path / "m.py"
+    src.write_text("def f():\n    from roboinfant.lab import childhood\n")
+    mods = {"roboinfant.x": src, "roboinfant.lab.childhood": src}
+    assert imports(mods)["roboinfant.x"] == {"roboinfant.lab.childhood"}
+    assert floor("roboinfant.x") < floor("roboinfant.lab.childhood")
