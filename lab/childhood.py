@@ -85,9 +85,11 @@ def eval_starts(cfg: PursuitConfig, episodes: int, env: str, seed: int
 
 
 def outcomes(q: np.ndarray | None, cfg: PursuitConfig, starts: list[tuple[int, float, float]],
-             pixels: bool, env: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
+             pixels: bool, env: str, seed: int,
+             progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(success, frames) per start, greedy from ``q`` (ties by the fixed order, as on the bus)
-    or random (q None); in the geometric world or through pixels."""
+    or random (q None); in the geometric world or through pixels (``progress``: episodes
+    ended so far)."""
     d = np.array([s[1] for s in starts])
     b = np.array([s[2] for s in starts])
     make = pixel_maker(env, seed) if pixels else geometric_maker(cfg, env, noise=0.0)
@@ -95,7 +97,7 @@ def outcomes(q: np.ndarray | None, cfg: PursuitConfig, starts: list[tuple[int, f
         policy = lambda s, r: r.integers(0, pursuit.N_ACTIONS, len(s))  # noqa: E731
     else:
         policy = lambda s, r: pursuit.greedy(q, s, None)  # noqa: E731
-    return pursuit.run_episodes(cfg, make, policy, d, b, seed)
+    return pursuit.run_episodes(cfg, make, policy, d, b, seed, progress)
 
 
 def summary(succ: np.ndarray, steps: np.ndarray) -> tuple[float, float]:

@@ -299,9 +299,11 @@ def in_view_starts(cfg: PursuitConfig, make_world: Callable[[int], object],
 
 def run_episodes(cfg: PursuitConfig, make_world: Callable[[int], object],
                  policy: Callable[[np.ndarray, np.random.Generator], np.ndarray],
-                 distances: np.ndarray, bearings: np.ndarray, seed: int
+                 distances: np.ndarray, bearings: np.ndarray, seed: int,
+                 progress: Callable[[int], None] | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Run one episode per start in parallel; (success, frames to contact) per start."""
+    """Run one episode per start in parallel; (success, frames to contact) per start
+    (``progress`` hears how many have ended, after each decision)."""
     n = len(distances)
     world = make_world(n)
     world.reset(np.arange(n), distances, bearings)
@@ -318,4 +320,6 @@ def run_episodes(cfg: PursuitConfig, make_world: Callable[[int], object],
         steps += taken
         success |= hit & (steps <= cfg.max_steps)
         done |= hit | (steps >= cfg.max_steps)
+        if progress is not None:
+            progress(int(done.sum()))
     return success, steps

@@ -119,10 +119,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
         if args.bus:
             succ, steps, held = _bus_outcomes(args, cfg, starts)
         else:
-            succ, steps = childhood.outcomes(q, cfg, starts, args.pixels, args.env, args.seed)
-        rnd = childhood.summary(*childhood.outcomes(None, cfg, starts, args.pixels or args.bus,
-                                                    args.env, args.seed)) if args.baseline \
-            else (float("nan"), float("nan"))
+            with _EpisodeBar("eval pursuit", len(starts)) as bar:
+                succ, steps = childhood.outcomes(q, cfg, starts, args.pixels, args.env,
+                                                 args.seed, bar)
+        rnd = (float("nan"), float("nan"))
+        if args.baseline:
+            with _EpisodeBar("random baseline", len(starts)) as bar:
+                rnd = childhood.summary(*childhood.outcomes(
+                    None, cfg, starts, args.pixels or args.bus, args.env, args.seed, bar))
     except ValueError as exc:
         raise CliError(str(exc)) from None
     ours = childhood.summary(succ, steps)
@@ -138,6 +142,25 @@ def cmd_eval(args: argparse.Namespace) -> int:
     print(f"EVAL success={ours[0]:.3f} random_success={rnd[0]:.3f} mean_steps={ours[1]:.1f} "
           f"episodes={args.episodes} world={world}")
     return 0
+
+
+class _EpisodeBar:
+    """A progress bar of episodes ended, on a terminal only (tqdm), as a ``progress``
+    callback."""
+
+    def __init__(self, what: str, total: int) -> None:
+        from tqdm import tqdm
+        self.bar = tqdm(total=total, desc=what, unit="episode", disable=None, leave=False)
+
+    def __enter__(self) -> _EpisodeBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.close()
+
+    def __call__(self, ended: int) -> None:
+        if ended > self.bar.n:
+            self.bar.update(ended - self.bar.n)
 
 
 def _bus_outcomes(args: argparse.Namespace, cfg, starts) -> tuple:
