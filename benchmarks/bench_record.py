@@ -28,7 +28,7 @@ from mcap.stream_reader import StreamReader
 
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import REPEATS, report
-from roboinfant import bus, msgs, record, topics
+from roboinfant import bus, liveliness, msgs, record, topics
 from roboinfant.lab import offline
 from tests.integration.harness import free_endpoint
 
@@ -84,7 +84,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
                             "--overwrite", "--connect", ep], stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
     try:
-        live = bus.Liveliness(router, topics.DEFAULT_ROBOT)
+        live = liveliness.Liveliness(router, topics.DEFAULT_ROBOT)
         missing = live.wait(["recorder"], 60)
         live.close()
         if missing:

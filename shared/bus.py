@@ -4,7 +4,10 @@ A ``Node`` owns one zenoh session. Zenoh delivers samples on its own threads; th
 and handles each one right there, under one lock shared with ``spin``'s ticks and with queries,
 so a service's core is never entered concurrently and no thread hand-off is paid per message.
 A bad message is counted on the health stream, logged at most once every few seconds per
-stream, and dropped: it never stops the service.
+stream, and dropped: it never stops the service. The node is put together from small parts:
+``liveliness`` (who is alive, and which session speaks for which service), ``parking``
+(messages waiting for their sender's token), ``dedupe`` (one copy of each), ``join`` (the one
+join by frame a service may need) and ``deliver`` (decode, count, handle).
 """
 
 from __future__ import annotations
@@ -26,7 +29,10 @@ from typing import Any
 import zenoh
 
 from roboinfant import msgs, topics
+from roboinfant.dedupe import SequenceCheck
 from roboinfant.join import Join, subscribe_joined
+from roboinfant.liveliness import Liveliness, token_where
+from roboinfant.parking import Parking
 from roboinfant.signals import StopSignals
 
 log = logging.getLogger("roboinfant.bus")
@@ -273,9 +279,9 @@ class Node:
         self.replaced = False  # stopped because another instance took over
         self._health_thread: threading.Thread | None = None
         self._on_close: list[Callable[[], None]] = []
-        # messages from a session whose token has not been heard yet: (arrival, stream, data)
-        self._parked: dict[str, list[tuple[float, str, bytes]]] = {}
-        self._last_sn: dict[tuple[str, int], int] = {}  # (session, publisher) -> its last seq
+        # messages from a session whose token has not been heard yet
+        self._parked = Parking(self._dispatch, self._reject_foreign, self.PARK_SECONDS)
+        self._sequence = SequenceCheck()  # (session, publisher) -> its last seq
         self._signals: StopSignals | None = None
 
     def on_close(self, fn: Callable[[], None]) -> None:
@@ -438,68 +444,34 @@ class Node:
 
     def _repeated(self, publisher: tuple[str, int], sn: int, stream: str) -> bool:
         """True (counted, logged) for a message whose publisher sent a later one already, or
-        this one: a second copy or one overtaken on another path (peers that meet directly
-        and through the router). ``sn`` is the publisher's sequence number, modulo 2**32."""
-        last = self._last_sn.get(publisher)
-        if last is not None and not 0 < (sn - last) % 2**32 < 2**31:
-            self.received[stream] += 1
-            self.rejected[stream] += 1
-            self.bad_log.warning("repeated:" + stream, f"dropped a message on {stream}: its "
-                                 f"publisher's message {last} came already (this is {sn})")
-            return True
-        self._last_sn[publisher] = sn
-        return False
+        this one (``dedupe.SequenceCheck``)."""
+        last = self._sequence.repeated(publisher, sn)
+        if last is None:
+            return False
+        self.received[stream] += 1
+        self.rejected[stream] += 1
+        self.bad_log.warning("repeated:" + stream, f"dropped a message on {stream}: its "
+                             f"publisher's message {last} came already (this is {sn})")
+        return True
 
     PARK_SECONDS = 1.0  # how long a message waits for its sender's token
 
     def _park(self, zid: str, stream: str, data: bytes) -> None:
-        """Hold a message until its sender's token is heard (token and data can arrive in
-        either order); what waited longer than PARK_SECONDS is foreign."""
-        now = time.monotonic()
-        self._expire(now)
-        if len(self._parked) >= 16 and zid not in self._parked:
-            self._reject_foreign(stream, topics.lookup(stream).publisher, zid)
-            return
-        waiting = self._parked.setdefault(zid, [])
-        if len(waiting) >= 256:
-            _, st, _ = waiting.pop(0)
-            self._reject_foreign(st, topics.lookup(st).publisher, zid)
-        waiting.append((now, stream, data))
+        """Hold a message until its sender's token is heard (``parking.Parking``)."""
+        self._parked.park(zid, stream, data, time.monotonic(), self._live.speaks_for)
 
     def _waits(self, zid: str, service: str) -> bool:
-        """True when a message of ``service`` from session ``zid`` is parked (what follows it
-        waits too, so a stream keeps its order while its token is being heard)."""
-        return any(topics.lookup(st).publisher == service for _, st, _ in
-                   self._parked.get(zid, ()))
+        """True when a message of ``service`` from session ``zid`` is parked."""
+        return self._parked.waits(zid, service)
 
     def _expire(self, now: float) -> None:
-        """Reject what waited longer than PARK_SECONDS for a token (call under the lock)."""
-        for z in list(self._parked):
-            waiting = self._parked[z]
-            while waiting and now - waiting[0][0] > self.PARK_SECONDS:
-                _, st, data = waiting.pop(0)
-                by = topics.lookup(st).publisher
-                if self._live.speaks_for(by, z):  # its token came while it waited
-                    self._dispatch(st, data)
-                else:
-                    self._reject_foreign(st, by, z)
-            if not waiting:
-                del self._parked[z]
+        """Hand on or reject what waited longer than PARK_SECONDS (call under the lock)."""
+        self._parked.expire(now, self._live.speaks_for)
 
     def _release(self, service: str, zid: str) -> None:
         """A token was heard: hand on, in order, what its session sent for its streams."""
         with self._lock:
-            waiting = self._parked.pop(zid, [])
-            # one session can hold several services' tokens (a replay stands in for all it
-            # replays), heard one by one: what another of them sent waits for its own token
-            rest = []
-            for item in waiting:
-                if topics.lookup(item[1]).publisher == service:
-                    self._dispatch(item[1], item[2])
-                else:
-                    rest.append(item)
-            if rest:
-                self._parked[zid] = rest
+            self._parked.release(service, zid)
 
     def _reject_foreign(self, stream: str, publisher: str, zid: str) -> None:
         with self._lock:
@@ -618,124 +590,6 @@ def deliver(node: Any, stream: str, cls: type[msgs.Message], handler: Handler,
         node.bad_log.warning("handler:" + stream, f"handler for {stream} failed:\n"
                              + traceback.format_exc(limit=4))
 
-
-
-def token_where(key: str) -> tuple[str, int] | None:
-    """(host, pid) from a liveliness token key ``…/alive/<service>/<host>/<pid>``."""
-    parts = key.split("/")
-    try:
-        i = parts.index("alive")
-        return parts[i + 2], int(parts[i + 3])
-    except (ValueError, IndexError):
-        return None
-
-
-class Liveliness:
-    """Tracks which services' liveliness tokens are alive (history included)."""
-
-    def __init__(self, session: zenoh.Session, robot: str) -> None:
-        self.alive: set[str] = set()
-        self.seen: set[str] = set()  # ever alive
-        self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
-        # service -> the sessions (last key part) holding its live tokens: replaced whole on a
-        # token's change, so a callback thread reads it without the lock
-        self._holders: dict[str, frozenset[str]] = {}
-        self._gone: dict[str, float] = {}  # token key -> when it went (monotonic)
-        self._returns: dict[str, list] = {}
-        self._listeners: list = []
-        self._cond = threading.Condition()
-        self._prefix = topics.liveliness_key("", robot)
-        self._sub = session.liveliness().declare_subscriber(self._prefix + "**", self._on,
-                                                            history=True)
-
-    def _on(self, sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        name = key[len(self._prefix):].split("/")[0]
-        back = False
-        with self._cond:
-            live = self.tokens.setdefault(name, set())
-            if sample.kind == zenoh.SampleKind.PUT:
-                back = name in self.seen and key not in live
-                self._gone.pop(key, None)
-                live.add(key)
-                self.seen.add(name)
-            else:
-                if key in live:
-                    self._gone[key] = time.monotonic()
-                live.discard(key)
-            if live:
-                self.alive.add(name)
-            else:
-                self.alive.discard(name)
-            self._holders[name] = frozenset(k.rsplit("/", 1)[-1] for k in live)
-            self._cond.notify_all()
-            calls = list(self._returns.get(name, ())) if back else []
-            heard = list(self._listeners) if sample.kind == zenoh.SampleKind.PUT else []
-        for fn in calls:
-            fn()
-        for fn in heard:
-            fn(name, key.rsplit("/", 1)[-1])
-
-    def on_token(self, fn) -> None:
-        """Call ``fn(service, last key part)`` for every token that comes alive."""
-        with self._cond:
-            self._listeners.append(fn)
-
-    GONE_GRACE = 2.0  # s a departed token still vouches for what its session sent
-
-    def speaks_for(self, service: str, zid: str) -> bool:
-        """True when session ``zid`` holds a live token of ``service`` (the stream table's
-        publisher of what it sent), or held one until less than GONE_GRACE s ago: a token's
-        withdrawal travels ahead of the data its session sent just before closing. Never
-        blocks: it runs on zenoh's callback threads."""
-        if zid in self._holders.get(service, ()):  # the common case, first
-            return True
-        now, prefix, tail = time.monotonic(), f"{self._prefix}{service}/", "/" + zid
-        with self._cond:
-            for key, when in list(self._gone.items()):
-                if now - when > self.GONE_GRACE:
-                    del self._gone[key]
-                elif key.startswith(prefix) and key.endswith(tail):
-                    return True
-        return False
-
-    def keys_of(self, service: str) -> list[str]:
-        """The live token keys of a service."""
-        with self._cond:
-            return list(self.tokens.get(service, ()))
-
-    def on_return(self, service: str, fn) -> None:
-        """Call ``fn()`` whenever ``service`` comes alive again after it was alive before (a
-        restart: a new process, whatever its counters say)."""
-        with self._cond:
-            self._returns.setdefault(service, []).append(fn)
-
-    def missing(self, services: list[str] | tuple[str, ...]) -> set[str]:
-        """The services whose tokens are not alive now."""
-        with self._cond:
-            return set(services) - self.alive
-
-    def gone(self, services: list[str] | tuple[str, ...]) -> set[str]:
-        """The services that were alive once and are not now (a service never seen, e.g. one
-        its graph lacks, is not gone)."""
-        with self._cond:
-            return (set(services) & self.seen) - self.alive
-
-    def wait(self, services: list[str] | tuple[str, ...], timeout: float,
-             stop: threading.Event | None = None) -> set[str]:
-        """Wait until every service is alive; return the ones still missing at the timeout."""
-        deadline = time.monotonic() + timeout
-        with self._cond:
-            while not set(services) <= self.alive:
-                left = deadline - time.monotonic()
-                if left <= 0 or (stop is not None and stop.is_set()):
-                    break
-                self._cond.wait(timeout=min(left, 0.1))
-            return set(services) - self.alive
-
-    def close(self) -> None:
-        """Undeclare the subscriber."""
-        self._sub.undeclare()
 
 
 def setup_logging(service: str, level: str = "INFO") -> None:

@@ -23,7 +23,7 @@ from typing import IO
 
 import zenoh
 
-from roboinfant import bus
+from roboinfant import bus, liveliness
 from roboinfant.graph import Graph, ServiceSpec
 from roboinfant.service import EXIT_CONFIG, EXIT_REPLACED
 from roboinfant.signals import StopSignals
@@ -272,7 +272,7 @@ class Launcher:
             stop_signals.close()
 
     def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
-        live = bus.Liveliness(self.session, self.robot)
+        live = liveliness.Liveliness(self.session, self.robot)
         try:
             names = [c.spec.name for c in self.children]
             for c in self.children:

@@ -8,7 +8,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
-from roboinfant import bus, msgs, topics
+from roboinfant import bus, liveliness, msgs, topics
 from roboinfant.cli.common import (
     CliError,
     Printer,
@@ -67,7 +67,7 @@ def cmd_nodes(args: argparse.Namespace) -> int:
     print(f"{'SERVICE':<10} {'HOST':<20} {'PID':>7} {'UPTIME':>8}  PUBLISHED/s")
     for key in sorted(tokens):
         name = key.split("/alive/")[-1].split("/")[0]
-        where = bus.token_where(key)
+        where = liveliness.token_where(key)
         host, pid = where if where else ("?", 0)
         beats = [h for h in health.get(name, []) if h.pid == pid]
         rates = ""

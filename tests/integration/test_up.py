@@ -12,7 +12,7 @@ import msgpack
 import numpy as np
 import pytest
 
-from roboinfant import bus, msgs, topics
+from roboinfant import bus, liveliness, msgs, topics
 from tests.integration.harness import Collector, Up, alive, health_of
 
 SERVICES = topics.SERVICES
@@ -284,7 +284,7 @@ def test_kill_9_of_each_service_after_thousands_of_frames():
     command again and holds none (world_sim's case is the test above)."""
     with Up("--duration", "600", "--seed", "6") as up:
         session = up.session()
-        live = bus.Liveliness(session, topics.DEFAULT_ROBOT)
+        live = liveliness.Liveliness(session, topics.DEFAULT_ROBOT)
         col = Collector(session, ["motor/wheels", "sim/event"])
         col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
         for victim in ("tracker", "learner", "arbiter", "motor"):
@@ -294,7 +294,7 @@ def test_kill_9_of_each_service_after_thousands_of_frames():
             new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
                                    start).group(1))
             deadline = time.monotonic() + 60
-            while not any(bus.token_where(k) == (socket.gethostname(), new)
+            while not any(liveliness.token_where(k) == (socket.gethostname(), new)
                           for k in live.keys_of(victim)):
                 assert time.monotonic() < deadline, f"the new {victim} never came alive"
                 time.sleep(0.02)

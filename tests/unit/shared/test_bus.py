@@ -1,5 +1,7 @@
 """The node's sender check: messages wait for their sender's token, per service."""
 
+import time
+
 import numpy as np
 
 from roboinfant import bus, msgs, topics
@@ -54,7 +56,7 @@ def test_a_token_heard_while_its_message_waited_lets_it_through_at_expiry():
     z = "b" * 32
     node._park(z, "camera/frame", frame(0))
     tokens.live.add(("world_sim", z))  # heard, but its release call has not run yet
-    node._expire(node._parked[z][0][0] + node.PARK_SECONDS + 0.1)
+    node._expire(time.monotonic() + node.PARK_SECONDS + 0.1)
     assert got == [("camera/frame", 0)] and not node.rejected
 
 
@@ -64,7 +66,7 @@ def test_a_sender_that_never_shows_a_token_is_rejected_after_the_wait():
     node._park(z, "camera/frame", frame(0))
     tokens.live.add(("motor", z))  # a token, but not of the stream's publisher
     node._release("motor", z)
-    node._expire(node._parked[z][0][0] + node.PARK_SECONDS + 0.1)
+    node._expire(time.monotonic() + node.PARK_SECONDS + 0.1)
     assert got == [] and node.rejected["camera/frame"] == 1
 
 
