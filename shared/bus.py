@@ -28,10 +28,10 @@ from typing import Any
 
 import zenoh
 
-from roboinfant import msgs, topics
+from roboinfant import claim, msgs, topics
 from roboinfant.dedupe import SequenceCheck
 from roboinfant.join import Join, subscribe_joined
-from roboinfant.liveliness import Liveliness, token_where
+from roboinfant.liveliness import Liveliness
 from roboinfant.parking import Parking
 from roboinfant.signals import StopSignals
 
@@ -339,53 +339,13 @@ class Node:
             self._signals = StopSignals(_stop).start()
 
     def others(self) -> list[tuple[str, int]]:
-        """(host, pid) of every other live instance of this service of this robot (asked of
-        the bus, and as the node's liveliness watcher has heard of them)."""
-        assert self.session is not None
-        found = [w for w in (token_where(k) for k in self._live.keys_of(self.service))
-                 if w is not None and w != self.where]
-        for reply in self.session.liveliness().get(
-                topics.liveliness_key(self.service, self.robot) + "/**", timeout=2.0):
-            if reply.ok is not None:
-                where = token_where(str(reply.ok.key_expr))
-                if where is not None and where != self.where and where not in found:
-                    found.append(where)
-        return found
+        """(host, pid) of every other live instance of this service (``claim.others``)."""
+        return claim.others(self)
 
     def claim(self, replace: bool = False, grace: float = 3.0) -> None:
-        """One service of a robot lives once on the bus; call before declaring anything. If
-        another instance is alive (and has not gone within ``grace`` s, as a crashed one being
-        restarted does), raise AlreadyRunning naming it, or with ``replace`` ask it to stop and
-        wait until it has. Tools (recorders) may run side by side."""
-        assert self.session is not None
-        if self.service not in topics.SERVICES:
-            return
-        deadline = time.monotonic() + grace
-        others = self.others()
-        for _ in range(10):  # a new session's first look-ups can come back empty: look 1 s
-            if others:
-                break
-            time.sleep(0.1)
-            others = self.others()
-        while others and time.monotonic() < deadline and not replace:
-            time.sleep(0.1)  # a restart: the crashed one's token is about to go
-            others = self.others()
-        if others and not replace:
-            host, pid = others[0]
-            raise AlreadyRunning(f"{self.service} of robot {self.robot} is already alive on host "
-                                 f"{host} (pid {pid}); stop it, or start this one with --replace")
-        for where in others:
-            self.log.info("replacing %s on host %s (pid %d)", self.service, *where)
-            for _ in self.session.get(topics.stop_key(self.service, self.robot, where),
-                                      timeout=2.0):
-                pass
-        deadline = time.monotonic() + 5.0
-        while others and time.monotonic() < deadline:
-            time.sleep(0.05)
-            others = self.others()
-        if others:
-            raise AlreadyRunning(f"{self.service} on host {others[0][0]} (pid {others[0][1]}) "
-                                 "did not stop when asked to")
+        """One service of a robot lives once on the bus (``claim.claim``); call before
+        declaring anything."""
+        claim.claim(self, replace, grace)
 
     def announce(self) -> None:
         """Declare the liveliness token (it says host, pid and session) and the stop queryable,
@@ -563,10 +523,6 @@ class Node:
             except Exception as exc:  # session closing under us
                 self.log.debug("health publish failed: %s", exc)
                 return
-
-
-class AlreadyRunning(ConnectionError):
-    """Another instance of this service of this robot is alive on the bus."""
 
 
 def deliver(node: Any, stream: str, cls: type[msgs.Message], handler: Handler,

@@ -7,7 +7,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from roboinfant import bus, config
+from roboinfant import bus, claim, config
 
 Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
 EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one did not start
@@ -51,7 +51,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
                 return EXIT_CONFIG
             node.announce()
             node.spin(tick=tick, tick_period=tick_period)
-    except bus.AlreadyRunning as exc:
+    except claim.AlreadyRunning as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return EXIT_ALREADY_RUNNING
     except ConnectionError as exc:

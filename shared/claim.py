@@ -1,0 +1,70 @@
+"""One of each: a service of a robot lives once on the bus.
+
+Before it declares anything, a node looks for another live instance of its service (its
+liveliness tokens, asked of the bus and as heard); one that does not go within a grace period is
+either refused (AlreadyRunning, naming its host and pid) or, with ``--replace``, asked to stop
+through its stop queryable and waited for. Tools (recorders) may run side by side.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from roboinfant import topics
+from roboinfant.liveliness import token_where
+
+
+class AlreadyRunning(ConnectionError):
+    """Another instance of this service of this robot is alive on the bus."""
+
+
+def others(node: Any) -> list[tuple[str, int]]:
+    """(host, pid) of every other live instance of this service of this robot (asked of
+    the bus, and as the node's liveliness watcher has heard of them)."""
+    assert node.session is not None
+    found = [w for w in (token_where(k) for k in node._live.keys_of(node.service))
+             if w is not None and w != node.where]
+    for reply in node.session.liveliness().get(
+            topics.liveliness_key(node.service, node.robot) + "/**", timeout=2.0):
+        if reply.ok is not None:
+            where = token_where(str(reply.ok.key_expr))
+            if where is not None and where != node.where and where not in found:
+                found.append(where)
+    return found
+
+
+def claim(node: Any, replace: bool = False, grace: float = 3.0) -> None:
+    """One service of a robot lives once on the bus; call before declaring anything. If
+    another instance is alive (and has not gone within ``grace`` s, as a crashed one being
+    restarted does), raise AlreadyRunning naming it, or with ``replace`` ask it to stop and
+    wait until it has. Tools (recorders) may run side by side."""
+    assert node.session is not None
+    if node.service not in topics.SERVICES:
+        return
+    deadline = time.monotonic() + grace
+    alive = others(node)
+    for _ in range(10):  # a new session's first look-ups can come back empty: look 1 s
+        if alive:
+            break
+        time.sleep(0.1)
+        alive = others(node)
+    while alive and time.monotonic() < deadline and not replace:
+        time.sleep(0.1)  # a restart: the crashed one's token is about to go
+        alive = others(node)
+    if alive and not replace:
+        host, pid = alive[0]
+        raise AlreadyRunning(f"{node.service} of robot {node.robot} is already alive on host "
+                             f"{host} (pid {pid}); stop it, or start this one with --replace")
+    for where in alive:
+        node.log.info("replacing %s on host %s (pid %d)", node.service, *where)
+        for _ in node.session.get(topics.stop_key(node.service, node.robot, where),
+                                  timeout=2.0):
+            pass
+    deadline = time.monotonic() + 5.0
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.05)
+        alive = others(node)
+    if alive:
+        raise AlreadyRunning(f"{node.service} on host {alive[0][0]} (pid {alive[0][1]}) "
+                             "did not stop when asked to")
