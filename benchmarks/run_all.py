@@ -9,7 +9,8 @@ import sys
 BENCHES = ["benchmarks.bench_codec", "benchmarks.bench_tracker", "benchmarks.bench_target",
            "benchmarks.bench_peers", "benchmarks.bench_bus", "benchmarks.bench_loop",
            "benchmarks.bench_loop_bound",
-           "benchmarks.bench_childhood", "benchmarks.bench_record", "benchmarks.bench_learn",
+           "benchmarks.bench_childhood", "benchmarks.bench_record", "benchmarks.bench_compression",
+           "benchmarks.bench_learn",
            "benchmarks.bench_hosts"]
 
 

@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from io import BytesIO
 
+import lz4.frame
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
@@ -132,6 +133,8 @@ def chunk_data(chunk: Chunk, dec: zstandard.ZstdDecompressor | None = None) -> b
     if chunk.compression == "zstd":
         data = (dec or zstandard.ZstdDecompressor()).decompress(
             chunk.data, max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        data = lz4.frame.decompress(chunk.data)
     elif chunk.compression == "":
         data = chunk.data
     else:

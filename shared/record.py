@@ -28,6 +28,10 @@ from roboinfant import msgs, topics
 
 PROFILE = "roboinfant"
 CHUNK_BYTES = 4 << 20
+# a recording's chunk compression (`record --compression`), as MCAP and rosbag2 offer them
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
+                "none": CompressionType.NONE}
+DEFAULT_COMPRESSION = "zstd"  # docs/recording.md: the sizes and write rates that chose it
 MAGIC = salvage.MAGIC
 
 
@@ -80,10 +84,14 @@ class RecordingWriter:
     flush.
     """
 
-    def __init__(self, path: str, metadata: dict[str, str] | None = None) -> None:
+    def __init__(self, path: str, metadata: dict[str, str] | None = None,
+                 compression: str = DEFAULT_COMPRESSION) -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression {compression!r}: choose {', '.join(COMPRESSIONS)}")
         self.path = path
         self._fh = open(path, "wb")
-        self._w = Writer(self._fh, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self._w = Writer(self._fh, chunk_size=CHUNK_BYTES,
+                         compression=COMPRESSIONS[compression])
         self._w.start(profile=PROFILE, library="roboinfant")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}

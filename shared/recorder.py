@@ -33,6 +33,8 @@ class RecorderConfig:
     output: str = doc("MCAP file to write", "run.mcap")
     streams: tuple[str, ...] = doc("streams or key expressions to record", ("**",))
     flush_every: float = doc("seconds between chunk flushes (the most a crash can lose)", 0.5)
+    compression: str = doc("chunk compression: zstd (the default: the smallest files at the "
+                           "loop's full output), lz4 or none", "zstd")
     overwrite: bool = doc("replace an existing output file (default: write NAME.1.mcap, ...)",
                           False)
     graph: str = doc("graph name for the run metadata", "")
@@ -44,6 +46,8 @@ class RecorderConfig:
         """Raise ValueError naming a bad setting."""
         if not 0.01 <= self.flush_every <= 10:
             raise ValueError("--flush-every must be in 0.01..10 s")
+        if self.compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"--compression {self.compression!r}: choose zstd, lz4 or none")
         parent = os.path.dirname(os.path.abspath(self.output))
         if not os.path.isdir(parent):
             raise ValueError(f"cannot write {self.output}: no directory {parent}")
@@ -146,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     if out != cfg.output:
         node.log.warning("%s exists; recording to %s", cfg.output, out)
     try:
-        writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot))
+        writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot), cfg.compression)
     except OSError as exc:
         stop_signals.close()
         print(f"roboinfant record: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)

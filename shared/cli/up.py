@@ -56,6 +56,9 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                         "(youth)")
     p.add_argument("--record", default=None, metavar="FILE.mcap",
                    help="record every stream to this MCAP file")
+    p.add_argument("--compression", default=None, choices=("zstd", "lz4", "none"),
+                   help="with --record: the recording's chunk compression (default zstd, "
+                   "see `roboinfant record --help`)")
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve a live Foxglove view (WebSocket) on 127.0.0.1:PORT "
                         "(default 8765)")
@@ -168,6 +171,10 @@ def cmd_up(args: argparse.Namespace) -> int:
         parent = os.path.dirname(os.path.abspath(args.record))
         if not os.path.isdir(parent):
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
+        if args.compression:
+            extra.setdefault("recorder", []).extend(["--compression", args.compression])
+    elif args.compression:
+        raise CliError("--compression: only with --record FILE.mcap")
     mode = getattr(args, "service_mode", None)
     try:
         launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,

@@ -88,6 +88,24 @@ def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_
     assert d2.returncode == 1 and "DIFFERENT" in d2.stdout
 
 
+def test_an_lz4_recording_of_the_same_run_holds_the_same_messages(recording, tmp_path):
+    """`up --record --compression lz4`: the lockstep run the fixture recorded with the default
+    (zstd), the same seed and flags, read back by `diff` and `info` message for message."""
+    lz4 = str(tmp_path / "run-lz4.mcap")
+    with Up("--record", lz4, "--compression", "lz4", "--frames", str(FRAMES), "--seed", "2",
+            "--learner-args", "--hold 8") as up:
+        assert up.proc.wait(timeout=180) == 0
+    with open(lz4, "rb") as fh:
+        assert {c.compression for c in make_reader(fh).get_summary().chunk_indexes} == {"lz4"}
+    for stream in ("camera/frame", "tracker/flow", "motor/wheels"):
+        d = subprocess.run(CLI + ["diff", recording, lz4, "--streams", stream],
+                           capture_output=True, text=True, timeout=120)
+        assert d.returncode == 0 and f"equal ({FRAMES} messages)" in d.stdout, d.stdout
+    bad = subprocess.run(CLI + ["up", "--compression", "lz4", "--frames", "5"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "--compression: only with --record" in bad.stderr
+
+
 def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(recording):
     """A replay exits right after its last put; what a slow subscriber has not read yet must
     still reach it. (With zenoh's shared memory the frames are the sender's buffers and died

@@ -1,6 +1,7 @@
 """The recording writer's chunk layout: camera frames apart, everything else together."""
 
 import numpy as np
+import pytest
 from mcap.reader import make_reader
 
 from roboinfant import msgs, record
@@ -52,3 +53,37 @@ def _small(cls, seq: int) -> bytes:
         m = msgs.SimEvent(t=0.0, seq=seq, frame_seq=seq, kind="contact", episode=0,
                           detail="target")
     return msgs.encode(m)
+
+
+@pytest.mark.parametrize("compression", sorted(record.COMPRESSIONS))
+def test_every_compression_reads_back_and_a_cut_file_keeps_its_whole_chunks(tmp_path,
+                                                                            compression):
+    """zstd, lz4 and none: every reader goes through ``record.messages``; a file cut in its
+    last chunk still gives every message of the chunks before (the salvage path)."""
+    path = tmp_path / f"{compression}.mcap"
+    w = record.RecordingWriter(str(path), compression=compression)
+    rng = np.random.default_rng(0)
+    sent = []
+    for k in range(60):
+        data = msgs.encode(msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
+                                      image=rng.integers(0, 256, (24, 32), dtype=np.uint8)))
+        w.write(record.stream_key("camera/frame"), data, k)
+        sent.append(data)
+        if k % 20 == 19:
+            w.flush()
+    w.close()
+    with open(path, "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    assert {c.compression for c in chunks} == {"" if compression == "none" else compression}
+    got = [m.data for _, m in record.messages(str(path), None, record.Recording(str(path)))]
+    assert got == sent
+    cut = tmp_path / f"{compression}.cut.mcap"
+    cut.write_bytes(path.read_bytes()[:chunks[-1].chunk_start_offset + 40])  # in the last
+    rec = record.Recording(str(cut))
+    kept = [m.data for _, m in record.messages(str(cut), None, rec)]
+    assert kept == sent[:40] and rec.problem
+
+
+def test_an_unknown_compression_is_refused_by_name(tmp_path):
+    with pytest.raises(ValueError, match="compression 'brotli': choose zstd, lz4, none"):
+        record.RecordingWriter(str(tmp_path / "x.mcap"), compression="brotli")
