@@ -19,6 +19,9 @@ class MotorConfig:
     slow: float = doc("slow wheel angular velocity, rad/s", 2.0)
     watchdog: float = doc("realtime: stop the wheels after this many seconds without an action",
                           0.25)
+    wheel_radius: float = doc("nominal wheel radius, m, as the data sheet gives it (for the "
+                              "Twist of an export; world_sim's true wheels differ)", 0.03)
+    wheel_base: float = doc("nominal distance between the wheels, m", 0.40)
     clock: str = doc("lockstep or realtime (the watchdog runs only in realtime)", "lockstep")
 
     def validate(self) -> None:

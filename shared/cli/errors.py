@@ -25,6 +25,9 @@ def check_outputs(args: argparse.Namespace) -> None:
         flag = "--" + name.replace("_", "-")
         folder = os.path.dirname(os.path.abspath(path))
         if os.path.isdir(path):
+            if getattr(args, "format", None) == "ros2":  # `export ros2` writes a new directory
+                raise CliError(f"{flag} {path}: exists; a rosbag2 export writes a new "
+                               "directory")
             raise CliError(f"{flag} {path}: is a directory, not a file")
         if not os.path.isdir(folder):
             raise CliError(f"{flag} {path}: no directory {folder} to write it in")

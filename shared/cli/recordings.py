@@ -234,7 +234,10 @@ def cmd_video(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """A recording as Foxglove views (images, annotations, scene, logs, JSON) in a new MCAP."""
+    """A recording as Foxglove views (images, annotations, scene, logs, JSON) in a new MCAP,
+    or as a rosbag2 directory for ROS 2's tools."""
+    if args.format == "ros2":
+        return cmd_export_ros2(args)
     from roboinfant import foxglove_sink, record
     src = existing_file(args.file)
     if os.path.abspath(src) == os.path.abspath(args.output):
@@ -257,6 +260,36 @@ def cmd_export(args: argparse.Namespace) -> int:
     print(f"exported {st.read - st.skipped} messages as {st.written} Foxglove messages on "
           f"{len(st.topics)} topics to {args.output} (open it in Foxglove; layout "
           "compose/foxglove_layout.json)")
+    if st.problem:
+        print(f"roboinfant export: {st.problem}; exported every readable message", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_export_ros2(args: argparse.Namespace) -> int:
+    """`export ros2`: the recording as a rosbag2 directory (``ros2_export``)."""
+    from roboinfant import record, ros2_export
+    src = existing_file(args.file)
+    if os.path.exists(args.output):
+        raise CliError(f"-o {args.output}: exists; a rosbag2 export writes a new directory")
+    parent = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(parent):
+        raise CliError(f"-o {args.output}: no directory {parent}")
+    from tqdm import tqdm
+    try:
+        with tqdm(desc="export", unit="msg", disable=None, leave=False, file=sys.stderr) as bar:
+            st = ros2_export.export(src, args.output, args.robot, bar.update)
+    except record.RecordingError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"-o {args.output}: {exc.strerror or exc}") from None
+    if st.read == 0:
+        print(f"roboinfant export: {src}: no messages of robot {args.robot}", file=sys.stderr)
+    for problem in st.problems:
+        print(f"roboinfant export: skipped an undecodable message: {problem}", file=sys.stderr)
+    print(f"exported {st.read - st.skipped} messages as {st.written} ROS 2 messages on "
+          f"{len(st.topics)} topics to the rosbag2 directory {args.output} (ros2 bag info "
+          f"{args.output})")
     if st.problem:
         print(f"roboinfant export: {st.problem}; exported every readable message", file=sys.stderr)
         return 1
@@ -303,11 +336,14 @@ def add_parsers(sub) -> None:
     vd.add_argument("--end", type=number, default=None, help="sim seconds")
     vd.add_argument("--fps", type=positive, default=30.0)
     vd.add_argument("--robot", default=topics.DEFAULT_ROBOT)
-    ex = sub.add_parser("export", help="a recording for other tools: foxglove")
-    ex.add_argument("format", choices=("foxglove",),
-                    help="foxglove: RawImage, ImageAnnotations, SceneUpdate, Log and JSON")
+    ex = sub.add_parser("export", help="a recording for other tools: foxglove, ros2")
+    ex.add_argument("format", choices=("foxglove", "ros2"),
+                    help="foxglove: RawImage, ImageAnnotations, SceneUpdate, Log and JSON in a "
+                    "new MCAP file; ros2: a rosbag2 directory (MCAP storage, CDR): Image, "
+                    "CameraInfo, ImageMarker, Twist on cmd_vel, Odometry, TF and JSON Strings")
     ex.add_argument("file")
-    ex.add_argument("-o", "--output", required=True, help="the new MCAP file")
+    ex.add_argument("-o", "--output", required=True,
+                    help="the new MCAP file (foxglove) or rosbag2 directory (ros2)")
     ex.add_argument("--robot", default=topics.DEFAULT_ROBOT)
     ca = sub.add_parser("cat", help="a recording's messages, one a line (as mcap cat)")
     ca.add_argument("file")

@@ -3,6 +3,8 @@ observation carries (its frame's pointing and contact), with no other stream."""
 
 import logging
 
+import numpy as np
+
 from roboinfant import msgs
 from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import node as learner_node
@@ -10,7 +12,7 @@ from roboinfant.learner.settings import LearnerConfig
 from roboinfant.testing import FakeNode
 
 
-def _obs(k: int, episode: int, **events) -> msgs.TargetObservation:
+def _obs(k: int, episode: int = 0, **events) -> msgs.TargetObservation:
     return msgs.TargetObservation(t=k / 30, seq=k, frame_seq=k, found=True, lost_side="none",
                                   x=160.0, y=120.0, size=40.0, size_level=1, score=0.1,
                                   episode=episode, **events)
@@ -53,4 +55,22 @@ def test_a_learner_started_mid_episode_asks_for_the_next_one_once():
     node.feed("tracker/target", _obs(45, 4, pointed=True))
     node.feed("tracker/target", _obs(46, 4))
     assert len(node.asked["sim/reset"]) == 1
+    node.close()
+
+
+def test_youth_ends_its_room_at_the_contact_its_frame_carries(youth_policy_file):
+    """The contact travels in the frame's observation: the room ends there (a success) and the
+    next room is asked for; without the contact the room would run on."""
+    node = FakeNode("learner")
+    learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file))
+    none = np.zeros((0, 4), np.float32)
+    for k in range(3):
+        events = dict(episode=0, pointed=k == 0, contact=k == 2)
+        node.feed("tracker/target", _obs(k, **events))
+        node.feed("tracker/obstacles", msgs.ObstacleCandidates(
+            t=k / 30, seq=k, frame_seq=k, boxes=none, scores=np.zeros(0, np.float32),
+            **events))
+    (req,) = _asked(node, 1)
+    assert req.seed == 1  # the next room
+    assert node.sent["learner/state"][-1].reward > 0
     node.close()
