@@ -277,6 +277,7 @@ class Node:
         self.session: zenoh.Session | None = None
         self.where = (socket.gethostname(), os.getpid())  # this instance, in its token
         self.replaced = False  # stopped because another instance took over
+        self.finished = False  # stopped because its work is done (service.EXIT_FINISHED)
         self._health_thread: threading.Thread | None = None
         self._on_close: list[Callable[[], None]] = []
         # messages from a session whose token has not been heard yet

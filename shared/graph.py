@@ -14,7 +14,7 @@ import re
 import tomllib
 from dataclasses import dataclass, field, replace
 
-from roboinfant.topics import SERVICES
+from roboinfant.topics import SERVICES, STAND_INS
 
 COMPOSE_DIRS = (os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                              "compose"),)
@@ -88,8 +88,9 @@ def load_graph(name_or_path: str) -> Graph:
         raise ValueError(f"{path}: needs a [services.<name>] table per service")
     specs = []
     for name, body in services.items():
-        if name not in SERVICES:
-            raise ValueError(f"{path}: unknown service {name!r}; known: {', '.join(SERVICES)}")
+        if name not in SERVICES and name not in STAND_INS:
+            raise ValueError(f"{path}: unknown service {name!r}; known: "
+                             f"{', '.join((*SERVICES, *STAND_INS))}")
         args = (body or {}).get("args", [])
         if not isinstance(args, list) or not all(isinstance(a, str) for a in args):
             raise ValueError(f"{path}: services.{name}.args must be a list of strings")

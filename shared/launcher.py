@@ -23,9 +23,9 @@ from typing import IO
 
 import zenoh
 
-from roboinfant import bus, liveliness
+from roboinfant import bus, liveliness, topics
 from roboinfant.graph import Graph, ServiceSpec
-from roboinfant.service import EXIT_CONFIG, EXIT_REPLACED
+from roboinfant.service import EXIT_CONFIG, EXIT_FINISHED, EXIT_REPLACED
 from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
@@ -176,6 +176,10 @@ class Launcher:
                 self.say(f"{child.spec.name} was replaced by another instance (--replace); "
                          "not restarting it here")
                 continue
+            if code == EXIT_FINISHED:
+                child.next_start = float("inf")
+                self.say(f"{child.spec.name} finished (its source ended); not restarting it")
+                continue
             if code == EXIT_CONFIG:  # argparse's code too: the same flags would fail again
                 self.failed = (f"{child.spec.name} refused its flags or files (exit code "
                                f"{code}, its line above says why); not restarting it")
@@ -274,7 +278,7 @@ class Launcher:
     def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
         live = liveliness.Liveliness(self.session, self.robot)
         try:
-            names = [c.spec.name for c in self.children]
+            names = [topics.STAND_INS.get(c.spec.name, c.spec.name) for c in self.children]
             for c in self.children:
                 self._start(c)
             deadline = time.monotonic() + self.ready_timeout

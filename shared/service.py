@@ -13,6 +13,7 @@ Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
 EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one did not start
 EXIT_CONFIG = 2  # its flags or the files they name are bad: a restart would fail the same way
 EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
+EXIT_FINISHED = 5  # its work is done (a camera's file ended): not to be restarted
 
 
 def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
@@ -28,17 +29,19 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
 
 
 def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | None = None,
-                tick_period: float = 0.05) -> int:
-    """Parse flags, open the node, let ``setup`` declare everything, then spin until stopped."""
+                tick_period: float = 0.05, stands_in: str | None = None) -> int:
+    """Parse flags, open the node, let ``setup`` declare everything, then spin until stopped;
+    ``stands_in``: the service whose place it takes on the bus (its identity, token, streams:
+    the camera is world_sim's)."""
     args = parser_for(service, cfg_cls).parse_args(argv)
     bus.setup_logging(service, args.log_level)
     try:
         cfg = config.from_args(cfg_cls, args)
-        bus_cfg = bus.bus_config_from_args(args, identity=service)
+        bus_cfg = bus.bus_config_from_args(args, identity=stands_in or service)
     except (ValueError, TypeError) as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
-    node = bus.Node(service, bus_cfg)
+    node = bus.Node(stands_in or service, bus_cfg)
     node.install_signal_handlers()
     node.log.info("config %s", config.describe(cfg))
     try:
@@ -60,4 +63,6 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     finally:
         node.close()  # also when the session never opened: the signal handlers go back
     node.log.info("stopped")
-    return EXIT_REPLACED if node.replaced else 0
+    if node.replaced:
+        return EXIT_REPLACED
+    return EXIT_FINISHED if node.finished else 0

@@ -14,6 +14,8 @@ ROOT = "infant"
 DEFAULT_ROBOT = "r0"
 SERVICES = ("world_sim", "tracker", "learner", "arbiter", "motor")
 TOOLS = ("recorder",)  # processes that join the bus but are not part of the robot
+# processes that take a service's place on the bus (its identity, token and streams)
+STAND_INS = {"camera": "world_sim"}
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from roboinfant.cli.common import (
     loopback,
 )
 from roboinfant.cli.errors import at_least, positive
-from roboinfant.topics import SERVICES
+from roboinfant.topics import SERVICES, STAND_INS
 
 
 def add_up_arguments(p: argparse.ArgumentParser) -> None:
@@ -67,7 +67,7 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-restarts", type=at_least(0), default=5, help="restarts per service")
     p.add_argument("--ready-timeout", type=positive, default=60.0,
                    help="seconds to wait for every service's liveliness token")
-    for svc in SERVICES:
+    for svc in (*SERVICES, *STAND_INS):
         p.add_argument(f"--{svc.replace('_', '-')}-args", dest=f"{svc}_args", default="",
                        help=f"extra flags for {svc}, one string")
 
@@ -147,7 +147,7 @@ def cmd_up(args: argparse.Namespace) -> int:
     if getattr(args, "clock", None):
         g = dataclasses.replace(g, clock=args.clock)
     try:  # split as a shell would: --tracker-args "--x 'a b'" gives --x, a b
-        extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in SERVICES}
+        extra = {s: shlex.split(getattr(args, f"{s}_args")) for s in (*SERVICES, *STAND_INS)}
     except ValueError as exc:
         raise CliError(f"--<service>-args: {exc}") from None
     # the learner's flags, the graph's and --learner-args (None: it does not run here)
@@ -300,8 +300,9 @@ def cmd_bringup(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace, rest: list[str]) -> int:
     """Run one service in this process against a router elsewhere."""
-    if args.service not in SERVICES:
-        raise CliError(f"unknown service {args.service!r}; known: {', '.join(SERVICES)}")
+    if args.service not in SERVICES and args.service not in STAND_INS:
+        raise CliError(f"unknown service {args.service!r}; known: "
+                       f"{', '.join((*SERVICES, *STAND_INS))}")
     mod = importlib.import_module(f"roboinfant.{args.service}.__main__")
     return int(mod.main(rest))
 
@@ -319,7 +320,7 @@ def add_parsers(sub) -> None:
     demo.add_argument("-l", "--listen", default=bus.DEFAULT_ENDPOINT)
     run = sub.add_parser("run", help="run one service against a router (its own flags follow)",
                          add_help=False)
-    run.add_argument("service", help=", ".join(SERVICES))
+    run.add_argument("service", help=", ".join((*SERVICES, *STAND_INS)))
     bu = sub.add_parser("bringup", help="the whole upbringing: babyhood, childhood, youth, "
                         "and a report")
     from roboinfant.lab import bringup as bringup_mod

@@ -15,8 +15,9 @@ import ast
 import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SERVICES = ("tracker", "motor", "world_sim", "learner", "arbiter")
+SERVICES = ("tracker", "motor", "world_sim", "learner", "arbiter", "camera")
 TOOLS = {"foxglove_view", "foxglove_sink", "foxglove_layout", "launcher", "monitor", "recorder",
+         "ros2_export",
          "replay", "record", "mcap_salvage", "video"}
 # the one arrow still running up, named so that no other can join it unseen: the bring-up runs
 # the stages' commands through the CLI and reads their printed numbers (issue 28 keeps it open)
