@@ -6,7 +6,9 @@ produces (ratio >= 1: the recorder keeps up).
 
 record-mbps: the highest rate in MB/s of that mix (every frame a different, incompressible
 image) that the recorder process keeps without loss over the bus, against the mcap library's
-plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bus.
+plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bus; once for each
+of the recorder's compressions (`record-mbps` is the default's, zstd; then `record-mbps-lz4` and
+`record-mbps-none`).
 
 fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against a full scan
 of the same file (>= 100,000 messages) by the mcap library's reader, same run.
@@ -72,7 +74,8 @@ def step_mix(images: list[np.ndarray]) -> list[list[tuple[str, bytes]]]:
 
 
 def keeps_up(steps_per_s: float, seconds: float, tmp: str,
-             mix: list[list[tuple[str, bytes]]] | None = None) -> tuple[bool, float, float]:
+             mix: list[list[tuple[str, bytes]]] | None = None,
+             compression: str = "zstd") -> tuple[bool, float, float]:
     """Publish the mix at a rate to a recorder process (one step's messages encoded per step
     with one image, or ``mix``'s steps in turn); (no loss, messages per second offered, MB per
     second written: the bytes over the time from the first message to the recorder's exit
@@ -81,7 +84,8 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
     path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
     rec = subprocess.Popen([sys.executable, "-m", "roboinfant.recorder", "-o", path,
-                            "--overwrite", "--connect", ep], stdout=subprocess.DEVNULL,
+                            "--overwrite", "--compression", compression, "--connect", ep],
+                           stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
     try:
         live = liveliness.Liveliness(router, topics.DEFAULT_ROBOT)
@@ -140,14 +144,17 @@ def plain_writer_mbps(mix: list[list[tuple[str, bytes]]], steps: int = 2000) -> 
         return nbytes / (time.perf_counter() - t0) / 1e6
 
 
-def record_mbps() -> None:
+def record_mbps(compression: str = "zstd") -> None:
+    """The recorder's highest lossless MB/s with ``compression`` (the line's name says which
+    but for the default) against the plain mcap writer."""
+    name = "record-mbps" if compression == "zstd" else f"record-mbps-{compression}"
     mix = step_mix(image_pool())
     baseline = plain_writer_mbps(mix)
     best, top = 0.0, 300
     with tempfile.TemporaryDirectory() as tmp:
         for steps in (300, 600, 900, 1200, 1600, 2000, 2500, 3000, 4000):
-            ok, _, mbps = keeps_up(steps, 4.0, tmp, mix)
-            print(f"record-mbps: {steps} steps/s offered -> {mbps:.0f} MB/s written, "
+            ok, _, mbps = keeps_up(steps, 4.0, tmp, mix, compression)
+            print(f"{name}: {steps} steps/s offered -> {mbps:.0f} MB/s written, "
                   f"{'no loss' if ok else 'LOSS'}", flush=True)
             if not ok:
                 break
@@ -156,12 +163,12 @@ def record_mbps() -> None:
         # then the highest lossless rate again, beside the plain writer, repeat by repeat
         ours, plain = [], []
         for _ in range(REPEATS):
-            ok, _, mbps = keeps_up(top, 4.0, tmp, mix)
+            ok, _, mbps = keeps_up(top, 4.0, tmp, mix, compression)
             ours.append(mbps if ok else 0.0)
             plain.append(plain_writer_mbps(mix))
-    print(f"record-mbps: the search's best {best:.0f} MB/s at {top} steps/s; the plain mcap "
+    print(f"{name}: the search's best {best:.0f} MB/s at {top} steps/s; the plain mcap "
           f"writer {baseline:.0f} MB/s before it", flush=True)
-    report("record-mbps", ours, plain, "MB/s", higher_is_better=True)
+    report(name, ours, plain, "MB/s", higher_is_better=True)
 
 
 def record_rate() -> None:
@@ -245,7 +252,8 @@ def fit_indexed(n_messages: int = 102_000) -> None:
 def main() -> int:
     fit_indexed()
     record_rate()
-    record_mbps()
+    for compression in ("zstd", "lz4", "none"):
+        record_mbps(compression)
     return 0
 
 
