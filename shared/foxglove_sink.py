@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import foxglove
@@ -49,53 +48,27 @@ class Sink:
                 self.written += 1
 
 
-@dataclass
-class ExportStats:
-    """What an export read and wrote."""
-
-    read: int = 0
-    written: int = 0
-    skipped: int = 0  # messages that did not decode (each named in ``problems``, first few)
-    topics: list[str] = field(default_factory=list)
-    problem: str | None = None  # the recording's damage, if any: what came before is written
-    problems: list[str] = field(default_factory=list)
-
-
 def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
-           progress: Callable[[], None] | None = None) -> ExportStats:
+           progress: Callable[[], None] | None = None) -> record.ExportStats:
     """Write ``src``'s messages of ``robot`` as Foxglove views into a new MCAP ``dst`` (through
     ``dst.part``, renamed when done, so an existing ``dst`` survives a failure); RecordingError
     if ``src`` is not a recording. A damaged recording exports what came before the damage.
     ``progress`` hears each message read."""
-    stats = ExportStats()
-    rec = record.Recording(src)
+    stats = record.ExportStats()
     part = dst + ".part"
     ctx = foxglove.Context()
     writer = foxglove.open_mcap(part, allow_overwrite=True, context=ctx)
     sink = Sink(ctx, robot)
     try:
-        for ch, m in record.messages(src, None, rec):
-            if progress is not None:
-                progress()
-            stream = topics.stream_of(ch.topic, robot)
-            if stream is None:
-                continue
-            stats.read += 1
-            try:
-                msg = msgs.decode(m.data)
-            except msgs.MessageError as exc:
-                stats.skipped += 1
-                if len(stats.problems) < 5:
-                    stats.problems.append(f"{ch.topic} at {m.log_time} ns: {exc}")
-                continue
-            sink.write(stream, msg, m.log_time)
+        for stream, msg, log_time in record.decoded(src, robot, stats, progress):
+            sink.write(stream, msg, log_time)
     except BaseException:
         writer.close()
         os.unlink(part)
         raise
     writer.close()
     os.replace(part, dst)
-    stats.written, stats.topics, stats.problem = sink.written, sorted(sink.channels), rec.problem
+    stats.written, stats.topics = sink.written, sorted(sink.channels)
     return stats
 
 

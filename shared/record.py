@@ -14,7 +14,7 @@ import json
 import mmap
 import os
 import struct
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 import msgpack
@@ -339,6 +339,43 @@ def messages(path: str, streams: Iterable[str] | None = None,
                 rec.damaged(mi.offset, exc)
                 continue
             rec.metadata[meta.name] = dict(meta.metadata)
+
+
+@dataclass
+class ExportStats:
+    """What an export read and wrote."""
+
+    read: int = 0
+    written: int = 0
+    skipped: int = 0  # messages that did not decode (each named in ``problems``, first few)
+    topics: list[str] = field(default_factory=list)
+    problem: str | None = None  # the recording's damage, if any: what came before is written
+    problems: list[str] = field(default_factory=list)
+
+
+def decoded(path: str, robot: str, stats: ExportStats,
+            progress: Callable[[], None] | None = None) -> Iterator[tuple[str, msgs.Message,
+                                                                           int]]:
+    """(stream, message, log time) of every message of ``robot`` in the recording, for an
+    export: ``stats`` counts what was read and names the first few that did not decode (they
+    are skipped), and at the end the recording's damage; ``progress`` hears each message."""
+    rec = Recording(path)
+    for ch, m in messages(path, None, rec):
+        if progress is not None:
+            progress()
+        stream = topics.stream_of(ch.topic, robot)
+        if stream is None:
+            continue
+        stats.read += 1
+        try:
+            msg = msgs.decode(m.data)
+        except msgs.MessageError as exc:
+            stats.skipped += 1
+            if len(stats.problems) < 5:
+                stats.problems.append(f"{ch.topic} at {m.log_time} ns: {exc}")
+            continue
+        yield stream, msg, m.log_time
+    stats.problem = rec.problem
 
 
 def _opened(buf, ci, channels: dict[int, Channel], ids: set[int], rec: Recording

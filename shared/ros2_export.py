@@ -23,7 +23,6 @@ import json
 import os
 import shutil
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -38,18 +37,6 @@ from roboinfant.world_sim.camera import Camera
 
 TS = get_typestore(Stores.ROS2_HUMBLE)
 T = TS.types
-
-
-@dataclass
-class Ros2Stats:
-    """What an export read and wrote."""
-
-    read: int = 0
-    written: int = 0
-    skipped: int = 0
-    topics: dict[str, str] = field(default_factory=dict)  # topic -> type
-    problem: str | None = None
-    problems: list[str] = field(default_factory=list)
 
 
 def _stamp(t: float) -> Any:
@@ -164,15 +151,14 @@ class Converter:
 
 
 def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
-           progress: Callable[[], None] | None = None) -> Ros2Stats:
+           progress: Callable[[], None] | None = None) -> record.ExportStats:
     """Write ``src``'s messages of ``robot`` as a new rosbag2 directory ``dst`` (built as
     ``dst.part`` and renamed when done); RecordingError if ``src`` is not a recording,
     FileExistsError if ``dst`` exists. A damaged recording exports what came before the
     damage."""
     if os.path.exists(dst):
         raise FileExistsError(f"{dst} exists")
-    stats = Ros2Stats()
-    rec = record.Recording(src)
+    stats = record.ExportStats()
     work = dst.rstrip(os.sep) + ".part"  # the bag is built in here under its own name
     if os.path.exists(work):
         shutil.rmtree(work)
@@ -183,26 +169,12 @@ def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
     writer = Writer(part, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP)
     writer.open()
     try:
-        for ch, m in record.messages(src, None, rec):
-            if progress is not None:
-                progress()
-            stream = topics.stream_of(ch.topic, robot)
-            if stream is None:
-                continue
-            stats.read += 1
-            try:
-                msg = msgs.decode(m.data)
-            except msgs.MessageError as exc:
-                stats.skipped += 1
-                if len(stats.problems) < 5:
-                    stats.problems.append(f"{ch.topic} at {m.log_time} ns: {exc}")
-                continue
-            stamp = int(round(msg.t * 1e9))
+        for stream, msg, _ in record.decoded(src, robot, stats, progress):
+            stamp = int(round(msg.t * 1e9))  # sim time
             for topic, typename, view in conv.convert(stream, msg):
                 conn = conns.get(topic)
                 if conn is None:
                     conn = conns[topic] = writer.add_connection(topic, typename, typestore=TS)
-                    stats.topics[topic] = typename
                 writer.write(conn, stamp, TS.serialize_cdr(view, typename))
                 stats.written += 1
     except BaseException:
@@ -212,5 +184,5 @@ def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
     writer.close()
     os.replace(part, dst)
     os.rmdir(work)
-    stats.problem = rec.problem
+    stats.topics = sorted(conns)
     return stats

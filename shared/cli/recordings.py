@@ -235,20 +235,24 @@ def cmd_video(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """A recording as Foxglove views (images, annotations, scene, logs, JSON) in a new MCAP,
-    or as a rosbag2 directory for ROS 2's tools."""
-    if args.format == "ros2":
-        return cmd_export_ros2(args)
-    from roboinfant import foxglove_sink, record
+    or as a rosbag2 directory for ROS 2's tools; what a damaged recording held is exported."""
+    from roboinfant import record
     src = existing_file(args.file)
-    if os.path.abspath(src) == os.path.abspath(args.output):
-        raise CliError(f"-o {args.output}: the export would overwrite its own recording")
+    if args.format == "ros2":
+        if os.path.exists(args.output):
+            raise CliError(f"-o {args.output}: exists; a rosbag2 export writes a new directory")
+        from roboinfant.ros2_export import export
+    else:
+        if os.path.abspath(src) == os.path.abspath(args.output):
+            raise CliError(f"-o {args.output}: the export would overwrite its own recording")
+        from roboinfant.foxglove_sink import export
     parent = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(parent):
         raise CliError(f"-o {args.output}: no directory {parent}")
     from tqdm import tqdm  # a terminal's progress, none in logs and pipes
     try:
         with tqdm(desc="export", unit="msg", disable=None, leave=False, file=sys.stderr) as bar:
-            st = foxglove_sink.export(src, args.output, args.robot, bar.update)
+            st = export(src, args.output, args.robot, bar.update)
     except record.RecordingError as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:
@@ -257,39 +261,14 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"roboinfant export: {src}: no messages of robot {args.robot}", file=sys.stderr)
     for problem in st.problems:
         print(f"roboinfant export: skipped an undecodable message: {problem}", file=sys.stderr)
-    print(f"exported {st.read - st.skipped} messages as {st.written} Foxglove messages on "
-          f"{len(st.topics)} topics to {args.output} (open it in Foxglove; layout "
-          "compose/foxglove_layout.json)")
-    if st.problem:
-        print(f"roboinfant export: {st.problem}; exported every readable message", file=sys.stderr)
-        return 1
-    return 0
-
-
-def cmd_export_ros2(args: argparse.Namespace) -> int:
-    """`export ros2`: the recording as a rosbag2 directory (``ros2_export``)."""
-    from roboinfant import record, ros2_export
-    src = existing_file(args.file)
-    if os.path.exists(args.output):
-        raise CliError(f"-o {args.output}: exists; a rosbag2 export writes a new directory")
-    parent = os.path.dirname(os.path.abspath(args.output))
-    if not os.path.isdir(parent):
-        raise CliError(f"-o {args.output}: no directory {parent}")
-    from tqdm import tqdm
-    try:
-        with tqdm(desc="export", unit="msg", disable=None, leave=False, file=sys.stderr) as bar:
-            st = ros2_export.export(src, args.output, args.robot, bar.update)
-    except record.RecordingError as exc:
-        raise CliError(str(exc)) from None
-    except OSError as exc:
-        raise CliError(f"-o {args.output}: {exc.strerror or exc}") from None
-    if st.read == 0:
-        print(f"roboinfant export: {src}: no messages of robot {args.robot}", file=sys.stderr)
-    for problem in st.problems:
-        print(f"roboinfant export: skipped an undecodable message: {problem}", file=sys.stderr)
-    print(f"exported {st.read - st.skipped} messages as {st.written} ROS 2 messages on "
-          f"{len(st.topics)} topics to the rosbag2 directory {args.output} (ros2 bag info "
-          f"{args.output})")
+    if args.format == "ros2":
+        print(f"exported {st.read - st.skipped} messages as {st.written} ROS 2 messages on "
+              f"{len(st.topics)} topics to the rosbag2 directory {args.output} (ros2 bag info "
+              f"{args.output})")
+    else:
+        print(f"exported {st.read - st.skipped} messages as {st.written} Foxglove messages on "
+              f"{len(st.topics)} topics to {args.output} (open it in Foxglove; layout "
+              "compose/foxglove_layout.json)")
     if st.problem:
         print(f"roboinfant export: {st.problem}; exported every readable message", file=sys.stderr)
         return 1
