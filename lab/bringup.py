@@ -17,7 +17,6 @@ A stage whose outputs exist is skipped (``--force`` redoes it). Each stage's own
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
@@ -25,8 +24,6 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-from roboinfant.cli.errors import CliError, at_least
 
 
 class StageError(RuntimeError):
@@ -84,126 +81,120 @@ class Run:
         """A file of the run."""
         return os.path.join(self.out, name)
 
-
-def _cli(argv: list[str], log: io.TextIOBase) -> str:
-    """Run one roboinfant command in this process, its output into ``log`` as it comes (tail
-    it to watch); its output text."""
-    from roboinfant import cli
-    log.write(f"$ roboinfant {' '.join(argv)}\n")
-    log.flush()
-    start = log.tell()
-    with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-        code = cli.main(argv)
-    log.flush()
-    with open(log.name) as fh:
-        fh.seek(start)
-        text = fh.read()
-    log.write("\n")
-    if code >= 128:  # Ctrl-C or SIGTERM: the whole bring-up stops here
-        raise StageError(f"`roboinfant {' '.join(argv[:2])}` was interrupted (exit {code})")
-    if code != 0:
-        last = [line for line in text.splitlines() if line.strip()][-1:] or ["(no output)"]
-        raise StageError(f"`roboinfant {argv[0]} {argv[1] if len(argv) > 1 else ''}` "
-                         f"exited {code}: {last[0]}")
-    return text
+    @property
+    def quick(self) -> bool:
+        """Run at the quick sizes."""
+        return self.sizes == QUICK
 
 
-def _line(text: str, tag: str) -> dict[str, str]:
-    """The key=value pairs of the last line starting with ``tag``."""
-    lines = [ln for ln in text.splitlines() if ln.startswith(tag + " ")]
-    if not lines:
-        raise StageError(f"no {tag} line in the output")
-    return dict(kv.split("=", 1) for kv in lines[-1].split()[1:] if "=" in kv)
+def _say(run: Run) -> Callable[[str], None]:
+    """A job's progress lines into the stage's log, as they come (tail it to watch)."""
+    def say(text: str) -> None:
+        run.log.write(text + "\n")
+        run.log.flush()
+    return say
+
+
+def _did(run: Run, what: str, result: object) -> None:
+    """A job's result into the stage's log."""
+    run.log.write(f"{what}: {result}\n")
+    run.log.flush()
 
 
 # -- the stages ----------------------------------------------------------------------------------
 def babyhood(run: Run) -> dict:
     """§3 on the bus: wander, record, fit."""
-    log = run.log
+    from roboinfant.lab import bus_eval, offline
+    from roboinfant.learner import babyhood as bh
     rec = run.path("babyhood.mcap")
     if os.path.exists(rec):
         os.replace(rec, rec + ".previous")
-    _cli(["up", "babyhood", "--record", rec, "--frames", str(run.sizes.babble_frames),
-          "--seed", str(run.seed), "--listen", run.listen, "--no-monitor"], log)
-    text = _cli(["babyhood", "fit", rec, "-o", run.path("sensorimotor.npz"), "--figures",
-                 run.path("figures")], log)
-    vals = _line(text, "BABYHOOD")
-    return {k: float(v) for k, v in vals.items()}
+    bus_eval.wander(rec, run.sizes.babble_frames, run.seed, run.listen, run.log)
+    res = offline.fit_file(rec)
+    if res.problem:
+        raise StageError(f"babyhood.mcap: {res.problem}")
+    bh.save(res.model, run.path("sensorimotor.npz"), res.centers, res.grid_shape)
+    figures = offline.figures(res, run.path("figures"))
+    _did(run, "babyhood fit", f"{res.pairs} settled flow fields paired; figures {figures}")
+    return {"top2_energy": float(res.top2_energy), "r2_forward": float(res.r2_forward),
+            "r2_turn": float(res.r2_turn)}
 
 
 def childhood(run: Run) -> dict:
     """§4: pursuit trained (LEM, against uniform starts), through pixels and on the bus."""
-    log, s = run.log, run.sizes
-    text = _cli(["train", "pursuit", "-o", run.path("pursuit.npz"), "--total-steps",
-                 str(s.pursuit_steps), "--seed", str(run.seed), "--compare-uniform",
-                 "--figure", run.path("figures/childhood_curves.png")], log)
-    train = _line(text, "TRAIN")
-    study = _cli(["train", "pursuit", "--study", "lem", "--study-seeds", str(s.study_seeds),
-                  "--total-steps", str(s.study_budget), "--seed", str(run.seed), "--figure",
-                  run.path("figures/lem_study.png")], log)
-    speedup = float(_line(study, "LEMSTUDY")["lem_speedup_hardest"])
-    ev = ["eval", "pursuit", "--policy", run.path("pursuit.npz"), "--seed", str(100 + run.seed),
-          "--list"]
-    px_text = _cli(ev + ["--episodes", str(s.pixel_episodes), "--pixels"], log)
-    px = _line(px_text, "EVAL")
-    bus_text = _cli(ev + ["--episodes", str(s.bus_episodes), "--bus", "--no-baseline",
-                          "--listen", run.listen, "--record", run.path("childhood.mcap")], log)
-    return {"train_success": float(train["success"]),
-            "lem_speedup": float(train.get("lem_speedup", "nan")),
-            "lem_speedup_hardest": speedup,
-            "pixels_success": float(px["success"]),
-            "random_success": float(px["random_success"]),
-            "bus_success": float(_line(bus_text, "EVAL")["success"]),
+    from roboinfant.lab import childhood_runs as cr
+    from roboinfant.learner.pursuit import PursuitConfig
+    s, say = run.sizes, _say(run)
+    cfg = PursuitConfig(total_steps=s.pursuit_steps, seed=run.seed)
+    cfg.validate()
+    train = cr.train_pursuit(cfg, "target", run.path("pursuit.npz"),
+                             run.path("figures/childhood_curves.png"), True, say)
+    _did(run, "train pursuit", train)
+    study_cfg = PursuitConfig(total_steps=s.study_budget, seed=run.seed)
+    study = cr.study_lem(study_cfg, "target", list(range(run.seed, run.seed + s.study_seeds)),
+                         run.path("figures/lem_study.png"), say)
+    _did(run, "LEM study: hardest size's speed-up", study.speedup_hardest)
+    seed = 100 + run.seed
+    px = cr.evaluate_pursuit(run.path("pursuit.npz"), s.pixel_episodes, "target", seed,
+                             "pixels")
+    _did(run, "eval pursuit (pixels)", px)
+    bus = cr.evaluate_pursuit(run.path("pursuit.npz"), s.bus_episodes, "target", seed, "bus",
+                              baseline=False, listen=run.listen, log=run.log,
+                              record=run.path("childhood.mcap"))
+    _did(run, "eval pursuit (bus)", bus)
+    return {"train_success": train.success,
+            "lem_speedup": train.lem_speedup,
+            "lem_speedup_hardest": study.speedup_hardest,
+            "pixels_success": px.success,
+            "random_success": px.random_success,
+            "bus_success": bus.success,
             "bus_episodes": s.bus_episodes,
-            "bus_equal_pixels": _same_episodes(bus_text, px_text)}
-
-
-def _same_episodes(bus_text: str, px_text: str) -> float:
-    """The share of the bus run's episodes equal to the same pixel episodes (EPISODE lines:
-    outcome and frames)."""
-    bus = [ln for ln in bus_text.splitlines() if ln.startswith("EPISODE ")]
-    px = [ln for ln in px_text.splitlines() if ln.startswith("EPISODE ")][:len(bus)]
-    if not bus or len(px) < len(bus):
-        raise StageError("no EPISODE lines to compare the bus with the pixels")
-    return sum(a == b for a, b in zip(bus, px, strict=True)) / len(bus)
+            "bus_equal_pixels": cr.share_equal(bus.episodes, px.episodes)}
 
 
 def avoid(run: Run) -> dict:
     """§4.3(b): obstacle tracking learned like pursuit; avoidance from the four categories."""
-    text = _cli(["train", "avoid", "--model", run.path("sensorimotor.npz"), "--pursuit",
-                 run.path("pursuit.npz"), "-o", run.path("youth.npz"), "--total-steps",
-                 str(run.sizes.avoid_steps), "--seed", str(run.seed)], run.log)
-    train = _line(text, "TRAIN")
-    for f in ("youth_curve.png", "youth_fig12a_categories.png"):
-        os.replace(run.path(f), run.path(os.path.join("figures", f)))
-    detour = _line(_cli(["train", "detour", "-o", run.path("youth.npz"), "--detour-episodes",
-                         str(run.sizes.detour_episodes), "--seed", str(run.seed)], run.log),
-                   "TRAIN")
-    return {"tracking_success": float(train["tracking_success"]),
-            "detour_top_grade": int(detour["top_grade"])}
+    from roboinfant.lab import youth_runs as yr
+    from roboinfant.learner import avoid as av
+    say = _say(run)
+    t_cfg = av.tracking_config(total_steps=run.sizes.avoid_steps, seed=run.seed)
+    t_cfg.validate()
+    train = yr.train_avoid(t_cfg, run.path("sensorimotor.npz"), run.path("pursuit.npz"),
+                           run.path("youth.npz"), say=say)
+    _did(run, "train avoid", train)
+    for f in (train.curve, train.categories):
+        os.replace(f, run.path(os.path.join("figures", os.path.basename(f))))
+    detour = yr.train_detour(run.path("youth.npz"), run.sizes.detour_episodes, None, run.seed,
+                             say=say)
+    _did(run, "train detour", detour)
+    return {"tracking_success": train.tracking_success, "detour_top_grade": detour.top_grade}
 
 
 def youth(run: Run) -> dict:
     """§5: coordination through pixels (with Figs. 11-13) and on the bus."""
+    from roboinfant.lab import childhood_runs as cr
+    from roboinfant.lab import youth_runs as yr
     s = run.sizes
-    ev = ["eval", "youth", "--policy", run.path("youth.npz"), "--model",
-          run.path("sensorimotor.npz"), "--seed", str(100 + run.seed), "--list"]
-    text = _cli(ev + ["--pixels", "--episodes", str(s.youth_rooms), "--figures",
-                      run.path("figures"), "--no-learned"], run.log)  # learned: geometric
-    y = _line(text, "YOUTH")
-    bus_text = _cli(ev + ["--bus", "--no-baseline", "--episodes", str(s.bus_rooms), "--listen",
-                          run.listen, "--record", run.path("youth.mcap")], run.log)
-    bus = _line(bus_text, "YOUTH")
-    out = {k: float(v) for k, v in y.items()  # the learned detour: the geometric rooms'
-           if k not in ("episodes", "world") and not k.startswith("learned_")}
-    geo_text = _cli(ev[:-1] + ["--episodes", str(s.geometric_rooms), "--planner"], run.log)
-    geo = _line(geo_text, "YOUTH")
-    out.update({f"geometric_{k}": float(v) for k, v in geo.items()
-                if k in ("success", "collisions", "paper_success", "pursuit_only_success",
-                         "learned_success", "learned_collisions")})
-    out["planner_success"] = float(_line(geo_text, "YOUTH_PLANNER")["success"])
-    out.update(bus_success=float(bus["success"]), bus_collisions=float(bus["collisions"]),
-               bus_episodes=s.bus_rooms, bus_equal_pixels=_same_episodes(bus_text, text))
+    policy, model, seed = run.path("youth.npz"), run.path("sensorimotor.npz"), 100 + run.seed
+    px = yr.evaluate_youth(policy, s.youth_rooms, "youth", seed, "pixels", model,
+                           learned=False, figures=run.path("figures"))  # learned: geometric
+    _did(run, "eval youth (pixels)", px.numbers())
+    bus = yr.evaluate_youth(policy, s.bus_rooms, "youth", seed, "bus", model, baseline=False,
+                            listen=run.listen, log=run.log, record=run.path("youth.mcap"))
+    _did(run, "eval youth (bus)", bus.numbers())
+    geo = yr.evaluate_youth(policy, s.geometric_rooms, "youth", seed, "geometric", model,
+                            planner=True)
+    _did(run, "eval youth (geometric)", geo.numbers())
+    out = {k: v for k, v in px.numbers().items() if not k.startswith("learned_")}
+    g = geo.numbers()  # the learned detour: the geometric rooms'
+    out.update({f"geometric_{k}": g[k]
+                for k in ("success", "collisions", "paper_success", "pursuit_only_success",
+                          "learned_success", "learned_collisions")})
+    out["planner_success"] = float(geo.planner.success.mean())
+    b = bus.numbers()
+    out.update(bus_success=b["success"], bus_collisions=b["collisions"],
+               bus_episodes=s.bus_rooms,
+               bus_equal_pixels=cr.share_equal(bus.episodes, px.episodes))
     return out
 
 
@@ -279,11 +270,10 @@ def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
         t0 = time.monotonic()
         with open(run.path(f"logs/{st.name}.log"), "w") as log:
             run.log = log
-            try:
-                run.numbers[st.name] = st.run(run)
-            except StageError as exc:
-                raise StageError(f"stage {st.name}: {exc}") from None
-            except CliError as exc:
+            try:  # a stray print goes to the log too; stderr keeps the jobs' progress bars
+                with contextlib.redirect_stdout(log):
+                    run.numbers[st.name] = st.run(run)
+            except (StageError, ValueError, RuntimeError) as exc:
                 raise StageError(f"stage {st.name}: {exc}") from None
         timings[st.name] = time.monotonic() - t0
         left -= st.expect_s * scale
@@ -309,16 +299,5 @@ def estimate(spent: float, expected_done: float, expected_left: float) -> float 
 
 def _save(run: Run, timings: dict[str, float]) -> None:
     with open(run.path("numbers.json"), "w") as fh:
-        json.dump({"seed": run.seed, "quick": run.sizes == QUICK, "stages": run.numbers,
+        json.dump({"seed": run.seed, "quick": run.quick, "stages": run.numbers,
                    "seconds": timings}, fh, indent=1)
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Flags of `roboinfant bringup`."""
-    p.add_argument("-o", "--out", default="runs/bringup", help="run directory")
-    p.add_argument("--seed", type=at_least(0), default=0)
-    p.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
-    p.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
-    p.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
-                   help="endpoint of the embedded router of the bus stages")
-

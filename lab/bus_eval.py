@@ -1,6 +1,6 @@
 """`eval pursuit --bus` and `eval youth --bus`: seeded episodes through the five processes, for
 comparison with the pixel pipeline in one process (the bus must change nothing: lockstep is
-deterministic).
+deterministic); and babyhood's wandering on the bus, recorded, for the bring-up.
 
 The learner is given the episodes (``--starts``) and asks world_sim for each in turn; the
 outcomes are read from world_sim's events: the operator's event starts an episode, a contact
@@ -113,3 +113,35 @@ def run_youth(policy: str, model: str, rooms: list[int], env: str, max_steps: in
                          "--rooms", ",".join(str(r) for r in rooms)],
              "world_sim": ["--env", env], "tracker": ["--model", model]}
     return episodes_on_bus("youth", extra, len(rooms), listen, log, timeout, record=record)
+
+
+def wander(record: str, frames: int, seed: int, listen: str, log: io.TextIOBase,
+           timeout: float | None = None) -> None:
+    """Babyhood on the bus (§3): `up babyhood` (embedded router on ``listen``) recorded to
+    ``record`` until world_sim has published its ``frames`` frames; RuntimeError if the run
+    ends first, KeyboardInterrupt on a signal."""
+    from roboinfant import graph as graphs
+    from roboinfant.launcher import Launcher
+    launcher = Launcher(graphs.load_graph("babyhood"), listen, seed=seed, out=log,
+                        extra={"world_sim": ["--max-frames", str(frames)]}, record=record)
+    subs: list = []
+    all_frames: list[bool] = []
+
+    def on_ready(session) -> None:
+        def on_event(sample) -> None:
+            try:
+                ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
+            except msgs.MessageError:
+                return
+            if ev.kind == "episode_end" and ev.detail == "max_frames":
+                all_frames.append(True)
+                launcher.stop_event.set()
+        subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
+
+    code = launcher.run(timeout, on_ready=on_ready,
+                        before_stop=lambda: [s.undeclare() for s in subs])
+    if launcher.signalled is not None and not all_frames:  # Ctrl-C or SIGTERM: stop here
+        raise KeyboardInterrupt
+    if code != 0 or not all_frames:
+        raise RuntimeError(f"the wandering ended (exit {code}) before world_sim's {frames} "
+                           "frames")

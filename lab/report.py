@@ -145,8 +145,7 @@ def write(run, timings: dict[str, float], total: float) -> str:
                         "</figcaption></figure>")
         else:
             vids.append(f"<p class=missing>{stem} video: {html.escape(note)}</p>")
-    from roboinfant.lab.bringup import QUICK
-    meta = [("seed", run.seed), ("size", "quick" if run.sizes == QUICK else "full"),
+    meta = [("seed", run.seed), ("size", "quick" if run.quick else "full"),
             ("host", socket.gethostname()), ("versions", _versions()),
             ("written", time.strftime("%Y-%m-%d %H:%M:%S")),
             ("command", " ".join(sys.argv)),

@@ -123,6 +123,11 @@ def loopback(endpoint: str) -> bool:
     return host in ("localhost", "::1") or host.startswith("127.")
 
 
+def say(text: str) -> None:
+    """A line of a job's progress, as it comes (a log sees it at once)."""
+    print(text, flush=True)
+
+
 def on_bus(args: argparse.Namespace, run: Callable) -> list:
     """``run(log)`` for `eval --bus`: the router kept on the loopback, the services' output to
     ``--bus-log`` (or nowhere), a run that ends early as one CliError line."""

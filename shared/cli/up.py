@@ -323,8 +323,12 @@ def add_parsers(sub) -> None:
     run.add_argument("service", help=", ".join((*SERVICES, *STAND_INS)))
     bu = sub.add_parser("bringup", help="the whole upbringing: babyhood, childhood, youth, "
                         "and a report")
-    from roboinfant.lab import bringup as bringup_mod
-    bringup_mod.add_arguments(bu)
+    bu.add_argument("-o", "--out", default="runs/bringup", help="run directory")
+    bu.add_argument("--seed", type=at_least(0), default=0)
+    bu.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
+    bu.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
+    bu.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
+                    help="endpoint of the embedded router of the bus stages")
 
 
 HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {

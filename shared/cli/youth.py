@@ -1,39 +1,32 @@
-"""`roboinfant train avoid` and `roboinfant eval youth` (§4.3(b), §5)."""
+"""`roboinfant train avoid`, `train detour`, `eval youth` and `eval detection` (§4.3, §5):
+their flags checked, the lab's jobs run, their lines printed."""
 
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import time
 
 import numpy as np
 
-from roboinfant import egomotion, npzfile
+from roboinfant.cli.common import say
 from roboinfant.cli.errors import CliError, at_least, positive
 
 
 def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(coeffs, pmvf) of a babyhood model file; CliError naming it."""
-    if not os.path.isfile(path):
-        raise CliError(f"--model {path}: no such file (make it with `roboinfant babyhood fit`)")
+    from roboinfant.lab.youth_runs import load_babyhood
     try:
-        z = npzfile.read_arrays(path, ("coeffs", "pmvf"), "sensorimotor model")
+        return load_babyhood(path)
     except ValueError as exc:
         raise CliError(f"--model {exc}") from None
-    coeffs, pmvf = z["coeffs"], z["pmvf"]
-    if coeffs.shape[0] != 25 or coeffs.shape[1] < 2 or not np.isfinite(coeffs).all():
-        raise CliError(f"--model {path}: coefficients of shape {coeffs.shape}, want (25, 2)")
-    return coeffs, pmvf
 
 
 def cmd_train_avoid(args: argparse.Namespace) -> int:
     """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
     from roboinfant import config as cfgmod
-    from roboinfant.lab import avoid_training, childhood, pursuit_training, youth_figures
-    from roboinfant.learner import avoid, policy_file, pursuit, youth
+    from roboinfant.lab import youth_runs
+    from roboinfant.learner import avoid
     from roboinfant.learner.pursuit import PursuitConfig
-    from roboinfant.world_sim.geometric import GeometricWorld
     for flag, value in (("--env", args.env), ("--compare-uniform", args.compare_uniform or None),
                         ("--study", args.study)):
         if value is not None:
@@ -41,145 +34,51 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
     try:  # every learning flag given applies to obstacle tracking, on its own defaults
         t_cfg = avoid.tracking_config(**cfgmod.given(PursuitConfig, args))
         t_cfg.validate()
+        t = youth_runs.train_avoid(t_cfg, args.model or "sensorimotor.npz",
+                                   args.pursuit or "pursuit.npz", args.output, args.figure,
+                                   args.switch_px, say)
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc)) from None
-    coeffs, _ = _load_babyhood(args.model or "sensorimotor.npz")
-    pursuit_file = args.pursuit or "pursuit.npz"
-    try:
-        q_p, p_cfg = policy_file.load_policy(pursuit_file)
-    except ValueError as exc:
-        raise CliError(f"--pursuit {exc}") from None
-    table = childhood.wheel_table()
-
-    def make(n: int) -> avoid_training.ObstacleTask:
-        return avoid_training.ObstacleTask(GeometricWorld(n, table, noise_px=t_cfg.noise_px,
-                                                 seed=t_cfg.seed + n), seed=t_cfg.seed + n)
-
-    print(f"training obstacle tracking (as pursuit, §4.3(b)) for {t_cfg.total_steps} steps in "
-          f"{t_cfg.envs} geometric worlds", flush=True)
-    t0 = time.perf_counter()
-    visits = np.zeros((pursuit.N_STATES, 25), np.int64)
-    q_t, curve = pursuit_training.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps),
-                                        visits)
-    secs = time.perf_counter() - t0
-    ycfg = youth.YouthConfig() if args.switch_px is None else youth.YouthConfig(
-        switch_px=args.switch_px)
-    try:
-        geometry = egomotion.from_model(args.model or "sensorimotor.npz")
-    except ValueError as exc:
-        raise CliError(f"--model {exc}") from None
-    print(f"floor geometry from babyhood's pmvfs: focal {geometry.focal:.0f} px, tilt "
-          f"{np.degrees(geometry.tilt):.1f} deg, fit rms {geometry.rms:.2f} px")
-    policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits, geometry)
-    print(f"obstacle tracking tried {100 * (visits > 0).mean():.0f} % of the (state, action) "
-          f"pairs; the avoidance rule reads those with >= {avoid.MIN_VISITS} updates")
-    youth.save(args.output, policy)
-    base = os.path.splitext(args.output)[0]
-    curve_png = args.figure or base + "_curve.png"
-    childhood.curve_figure(curve_png, {"obstacle tracking": curve})
-    fig = youth_figures.fig12a(base + "_fig12a_categories.png", coeffs, policy.labels)
-    sizes = np.bincount(policy.labels, minlength=4).tolist()
-    print(f"action categories (k-means of (a1, a2)): sizes {sizes}; figure {fig}")
-    print(f"youth policy written to {args.output}; learning curve {curve_png}")
-    print(f"TRAIN task=avoid steps={curve.steps[-1]} seconds={secs:.2f} "
-          f"tracking_success={max(curve.success):.3f}")
+    print(f"TRAIN task=avoid steps={t.steps} seconds={t.seconds:.2f} "
+          f"tracking_success={t.tracking_success:.3f}")
     return 0
-
-
-def frames_bar(total: int, what: str):
-    """A progress bar on stderr (a terminal only: none in logs and pipes), counting frames."""
-    from tqdm import tqdm
-    return tqdm(total=total, desc=what, unit="frame", unit_scale=True, disable=None,
-                leave=False, file=sys.stderr)
 
 
 def cmd_train_detour(args: argparse.Namespace) -> int:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file (-o); the TRAIN line."""
     from roboinfant import config as cfgmod
-    from roboinfant.lab import childhood, detour_training
-    from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
-    from roboinfant.learner import youth
-    from roboinfant.learner.detour_learning import DetourLearningConfig
+    from roboinfant.lab import youth_runs
     from roboinfant.learner.pursuit import PursuitConfig
-    from roboinfant.world_sim import envs, layouts
     given = cfgmod.given(PursuitConfig, args)
     wrong = sorted(set(given) - {"seed", "envs"})
     if wrong or args.model or args.pursuit or args.switch_px is not None or args.study:
         raise CliError("train detour takes -o YOUTH.npz, --detour-episodes, --envs and --seed "
                        f"(not {', '.join(wrong) or 'the avoid flags'})")
     try:
-        cfg = DetourLearningConfig(episodes=args.detour_episodes,
-                                   envs=given.get("envs", DetourLearningConfig.envs),
-                                   seed=given.get("seed", 0))
-        cfg.validate()
-        policy = youth.load(args.output)
-        env = envs.load(args.env or "youth")
+        t = youth_runs.train_detour(args.output, args.detour_episodes, given.get("envs"),
+                                    given.get("seed", 0), args.env or "youth", say)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if policy.geometry is None:
-        raise CliError(f"-o {args.output}: holds no floor geometry (an older file); train it "
-                       "again with `roboinfant train avoid`")
-    if env.target_spec() is None or env.layout != "youth":
-        raise CliError(f"--env {env.name}: the parents grade youth rooms (youth, youth-moving)")
-    rooms = geometric_youth(args.env or "youth", childhood.wheel_table())
-
-    def make(seeds: list[int], grade: int) -> GeometricYouth:
-        return GeometricYouth(rooms(seeds, grade), policy.geometry, seed=seeds[0])
-
-    from tqdm import tqdm
-    bar = tqdm(total=cfg.episodes, desc="train detour", unit="room", disable=None, leave=False,
-               file=sys.stderr)
-
-    def show(b) -> None:
-        bar.update(b.rooms)
-        bar.write(f"  grade {b.grade}: clean success {b.success:.2f}, collisions "
-                  f"{b.collisions:.2f}, exploring {b.epsilon:.2f}", file=sys.stdout)
-        sys.stdout.flush()  # a log sees each batch as it ends
-    print(f"training the detour (Q-learning over the memory state) in {cfg.episodes} graded "
-          f"rooms of {env.name}, {cfg.envs} at a time", flush=True)
-    t0 = time.perf_counter()
-    with bar:
-        q, batches = detour_training.train(make, policy, cfg, len(layouts.GRADE_OFFSETS), show)
-    secs = time.perf_counter() - t0
-    policy.detour_q = q
-    youth.save(args.output, policy)
-    top = max(b.grade for b in batches)
-    print(f"learned detour written to {args.output}")
-    print(f"TRAIN task=detour episodes={cfg.episodes} seconds={secs:.2f} top_grade={top} "
-          f"last_success={batches[-1].success:.3f}")
+    print(f"TRAIN task=detour episodes={t.episodes} seconds={t.seconds:.2f} "
+          f"top_grade={t.top_grade} last_success={t.last_success:.3f}")
     return 0
 
 
-def _line(o) -> str:
-    """One mode's numbers as a user counts them."""
-    med = o.median_frames()
-    return (f"success={o.success.mean():.3f} contacts={o.contact.mean():.3f} "
-            f"collisions={o.collided.mean():.3f} "
-            f"median_frames={'nan' if med != med else f'{med:.0f}'}")
+def numbers_line(numbers: dict[str, float]) -> str:
+    """A mode's numbers as the YOUTH lines print them."""
+    def one(k: str, v: float) -> str:
+        if k == "median_frames":
+            return "nan" if v != v else f"{v:.0f}"
+        return f"{v:.2f}" if k == "random_excursion_m" else f"{v:.3f}"
+    return " ".join(f"{k}={one(k, v)}" for k, v in numbers.items())
 
 
 def cmd_eval_youth(args: argparse.Namespace) -> int:
     """The coordinated robot beside the paper's rule, pursuit alone and random on seeded
     rooms; the YOUTH line (a success: a contact in an episode with no collision)."""
-    from roboinfant.lab import childhood, youth_figures
-    from roboinfant.lab.inprocess import GeometricYouth, PixelYouth, geometric_youth
-    from roboinfant.learner import youth
-    from roboinfant.world_sim import envs, layouts
-    try:
-        policy = youth.load(args.policy)
-        env = envs.load(args.env)
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
-    if args.switch_px is not None:
-        policy.cfg.switch_px = args.switch_px
-    if env.target == "none":
-        raise CliError(f"--env {args.env}: has no ball")
-    if policy.geometry is None:
-        raise CliError(f"--policy {args.policy}: holds no floor geometry (an older file); "
-                       "train it again with `roboinfant train avoid`")
-    table = childhood.wheel_table()
-    seeds = list(range(args.seed, args.seed + args.episodes))
+    from roboinfant.cli.common import on_bus
+    from roboinfant.lab import youth_runs
     bus = getattr(args, "bus", False)
     if bus and args.pixels:
         raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
@@ -188,96 +87,47 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     if args.planner and (bus or args.pixels):
         raise CliError("--planner: it reads the geometric world's true state; leave out "
                        f"--{'bus' if bus else 'pixels'}")
-    if args.pixels or bus:
-        if not args.model:
-            raise CliError(f"--{'bus' if bus else 'pixels'} needs --model sensorimotor.npz (the "
-                           "tracker's expected flow)")
-        _load_babyhood(args.model)
-
-        def make(s: list[int]) -> PixelYouth:
-            try:
-                return PixelYouth(s, table, args.env, args.model)
-            except ValueError as exc:
-                raise CliError(str(exc)) from None
-    else:
-        rooms = geometric_youth(args.env, table)
-
-        def make(s: list[int]) -> GeometricYouth:
-            return GeometricYouth(rooms(s), policy.geometry)
-    t0 = time.perf_counter()
-    modes = youth.modes_of(policy, bus, args.baseline, args.reference, args.learned)
-    with frames_bar(len(modes) * len(seeds) * policy.cfg.max_steps,
-                    f"eval youth ({', '.join(modes)})") as bar:
-        out = youth.evaluate(make, policy, seeds, policy.cfg.max_steps, seed=args.seed,
-                             reference=args.reference, skip_youth=bus, baseline=args.baseline,
-                             progress=bar.update, learned=args.learned)
-    if bus:
-        out["youth"] = _bus_youth(args, policy, seeds)
     world = "bus" if bus else "pixels" if args.pixels else "geometric"
+
+    def run(log=None) -> youth_runs.YouthEval:
+        return youth_runs.evaluate_youth(
+            args.policy, args.episodes, args.env, args.seed, world, args.model, args.baseline,
+            args.reference, args.learned, args.planner, args.figures, args.switch_px,
+            args.listen, log, args.record)
+    try:
+        ev = on_bus(args, run) if bus else run()
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     if args.list:
-        y = out["youth"]
-        held = getattr(y, "held", None) or [0] * len(seeds)
-        for i, s in enumerate(seeds):
-            # the digest of the episode's actions, frame by frame: the bus must give the pixel
-            # run's whole sequence; a frame world_sim stepped without its command says held=
-            acts = youth.digest(y.actions[i]) if y.actions is not None else "-"
-            print(f"EPISODE {i} room={s} success={int(y.success[i])} contact={int(y.contact[i])} "
-                  f"collided={int(y.collided[i])} frames={int(y.steps[i])} actions={acts}"
-                  + (f" held={held[i]}" if held[i] else ""))
-    for mode, o in out.items():
+        for i, e in enumerate(ev.episodes):
+            print(episode_line(i, e))
+    for mode, o in ev.outcomes.items():
         share = ("" if o.avoid_share != o.avoid_share else
                  f", avoidance in control {100 * o.avoid_share:.0f} % of decisions")
         far = ("" if o.excursion is None else
                f", median excursion {100 * float(np.median(o.excursion)):.0f} cm")
-        print(f"{mode:>9}: {_line(o)}{share}{far}")
-    if args.figures:
-        d = youth_figures.ensure_dir(args.figures)
-        drawn = [layouts.draw(env, s) for s in seeds[:4]]
-        y4 = out["youth"]
-        youth_figures.top_views(os.path.join(d, "fig13_coordinated.png"),
-                                "Fig. 13: coordinated (thick: the detour; rings: the memory) vs "
-                                "pursuit alone", drawn,
-                                {"youth": y4.paths[:4], "pursuit only": out["pursuit"].paths[:4]},
-                                held={"youth": (y4.active or [])[:4]},
-                                remembered=(y4.remembered or [])[:4])
-        print(f"figure: {os.path.join(d, 'fig13_coordinated.png')}")
-        avoiding = youth.run(GeometricYouth(geometric_youth(args.env, table)(seeds[:4]),
-                                            policy.geometry), policy, "avoid",
-                             policy.cfg.max_steps, seed=args.seed)
-        youth_figures.top_views(os.path.join(d, "fig12b_avoidance.png"),
-                                "Fig. 12(b): §4.3(b)'s avoidance whenever an obstacle is seen "
-                                "(thick: in control)", drawn, {"avoidance": avoiding.paths},
-                                held={"avoidance": avoiding.active or []})
-        print(f"figure: {os.path.join(d, 'fig12b_avoidance.png')}")
-        if args.model:
-            print(f"figure: {fig11_from_pixels(d, args, table, seeds[0], policy)}")
-    y = out["youth"]
-    p, q, r = out.get("pursuit"), out.get("paper"), out.get("random")
-    learned = out.get("learned")
-
-    def mean(o, what: str) -> float:  # a yardstick not run this time says nan, not 0
-        return float("nan") if o is None else float(getattr(o, what).mean())
+        print(f"{mode:>9}: {numbers_line(youth_runs.counted(o))}{share}{far}")
+    for path in ev.figures:
+        print(f"figure: {path}")
+    seeds = ev.seeds
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
-          f"{time.perf_counter() - t0:.0f} s)")
-    r_far = (float(np.median(r.excursion)) if r is not None and r.excursion is not None
-             else float("nan"))
-    print(f"YOUTH {_line(y)} paper_success={mean(q, 'success'):.3f} "
-          f"paper_collisions={mean(q, 'collided'):.3f} "
-          f"pursuit_only_success={mean(p, 'success'):.3f} "
-          f"pursuit_only_collisions={mean(p, 'collided'):.3f} "
-          f"learned_success={mean(learned, 'success'):.3f} "
-          f"learned_collisions={mean(learned, 'collided'):.3f} "
-          f"random_success={mean(r, 'success'):.3f} random_excursion_m={r_far:.2f} "
-          f"episodes={args.episodes} world={world}")
+          f"{ev.seconds:.0f} s)")
+    print(f"YOUTH {numbers_line(ev.numbers())} episodes={args.episodes} world={world}")
     if args.reference:
-        print(f"YOUTH_REFERENCE {_line(out['reference'])} episodes={args.episodes} world={world}")
-    if args.planner:
-        from roboinfant.world_sim import planner
-        ok, hit, frames = planner.run(geometric_youth(args.env, table)(seeds),
-                                      policy.cfg.max_steps, policy.pursuit_cfg.frames_per_action)
-        plan = youth.Outcome(ok, hit, frames, float("nan"), [])
-        print(f"YOUTH_PLANNER {_line(plan)} episodes={args.episodes} world={world}")
+        print(f"YOUTH_REFERENCE {numbers_line(youth_runs.counted(ev.outcomes['reference']))} "
+              f"episodes={args.episodes} world={world}")
+    if ev.planner is not None:
+        print(f"YOUTH_PLANNER {numbers_line(youth_runs.counted(ev.planner))} "
+              f"episodes={args.episodes} world={world}")
     return 0
+
+
+def episode_line(i: int, e) -> str:
+    """A room's EPISODE line: the digest of its actions, frame by frame (the bus must give the
+    pixel run's whole sequence); a frame world_sim stepped without its command says held=."""
+    return (f"EPISODE {i} room={e.room} success={int(e.success)} contact={int(e.contact)} "
+            f"collided={int(e.collided)} frames={e.frames} actions={e.actions}"
+            + (f" held={e.held}" if e.held else ""))
 
 
 def cmd_eval_detection(args: argparse.Namespace) -> int:
@@ -304,54 +154,6 @@ def cmd_eval_detection(args: argparse.Namespace) -> int:
           f"path_decisions={r['path_decisions']} floor_error={r['floor_error']:.3f} "
           f"sightings={r['sightings']} rooms={len(seeds)} env={env}")
     return 0
-
-
-def _bus_youth(args: argparse.Namespace, policy, seeds: list[int]):
-    """The coordinated behaviour's episodes through the five processes (`up youth`)."""
-    import numpy as np
-
-    from roboinfant.cli.common import on_bus
-    from roboinfant.lab import bus_eval
-    from roboinfant.learner import youth
-    eps = on_bus(args, lambda log: bus_eval.run_youth(
-        os.path.abspath(args.policy), os.path.abspath(args.model), seeds, args.env,
-        policy.cfg.max_steps, args.listen, log, timeout=60 + 40 * len(seeds),
-        record=args.record))
-    got = [e.outcome(policy.cfg.max_steps) for e in eps]
-    out = youth.Outcome(np.array([g[0] for g in got], bool), np.array([g[1] for g in got], bool),
-                        np.array([g[2] for g in got]), float("nan"), [[] for _ in got],
-                        actions=[e.actions[:g[2]] for e, g in zip(eps, got, strict=True)])
-    out.held = [e.held for e in eps]  # type: ignore[attr-defined]
-    return out
-
-
-def fig11_from_pixels(d: str, args: argparse.Namespace, table: np.ndarray, seed: int,
-                      policy) -> str:
-    """Fig. 11: a frame of the pixel pipeline, pursuing in a room, with its candidates."""
-    from roboinfant.lab import youth_figures
-    from roboinfant.lab.inprocess import PixelYouth
-    from roboinfant.learner import pursuit
-    world = PixelYouth([seed], table, args.env, args.model)
-    trk = pursuit.Tracker(1, policy.pursuit_cfg.width)
-    rng = np.random.default_rng(seed)
-    best = (0, None)
-    for k in range(120):
-        if k % policy.pursuit_cfg.frames_per_action == 0:
-            ob = world.observe()
-            a = pursuit.greedy(policy.q_pursuit,
-                               trk.state(policy.pursuit_cfg, ob.found, ob.x, ob.size), rng)
-            trk.prev_action = a
-        world.step(a)
-        c = world.cands[0]
-        if c.flagged.sum() > best[0]:
-            best = (int(c.flagged.sum()), (world.images[0].copy(), c.boxes.copy(),
-                                           world.detectors[0].centers[c.flagged]))
-        if world.touching()[0] or world.worlds[0].state.collisions:
-            break
-    image, boxes, centres = best[1] if best[1] is not None else (world.images[0], np.zeros(
-        (0, 4)), np.zeros((0, 2)))
-    return youth_figures.fig11(os.path.join(d, "fig11_obstacle_candidates.png"), image, boxes,
-                               centres)
 
 
 def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParser) -> None:

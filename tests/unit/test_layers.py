@@ -19,10 +19,6 @@ SERVICES = ("tracker", "motor", "world_sim", "learner", "arbiter", "camera")
 TOOLS = {"foxglove_view", "foxglove_sink", "foxglove_layout", "launcher", "monitor", "recorder",
          "ros2_export",
          "replay", "record", "mcap_salvage", "video"}
-# the one arrow still running up, named so that no other can join it unseen: the bring-up runs
-# the stages' commands through the CLI and reads their printed numbers (issue 28 keeps it open)
-KNOWN_UP = {("roboinfant.lab.bringup", "roboinfant.cli"),
-            ("roboinfant.lab.bringup", "roboinfant.cli.errors")}
 
 
 def modules() -> dict[str, pathlib.Path]:
@@ -102,9 +98,8 @@ def circles(edges: dict[str, set[str]]) -> list[list[str]]:
 
 def test_no_module_imports_one_on_a_higher_floor():
     edges = imports(modules())
-    up = {(a, b) for a, bs in edges.items() for b in bs if floor(b) > floor(a)}
-    assert up - KNOWN_UP == set(), sorted(up - KNOWN_UP)
-    assert KNOWN_UP <= up, "a known arrow is gone: take it off KNOWN_UP"
+    up = sorted((a, b) for a, bs in edges.items() for b in bs if floor(b) > floor(a))
+    assert up == []
 
 
 def test_services_import_no_other_service():
@@ -114,10 +109,17 @@ def test_services_import_no_other_service():
     assert sideways == []
 
 
-def test_no_import_circles_but_the_bring_ups():
-    found = circles(imports(modules()))
-    assert all("roboinfant.lab.bringup" in group for group in found), found
-    assert len(found) <= 1
+def test_no_import_circles():
+    assert circles(imports(modules())) == []
+
+
+def test_the_reader_finds_a_circle_and_an_arrow_up(tmp_path):
+    """The test's own Tarjan: two modules importing each other are one circle."""
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("import roboinfant.lab.b\n")
+    b.write_text("from roboinfant import a\n")
+    mods = {"roboinfant.a": a, "roboinfant.lab.b": b}
+    assert circles(imports(mods)) == [["roboinfant.a", "roboinfant.lab.b"]]
 
 
 def test_the_reader_sees_an_import_inside_a_function(tmp_path):

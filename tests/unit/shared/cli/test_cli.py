@@ -230,17 +230,21 @@ def test_a_taken_foxglove_port_is_named_before_anything_starts(capsys):
 
 def test_an_interrupted_command_says_so_and_an_interrupted_stage_ends_the_bring_up(
         monkeypatch, tmp_path, capsys):
-    import pytest
-
     from roboinfant.cli import live
-    from roboinfant.lab import bringup
 
     def interrupted(args):
         raise KeyboardInterrupt
     monkeypatch.setitem(live.HANDLERS, "topics", interrupted)
     assert cli.main(["topics"]) == 130
     assert capsys.readouterr().err.strip() == "roboinfant topics: interrupted"
-    monkeypatch.setattr(cli, "main", lambda argv: 130)
-    with open(tmp_path / "stage.log", "w+") as log, pytest.raises(bringup.StageError,
-                                                                    match="was interrupted"):
-        bringup._cli(["up", "babyhood"], log)
+    from roboinfant.lab import bus_eval
+
+    def wandering_interrupted(*args, **kwargs):
+        raise KeyboardInterrupt  # what bus_eval.wander raises on the launcher's signal
+    monkeypatch.setattr(bus_eval, "wander", wandering_interrupted)
+    out = tmp_path / "run"
+    assert cli.main(["bringup", "-o", str(out), "--quick"]) == 130
+    err = capsys.readouterr()
+    assert err.err.strip() == "roboinfant bringup: interrupted"
+    assert "[1/4] babyhood  running" in err.out and "done in" not in err.out
+    assert not (out / "numbers.json").exists()  # no stage is recorded as done

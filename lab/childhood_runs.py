@@ -1,0 +1,182 @@
+"""Childhood's jobs as functions that return what they measured (§4): pursuit trained, the LEM
+study, and a policy evaluated in the geometric world, through pixels or on the bus. The command
+line prints their results; the bring-up reads them."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from roboinfant.learner.pursuit import PursuitConfig
+
+Say = Callable[[str], None]
+
+
+def _quiet(_text: str) -> None:
+    return None
+
+
+@dataclass(frozen=True)
+class PursuitTraining:
+    """What `train pursuit` measured."""
+
+    steps: int
+    seconds: float
+    success: float  # the final greedy success (the best one with keep_best)
+    lem_speedup: float  # steps to 80 %, uniform over LEM (nan: no comparison run)
+    reached_90: int | None  # steps to 90 % greedy success
+    figure: str
+
+
+def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None = None,
+                  compare_uniform: bool = False, say: Say = _quiet) -> PursuitTraining:
+    """Q-learn pursuit in the geometric world (§4.2, LEM), write the policy and its learning
+    curve; ValueError on a bad configuration or world."""
+    from roboinfant.lab import childhood
+    from roboinfant.lab.pursuit_training import timed_train
+    from roboinfant.learner import policy_file
+    make = childhood.geometric_maker(cfg, env, seed=cfg.seed)
+    say(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
+        f"steps in {cfg.envs} geometric worlds ({env})")
+    q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
+    policy_file.save_policy(output, q, cfg, curve)
+    curves = {"LEM" if cfg.lem else "uniform": curve}
+    speedup = float("nan")
+    if compare_uniform:
+        other = dataclasses.replace(cfg, lem=not cfg.lem)
+        say(f"training the comparison ({'LEM' if other.lem else 'uniform starts'})")
+        _, c2, _ = timed_train(other, make, childhood.progress_bar(other.total_steps))
+        curves["LEM" if other.lem else "uniform"] = c2
+        lem_c, uni_c = (curve, c2) if cfg.lem else (c2, curve)
+        a, b = uni_c.steps_to(0.8), lem_c.steps_to(0.8)
+        speedup = (a / b) if a and b else float("nan")
+        say(f"steps to 80 %: LEM {b}, uniform {a}")
+    figure = figure or os.path.splitext(output)[0] + "_curve.png"
+    childhood.curve_figure(figure, curves)
+    final = max(curve.success) if cfg.keep_best else curve.success[-1]
+    return PursuitTraining(int(curve.steps[-1]), secs, float(final), speedup,
+                           curve.steps_to(0.9), figure)
+
+
+@dataclass(frozen=True)
+class LemStudy:
+    """What the LEM study measured: its rows (one per task size) and the hardest size's
+    speed-up."""
+
+    rows: list
+    seeds: list[int]
+    budget: int
+    speedup_hardest: float
+    figure: str
+
+
+def study_lem(cfg: PursuitConfig, env: str, seeds: list[int], figure: str,
+              say: Say = _quiet) -> LemStudy:
+    """Steps to 80 % with LEM and with uniform starts per task size (§4.2's claim), each run
+    up to ``cfg.total_steps``; the figure."""
+    from roboinfant.lab import childhood, lem_study
+    budget = cfg.total_steps
+    say(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
+        f"up to {budget} steps each, to 80 % greedy success on each task's hard starts")
+    rows = lem_study.study(cfg, lambda c: childhood.geometric_maker(c, env, seed=c.seed),
+                           seeds, budget, progress=lambda text: say("  " + text))
+    hard = rows[-1]
+    speed = lem_study.Row.typical(hard.uniform, budget) / lem_study.Row.typical(hard.lem, budget)
+    lem_study.figure(figure, rows, budget)
+    return LemStudy(rows, seeds, budget, speed, figure)
+
+
+@dataclass(frozen=True)
+class PursuitEpisode:
+    """One evaluated episode: its start and outcome."""
+
+    seed: int
+    distance: float
+    bearing: float
+    success: bool
+    frames: int
+    held: int = 0  # frames world_sim stepped without their command (bus only)
+
+    def same_as(self, other: PursuitEpisode) -> bool:
+        """The same start, outcome and length, none of it held (the bus against the
+        pixels)."""
+        return (self.seed, self.distance, self.bearing, self.success, self.frames,
+                self.held) == (other.seed, other.distance, other.bearing, other.success,
+                               other.frames, other.held)
+
+
+@dataclass(frozen=True)
+class PursuitEval:
+    """A policy's episodes beside the random policy's, as a user counts them."""
+
+    world: str  # geometric, pixels or bus
+    env: str
+    episodes: list[PursuitEpisode]
+    success: float
+    mean_steps: float
+    random_success: float  # nan: the yardstick was not run
+    random_mean_steps: float
+
+
+def evaluate_pursuit(policy: str, episodes: int, env: str, seed: int, world: str = "geometric",
+                     baseline: bool = True, listen: str = "", log: io.TextIOBase | None = None,
+                     record: str | None = None, bar: Callable | None = None
+                     ) -> PursuitEval:
+    """Success rate and mean steps to contact of a policy file on seeded in-view starts, beside
+    a random policy's on the same starts; ValueError on a bad file, RuntimeError when the bus
+    run ends early. ``bar(what, total)`` makes a progress callback (a context manager)."""
+    import numpy as np
+
+    from roboinfant.lab import childhood
+    from roboinfant.learner import policy_file
+    q, cfg = policy_file.load_policy(policy)
+    starts = childhood.eval_starts(cfg, episodes, env, seed)
+    held = [0] * len(starts)
+    bar = bar or _no_bar
+    if world == "bus":
+        from roboinfant.lab import bus_eval
+        eps = bus_eval.run_pursuit(os.path.abspath(policy), starts, env, cfg.max_steps, listen,
+                                   log or io.StringIO(), timeout=60 + 30 * len(starts),
+                                   record=record)
+        got = [e.outcome(cfg.max_steps) for e in eps]
+        succ = np.array([g[0] for g in got])
+        steps = np.array([g[2] for g in got])
+        held = [e.held for e in eps]
+    else:
+        with bar("eval pursuit", len(starts)) as progress:
+            succ, steps = childhood.outcomes(q, cfg, starts, world == "pixels", env, seed,
+                                             progress)
+    rnd = (float("nan"), float("nan"))
+    if baseline:
+        with bar("random baseline", len(starts)) as progress:
+            rnd = childhood.summary(*childhood.outcomes(None, cfg, starts, world != "geometric",
+                                                        env, seed, progress))
+    ours = childhood.summary(succ, steps)
+    eps_out = [PursuitEpisode(int(s), float(d), float(b), bool(ok), int(n), int(h))
+               for (s, d, b), ok, n, h in zip(starts, succ, steps, held, strict=True)]
+    return PursuitEval(world, env, eps_out, float(ours[0]), float(ours[1]), float(rnd[0]),
+                       float(rnd[1]))
+
+
+class _NoBar:
+    def __enter__(self) -> Callable[[int], None]:
+        return lambda _ended: None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def _no_bar(_what: str, _total: int) -> _NoBar:
+    return _NoBar()
+
+
+def share_equal(bus: list, pixels: list) -> float:
+    """The share of the bus run's episodes equal to the same pixel episodes (``same_as``);
+    ValueError when there are none to compare."""
+    if not bus or len(pixels) < len(bus):
+        raise ValueError("no episodes to compare the bus with the pixels")
+    return sum(a.same_as(b) for a, b in zip(bus, pixels[:len(bus)], strict=True)) / len(bus)
+
