@@ -1,38 +1,61 @@
-"""Files that several tests need, made once per session through the real cores."""
+"""Files that several tests need, made once per run through the real cores (once in all, also
+when pytest-xdist runs the suite in several workers: the first worker makes a file, under a lock,
+and the others read it)."""
+
+import fcntl
+import os
+from collections.abc import Callable
 
 import pytest
+
+
+def made_once(tmp_path_factory, name: str, make: Callable[[str], None]) -> str:
+    """The path of ``name``, shared by every worker of this run; ``make(path)`` writes it the
+    first time."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the run's directory, above each worker's own
+    path = root / "shared" / name
+    path.parent.mkdir(exist_ok=True)
+    with open(str(path) + ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not path.is_file():
+            part = str(path) + ".part.npz"
+            make(part)
+            os.replace(part, path)
+    return str(path)
 
 
 @pytest.fixture(scope="session")
 def sensorimotor_file(tmp_path_factory):
     """A babyhood model (sensorimotor.npz) from 3000 frames of in-process wandering."""
-    from roboinfant.lab.inprocess import babble_model
-    from roboinfant.learner import babyhood
-    model, centers, shape = babble_model(3000, seed=0)
-    path = str(tmp_path_factory.mktemp("babyhood") / "sensorimotor.npz")
-    babyhood.save(model, path, centers, shape)
-    return path
+    def make(path: str) -> None:
+        from roboinfant.lab.inprocess import babble_model
+        from roboinfant.learner import babyhood
+        model, centers, shape = babble_model(3000, seed=0)
+        babyhood.save(model, path, centers, shape)
+    return made_once(tmp_path_factory, "sensorimotor.npz", make)
 
 
 @pytest.fixture(scope="session")
 def youth_policy_file(tmp_path_factory, sensorimotor_file):
     """A youth policy: pursuit and obstacle tracking trained briefly in the geometric world."""
-    import numpy as np
+    def make(path: str) -> None:
+        import numpy as np
 
-    from roboinfant import egomotion
-    from roboinfant.lab import avoid_training, childhood, pursuit_training
-    from roboinfant.learner import avoid, pursuit, youth
-    from roboinfant.world_sim.geometric import GeometricWorld
-    pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
-    qp, _ = pursuit_training.train(pcfg, childhood.geometric_maker(pcfg))
-    tcfg = avoid.tracking_config(total_steps=400_000, eval_every=200_000)
-    table = childhood.wheel_table()
-    visits = np.zeros((pursuit.N_STATES, 25), np.int64)
-    qt, _ = pursuit_training.train(tcfg, lambda n: avoid_training.ObstacleTask(
-        GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n), visits=visits)
-    with np.load(sensorimotor_file) as z:
-        coeffs = z["coeffs"]
-    path = str(tmp_path_factory.mktemp("youth") / "youth.npz")
-    youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),
-                                             visits, egomotion.from_model(sensorimotor_file)))
-    return path
+        from roboinfant import egomotion
+        from roboinfant.lab import avoid_training, childhood, pursuit_training
+        from roboinfant.learner import avoid, pursuit, youth
+        from roboinfant.world_sim.geometric import GeometricWorld
+        pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
+        qp, _ = pursuit_training.train(pcfg, childhood.geometric_maker(pcfg))
+        tcfg = avoid.tracking_config(total_steps=400_000, eval_every=200_000)
+        table = childhood.wheel_table()
+        visits = np.zeros((pursuit.N_STATES, 25), np.int64)
+        qt, _ = pursuit_training.train(tcfg, lambda n: avoid_training.ObstacleTask(
+            GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n), visits=visits)
+        with np.load(sensorimotor_file) as z:
+            coeffs = z["coeffs"]
+        youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),
+                                                 visits, egomotion.from_model(sensorimotor_file)))
+    return made_once(tmp_path_factory, "youth.npz", make)

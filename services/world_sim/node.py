@@ -12,6 +12,7 @@ from roboinfant import bus, msgs
 from roboinfant.actions import STOP_ACTION
 from roboinfant.world_sim import envs, exposure, physics
 from roboinfant.world_sim.core import World
+from roboinfant.world_sim.episodes import Episode, parents_of, requested, start_of
 from roboinfant.world_sim.parents import Parents
 from roboinfant.world_sim.settings import WorldSimConfig
 
@@ -33,7 +34,7 @@ class SimNode:
         self.events = node.publisher("sim/event")
         self.command = (0.0, 0.0)
         self.command_action = STOP_ACTION  # the held command's action (a watchdog stop: STOP)
-        self.episode = 0
+        self.ep = Episode(pointing=self.world.target_spec is not None)
         self.frame_seq = -1
         self.sent_at = 0.0
         self.next_due = 0.0  # realtime: when the next step is due
@@ -43,12 +44,6 @@ class SimNode:
         # the awaited services that are not alive now (set by setup from the liveliness watch)
         self.gone: Callable[[], set[str]] = set
         self.returned: tuple[str, float] = ("", -1.0)  # the last awaited service back, and when
-        self.touched = False
-        self.parents: Parents | None = None  # LEM, when a reset asks for it
-        self.parents_started = False  # the current episode's start was the parents' choice
-        self.collisions = 0
-        self.episode_start_seq = 0  # frame_seq of the running episode's first frame
-        self.select_target = self.world.target_spec is not None
         node.subscribe("motor/wheels", self.on_wheels)
         node.queryable("sim/reset", self.on_reset)
 
@@ -56,14 +51,13 @@ class SimNode:
         """Announce the episode and publish the first frame (with the parents on their own,
         the first episode is already theirs)."""
         if self.cfg.parents and not self.started:
-            self.parents = self.parents_of(self.cfg.parents)
-            d, b = self.parents.start()
-            self.world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
-            self.parents_started = True
+            self.ep.parents = self.parents_of(self.cfg.parents)
+            self.world.reset(*start_of(self.ep.parents))
+            self.ep.theirs = True
         self.started = True
         self.next_due = time.monotonic() + self.world.dt
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
-                                      kind="episode_start", episode=self.episode,
+                                      kind="episode_start", episode=self.ep.number,
                                       detail=self.world.env.name))
         self.publish_frame()
 
@@ -74,7 +68,7 @@ class SimNode:
         if self.cfg.max_frames and self.frames.seq >= self.cfg.max_frames:
             self.frame_seq = -2  # done: accept no more commands
             self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=-1,
-                                          kind="episode_end", episode=self.episode,
+                                          kind="episode_end", episode=self.ep.number,
                                           detail="max_frames"))
             return
         st = self.world.state
@@ -86,36 +80,31 @@ class SimNode:
         if ball is not None and ball[3]:
             u, v, d, _ = ball
             box = np.array([u - d / 2, v - d / 2, d, d], np.float32)
-        collided = st.collisions > self.collisions
-        contact = bool(st.touched and not self.touched)
-        pointed = self.select_target
-        if collided:
-            self.collisions = st.collisions
+        ep = self.ep
+        why = ep.causes(bool(st.touched), st.collisions)
+        if why.collision:
             hit = np.flatnonzero(st.colliding).tolist()
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
-                                          kind="collision", episode=self.episode,
+                                          kind="collision", episode=ep.number,
                                           detail=f"obstacle {hit[0] if hit else '?'}"))
-        if contact:
-            self.touched = True
+        if why.contact:
             self.events.put(msgs.SimEvent(t=st.t, seq=0, frame_seq=self.frame_seq,
-                                          kind="contact", episode=self.episode,
-                                          detail="target"))
-        if self.select_target:
-            self.select_target = False  # the operator points at the target once per episode
+                                          kind="contact", episode=ep.number, detail="target"))
+        if why.pointed:  # the operator points at the target once per episode
             self.events.put(msgs.SimEvent(  # (an empty box: the target is not in view)
-                t=st.t, seq=0, frame_seq=self.frame_seq, kind="operator", episode=self.episode,
+                t=st.t, seq=0, frame_seq=self.frame_seq, kind="operator", episode=ep.number,
                 detail="target box", box=np.asarray(box, np.float32).reshape(-1)))
         self.frames.put(msgs.Frame(t=st.t, seq=0, frame_seq=self.frame_seq,
-                                   episode=self.episode, image=self.world.render(),
-                                   action=action, held=held, pointed=pointed,
-                                   box=box if pointed else EMPTY_F4, contact=contact,
-                                   collision=collided))
+                                   episode=ep.number, image=self.world.render(),
+                                   action=action, held=held, pointed=why.pointed,
+                                   box=box if why.pointed else EMPTY_F4, contact=why.contact,
+                                   collision=why.collision))
         # the rest of the ground truth after the frame: the tracker starts on it meanwhile
         w = self.world
         obs = w.obstacle_table()
         boxes, seen = w.obstacle_boxes() if len(obs) else (NO_OBSTACLES, np.zeros(0, bool))
         self.truth.put(msgs.SimTruth(
-            t=st.t, seq=0, frame_seq=self.frame_seq, episode=self.episode,
+            t=st.t, seq=0, frame_seq=self.frame_seq, episode=ep.number,
             pose=st.pose.copy(), velocity=np.array(self.world.velocity()),
             wheels=st.wheels.copy(), env=self.world.env.name, target=target, target_box=box,
             obstacles=obs, obstacle_boxes=np.where(seen[:, None], boxes, 0.0).astype(np.float32),
@@ -125,8 +114,8 @@ class SimNode:
     def step(self, held: bool = False) -> None:
         """Advance the world one step with the held command and publish the next frame; with
         the parents on their own, a finished episode is followed by their next one instead."""
-        if self.own_episode_over():
-            self.parents_next("contact" if self.touched else "timeout")
+        if self.ep.over(self.cfg.parents, self.frames.seq, self.cfg.episode_frames):
+            self.parents_next("contact" if self.ep.touched else "timeout")
             return
         self.world.step(*self.command)
         self.publish_frame(self.command_action, held)
@@ -148,7 +137,7 @@ class SimNode:
         nothing."""
         def refuse(why: str) -> bytes:
             return msgs.encode(msgs.ResetReply(t=self.world.state.t, seq=0, frame_seq=-1,
-                                               ok=False, episode=self.episode,
+                                               ok=False, episode=self.ep.number,
                                                env=self.world.env.name,
                                                error=f"bad reset request: {why}"))
         try:
@@ -156,92 +145,49 @@ class SimNode:
         except msgs.MessageError as exc:
             return refuse(str(exc))
         try:
-            env = envs.load(req.env) if req.env else self.world.env
-            seed = self.cfg.seed if req.seed < 0 else req.seed
-            pose = tuple(req.pose) if req.pose.size else None
-            target = tuple(req.target) if req.target.size else None
-            parents = self.parents
-            if req.parents:
-                if env.target_spec() is None:
-                    raise ValueError(f"environment {env.name} has no ball for the parents")
-                parents = self.parents_of(req.parents, env.target_radius)
-                d, b = parents.start()
-                pose, target = (0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b))
-            elif req.start.size:
-                if req.start.size != 2:
-                    raise ValueError("start needs distance and bearing")
-                d, b = float(req.start[0]), float(req.start[1])
-                pose, target = (0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b))
-            if pose is not None and len(pose) != 3:
-                raise ValueError("pose needs three numbers: x, y, theta")
-            if target is not None and len(target) != 2:
-                raise ValueError("target needs two numbers: x, y")
-            world = World(env, seed=seed, dt=1.0 / self.cfg.rate)
-            world.reset(pose, target)
-            st = world.state
-            ball = None if st.target is None else tuple(st.target)
-            spec = env.target_spec()
-            envs.check_layout(env.name, world.obstacle_list, tuple(st.pose), ball,
-                              env.target_radius,
-                              None if spec is None else (spec.motion, spec.speed,
-                                                         spec.path_radius))
+            world, parents, env = requested(req, self.world, self.ep.parents, self.cfg.seed,
+                                            1.0 / self.cfg.rate)
         except (ValueError, TypeError, KeyError, OverflowError) as exc:
             return refuse(str(exc))
         self.switch(world, parents, bool(req.parents), "reset", env.name)
+        ep = self.ep
         return msgs.encode(msgs.ResetReply(
-            t=self.world.state.t, seq=0, frame_seq=-1, ok=True, episode=self.episode,
-            env=env.name, error="", level=self.parents.level if self.parents_started else -1))
+            t=self.world.state.t, seq=0, frame_seq=-1, ok=True, episode=ep.number,
+            env=env.name, error="", level=ep.parents.level if ep.theirs else -1))
 
     def switch(self, world: World, parents: Parents | None, theirs: bool, why: str,
                detail: str) -> None:
         """End the running episode (the parents hear how it went if it was theirs) and start
         ``world`` as the next one."""
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
-                                      kind="episode_end", episode=self.episode, detail=why))
-        if self.parents_started and self.parents is not None:
-            self.parents.ended(self.touched)  # the episode they chose is over
-        self.parents, self.parents_started = parents, theirs
+                                      kind="episode_end", episode=self.ep.number, detail=why))
+        self.ep = self.ep.next(self.frames.seq, parents, theirs, world.target_spec is not None)
         t = self.world.state.t
         self.world = world
-        self.touched = False
-        self.collisions = 0
-        self.select_target = self.world.target_spec is not None
         self.world.state.t = self.world.t0 = t  # sim time runs on; motion starts anew
-        self.episode += 1
-        self.episode_start_seq = self.frames.seq
         self.command, self.command_action = (0.0, 0.0), STOP_ACTION
         self.events.put(msgs.SimEvent(t=t, seq=0, frame_seq=-1, kind="reset",
-                                      episode=self.episode, detail=detail))
+                                      episode=self.ep.number, detail=detail))
         self.start()
 
-    def parents_of(self, kind: str, radius: float | None = None) -> Parents:
-        """The parents running curriculum ``kind`` (lem or whole): the current ones if they
-        run it, else new ones (for a ball of ``radius``, default this world's)."""
-        if self.parents is not None and self.parents.lem == (kind == "lem"):
-            return self.parents
-        return Parents(self.world.camera, self.world.env.target_radius if radius is None
-                       else radius, lem=kind == "lem", seed=self.cfg.seed)
-
-    def own_episode_over(self) -> bool:
-        """Parents on their own: the running episode is over once the robot has touched the
-        ball (the contact frame was seen) or after ``episode_frames`` frames."""
-        return bool(self.cfg.parents) and (
-            self.touched or self.frames.seq - self.episode_start_seq >= self.cfg.episode_frames)
+    def parents_of(self, kind: str) -> Parents:
+        """The parents running curriculum ``kind`` for this world's ball."""
+        return parents_of(kind, self.ep.parents, self.world.camera,
+                          self.world.env.target_radius, self.cfg.seed)
 
     def parents_next(self, why: str) -> None:
         """Parents on their own (§4.1): they choose the next start for their current level
         and begin it, with no reset request."""
         env = self.world.env
-        self.parents = self.parents_of(self.cfg.parents)
-        d, b = self.parents.start()
-        world = World(env, seed=self.cfg.seed + self.episode + 1, dt=1.0 / self.cfg.rate)
-        world.reset((0.0, 0.0, 0.0), (d * np.cos(b), d * np.sin(b)))
-        level = self.parents.level
-        self.switch(world, self.parents, True, why,
+        parents = self.parents_of(self.cfg.parents)
+        world = World(env, seed=self.cfg.seed + self.ep.number + 1, dt=1.0 / self.cfg.rate)
+        world.reset(*start_of(parents))
+        level = parents.level
+        self.switch(world, parents, True, why,
                     f"{env.name}; parents {self.cfg.parents} level {level}")
-        if self.parents.level != level:
-            self.node.log.info("parents: level %d after episode %d", self.parents.level,
-                               self.episode - 1)
+        if parents.level != level:
+            self.node.log.info("parents: level %d after episode %d", parents.level,
+                               self.ep.number - 1)
 
     def tick(self) -> None:
         """Lockstep: hold the last command when none came in time. Realtime: step on time."""
@@ -279,7 +225,7 @@ class SimNode:
         self.node.bad_log.warning("lockstep", f"no wheel command for frame {self.frame_seq} "
                                   f"({why}); holding the last one")
         self.events.put(msgs.SimEvent(t=self.world.state.t, seq=0, frame_seq=self.frame_seq,
-                                      kind="held", episode=self.episode, detail=why))
+                                      kind="held", episode=self.ep.number, detail=why))
         self.step(held=True)
 
 

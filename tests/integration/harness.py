@@ -25,6 +25,25 @@ def free_endpoint() -> str:
         return f"tcp/127.0.0.1:{s.getsockname()[1]}"
 
 
+def run_together(commands: dict[str, list[str]], timeout: float
+                 ) -> dict[str, subprocess.CompletedProcess]:
+    """Run the commands at once (a pixel run beside its bus run: the one computes while the
+    other waits on the bus); each one's result. Every process is stopped and waited for."""
+    procs = {k: subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True) for k, argv in commands.items()}
+    out = {}
+    try:
+        for k, p in procs.items():
+            stdout, stderr = p.communicate(timeout=timeout)
+            out[k] = subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+    return out
+
+
 def alive(pid: int) -> bool:
     """True while a process exists and is not a zombie."""
     try:

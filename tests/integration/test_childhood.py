@@ -40,13 +40,13 @@ def test_eval_bus_equals_pixels_episode_by_episode(policy):
     """Lockstep is deterministic: the five processes give the in-process pixel pipeline's
     outcomes and frame counts, episode by episode, on 8 seeded starts (some ending in contact);
     a frame world_sim stepped without its command would show as held= and fail it."""
-    from tests.integration.harness import free_endpoint
+    from tests.integration.harness import free_endpoint, run_together
+    ev = CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "8", "--list",
+                "--no-baseline"]
+    done = run_together({"pixels": ev + ["--pixels"],
+                         "bus": ev + ["--bus", "--listen", free_endpoint()]}, timeout=300)
     runs = {}
-    for world in ("pixels", "bus"):
-        extra = ["--listen", free_endpoint()] if world == "bus" else []
-        r = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "8",
-                                  "--list", f"--{world}", *extra], capture_output=True,
-                           text=True, timeout=300)
+    for world, r in done.items():
         assert r.returncode == 0, r.stderr
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
         assert r.stdout.strip().splitlines()[-1].endswith(f"world={world}")

@@ -117,14 +117,13 @@ def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
     pipeline's episodes, frame for frame: outcome, collision, frames, and the digest of the
     whole action sequence (arbiter/action at every frame); a frame world_sim stepped without
     its command would show as held= and fail it."""
-    from tests.integration.harness import free_endpoint
+    from tests.integration.harness import free_endpoint, run_together
+    ev = CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "8", "--list",
+                "--model", sensorimotor_file, "--no-baseline"]
+    done = run_together({"pixels": ev + ["--pixels"],
+                         "bus": ev + ["--bus", "--listen", free_endpoint()]}, timeout=600)
     runs = {}
-    for world in ("pixels", "bus"):
-        extra = ["--listen", free_endpoint()] if world == "bus" else []
-        r = subprocess.run(CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes",
-                                  "8", f"--{world}", "--list", "--model", sensorimotor_file,
-                                  "--no-baseline", *extra], capture_output=True, text=True,
-                           timeout=600)
+    for world, r in done.items():
         assert r.returncode == 0, r.stderr
         assert f"world={world}" in r.stdout.strip().splitlines()[-1]
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
