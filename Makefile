@@ -17,9 +17,11 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/roboinfant bringup -o runs/demo
 
+# two workers, a test file each at a time (a file's tests share their module fixtures and, for
+# the network namespaces, their addresses)
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile tests
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "bench: dora-rs could not be installed; its lines will be skipped"
