@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from roboinfant import egomotion
+from roboinfant import egomotion, msgs
 from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory, sighting
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
+from roboinfant.tracker.step import TrackerStep
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 from roboinfant.world_sim import envs, physics
 from roboinfant.world_sim.core import World
@@ -131,28 +132,30 @@ class PixelYouth:
         centers = empty_flow(flow_cfg, *size).centers
         expected = load_model(model, centers, size)
         self.geometry = egomotion.from_model(model)
-        self.flows = [FlowTracker(flow_cfg) for _ in seeds]
-        self.detectors = [ObstacleDetector(detection or ObstacleConfig(), expected, centers, size,
-                                           geometry=self.geometry) for _ in seeds]
-        self.targets = [TargetTracker(TargetConfig()) for _ in seeds]
+        # the tracker service's own step, fed the frames world_sim would publish
+        self.steps = [TrackerStep(flow_cfg, detection, expected, self.geometry) for _ in seeds]
+        self.detectors = [st.detector for st in self.steps]
         self.seen: list = [None] * self.n
         self.cands: list = [None] * self.n
         self.images: list = [None] * self.n  # the last frame of each world
         self.last_action: list[int | None] = [None] * self.n
+        self.frames = [0] * self.n  # each world's frames so far
         for i, w in enumerate(self.worlds):
-            img = w.render()
-            u, v, d, _ = w.target_image()
-            self.targets[i].select(img, (u - d / 2, v - d / 2, d, d))  # the operator points
-            self._see(i, img)
+            u, v, d, shown = w.target_image()
+            box = np.array([u - d / 2, v - d / 2, d, d], np.float32) if shown else NO_BOX
+            self._see(i, w.render(), box)  # frame 0: the operator points
 
-    def _see(self, i: int, img: np.ndarray) -> None:
+    def _see(self, i: int, img: np.ndarray, box: np.ndarray | None = None) -> None:
         self.images[i] = img
-        flow = self.flows[i].update(img, 0)
-        seen = self.seen[i] = self.targets[i].update(img)
-        box = ((seen.x - seen.size / 2, seen.y - seen.size / 2, seen.size, seen.size)
-               if seen.found else None)
-        action = self.last_action[i] if flow.valid.any() else None
-        self.cands[i] = self.detectors[i].update(img, flow.vectors, flow.valid, action, box)
+        a = self.last_action[i]
+        frame = msgs.Frame(t=float(self.worlds[i].state.t), seq=0, frame_seq=self.frames[i],
+                           episode=0, image=img, action=-1 if a is None else a, held=False,
+                           pointed=box is not None, box=NO_BOX if box is None else box,
+                           contact=False, collision=False)
+        self.frames[i] += 1
+        step = self.steps[i]
+        step(frame)
+        self.seen[i], self.cands[i] = step.seen, step.candidates
 
     def observe(self) -> Observation:
         """The target routine's view: found, x, size."""
@@ -198,6 +201,7 @@ class PixelYouth:
         return onset
 
 
+NO_BOX = np.zeros(0, np.float32)
 BANDS = ((0.0, 0.4, "<0.4 m"), (0.4, 0.7, "0.4-0.7 m"), (0.7, 99.0, ">0.7 m"))
 
 

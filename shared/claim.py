@@ -8,6 +8,8 @@ through its stop queryable and waited for. Tools (recorders) may run side by sid
 
 from __future__ import annotations
 
+import os
+import socket
 import time
 from typing import Any
 
@@ -19,9 +21,25 @@ class AlreadyRunning(ConnectionError):
     """Another instance of this service of this robot is alive on the bus."""
 
 
+def gone_here(where: tuple[str, int]) -> bool:
+    """An instance on this host whose process no longer exists: dead, even while its token
+    lingers on the bus (a kill -9 under load)."""
+    host, pid = where
+    if host != socket.gethostname():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # another user's: it exists
+        return False
+    return False
+
+
 def others(node: Any) -> list[tuple[str, int]]:
     """(host, pid) of every other live instance of this service of this robot (asked of
-    the bus, and as the node's liveliness watcher has heard of them)."""
+    the bus, and as the node's liveliness watcher has heard of them); one on this host whose
+    process is gone does not count."""
     assert node.session is not None
     found = [w for w in (token_where(k) for k in node._live.keys_of(node.service))
              if w is not None and w != node.where]
@@ -31,7 +49,7 @@ def others(node: Any) -> list[tuple[str, int]]:
             where = token_where(str(reply.ok.key_expr))
             if where is not None and where != node.where and where not in found:
                 found.append(where)
-    return found
+    return [w for w in found if not gone_here(w)]
 
 
 def claim(node: Any, replace: bool = False, grace: float = 3.0) -> None:

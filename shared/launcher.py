@@ -193,7 +193,8 @@ class Launcher:
                 self.stop_event.set()
                 return
             child.restarts += 1
-            delay = min(0.25 * 2 ** (child.restarts - 1), 4.0)
+            # the first restart at once; then 0.25 s, doubling to 4 s (a crash loop)
+            delay = 0.0 if child.restarts == 1 else min(0.25 * 2 ** (child.restarts - 2), 4.0)
             child.next_start = time.monotonic() + delay
             self.say(f"{child.spec.name} exited with code {code}; restart "
                      f"{child.restarts}/{self.max_restarts} in {delay:.2f} s")
