@@ -9,6 +9,7 @@ from roboinfant import bus, msgs
 from roboinfant.learner import policy_file, pursuit
 from roboinfant.learner.episodes import publish_state, reset_request, reset_requests
 from roboinfant.learner.online import EpisodeEnd, PursuitAgent
+from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_starts
 
 
@@ -26,21 +27,18 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     states = node.publisher("learner/state")
     resets = reset_requests(node)
     # evaluation (--starts): the episodes asked for one by one; world_sim's own first episode
-    # and the one after the last are not ours
-    todo = parse_starts(cfg.starts) if cfg.starts else None
-    ours = {"next": todo is None}
+    # and the one after the last are not ours; else the parents' choice, through sim/reset
+    # (LEM is the environment's, §4.1) or on their own
+    plan = Plan(cfg.env, parse_starts(cfg.starts) if cfg.starts else None,
+                lambda s: reset_request(cfg.env, seed=s[0], start=(s[1], s[2])),
+                lambda: reset_request(cfg.env, parents="lem" if cfg.lem else "whole")
+                if cfg.resets == "learner" else None,
+                ask_midway=bool(cfg.starts) or cfg.resets == "learner")
 
     def next_episode() -> None:
-        if todo:
-            seed, d, b = todo.pop(0)
-            resets(reset_request(cfg.env, seed=seed, start=(d, b)))
-            ours["next"] = True
-        elif todo is not None:  # all asked for: end the last one, then idle
-            resets(reset_request(cfg.env))
-            ours["next"] = False
-        elif cfg.resets == "learner":  # the parents' choice (LEM is the environment's, §4.1)
-            resets(reset_request(cfg.env, parents="lem" if cfg.lem else "whole"))
-        # else the parents start the next episode on their own
+        req = plan.next()
+        if req is not None:
+            resets(req)
 
     def ended(end: EpisodeEnd) -> None:
         done = agent.results
@@ -49,24 +47,16 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
                       len(done), "contact" if end.success else "timeout", end.frames,
                       min(len(done), 20), rate)
 
-    midway = {"asked": False, "heard": -1}  # heard: the last episode whose pointing came
-
     def on_target(obs: msgs.TargetObservation) -> None:
-        if obs.pointed:  # the episode's first frame: the operator pointed at the target
-            midway["heard"] = max(midway["heard"], obs.episode)
-            if ours["next"]:
-                end = agent.close()  # the world ended it first (the parents on their own)
-                if end is not None:
-                    ended(end)
-                agent.begin(obs.frame_seq)
-            elif todo:  # world_sim's own first episode: ask for the first of ours
-                next_episode()
-        elif (obs.episode > midway["heard"] and agent.start_frame is None
-              and not midway["asked"] and (todo is not None or cfg.resets == "learner")):
-            # started in the middle of an episode (a restart): no pointing will come for it,
-            # so ask for the next one rather than idle until the world's end
-            midway["asked"] = True
-            node.log.info("started within an episode: asking sim/reset for the next one")
+        what = plan.on_frame(obs.episode, obs.pointed, agent.start_frame is not None)
+        if what == BEGIN:
+            end = agent.close()  # the world ended it first (the parents on their own)
+            if end is not None:
+                ended(end)
+            agent.begin(obs.frame_seq)
+        elif what is not None:
+            if what == ASK_MIDWAY:
+                node.log.info("started within an episode: asking sim/reset for the next one")
             next_episode()
         if obs.contact:
             agent.contact(obs.frame_seq)

@@ -11,6 +11,7 @@ import numpy as np
 from roboinfant import bus, msgs
 from roboinfant.learner import youth
 from roboinfant.learner.episodes import ZERO_VALUES, publish_state, reset_request, reset_requests
+from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_rooms
 
 
@@ -32,42 +33,30 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     avoid_pub = node.publisher("behavior/avoid")
     states = node.publisher("learner/state")
     resets = reset_requests(node)
-    episode = {"seed": cfg.seed}
     # evaluation (--rooms): the rooms asked for one by one; world_sim's own first episode and
-    # the one after the last are not ours
-    todo = parse_rooms(cfg.rooms) if cfg.rooms else None
-    ours = {"next": todo is None}
+    # the one after the last are not ours; else the next seed's room after each
+    plan = Plan(cfg.env, parse_rooms(cfg.rooms) if cfg.rooms else None,
+                lambda room: reset_request(cfg.env, seed=room), lambda: next_room())
+    plan.current = cfg.seed
+
+    def next_room() -> msgs.ResetRequest:
+        plan.current += 1
+        return reset_request(cfg.env, seed=int(plan.current))
 
     def next_episode() -> None:
-        if todo:
-            episode["seed"] = todo.pop(0)
-            resets(reset_request(cfg.env, seed=episode["seed"]))
-            ours["next"] = True
-        elif todo is not None:  # all asked for: end the last one, then idle
-            resets(reset_request(cfg.env))
-            ours["next"] = False
-        else:
-            episode["seed"] += 1
-            resets(reset_request(cfg.env, seed=int(episode["seed"])))
-
-    midway = {"asked": False, "heard": -1}  # heard: the last episode whose pointing came
+        resets(plan.next())
 
     def on_frame(parts: dict[str, msgs.Message]) -> None:
         """One frame's observation and candidates (the runtime's join), with their events."""
         tgt: msgs.TargetObservation = parts["tracker/target"]  # type: ignore[assignment]
         cand: msgs.ObstacleCandidates = parts["tracker/obstacles"]  # type: ignore[assignment]
         frame_seq, t = tgt.frame_seq, tgt.t
-        if tgt.pointed:  # the episode's first frame: the operator pointed at the target
-            midway["heard"] = max(midway["heard"], tgt.episode)
-            if ours["next"]:
-                agent.begin(frame_seq)
-            elif todo:  # world_sim's own first episode: ask for the first of ours
-                next_episode()
-        elif tgt.episode > midway["heard"] and agent.start_frame is None and not midway["asked"]:
-            # started in the middle of an episode (a restart): no pointing will come for it,
-            # so ask for the next room rather than idle until the world's end
-            midway["asked"] = True
-            node.log.info("started within an episode: asking sim/reset for the next room")
+        what = plan.on_frame(tgt.episode, tgt.pointed, agent.start_frame is not None)
+        if what == BEGIN:
+            agent.begin(frame_seq)
+        elif what is not None:
+            if what == ASK_MIDWAY:
+                node.log.info("started within an episode: asking sim/reset for the next room")
             next_episode()
         if tgt.contact:
             agent.contact(frame_seq)
@@ -88,7 +77,7 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
         if end is not None:
             done = agent.results
             node.log.info("episode %d (room seed %d): %s after %d frames, %d collisions; "
-                          "success over the last %d: %.2f", len(done), episode["seed"],
+                          "success over the last %d: %.2f", len(done), plan.current,
                           "contact" if end[0] else "timeout", end[1], end[2], min(len(done), 20),
                           np.mean([r[0] for r in done[-20:]]))
             next_episode()

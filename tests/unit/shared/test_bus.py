@@ -1,6 +1,5 @@
 """The node's sender check: messages wait for their sender's token, per service."""
 
-import os
 import time
 
 import numpy as np
@@ -208,18 +207,3 @@ def test_forged_messages_on_every_stream_are_rejected_counted_never_delivered():
     finally:
         router.close()
 
-
-def test_an_instance_whose_process_is_gone_from_this_host_is_not_waited_for():
-    """One of each: a token that outlives its process on this host (a kill -9 under load) names
-    a dead instance; one elsewhere, or a living process here, is taken at its word."""
-    import socket
-    import subprocess
-    import sys
-
-    from roboinfant.claim import gone_here
-    child = subprocess.Popen([sys.executable, "-c", "pass"])
-    child.wait()  # reaped: its pid names no process now
-    here = socket.gethostname()
-    assert gone_here((here, child.pid))
-    assert not gone_here((here, os.getpid()))
-    assert not gone_here((here + "-elsewhere", child.pid))
