@@ -10,8 +10,9 @@ plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bu
 of the recorder's compressions (`record-mbps` is the default's, zstd; then `record-mbps-lz4` and
 `record-mbps-none`).
 
-fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against a full scan
-of the same file (>= 100,000 messages) by the mcap library's reader, same run.
+fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against the mcap
+library's own indexed read of the same streams (`iter_messages(topics=...)`) of the same file
+(>= 100,000 messages), interleaved in the same run; a full scan's time is printed beside them.
 """
 
 from __future__ import annotations

@@ -274,6 +274,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bringup(args: argparse.Namespace) -> int:
     """Babyhood, childhood and youth in order, each from the last one's files; the report."""
     from roboinfant.lab import bringup
+    if not loopback(args.listen):  # its bus stages run an unsecured router
+        raise CliError(f"--listen {args.listen}: the bring-up's router stays on the loopback")
     t0 = time.monotonic()
     try:
         run = bringup.bringup(args.out, args.seed, args.quick, args.force, args.listen,
@@ -328,7 +330,7 @@ def add_parsers(sub) -> None:
     bu.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
     bu.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
     bu.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
-                    help="endpoint of the embedded router of the bus stages")
+                    help="endpoint of the embedded router of the bus stages (on the loopback)")
 
 
 HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {

@@ -64,6 +64,9 @@ def test_secured_bus_and_video_name_what_is_wrong(tmp_path, capsys):
     assert err.count("\n") == 0 and "Traceback" not in err
     assert cli.main(["bringup", "-o", str(blocker / "run")]) == 1
     assert "cannot write the run" in capsys.readouterr().err
+    assert cli.main(["bringup", "-o", str(tmp_path / "r"), "--listen", "tcp/0.0.0.0:7447"]) == 1
+    assert "the bring-up's router stays on the loopback" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()  # refused before any stage
     assert cli.main(["video", str(tmp_path / "missing.mcap"), "-o", "v.mp4"]) == 1
     assert "missing.mcap" in capsys.readouterr().err
     assert cli.main(["video", str(bad), "-o", str(tmp_path / "v.avi")]) == 1
