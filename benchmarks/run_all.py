@@ -11,7 +11,7 @@ BENCHES = ["benchmarks.bench_codec", "benchmarks.bench_tracker", "benchmarks.ben
            "benchmarks.bench_loop_bound",
            "benchmarks.bench_childhood", "benchmarks.bench_record", "benchmarks.bench_compression",
            "benchmarks.bench_learn",
-           "benchmarks.bench_hosts"]
+           "benchmarks.bench_hosts", "benchmarks.bench_restart"]
 
 
 def main() -> int:

@@ -62,10 +62,15 @@ def claim(node: Any, replace: bool = False, grace: float = 3.0) -> None:
         return
     deadline = time.monotonic() + grace
     alive = others(node)
-    for _ in range(10):  # a new session's first look-ups can come back empty: look 1 s
-        if alive:
+    # a new session's first look-ups can come back empty: look again until the bus's tokens
+    # have come in (one not this instance's own is heard), or for 1 s on an empty bus
+    mine = "/{}/{}/".format(*node.where)
+    look_until = time.monotonic() + 1.0
+    while not alive and time.monotonic() < look_until:
+        if any(mine not in key for key in set(node._live.heard)):
+            alive = others(node)  # the bus has answered: this look is complete
             break
-        time.sleep(0.1)
+        time.sleep(0.01)
         alive = others(node)
     while alive and time.monotonic() < deadline and not replace:
         time.sleep(0.1)  # a restart: the crashed one's token is about to go

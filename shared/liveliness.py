@@ -31,6 +31,7 @@ class Liveliness:
     def __init__(self, session: zenoh.Session, robot: str) -> None:
         self.alive: set[str] = set()
         self.seen: set[str] = set()  # ever alive
+        self.heard: set[str] = set()  # every token key that came alive (the bus's history too)
         self.tokens: dict[str, set[str]] = {}  # service -> live token keys (host, pid in them)
         # service -> the sessions (last key part) holding its live tokens: replaced whole on a
         # token's change, so a callback thread reads it without the lock
@@ -54,6 +55,7 @@ class Liveliness:
                 self._gone.pop(key, None)
                 live.add(key)
                 self.seen.add(name)
+                self.heard.add(key)
             else:
                 if key in live:
                     self._gone[key] = time.monotonic()

@@ -1,0 +1,126 @@
+"""restart-recovery: kill -9 each service of `up babyhood` (the lockstep loop) in turn, first with
+nothing beside it, then with two busy processes beside it, and time each kill to the loop back at
+half its rate: the first 0.2 s bin of wheel commands after the kill that holds half the commands
+of a bin before it. Prints one line per kill and a BENCH line per condition: the worst
+recovery (``ours``) against the target of 1.5 s (``baseline``), so ``ratio`` >= 1 meets it.
+
+    python -m benchmarks.bench_restart [--services world_sim,tracker,...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+from benchmarks.common import report
+from roboinfant import topics
+from tests.integration.harness import Up
+
+BIN = 0.2  # s
+TARGET = 1.5  # s, issue 30's
+SERVICES = ("world_sim", "tracker", "learner", "arbiter", "motor")
+
+
+class Wheels:
+    """The arrival time of every wheel command (a real subscriber)."""
+
+    def __init__(self, session) -> None:
+        self.times: list[float] = []
+        self.lock = threading.Lock()
+        self.sub = session.declare_subscriber(topics.key("motor/wheels"), self._on)
+
+    def _on(self, _sample) -> None:
+        with self.lock:
+            self.times.append(time.monotonic())
+
+    def bins(self, start: float, end: float) -> list[int]:
+        """Commands per BIN from ``start`` to ``end``."""
+        with self.lock:
+            ts = [t for t in self.times if start <= t < end]
+        out = [0] * max(1, int((end - start) / BIN))
+        for t in ts:
+            k = int((t - start) / BIN)
+            if k < len(out):
+                out[k] += 1
+        return out
+
+    def steady(self, seconds: float = 2.0, timeout: float = 60.0) -> None:
+        """Wait until every bin of the last ``seconds`` held commands (the loop runs)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            now = time.monotonic()
+            with self.lock:
+                old = bool(self.times) and self.times[0] <= now - seconds
+            if old and min(self.bins(now - seconds, now)) > 0:
+                return
+            time.sleep(BIN)
+        raise RuntimeError(f"the loop did not run steadily for {seconds} s")
+
+    def close(self) -> None:
+        self.sub.undeclare()
+
+
+def recovery(up: Up, wheels: Wheels, victim: str, timeout: float = 20.0) -> float:
+    """Seconds from the kill of ``victim`` to the first bin at half the rate before it."""
+    now = time.monotonic()
+    before = statistics.median(wheels.bins(now - 2.0, now))
+    pid = up.pids()[victim][-1]
+    t_kill = time.monotonic()
+    os.kill(pid, signal.SIGKILL)
+    deadline = t_kill + timeout
+    while time.monotonic() < deadline:
+        time.sleep(BIN)
+        counts = wheels.bins(t_kill, time.monotonic())
+        # the first bins hold the commands already on their way; count only after a dip
+        for k, n in enumerate(counts):
+            if k > 0 and n >= before / 2 and min(counts[:k]) < before / 2:
+                return (k + 1) * BIN
+    raise RuntimeError(f"the loop did not come back to half its rate within {timeout} s of "
+                       f"killing {victim}")
+
+
+def run(services: tuple[str, ...], busy: int) -> list[float]:
+    """Each service killed once, with ``busy`` spinning processes beside the graph."""
+    spin = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    try:
+        with Up("babyhood", "--duration", "600", "--max-restarts", "20") as up:
+            wheels = Wheels(up.session())
+            try:
+                wheels.steady()  # the rate before the first kill
+                out = []
+                for victim in services:
+                    secs = recovery(up, wheels, victim)
+                    print(f"restart-recovery: {victim} killed, loop at half its rate after "
+                          f"{secs:.1f} s ({busy} busy processes beside it)", flush=True)
+                    out.append(secs)
+                    wheels.steady()  # its rate again before the next kill
+            finally:
+                wheels.close()
+            up.stop()
+        return out
+    finally:
+        for p in spin:
+            p.kill()
+            p.wait()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--services", default=",".join(SERVICES))
+    args = ap.parse_args(argv)
+    services = tuple(s for s in args.services.split(",") if s)
+    for busy in (0, 2):
+        worst = run(services, busy)
+        report(f"restart-recovery-busy{busy}", [max(worst)], [TARGET], "s",
+               higher_is_better=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
