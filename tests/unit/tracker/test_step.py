@@ -1,0 +1,52 @@
+"""The tracker's step on rendered frames: the operator's pointing in a frame selects the target,
+a new episode forgets it, a malformed pointing is a complaint (never an exception), and the
+outputs go in their order, carrying the frame's episode and events."""
+
+import numpy as np
+
+from roboinfant import msgs
+from roboinfant.motor.core import MotorConfig, wheel_velocities
+from roboinfant.tracker.core import TrackerConfig
+from roboinfant.tracker.step import TrackerStep
+from roboinfant.world_sim import envs
+from roboinfant.world_sim.core import World
+
+NO_BOX = np.zeros(0, np.float32)
+
+
+def frame(world: World, k: int, episode: int = 0, box=None, action: int = -1,
+          contact: bool = False) -> msgs.Frame:
+    return msgs.Frame(t=float(world.state.t), seq=0, frame_seq=k, episode=episode,
+                      image=world.render(), action=action, held=False, pointed=box is not None,
+                      box=NO_BOX if box is None else np.asarray(box, np.float32),
+                      contact=contact, collision=False)
+
+
+def test_the_pointing_selects_the_target_and_a_new_episode_forgets_it():
+    w = World(envs.load("target"), seed=0)
+    w.reset((0, 0, 0), (0.6, 0.1))
+    step = TrackerStep(TrackerConfig())
+    assert step.outputs == ("tracker/target", "tracker/flow")  # no model: no obstacles
+    before = step(frame(w, 0))
+    assert not before.target.found  # nobody has pointed yet
+    u, v, d, _ = w.target_image()
+    seen = step(frame(w, 1, box=(u - d / 2, v - d / 2, d, d)))
+    assert seen.target.found and abs(seen.target.x - u) <= 3 and seen.target.pointed
+    assert [s for s, _ in seen.messages()] == ["tracker/target", "tracker/flow"]
+    w.step(*wheel_velocities(MotorConfig(), 0))
+    moved = step(frame(w, 2, action=0, contact=True))
+    assert moved.target.found and moved.target.contact and moved.flow.valid.any()
+    again = step(frame(w, 3, episode=1))  # a new episode: wait for the operator again
+    assert not again.target.found and again.target.episode == 1
+    assert not again.flow.valid.any()  # no flow across episodes
+
+
+def test_a_malformed_pointing_is_a_complaint_and_the_target_stays_unseen():
+    w = World(envs.load("target"), seed=0)
+    step = TrackerStep(TrackerConfig())
+    bad = step(frame(w, 0, box=(1.0, 2.0, 3.0)))
+    assert [kind for kind, _ in bad.complaints] == ["operator"] and not bad.target.found
+    off = step(frame(w, 0, episode=1, box=(-50.0, -50.0, 20.0, 20.0)))
+    assert [kind for kind, _ in off.complaints] == ["select"] and not off.target.found
+    unseen = step(frame(w, 0, episode=2, box=()))  # pointed, but the ball is not in view
+    assert unseen.complaints == () and not unseen.target.found and unseen.target.pointed
