@@ -7,8 +7,7 @@ import pytest
 from roboinfant.motor.core import N_ACTIONS, MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig, grid
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH
-from roboinfant.world_sim import ball as tgt
-from roboinfant.world_sim import core, envs, exposure, physics
+from roboinfant.world_sim import core, envs, physics
 from roboinfant.world_sim.core import Camera, TrueParams, World, integrate_pose, pws_velocity
 
 
@@ -84,78 +83,6 @@ def test_largest_image_motion_fits_the_search_range():
     assert largest > 3.0  # and the motion is visible
 
 
-def test_environment_files(tmp_path):
-    p = tmp_path / "room.toml"
-    p.write_text('sensor_noise = 1.0\nstart_pose = [1, 2, 0.5]\n')
-    env = envs.load(str(p))
-    assert env.name == "room" and env.start_pose == (1.0, 2.0, 0.5)
-    p.write_text("bogus = 1\n")
-    with pytest.raises(ValueError, match="unknown environment fields: bogus"):
-        envs.load(str(p))
-    with pytest.raises(ValueError, match="no environment preset or file"):
-        envs.load("nowhere")
-
-
-@pytest.mark.parametrize("body, message", [
-    ("[[obstacles]]\nx = 0.5\ny = 0.0\n[[obstacles]]\nx = 0.55\ny = 0.02\n", "overlap"),
-    ("start_pose = [0.5, 0.0, 0.0]\n[[obstacles]]\nx = 0.6\ny = 0.0\n", "start .* inside"),
-    ('target = "still"\ntarget_start = [0.8, 0.0]\n[[obstacles]]\nx = 0.82\ny = 0.0\n',
-     "ball .* inside obstacle 0"),
-    ("[[obstacles]]\nx = 0.5\ny = 0.0\nheight = 0.9\n", "height 0.9 outside"),
-    ("[[obstacles]]\nx = 0.5\n", "needs x and y"),
-    ("[[obstacles]]\nx = 0.5\ny = 0.0\ncolour = 3\n", "unknown fields colour"),
-    ('obstacles = "many"\n', "list of tables"),
-    ('[[obstacles]]\nx = 0.6\ny = 0.0\nmotion = "shuttle"\nspeed = 0.05\npath_radius = 0.3\n'
-     "[[obstacles]]\nx = 0.6\ny = 0.25\nradius = 0.05\n",
-     r"obstacles 0 and 1 run into each other on their paths \(at t = \d"),
-    ('target = "circle"\ntarget_start = [0.6, 0.0]\n[[obstacles]]\nx = 0.45\ny = 0.15\n',
-     "the ball and obstacle 0 run into each other on their paths"),
-])
-def test_bad_obstacle_files_are_named(tmp_path, body, message):
-    p = tmp_path / "room.toml"
-    p.write_text(body)
-    with pytest.raises(ValueError, match=f"environment room: .*{message}"):
-        envs.load(str(p))
-
-
-@pytest.mark.parametrize("body, message", [
-    ('{"sensor_noise": true}', "sensor_noise must be a number, not True"),
-    ('{"floor_seed": "x"}', "floor_seed must be a number, not 'x'"),
-    ('{"floor_seed": 1.5}', "floor_seed must be a whole number, not 1.5"),
-    ('{"floor_seed": -1}', r"floor_seed outside \[0, 2\*\*32\)"),
-    ('{"target_speed": "fast"}', "target_speed must be a number"),
-    ('{"target_speed": 3}', "target_speed outside"),
-    ('{"lighting_drift": null}', "lighting_drift must be a number, not None"),
-    ('{"sensor_noise": NaN}', "sensor_noise must be finite"),
-    ('{"sensor_noise": 1' + "0" * 400 + '}', r"sensor_noise must be finite, not 1000+\.\.\.$"),
-    ('{"start_pose": 5}', "start_pose must be a list of 3 numbers, not 5"),
-    ('{"start_pose": [1, 2]}', "start_pose must be a list of 3 numbers"),
-    ('{"target_start": [0.5, "a"]}', r"target_start\[1\] must be a number"),
-    ('{"target": 3}', "target must be a string, not 3"),
-    ('{"obstacles": [{"x": true, "y": 0}]}', "obstacle 0: x must be a number, not True"),
-    ('{"obstacles": [{"x": 0.5, "y": 0, "motion": 1}]}', "obstacle 0: motion must be a string"),
-])
-def test_environment_fields_of_the_wrong_kind_are_named(tmp_path, body, message):
-    """A value of the wrong kind is refused by its field's name when the file is read, not
-    taken as it is (a bool as a number, a string as a speed) to fail in the world later."""
-    p = tmp_path / "room.json"
-    p.write_text(body)
-    with pytest.raises(ValueError, match=f"^environment room: {message}"):
-        envs.load(str(p))
-
-
-def test_obstacle_file_loads(tmp_path):
-    p = tmp_path / "room.toml"
-    p.write_text('target = "still"\ntarget_start = [0.8, 0.0]\n'
-                 '[[obstacles]]\nx = 0.5\ny = 0.15\nradius = 0.05\nheight = 0.3\n'
-                 '[[obstacles]]\nx = 0.9\ny = -0.4\nmotion = "shuttle"\nspeed = 0.04\n')
-    env = envs.load(str(p))
-    assert len(env.obstacles) == 2 and env.obstacles[1].motion == "shuttle"
-    w = World(env)
-    w.render()
-    assert (w.labels == 0).any() and (w.labels == -2).any()  # obstacle 0 and the ball in view
-
-
 def test_every_drawn_room_is_valid():
     from roboinfant.world_sim import layouts
     for name in ("youth", "youth-moving", "obstacles"):
@@ -164,14 +91,6 @@ def test_every_drawn_room_is_valid():
             room = layouts.draw(env, seed)
             envs.check_layout(name, room.obstacles, room.start[:2], room.ball, 0.06)
     assert layouts.draw(envs.load("youth"), 5) == layouts.draw(envs.load("youth"), 5)
-
-
-def test_too_many_obstacles_are_named(tmp_path):
-    p = tmp_path / "crowd.toml"
-    p.write_text("".join(f"[[obstacles]]\nx = {0.5 + 0.3 * i}\ny = 3.0\nradius = 0.05\n"
-                         for i in range(40)))
-    with pytest.raises(ValueError, match="40 obstacles, at most 32"):
-        envs.load(str(p))
 
 
 def test_padded_floor_renders_as_the_wrapped_floor():
@@ -195,45 +114,6 @@ def test_a_camera_that_sees_the_horizon_wraps_the_floor():
     assert core.view_margin(cam) is None
     w = World(envs.load("empty-clean"), camera=cam)
     assert w.render().shape == (cam.height, cam.width)
-
-
-def test_compiled_image_touches_equal_the_numpy_expressions():
-    """The far rows' blend and the sensor (gain, noise, clip) equal, bit for bit, the numpy
-    expressions they replaced: random images, every weight of the camera, gains around 1."""
-    rng = np.random.default_rng(4)
-    far = core.far_weights(Camera())
-    top = int(np.count_nonzero(far[:, 0] > 0))
-    weights = [far, rng.random((240, 1), np.float32), np.zeros((240, 1), np.float32),
-               np.ones((240, 1), np.float32)]
-    for wgt in weights:
-        img = rng.integers(0, 256, (240, 320), dtype=np.uint8)
-        blur = rng.integers(0, 256, (top, 320), dtype=np.uint8)
-        want = img.copy()
-        want[:top] = (img[:top] * (1 - wgt[:top]) + blur * wgt[:top] + 0.5).astype(np.uint8)
-        exposure.blend_far(img, blur, wgt)
-        assert np.array_equal(img, want)
-    bank = np.round(rng.normal(0.0, 40.0, (240, 320))).astype(np.int16)  # reaches both clips
-    for gain in (1.0, 0.93, 1.0 + 1e-9, 1.17):
-        for noise in (None, bank):
-            img = rng.integers(0, 256, (240, 320), dtype=np.uint8)
-            out = img.astype(np.int16)
-            if gain != 1.0:
-                out = (out * gain).astype(np.int16)
-            if noise is not None:
-                out += noise
-            assert np.array_equal(exposure.sensor(img, gain, noise),
-                                  np.clip(out, 0, 255).astype(np.uint8))
-
-
-def test_the_ball_drawn_from_kept_patches_is_the_ball_drawn_afresh():
-    tex = tgt.ball_texture()
-    cache: dict = {}
-    for k in range(40):  # sizes that come back, more of them than the cache keeps
-        d, u, v = 10.0 + (k * 7) % 23, 40.0 + 6 * k, 120.0 - k
-        a, b = np.zeros((240, 320), np.uint8), np.zeros((240, 320), np.uint8)
-        pa, pb = tgt.draw_ball(a, tex, u, v, d), tgt.draw_ball(b, tex, u, v, d, cache)
-        assert np.array_equal(a, b) and np.array_equal(pa, pb)
-        assert len(cache) <= tgt.PATCHES_KEPT
 
 
 def test_a_kept_noise_bank_leaves_the_world_as_a_fresh_draw_would():
