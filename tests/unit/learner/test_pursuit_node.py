@@ -1,25 +1,14 @@
-"""The learner service on the test double: episodes begin, end and are asked for from what each
-observation carries (its frame's pointing and contact), with no other stream."""
+"""The learner's pursuit mode on the test double: an evaluation asks for its starts one by one,
+a contact its frame carries ends the episode, a learner started mid-episode asks once."""
 
 import logging
 
-import numpy as np
-
-from roboinfant import msgs
 from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import node as learner_node
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.testing import FakeNode
-
-
-def _obs(k: int, episode: int = 0, **events) -> msgs.TargetObservation:
-    return msgs.TargetObservation(t=k / 30, seq=k, frame_seq=k, found=True, lost_side="none",
-                                  x=160.0, y=120.0, size=40.0, size_level=1, score=0.1,
-                                  episode=episode, **events)
-
-
-def _asked(node: FakeNode, n: int) -> list[msgs.ResetRequest]:
-    return [msgs.decode(p, msgs.ResetRequest) for p in node.wait_asked("sim/reset", n)]
+from tests.unit.learner.observations import asked as _asked
+from tests.unit.learner.observations import observation as _obs
 
 
 def test_pursuit_evaluation_asks_for_its_starts_and_counts_a_contact(caplog):
@@ -55,22 +44,4 @@ def test_a_learner_started_mid_episode_asks_for_the_next_one_once():
     node.feed("tracker/target", _obs(45, 4, pointed=True))
     node.feed("tracker/target", _obs(46, 4))
     assert len(node.asked["sim/reset"]) == 1
-    node.close()
-
-
-def test_youth_ends_its_room_at_the_contact_its_frame_carries(youth_policy_file):
-    """The contact travels in the frame's observation: the room ends there (a success) and the
-    next room is asked for; without the contact the room would run on."""
-    node = FakeNode("learner")
-    learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file))
-    none = np.zeros((0, 4), np.float32)
-    for k in range(3):
-        events = dict(episode=0, pointed=k == 0, contact=k == 2)
-        node.feed("tracker/target", _obs(k, **events))
-        node.feed("tracker/obstacles", msgs.ObstacleCandidates(
-            t=k / 30, seq=k, frame_seq=k, boxes=none, scores=np.zeros(0, np.float32),
-            **events))
-    (req,) = _asked(node, 1)
-    assert req.seed == 1  # the next room
-    assert node.sent["learner/state"][-1].reward > 0
     node.close()
