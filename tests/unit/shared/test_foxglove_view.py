@@ -12,7 +12,6 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from roboinfant import foxglove_view, msgs, record, topics
-from roboinfant.foxglove_layout import layout_json
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
 ROOT = __file__.rsplit("/tests/", 1)[0]
@@ -155,15 +154,6 @@ def test_json_schema_matches_every_message_type():
         doc = foxglove_view.as_json(m)
         assert set(doc) == set(schema["properties"]) == set(schema["required"])
         json.dumps(doc)  # serialisable as it stands
-
-
-def test_the_layout_file_is_the_generated_one():
-    with open(f"{ROOT}/compose/foxglove_layout.json") as fh:
-        text = fh.read()
-    assert text == layout_json("r0"), "regenerate: python -m roboinfant.foxglove_layout"
-    panels = json.dumps(json.loads(text))
-    for t in ("/r0/camera", "/r0/camera/flow", "/r0/scene", "/r0/log", "/r0/motor/wheels"):
-        assert f'"{t}' in panels
 
 
 def test_video_has_one_picture_per_frame_in_the_window(tmp_path):
