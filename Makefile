@@ -18,10 +18,11 @@ demo: $(STAMP)
 	$(BIN)/roboinfant bringup -o runs/demo
 
 # two workers, a test file each at a time (a file's tests share their module fixtures and, for
-# the network namespaces, their addresses)
+# the network namespaces, their addresses); then, by themselves, the tests marked `alone`
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not alone" tests
+	$(BIN)/python -m pytest -q -m alone tests
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "bench: dora-rs could not be installed; its lines will be skipped"

@@ -142,6 +142,7 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
         router.close()
 
 
+@pytest.mark.alone  # the loss it bounds grows with the recorder's backlog under another's load
 def test_killed_recorder_loses_at_most_its_flush_period_and_a_chunk(tmp_path):
     path = str(tmp_path / "killed.mcap")
     # a camera's pace, 200 fps (15 MB/s): the promise is the flush period's, not the disk's speed
