@@ -13,7 +13,7 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass, field
 
-from roboinfant import msgs, topics
+from roboinfant import bus, msgs
 
 
 @dataclass
@@ -52,11 +52,7 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
     subs: list = []
 
     def on_ready(session) -> None:
-        def on_event(sample) -> None:
-            try:
-                ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
-            except msgs.MessageError:
-                return
+        def on_event(ev: msgs.SimEvent) -> None:
             if not 1 <= ev.episode <= n:  # world_sim's own first episode, the idle last one
                 return
             ep = episodes.setdefault(ev.episode, Episode())
@@ -73,14 +69,10 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
                 if ev.episode == n:
                     launcher.stop_event.set()
 
-        def on_action(sample) -> None:
-            try:
-                a = msgs.decode(sample.payload.to_bytes(), msgs.Action)
-            except msgs.MessageError:
-                return
+        def on_action(a: msgs.Action) -> None:
             chosen[a.frame_seq] = a.action
-        subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
-        subs.append(session.declare_subscriber(topics.key("arbiter/action"), on_action))
+        subs.append(bus.watch(session, "sim/event", on_event))
+        subs.append(bus.watch(session, "arbiter/action", on_action))
 
     code = launcher.run(timeout, on_ready=on_ready,
                         before_stop=lambda: [s.undeclare() for s in subs])
@@ -128,15 +120,11 @@ def wander(record: str, frames: int, seed: int, listen: str, log: io.TextIOBase,
     all_frames: list[bool] = []
 
     def on_ready(session) -> None:
-        def on_event(sample) -> None:
-            try:
-                ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
-            except msgs.MessageError:
-                return
+        def on_event(ev: msgs.SimEvent) -> None:
             if ev.kind == "episode_end" and ev.detail == "max_frames":
                 all_frames.append(True)
                 launcher.stop_event.set()
-        subs.append(session.declare_subscriber(topics.key("sim/event"), on_event))
+        subs.append(bus.watch(session, "sim/event", on_event))
 
     code = launcher.run(timeout, on_ready=on_ready,
                         before_stop=lambda: [s.undeclare() for s in subs])

@@ -4,6 +4,7 @@ line prints their results; the bring-up reads them."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 import os
@@ -15,7 +16,8 @@ from roboinfant.learner.pursuit import PursuitConfig
 Say = Callable[[str], None]
 
 
-def _quiet(_text: str) -> None:
+def quiet(_text: str) -> None:
+    """A job's progress lines, said to nobody."""
     return None
 
 
@@ -32,7 +34,7 @@ class PursuitTraining:
 
 
 def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None = None,
-                  compare_uniform: bool = False, say: Say = _quiet) -> PursuitTraining:
+                  compare_uniform: bool = False, say: Say = quiet) -> PursuitTraining:
     """Q-learn pursuit in the geometric world (§4.2, LEM), write the policy and its learning
     curve; ValueError on a bad configuration or world."""
     from roboinfant.lab import childhood
@@ -74,7 +76,7 @@ class LemStudy:
 
 
 def study_lem(cfg: PursuitConfig, env: str, seeds: list[int], figure: str,
-              say: Say = _quiet) -> LemStudy:
+              say: Say = quiet) -> LemStudy:
     """Steps to 80 % with LEM and with uniform starts per task size (§4.2's claim), each run
     up to ``cfg.total_steps``; the figure."""
     from roboinfant.lab import childhood, lem_study
@@ -100,12 +102,6 @@ class PursuitEpisode:
     frames: int
     held: int = 0  # frames world_sim stepped without their command (bus only)
 
-    def same_as(self, other: PursuitEpisode) -> bool:
-        """The same start, outcome and length, none of it held (the bus against the
-        pixels)."""
-        return (self.seed, self.distance, self.bearing, self.success, self.frames,
-                self.held) == (other.seed, other.distance, other.bearing, other.success,
-                               other.frames, other.held)
 
 
 @dataclass(frozen=True)
@@ -161,22 +157,15 @@ def evaluate_pursuit(policy: str, episodes: int, env: str, seed: int, world: str
                        float(rnd[1]))
 
 
-class _NoBar:
-    def __enter__(self) -> Callable[[int], None]:
-        return lambda _ended: None
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-
-def _no_bar(_what: str, _total: int) -> _NoBar:
-    return _NoBar()
+def _no_bar(_what: str, _total: int) -> contextlib.AbstractContextManager:
+    return contextlib.nullcontext(lambda _ended: None)
 
 
 def share_equal(bus: list, pixels: list) -> float:
-    """The share of the bus run's episodes equal to the same pixel episodes (``same_as``);
-    ValueError when there are none to compare."""
+    """The share of the bus run's episodes equal to the same pixel episodes (every field: the
+    start or room, the outcome, the frames, the actions where kept, and none held); ValueError
+    when there are none to compare."""
     if not bus or len(pixels) < len(bus):
         raise ValueError("no episodes to compare the bus with the pixels")
-    return sum(a.same_as(b) for a, b in zip(bus, pixels[:len(bus)], strict=True)) / len(bus)
+    return sum(a == b for a, b in zip(bus, pixels[:len(bus)], strict=True)) / len(bus)
 

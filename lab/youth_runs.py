@@ -8,19 +8,13 @@ import io
 import os
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from roboinfant import egomotion, npzfile
+from roboinfant.lab.childhood_runs import Say, quiet
 from roboinfant.learner.pursuit import PursuitConfig
-
-Say = Callable[[str], None]
-
-
-def _quiet(_text: str) -> None:
-    return None
 
 
 def load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
@@ -54,7 +48,7 @@ class AvoidTraining:
 
 def train_avoid(t_cfg: PursuitConfig, model: str, pursuit_file: str, output: str,
                 figure: str | None = None, switch_px: float | None = None,
-                say: Say = _quiet) -> AvoidTraining:
+                say: Say = quiet) -> AvoidTraining:
     """Q-learn obstacle tracking in the geometric world as pursuit is learned (§4.3(b)), derive
     avoidance from babyhood's four action categories, write the youth policy file; ValueError
     naming a bad input file (``--model``, ``--pursuit``)."""
@@ -115,7 +109,7 @@ class DetourTraining:
 
 
 def train_detour(output: str, episodes: int, envs_at_once: int | None, seed: int,
-                 env_name: str = "youth", say: Say = _quiet) -> DetourTraining:
+                 env_name: str = "youth", say: Say = quiet) -> DetourTraining:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file ``output``; ValueError on a bad file, room or setting."""
     from tqdm import tqdm
@@ -175,9 +169,6 @@ class YouthEpisode:
     actions: str  # the digest of its actions, frame by frame ("-": not kept)
     held: int = 0  # frames world_sim stepped without their command (bus only)
 
-    def same_as(self, other: YouthEpisode) -> bool:
-        """The same room, outcome, length and actions, none of it held."""
-        return self == other
 
 
 @dataclass

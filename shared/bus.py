@@ -197,6 +197,22 @@ def drain(session: zenoh.Session, robot: str = topics.DEFAULT_ROBOT,
         return False
 
 
+def watch(session: zenoh.Session, stream: str, fn: Callable[[Any], None],
+          robot: str = topics.DEFAULT_ROBOT) -> Any:
+    """A tool's subscriber on a plain session: each message of ``stream`` of ``robot``,
+    decoded as the stream's type, to ``fn``; one that does not decode is skipped. Undeclare
+    it when done."""
+    cls = topics.lookup(stream).msg
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        try:
+            msg = msgs.decode(sample.payload.to_bytes(), cls)
+        except msgs.MessageError:
+            return
+        fn(msg)
+    return session.declare_subscriber(topics.key(stream, robot), on_sample)
+
+
 def session_error(cfg: BusConfig, text: str) -> str:
     """One line a user can act on, from zenoh's error text (its Rust source path dropped)."""
     text = " ".join(re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).split())

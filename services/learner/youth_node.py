@@ -35,13 +35,13 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     resets = reset_requests(node)
     # evaluation (--rooms): the rooms asked for one by one; world_sim's own first episode and
     # the one after the last are not ours; else the next seed's room after each
-    plan = Plan(cfg.env, parse_rooms(cfg.rooms) if cfg.rooms else None,
-                lambda room: reset_request(cfg.env, seed=room), lambda: next_room())
-    plan.current = cfg.seed
-
     def next_room() -> msgs.ResetRequest:
         plan.current += 1
         return reset_request(cfg.env, seed=int(plan.current))
+
+    plan = Plan(cfg.env, parse_rooms(cfg.rooms) if cfg.rooms else None,
+                lambda room: reset_request(cfg.env, seed=room), next_room)
+    plan.current = cfg.seed
 
     def next_episode() -> None:
         resets(plan.next())

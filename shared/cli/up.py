@@ -214,17 +214,12 @@ def cmd_up(args: argparse.Namespace) -> int:
         if args.monitor:
             monitors.append(Monitor(session, args.robot, launcher.out, launcher.output_lock))
         if args.frames is not None:
-            def on_event(sample) -> None:
-                try:
-                    ev = msgs.decode(sample.payload.to_bytes(), msgs.SimEvent)
-                except msgs.MessageError:
-                    return
+            def on_event(ev: msgs.SimEvent) -> None:
                 if ev.kind == "episode_end" and ev.detail == "max_frames":
                     launcher.say(f"world_sim published its {args.frames} frames: stopping")
                     all_frames.set()
                     launcher.stop_event.set()
-            subs.append(session.declare_subscriber(topics.key("sim/event", args.robot),
-                                                   on_event))
+            subs.append(bus.watch(session, "sim/event", on_event, args.robot))
 
     def before_stop() -> None:
         for sub in subs:
