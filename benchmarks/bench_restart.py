@@ -1,10 +1,11 @@
 """restart-recovery: kill -9 each service of `up babyhood` (the lockstep loop) in turn, first with
 nothing beside it, then with two busy processes beside it, and time each kill to the loop back at
 half its rate: the first 0.2 s bin of wheel commands after the kill that holds half the commands
-of a bin before it. Prints one line per kill and a BENCH line per condition: the worst
-recovery (``ours``) against the target of 1.5 s (``baseline``), so ``ratio`` >= 1 meets it.
+of a bin before it. The two conditions alternate, ``--repeats`` runs each. Prints one line per
+kill and a BENCH line per condition: the median of each run's worst recovery (``ours``), with
+its spread, against the target of 1.5 s (``baseline``), so ``ratio`` >= 1 meets it.
 
-    python -m benchmarks.bench_restart [--services world_sim,tracker,...]
+    python -m benchmarks.bench_restart [--services world_sim,tracker,...] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -113,11 +114,15 @@ def run(services: tuple[str, ...], busy: int) -> list[float]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--services", default=",".join(SERVICES))
+    ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
     services = tuple(s for s in args.services.split(",") if s)
-    for busy in (0, 2):
-        worst = run(services, busy)
-        report(f"restart-recovery-busy{busy}", [max(worst)], [TARGET], "s",
+    worst: dict[int, list[float]] = {0: [], 2: []}
+    for _ in range(args.repeats):  # alone and loaded, alternating
+        for busy in worst:
+            worst[busy].append(max(run(services, busy)))
+    for busy, times in worst.items():
+        report(f"restart-recovery-busy{busy}", times, [TARGET] * len(times), "s",
                higher_is_better=False)
     return 0
 
