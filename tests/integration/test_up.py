@@ -246,7 +246,7 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
 def test_a_stalled_service_is_waited_for_not_overtaken():
     """Lockstep: a service that stalls (SIGSTOP for 2 s, four times the 0.5 s a gone one is
     given) but stays alive is waited for: every frame still gets its own wheel command and
-    world_sim holds none. A killed one is not waited for: world_sim holds and says so."""
+    world_sim holds none. A killed one is not waited for: world_sim holds and says why."""
     with Up("--duration", "600", "--seed", "7") as up:
         col = Collector(up.session(), ["motor/wheels", "sim/event"])
         col.wait(lambda m: len(m["motor/wheels"]) >= 100, timeout=60)
@@ -271,8 +271,10 @@ def test_a_stalled_service_is_waited_for_not_overtaken():
         old = up.pids()["learner"][-1]
         start = len(up.lines)
         subprocess.run(["kill", "-9", str(old)], check=True)
-        up.wait_line(r"world_sim: no wheel command for frame \d+ \(learner not alive\); "
-                     "holding the last one", 30, start)
+        # the launcher's first restart is immediate: world_sim holds either because the learner
+        # is gone or because the one that answers is a new learner; both name the learner
+        up.wait_line(r"world_sim: no wheel command for frame \d+ \(learner (not alive|restarted "
+                     r"since the frame went out)\); holding the last one", 30, start)
         col.wait(lambda m: any(e.kind == "held" and "learner" in e.detail
                                for e in m["sim/event"]), timeout=10)
         col.close()
