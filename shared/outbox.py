@@ -1,0 +1,41 @@
+"""What a step hands its runner: the messages it wants published, in order, and what it wants
+said in the log. A step fills one; the runner (a service's node on the bus, or the lab's local
+bus) empties it. No I/O here."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from roboinfant import msgs
+
+
+@dataclass(frozen=True)
+class Note:
+    """A line for the log: ``level`` info or warning; ``kind`` set: a complaint about input,
+    rate-limited by kind as the node's bad-input log is."""
+
+    level: str
+    text: str
+    kind: str = ""
+
+
+@dataclass
+class Outbox:
+    """Messages to publish, (stream, message) in order, and notes for the log."""
+
+    messages: list[tuple[str, msgs.Message]] = field(default_factory=list)
+    notes: list[Note] = field(default_factory=list)
+
+    def put(self, stream: str, msg: msgs.Message) -> None:
+        """Publish ``msg`` on ``stream`` (when the runner empties the box)."""
+        self.messages.append((stream, msg))
+
+    def say(self, level: str, text: str, kind: str = "") -> None:
+        """Log ``text`` at ``level`` (a ``kind``: a rate-limited complaint)."""
+        self.notes.append(Note(level, text, kind))
+
+    def take(self) -> tuple[list[tuple[str, msgs.Message]], list[Note]]:
+        """Everything in the box, which is left empty."""
+        out, notes = self.messages, self.notes
+        self.messages, self.notes = [], []
+        return out, notes
