@@ -1,6 +1,6 @@
-"""What a step hands its runner: the messages it wants published, in order, and what it wants
-said in the log. A step fills one; the runner (a service's node on the bus, or the lab's local
-bus) empties it. No I/O here."""
+"""What a step hands its runner: the messages it wants published, in order, the questions it
+wants asked (a reset request of sim/reset), and what it wants said in the log. A step fills
+one; the runner (a service's node) empties it. No I/O here."""
 
 from __future__ import annotations
 
@@ -21,10 +21,12 @@ class Note:
 
 @dataclass
 class Outbox:
-    """Messages to publish, (stream, message) in order, and notes for the log."""
+    """Messages to publish, (stream, message) in order, questions to ask, (queryable,
+    message), and notes for the log."""
 
     messages: list[tuple[str, msgs.Message]] = field(default_factory=list)
     notes: list[Note] = field(default_factory=list)
+    asks: list[tuple[str, msgs.Message]] = field(default_factory=list)
 
     def put(self, stream: str, msg: msgs.Message) -> None:
         """Publish ``msg`` on ``stream`` (when the runner empties the box)."""
@@ -34,8 +36,12 @@ class Outbox:
         """Log ``text`` at ``level`` (a ``kind``: a rate-limited complaint)."""
         self.notes.append(Note(level, text, kind))
 
-    def take(self) -> tuple[list[tuple[str, msgs.Message]], list[Note]]:
-        """Everything in the box, which is left empty."""
-        out, notes = self.messages, self.notes
-        self.messages, self.notes = [], []
-        return out, notes
+    def ask(self, name: str, msg: msgs.Message) -> None:
+        """Ask queryable ``name`` with ``msg`` (the runner says how and when)."""
+        self.asks.append((name, msg))
+
+    def take(self) -> Outbox:
+        """Everything in the box, in a box of its own; this one is left empty."""
+        out = Outbox(self.messages, self.notes, self.asks)
+        self.messages, self.notes, self.asks = [], [], []
+        return out

@@ -4,25 +4,34 @@ Every service's node uses it; the lab's local bus is another node it runs on."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
+from roboinfant import msgs
 from roboinfant.outbox import Outbox
+
+Asker = Callable[[str, msgs.Message], None]
 
 
 class Runner:
-    """Publishers for a step's output streams, and the flush of its outbox onto them."""
+    """Publishers for a step's output streams, and the flush of its outbox onto them;
+    ``asker(name, msg)`` asks its questions (without one, a step that asks is refused)."""
 
-    def __init__(self, node: Any, outputs: Iterable[str]) -> None:
-        self.node = node
+    def __init__(self, node: Any, outputs: Iterable[str], asker: Asker | None = None) -> None:
+        self.node, self.asker = node, asker
         self.pubs = {stream: node.publisher(stream) for stream in outputs}
 
     def flush(self, box: Outbox) -> None:
-        """Publish what ``box`` holds and log its notes; the box is left empty."""
-        messages, notes = box.take()
-        for stream, msg in messages:
+        """Publish what ``box`` holds, ask its questions and log its notes; the box is left
+        empty."""
+        got = box.take()
+        for stream, msg in got.messages:
             self.pubs[stream].put(msg)
-        for note in notes:
+        for name, msg in got.asks:
+            if self.asker is None:
+                raise RuntimeError(f"the step asked {name}, and its runner has no asker")
+            self.asker(name, msg)
+        for note in got.notes:
             if note.kind:
                 self.node.bad_log.warning(note.kind, note.text)
             elif note.level == "warning":

@@ -1,5 +1,5 @@
-"""What the learner's modes share on the bus: each decision's state tuple, and sim/reset
-requests asked from a worker thread."""
+"""What the learner's modes share on the bus: each decision's state tuple, the sim/reset
+requests, and their asking from a worker thread."""
 
 from __future__ import annotations
 
@@ -14,12 +14,12 @@ from roboinfant import bus, msgs
 ZERO_VALUES = np.zeros(25, np.float32)  # a proposal's values where a behaviour has none
 
 
-def publish_state(pub, t: float, frame_seq: int, behavior: str, state: int, prev: int,
-                  reward: float, action: int) -> None:
-    """One decision's tuple on learner/state (the situation is the state's 92-way part)."""
-    pub.put(msgs.StateTuple(t=t, seq=0, frame_seq=frame_seq, behavior=behavior, state=state,
-                            situation=state // 25 if state >= 0 else -1, prev_action=prev,
-                            reward=reward, action=action))
+def state_tuple(t: float, frame_seq: int, behavior: str, state: int, prev: int,
+                reward: float, action: int) -> msgs.StateTuple:
+    """One decision's tuple for learner/state (the situation is the state's 92-way part)."""
+    return msgs.StateTuple(t=t, seq=0, frame_seq=frame_seq, behavior=behavior, state=state,
+                           situation=state // 25 if state >= 0 else -1, prev_action=prev,
+                           reward=reward, action=action)
 
 
 def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | None = None,
@@ -32,19 +32,19 @@ def reset_request(env: str = "", seed: int = -1, start: tuple[float, float] | No
                              parents=parents)
 
 
-def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
-    """A function that asks sim/reset for a new episode from a worker thread (a zenoh query
-    must not block the callback that decided it)."""
-    resets: queue.SimpleQueue = queue.SimpleQueue()
+def asker(node: bus.Node) -> Callable[[str, msgs.Message], None]:
+    """A function that asks a queryable (sim/reset: a ResetRequest, a ResetReply back) from a
+    worker thread, in order: a zenoh query must not block the callback that decided it."""
+    todo: queue.SimpleQueue = queue.SimpleQueue()
 
-    def reset_worker() -> None:
+    def worker() -> None:
         while not node.stop_event.is_set():
             try:
-                req = resets.get(timeout=0.2)
+                name, req = todo.get(timeout=0.2)
             except queue.Empty:
                 continue
             try:
-                for reply in node.request("sim/reset", msgs.encode(req), timeout=5.0):
+                for reply in node.request(name, msgs.encode(req), timeout=5.0):
                     why = "no reply" if reply is None else ""
                     if reply is not None:
                         try:
@@ -53,12 +53,12 @@ def reset_requests(node: bus.Node) -> Callable[[msgs.ResetRequest], None]:
                         except msgs.MessageError as exc:
                             why = f"unreadable reply: {exc}"
                     if why:
-                        node.log.warning("sim/reset refused (%s): %s", why, req)
+                        node.log.warning("%s refused (%s): %s", name, why, req)
             except Exception as exc:  # the session closing under us at shutdown
                 if not node.stop_event.is_set():
-                    node.log.warning("sim/reset failed: %s", exc)
+                    node.log.warning("%s failed: %s", name, exc)
 
-    worker = threading.Thread(target=reset_worker, daemon=True, name="resets")
-    worker.start()
-    node.on_close(lambda: worker.join(timeout=2.0))
-    return resets.put
+    thread = threading.Thread(target=worker, daemon=True, name="asks")
+    thread.start()
+    node.on_close(lambda: thread.join(timeout=2.0))
+    return lambda name, req: todo.put((name, req))
