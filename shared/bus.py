@@ -28,7 +28,7 @@ from typing import Any
 
 import zenoh
 
-from roboinfant import claim, msgs, topics
+from roboinfant import asking, claim, msgs, topics
 from roboinfant.dedupe import SequenceCheck
 from roboinfant.join import Join, subscribe_joined
 from roboinfant.liveliness import Liveliness
@@ -481,6 +481,10 @@ class Node:
         return [None if r.ok is None else r.ok.payload.to_bytes()
                 for r in self.session.get(topics.key(name, self.robot), payload=payload,
                                           timeout=timeout)]
+
+    def asker(self) -> asking.Asker:
+        """``ask(name, msg)``: a step's question, asked from a worker thread (``request``)."""
+        return asking.threaded(self)
 
     def queryable(self, name: str, handler: Callable[[bytes], bytes]) -> None:
         """Answer queries on ``name`` with ``handler(payload) -> reply bytes``."""

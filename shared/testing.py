@@ -117,6 +117,10 @@ class FakeNode:
             self._asked.notify_all()
         return []
 
+    def asker(self) -> Callable[[str, msgs.Message], None]:
+        """A step's questions, recorded in ``asked`` at once (no one answers them)."""
+        return lambda name, msg: self.request(name, msgs.encode(msg))
+
     def wait_asked(self, name: str, n: int, timeout: float = 10.0) -> list[bytes]:
         """The first ``n`` questions asked of ``name`` (from the service's worker threads), once
         they have been asked; AssertionError after ``timeout`` s."""

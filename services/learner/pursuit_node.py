@@ -5,7 +5,6 @@ runner round the mode's step (``pursuit_step.PursuitStep``)."""
 from __future__ import annotations
 
 from roboinfant import bus, msgs
-from roboinfant.learner.episodes import asker
 from roboinfant.learner.pursuit_step import OUTPUTS, PursuitStep
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.runner import Runner
@@ -15,7 +14,7 @@ def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:
     """The pursuit agent on the bus; episodes restarted through sim/reset (asked from a
     worker thread); the Q table written at close with --save."""
     step = PursuitStep(cfg)
-    runner = Runner(node, OUTPUTS, asker(node))
+    runner = Runner(node, OUTPUTS, node.asker())
 
     def on_target(obs: msgs.TargetObservation) -> None:
         step(obs)

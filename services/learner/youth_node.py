@@ -5,7 +5,6 @@ seeded room at each episode's end. A runner round the mode's step (``youth_step.
 from __future__ import annotations
 
 from roboinfant import bus, msgs
-from roboinfant.learner.episodes import asker
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_step import INPUTS, OUTPUTS, YouthStep
 from roboinfant.runner import Runner
@@ -15,7 +14,7 @@ def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:
     """Decide on each frame's target observation and obstacle candidates, joined by the
     runtime (each carries its frame's events), and propose."""
     step = YouthStep(cfg)
-    runner = Runner(node, OUTPUTS, asker(node))
+    runner = Runner(node, OUTPUTS, node.asker())
 
     def on_frame(parts: dict[str, msgs.Message]) -> None:
         step(parts)
