@@ -1,6 +1,7 @@
 """`eval pursuit --bus` and `eval youth --bus`: seeded episodes through the five processes, for
 comparison with the pixel pipeline in one process (the bus must change nothing: lockstep is
-deterministic); and babyhood's wandering on the bus, recorded, for the bring-up.
+deterministic), or (``--local``) through the same services' code on the local bus; and
+babyhood's wandering on the bus, recorded, for the bring-up.
 
 The learner is given the episodes (``--starts``) and asks world_sim for each in turn; the
 outcomes are read from world_sim's events: the operator's event starts an episode, a contact
@@ -37,73 +38,116 @@ class Episode:
         return hit, collided, end
 
 
+class EpisodeLog:
+    """Episodes 1..n of a run, from world_sim's events and the arbiter's actions; ``finished``
+    once episode n has ended (episode 0 is world_sim's own, the one after n is idle)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.episodes: dict[int, Episode] = {}
+        self.chosen: dict[int, int] = {}  # frame_seq -> the arbiter's action
+        self.finished = False
+
+    def on_event(self, ev: msgs.SimEvent) -> None:
+        """One of world_sim's events."""
+        if not 1 <= ev.episode <= self.n:
+            return
+        ep = self.episodes.setdefault(ev.episode, Episode())
+        if ev.kind == "operator":
+            ep.start_frame = ev.frame_seq
+        elif ev.kind == "contact":
+            ep.contact_frame = ev.frame_seq
+        elif ev.kind == "collision":
+            ep.collision_frames.append(ev.frame_seq)
+        elif ev.kind == "held":
+            ep.held += 1
+        elif ev.kind == "episode_end":
+            ep.ended = True
+            self.finished = self.finished or ev.episode == self.n
+
+    def on_action(self, a: msgs.Action) -> None:
+        """One of the arbiter's actions."""
+        self.chosen[a.frame_seq] = a.action
+
+    def done(self, how: str) -> list[Episode]:
+        """Episodes 1..n with their actions, frame by frame, to the next one's start;
+        RuntimeError (saying ``how`` the run ended) if one did not finish."""
+        done = [self.episodes.get(i + 1) for i in range(self.n)]
+        if not all(e is not None and e.ended and e.start_frame is not None for e in done):
+            finished = sum(1 for e in done if e is not None and e.ended)
+            raise RuntimeError(f"the run ended ({how}) after {finished} of {self.n} episodes")
+        for i, e in enumerate(done):
+            nxt = (done[i + 1].start_frame if i + 1 < self.n
+                   else max(self.chosen, default=e.start_frame) + 1)
+            e.actions = [self.chosen.get(f, -1) for f in range(e.start_frame, nxt)]
+        return done  # type: ignore[return-value]
+
+
 def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str,
                     log: io.TextIOBase, timeout: float, seed: int = 0,
                     record: str | None = None) -> list[Episode]:
     """Run ``graph`` (embedded router on ``listen``) until world_sim's episodes 1..n ended
-    (the learner asks for each; episode 0 is world_sim's own); their events. RuntimeError if
-    the run ends first."""
+    (the learner asks for each); their events. RuntimeError if the run ends first."""
     from roboinfant import graph as graphs
     from roboinfant.launcher import Launcher
-    episodes: dict[int, Episode] = {}
-    chosen: dict[int, int] = {}  # frame_seq -> the arbiter's action
+    book = EpisodeLog(n)
     launcher = Launcher(graphs.load_graph(graph), listen, seed=seed, out=log, extra=extra,
                         record=record)
     subs: list = []
 
     def on_ready(session) -> None:
         def on_event(ev: msgs.SimEvent) -> None:
-            if not 1 <= ev.episode <= n:  # world_sim's own first episode, the idle last one
-                return
-            ep = episodes.setdefault(ev.episode, Episode())
-            if ev.kind == "operator":
-                ep.start_frame = ev.frame_seq
-            elif ev.kind == "contact":
-                ep.contact_frame = ev.frame_seq
-            elif ev.kind == "collision":
-                ep.collision_frames.append(ev.frame_seq)
-            elif ev.kind == "held":
-                ep.held += 1
-            elif ev.kind == "episode_end":
-                ep.ended = True
-                if ev.episode == n:
-                    launcher.stop_event.set()
-
-        def on_action(a: msgs.Action) -> None:
-            chosen[a.frame_seq] = a.action
+            book.on_event(ev)
+            if book.finished:
+                launcher.stop_event.set()
         subs.append(bus.watch(session, "sim/event", on_event))
-        subs.append(bus.watch(session, "arbiter/action", on_action))
+        subs.append(bus.watch(session, "arbiter/action", book.on_action))
 
     code = launcher.run(timeout, on_ready=on_ready,
                         before_stop=lambda: [s.undeclare() for s in subs])
-    done = [episodes.get(i + 1) for i in range(n)]
-    if code != 0 or not all(e is not None and e.ended and e.start_frame is not None
-                            for e in done):
-        finished = sum(1 for e in done if e is not None and e.ended)
-        raise RuntimeError(f"the bus run ended (exit {code}) after {finished} of {n} episodes")
-    for i, e in enumerate(done):  # each episode's actions, frame by frame, to its next's start
-        nxt = done[i + 1].start_frame if i + 1 < n else max(chosen, default=e.start_frame) + 1
-        e.actions = [chosen.get(f, -1) for f in range(e.start_frame, nxt)]
-    return done  # type: ignore[return-value]
+    if code != 0:
+        raise RuntimeError(f"the bus run ended (exit {code}) after "
+                           f"{sum(e.ended for e in book.episodes.values())} of {n} episodes")
+    return book.done("on the bus")
+
+
+def episodes_in_process(graph: str, extra: dict[str, list[str]], n: int, log: io.TextIOBase,
+                        timeout: float, seed: int = 0) -> list[Episode]:
+    """As ``episodes_on_bus``, with the graph's services in this process on the local bus
+    (``local_bus``): the same services' code, no processes, no zenoh."""
+    from roboinfant import graph as graphs
+    from roboinfant.lab.local_bus import LocalBus
+    book = EpisodeLog(n)
+    with LocalBus(graphs.load_graph(graph), seed=seed, extra=extra, log=log) as local:
+        local.watch("sim/event", book.on_event)
+        local.watch("arbiter/action", book.on_action)
+        local.run(lambda: book.finished, timeout)
+    return book.done("in one process")
 
 
 def run_pursuit(policy: str, starts: list[tuple[int, float, float]], env: str, max_steps: int,
-                listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
-                ) -> list[Episode]:
-    """The episode of each start (seed, distance, bearing), through `up childhood`."""
+                listen: str, log: io.TextIOBase, timeout: float, record: str | None = None,
+                local: bool = False) -> list[Episode]:
+    """The episode of each start (seed, distance, bearing), through `up childhood` (``local``:
+    its services in this process)."""
     from roboinfant.learner.settings import format_starts
     extra = {"learner": ["--policy", policy, "--env", env, "--starts", format_starts(starts)],
              "world_sim": ["--env", env]}
+    if local:
+        return episodes_in_process("childhood", extra, len(starts), log, timeout)
     return episodes_on_bus("childhood", extra, len(starts), listen, log, timeout, record=record)
 
 
 def run_youth(policy: str, model: str, rooms: list[int], env: str, max_steps: int,
-              listen: str, log: io.TextIOBase, timeout: float, record: str | None = None
-              ) -> list[Episode]:
-    """The episode of each room seed, through `up youth`."""
+              listen: str, log: io.TextIOBase, timeout: float, record: str | None = None,
+              local: bool = False) -> list[Episode]:
+    """The episode of each room seed, through `up youth` (``local``: its services in this
+    process)."""
     extra = {"learner": ["--policy", policy, "--env", env,
                          "--rooms", ",".join(str(r) for r in rooms)],
              "world_sim": ["--env", env], "tracker": ["--model", model]}
+    if local:
+        return episodes_in_process("youth", extra, len(rooms), log, timeout)
     return episodes_on_bus("youth", extra, len(rooms), listen, log, timeout, record=record)
 
 

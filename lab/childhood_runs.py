@@ -108,7 +108,7 @@ class PursuitEpisode:
 class PursuitEval:
     """A policy's episodes beside the random policy's, as a user counts them."""
 
-    world: str  # geometric, pixels or bus
+    world: str  # geometric, pixels, bus or local
     env: str
     episodes: list[PursuitEpisode]
     success: float
@@ -132,11 +132,11 @@ def evaluate_pursuit(policy: str, episodes: int, env: str, seed: int, world: str
     starts = childhood.eval_starts(cfg, episodes, env, seed)
     held = [0] * len(starts)
     bar = bar or _no_bar
-    if world == "bus":
+    if world in ("bus", "local"):
         from roboinfant.lab import bus_eval
         eps = bus_eval.run_pursuit(os.path.abspath(policy), starts, env, cfg.max_steps, listen,
                                    log or io.StringIO(), timeout=60 + 30 * len(starts),
-                                   record=record)
+                                   record=record, local=world == "local")
         got = [e.outcome(cfg.max_steps) for e in eps]
         succ = np.array([g[0] for g in got])
         steps = np.array([g[2] for g in got])

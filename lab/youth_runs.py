@@ -236,7 +236,7 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
                          "train it again with `roboinfant train avoid`")
     table = childhood.wheel_table()
     seeds = list(range(seed, seed + episodes))
-    bus = world == "bus"
+    bus = world in ("bus", "local")  # the coordinated robot through the services' code
     if world != "geometric":
         if not model:
             raise ValueError(f"--{world} needs --model sensorimotor.npz (the tracker's "
@@ -263,7 +263,7 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
     held = [0] * len(seeds)
     if bus:
         out["youth"], held = _bus_youth(policy_file, model, policy, seeds, env_name, listen,
-                                        log or io.StringIO(), record)
+                                        log or io.StringIO(), record, world == "local")
     y = out["youth"]
     eps = [YouthEpisode(s, bool(y.success[i]), bool(y.contact[i]), bool(y.collided[i]),
                         int(y.steps[i]),
@@ -283,14 +283,14 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
 
 
 def _bus_youth(policy_file: str, model: str, policy, seeds: list[int], env: str, listen: str,
-               log: io.TextIOBase, record: str | None) -> tuple:
-    """The coordinated behaviour's episodes through the five processes (`up youth`), and each
-    one's held frames."""
+               log: io.TextIOBase, record: str | None, local: bool = False) -> tuple:
+    """The coordinated behaviour's episodes through the five processes (`up youth`; ``local``:
+    their code in this process, on the local bus), and each one's held frames."""
     from roboinfant.lab import bus_eval
     from roboinfant.learner import youth
     eps = bus_eval.run_youth(os.path.abspath(policy_file), os.path.abspath(model), seeds, env,
                              policy.cfg.max_steps, listen, log, timeout=60 + 40 * len(seeds),
-                             record=record)
+                             record=record, local=local)
     got = [e.outcome(policy.cfg.max_steps) for e in eps]
     out = youth.Outcome(np.array([g[0] for g in got], bool), np.array([g[1] for g in got], bool),
                         np.array([g[2] for g in got]), float("nan"), [[] for _ in got],

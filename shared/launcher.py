@@ -33,6 +33,15 @@ CLOCKED = {"world_sim", "motor"}
 STOP_GRACE = 2.5  # seconds between SIGTERM and SIGKILL (the whole stop stays under 3 s)
 
 
+def service_flags(graph: Graph, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
+    """A graph's service's own flags: the run's seed and the graph's clock where the service
+    takes them, its flags in the graph, then ``extra`` (up's)."""
+    flags = ["--seed", str(seed)] if spec.name in SEEDED else []
+    if spec.name in CLOCKED:
+        flags += ["--clock", graph.clock]
+    return flags + list(spec.args) + extra
+
+
 def _die_with_parent() -> None:  # runs in the child between fork and exec
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
@@ -123,11 +132,7 @@ class Launcher:
             argv += ["--zenoh-config", self.zenoh_config]
         if self.certs:
             argv += ["--certs", self.certs]
-        if spec.name in SEEDED:
-            argv += ["--seed", str(seed)]
-        if spec.name in CLOCKED:
-            argv += ["--clock", self.graph.clock]
-        return argv + list(spec.args) + extra
+        return argv + service_flags(self.graph, spec, seed, extra)
 
     @property
     def output_lock(self):

@@ -128,16 +128,27 @@ def say(text: str) -> None:
     print(text, flush=True)
 
 
+def world_of(args: argparse.Namespace) -> str:
+    """`eval`'s world from its flags: bus, local, pixels or geometric; CliError for two."""
+    chosen = [w for w in ("bus", "local", "pixels") if getattr(args, w, False)]
+    if len(chosen) > 1:
+        raise CliError(f"--{chosen[0]} and --{chosen[1]}: choose one (the bus and the local "
+                       "bus run the pixel pipeline)")
+    return chosen[0] if chosen else "geometric"
+
+
 def on_bus(args: argparse.Namespace, run: Callable) -> list:
-    """``run(log)`` for `eval --bus`: the router kept on the loopback, the services' output to
-    ``--bus-log`` (or nowhere), a run that ends early as one CliError line."""
-    if not loopback(args.listen):
+    """``run(log)`` for `eval --bus` and `--local`: the router kept on the loopback, the
+    services' output to ``--bus-log`` (or nowhere), a run that ends early as one CliError
+    line."""
+    flag = "--local" if getattr(args, "local", False) else "--bus"
+    if flag == "--bus" and not loopback(args.listen):
         raise CliError(f"--listen {args.listen}: the evaluation's router stays on the loopback")
     log = open(args.bus_log or os.devnull, "w")  # noqa: SIM115
     try:
         return run(log)
     except RuntimeError as exc:
-        raise CliError(f"--bus: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
+        raise CliError(f"{flag}: {exc}" + (f"; see {args.bus_log}" if args.bus_log else
                                            "; --bus-log FILE keeps the services' output")
                        ) from None
     finally:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
-from roboinfant.cli.common import CliError, on_bus, say
+from roboinfant.cli.common import CliError, on_bus, say, world_of
 from roboinfant.cli.errors import at_least
 
 
@@ -76,13 +76,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.env is None:
         args.env = "target"
     from roboinfant.lab import childhood_runs
-    if args.bus and args.pixels:
-        raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
-    world = "bus" if args.bus else "pixels" if args.pixels else "geometric"
+    world = world_of(args)
+    if world == "local" and args.record:
+        raise CliError("--record: the local bus has no recorder; use --bus")
     try:
         ev = on_bus(args, lambda log: childhood_runs.evaluate_pursuit(
             args.policy, args.episodes, args.env, args.seed, world, args.baseline, args.listen,
-            log, args.record, _EpisodeBar)) if args.bus else childhood_runs.evaluate_pursuit(
+            log, args.record, _EpisodeBar)) if world in ("bus", "local") else \
+            childhood_runs.evaluate_pursuit(
             args.policy, args.episodes, args.env, args.seed, world, args.baseline,
             bar=_EpisodeBar)
     except ValueError as exc:
@@ -150,6 +151,10 @@ def add_parsers(sub) -> None:
     ev.add_argument("--bus", action="store_true",
                     help="through the five processes (lockstep, embedded router); the same "
                          "episodes as --pixels")
+    ev.add_argument("--local", action="store_true",
+                    help="through the five services' own code in this process, on the local "
+                         "bus (the graph file; no processes, no zenoh): the same episodes as "
+                         "--bus")
     ev.add_argument("--list", action="store_true", help="one EPISODE line per episode")
     ev.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
                     help="--bus: the embedded router's endpoint")

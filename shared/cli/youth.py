@@ -77,17 +77,17 @@ def numbers_line(numbers: dict[str, float]) -> str:
 def cmd_eval_youth(args: argparse.Namespace) -> int:
     """The coordinated robot beside the paper's rule, pursuit alone and random on seeded
     rooms; the YOUTH line (a success: a contact in an episode with no collision)."""
-    from roboinfant.cli.common import on_bus
+    from roboinfant.cli.common import on_bus, world_of
     from roboinfant.lab import youth_runs
-    bus = getattr(args, "bus", False)
-    if bus and args.pixels:
-        raise CliError("--bus and --pixels: choose one (the bus runs the pixel pipeline)")
+    world = world_of(args)
+    bus = world in ("bus", "local")
     if bus and args.figures:
-        raise CliError("--figures: drawn in one process; leave out --bus")
-    if args.planner and (bus or args.pixels):
+        raise CliError(f"--figures: drawn in one process; leave out --{world}")
+    if world == "local" and args.record:
+        raise CliError("--record: the local bus has no recorder; use --bus")
+    if args.planner and world != "geometric":
         raise CliError("--planner: it reads the geometric world's true state; leave out "
-                       f"--{'bus' if bus else 'pixels'}")
-    world = "bus" if bus else "pixels" if args.pixels else "geometric"
+                       f"--{world}")
 
     def run(log=None) -> youth_runs.YouthEval:
         return youth_runs.evaluate_youth(

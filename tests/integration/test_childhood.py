@@ -38,21 +38,23 @@ def test_eval_line(policy):
 @pytest.mark.timeout(900)
 def test_eval_bus_equals_pixels_episode_by_episode(policy):
     """Lockstep is deterministic: the five processes give the in-process pixel pipeline's
-    outcomes and frame counts, episode by episode, on 8 seeded starts (some ending in contact);
-    a frame world_sim stepped without its command would show as held= and fail it."""
+    outcomes and frame counts, episode by episode, on 8 seeded starts (some ending in contact),
+    and so does the graph's services' own code in one process (--local); a frame world_sim
+    stepped without its command would show as held= and fail it."""
     from tests.integration.harness import free_endpoint, run_together
     ev = CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "8", "--list",
                 "--no-baseline"]
     done = run_together({"pixels": ev + ["--pixels"],
-                         "bus": ev + ["--bus", "--listen", free_endpoint()]}, timeout=300)
+                         "bus": ev + ["--bus", "--listen", free_endpoint()],
+                         "local": ev + ["--local"]}, timeout=300)
     runs = {}
     for world, r in done.items():
         assert r.returncode == 0, r.stderr
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
         assert r.stdout.strip().splitlines()[-1].endswith(f"world={world}")
     assert len(runs["pixels"]) == 8 and any("success=1" in ln for ln in runs["pixels"])
-    assert runs["bus"] == runs["pixels"]
-    bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--bus", "--pixels"],
+    assert runs["bus"] == runs["pixels"] == runs["local"]
+    bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--bus", "--local"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1 and "choose one" in bad.stderr
 

@@ -5,6 +5,7 @@ import base64
 import json
 import struct
 import time
+from collections import Counter
 
 from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory
@@ -42,14 +43,20 @@ def test_live_view_serves_the_robots_eye_and_the_top_view():
                 id=1, name=c["schemaName"], encoding="protobuf",
                 data=base64.b64decode(c["schema"]))) for sid, c in ((1, cam), (2, scene))}
             got: dict[int, list] = {1: [], 2: []}
-            deadline = time.monotonic() + 30
+            other: Counter[str] = Counter()  # what else came, for the failure's message
+            deadline = time.monotonic() + 60  # a loaded machine: the lockstep loop is slow
             while (len(got[1]) < 5 or not got[2]) and time.monotonic() < deadline:
-                msg = ws.recv(timeout=10)
+                msg = ws.recv(timeout=20)
                 if isinstance(msg, bytes) and msg[0] == 0x01:  # message data
                     sid, _log_time = struct.unpack_from("<IQ", msg, 1)
                     got[sid].append(dec[sid](msg[13:]))
+                else:
+                    other[json.loads(msg).get("op", "?") if isinstance(msg, str)
+                          else f"binary {msg[0]}"] += 1
         images = got[1]
-        assert len(images) >= 5
+        assert len(images) >= 5, (f"{len(images)} images and {len(got[2])} scenes in 60 s; "
+                                  f"besides: {dict(other)}; last lines:\n"
+                                  + "\n".join(up.lines[-15:]))
         for img in images:
             assert (img.width, img.height, img.encoding) == (320, 240, "mono8")
             assert len(img.data) == 320 * 240

@@ -116,12 +116,14 @@ def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
     """The bus changes nothing: 8 seeded rooms through the five processes give the pixel
     pipeline's episodes, frame for frame: outcome, collision, frames, and the digest of the
     whole action sequence (arbiter/action at every frame); a frame world_sim stepped without
-    its command would show as held= and fail it."""
+    its command would show as held= and fail it. The graph's services' own code in one process
+    (--local, the local bus) gives them too."""
     from tests.integration.harness import free_endpoint, run_together
     ev = CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "8", "--list",
                 "--model", sensorimotor_file, "--no-baseline"]
     done = run_together({"pixels": ev + ["--pixels"],
-                         "bus": ev + ["--bus", "--listen", free_endpoint()]}, timeout=600)
+                         "bus": ev + ["--bus", "--listen", free_endpoint()],
+                         "local": ev + ["--local"]}, timeout=600)
     runs = {}
     for world, r in done.items():
         assert r.returncode == 0, r.stderr
@@ -129,7 +131,7 @@ def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
     assert len(runs["pixels"]) == 8 and any("success=1" in ln for ln in runs["pixels"])
     assert all("actions=" in ln for ln in runs["pixels"])
-    assert runs["bus"] == runs["pixels"]
+    assert runs["bus"] == runs["pixels"] == runs["local"]
 
 
 def test_eval_detection_line(sensorimotor_file):
