@@ -1,6 +1,14 @@
 """target-local and target-search: the target tracking routine (§4.2.1) per frame against
 OpenCV matchTemplate over all its 33 reference images (3 scales x 11 rotations, masked
-normalised correlation) in the same window.
+normalised correlation) in the same window; each split into its two causes (issue 30's "like
+with like"):
+
+- target-kernel: the kernels alone, the same templates at the same resolution and positions:
+  our compiled correlation (the size fit's masked discs, the rotations' inner squares all at
+  once) against OpenCV's matchTemplate, scores asserted equal;
+- target-local-strategy and target-search-strategy: the routine against the exhaustive search
+  of the 33 references, both on the routine's own kernels (the pruned, coarse-to-fine,
+  half-size search against every reference everywhere).
 
 Frames of a drive at the ball (the ``target`` world). Local: our routine (inner squares at the
 current size, then the best rotation, then 3 scales at it) against the 33 masked matches in
@@ -19,6 +27,7 @@ import cv2
 import numpy as np
 
 from benchmarks.common import interleaved, report
+from roboinfant.tracker import correlation
 from roboinfant.tracker.target import TargetConfig, TargetTracker
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.envs import PRESETS
@@ -56,6 +65,54 @@ def exhaustive(tr: TargetTracker, image: np.ndarray, region: tuple[int, int, int
         if mx > best[0]:
             best = (mx, x0 + loc[0] + (tw - 1) / 2, y0 + loc[1] + (th - 1) / 2)
     return best
+
+
+def exhaustive_ours(tr: TargetTracker, image: np.ndarray, region: tuple[int, int, int, int],
+                    size: float) -> tuple[float, float, float]:
+    """The exhaustive search on the routine's own kernels: every one of the 33 references,
+    masked, in ``region``, each matched as the routine matches one (``_best``)."""
+    best = (-2.0, 0.0, 0.0)
+    for cand in tr.templates(size):
+        (corr, x, y, _), _k = tr._best(image, region, [cand], masked=True)
+        if corr > best[0]:
+            best = (corr, x, y)
+    return best
+
+
+def kernel_work(tr: TargetTracker, cfg: TargetConfig, image: np.ndarray, x: float, y: float,
+                size: float) -> tuple[list, np.ndarray, np.ndarray]:
+    """One frame's kernel work as the routine does it: the 33 masked discs over the size fit's
+    region round (x, y), and the 11 inner squares over the rotation window."""
+    h, w = image.shape
+    rr = size * 0.5 * max(cfg.scales) + 3
+    sub = image[max(int(y - rr), 0):min(int(y + rr) + 1, h),
+                max(int(x - rr), 0):min(int(x + rr) + 1, w)]
+    discs = [(sub, tpl, mask) for _d, tpl, mask in tr.templates(size)
+             if tpl.shape[0] <= sub.shape[0] and tpl.shape[1] <= sub.shape[1]]
+    inner, stacked = tr._inner(size)
+    k, near = inner[0][1].shape[0], cfg.rotation_window
+    x0, y0 = int(round(x - (k - 1) / 2)), int(round(y - (k - 1) / 2))
+    win = image[max(y0 - near, 0):y0 + k + near, max(x0 - near, 0):x0 + k + near]
+    return discs, win, stacked
+
+
+def kernels_ours(work: list) -> list:
+    """Our compiled correlation on every frame's kernel work."""
+    out = []
+    for discs, win, stacked in work:
+        out.append([correlation.ccoeff_normed(sub, tpl, mask) for sub, tpl, mask in discs])
+        out.append(correlation.ccoeff_normed_many(win, stacked))
+    return out
+
+
+def kernels_opencv(work: list) -> list:
+    """OpenCV's matchTemplate on the same work, one template at a time."""
+    out = []
+    for discs, win, stacked in work:
+        out.append([cv2.matchTemplate(sub, tpl, cv2.TM_CCOEFF_NORMED, mask=mask)
+                    for sub, tpl, mask in discs])
+        out.append(np.stack([cv2.matchTemplate(win, t, cv2.TM_CCOEFF_NORMED) for t in stacked]))
+    return out
 
 
 def window(cfg: TargetConfig, x: float, y: float, size: float, image: np.ndarray
@@ -104,6 +161,25 @@ def main() -> int:
                                  lambda: timed(base_local, 2) / len(pics) * 1e3)
     report("target-local", t_ours, t_base, "ms/frame", higher_is_better=False)
 
+    work = [kernel_work(tr, cfg, img, x, y, s) for img, (x, y, s) in zip(pics, states,
+                                                                       strict=True)]
+    for a, b in zip(kernels_ours(work), kernels_opencv(work), strict=True):
+        for ra, rb in zip(a, b, strict=True):
+            ok = np.isfinite(rb) & (ra > -1)
+            assert np.allclose(ra[ok], rb[ok], atol=2e-3), "the kernels' scores differ"
+    t_ours, t_base = interleaved(lambda: timed(lambda: kernels_ours(work), 2) / len(pics) * 1e3,
+                                 lambda: timed(lambda: kernels_opencv(work), 2) / len(pics)
+                                 * 1e3)
+    report("target-kernel", t_ours, t_base, "ms/frame", higher_is_better=False)
+
+    def base_local_ours() -> None:
+        for img, (x, y, s) in zip(pics, states, strict=True):
+            exhaustive_ours(tr, img, window(cfg, x, y, s, img), s)
+
+    t_ours, t_base = interleaved(lambda: timed(ours_local, 2) / len(pics) * 1e3,
+                                 lambda: timed(base_local_ours, 2) / len(pics) * 1e3)
+    report("target-local-strategy", t_ours, t_base, "ms/frame", higher_is_better=False)
+
     some = list(zip(pics, states, strict=True))[::8]
     for img, (x, y, s) in some:  # lost: the whole image, found where the exhaustive one is
         tr.x, tr.y, tr.size, tr.found = x, y, s, False
@@ -123,6 +199,14 @@ def main() -> int:
     t_ours, t_base = interleaved(lambda: timed(ours_search, 1) / len(some) * 1e3,
                                  lambda: timed(base_search, 1) / len(some) * 1e3)
     report("target-search", t_ours, t_base, "ms/frame", higher_is_better=False)
+
+    def base_search_ours() -> None:
+        for img, (_x, _y, s) in some:
+            exhaustive_ours(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
+
+    t_ours, t_base = interleaved(lambda: timed(ours_search, 1) / len(some) * 1e3,
+                                 lambda: timed(base_search_ours, 1) / len(some) * 1e3)
+    report("target-search-strategy", t_ours, t_base, "ms/frame", higher_is_better=False)
     return 0
 
 

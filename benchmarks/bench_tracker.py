@@ -50,16 +50,19 @@ def run(windows: int) -> str:
 
 
 def run_obstacles() -> tuple[str, str]:
-    """tracker-obstacles: one frame of the tracker with detection on (the 7x7 flow plus the
-    169-window detection match over the 4-frame baseline, grouping, hold) against the loop of
-    OpenCV matchTemplate over 140 windows; and detection's own cost beyond the flow it needs
-    (its 169-window match) as a share of that match."""
+    """tracker-obstacles: one frame of the tracker with detection on (the 7x7 flow, the
+    169-window detection match over the 4-frame baseline, the blend, grouping, parallax and
+    hold) against a loop of OpenCV matchTemplate over the same 49 + 169 windows; and
+    detection-overhead: detection's own work beyond the flow and its match, as a share of its
+    match, the three parts timed in the same passes over the same frames."""
     import os
     import tempfile
+    import time
 
     from roboinfant.lab.inprocess import babble_model
     from roboinfant.learner import babyhood
-    from roboinfant.tracker.core import FlowTracker, compute_flow, empty_flow
+    from roboinfant.tracker import obstacles
+    from roboinfant.tracker.core import FlowTracker, empty_flow
     from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
     model, centers, shape = babble_model(1500, seed=0)
     path = os.path.join(tempfile.mkdtemp(), "sensorimotor.npz")
@@ -74,34 +77,52 @@ def run_obstacles() -> tuple[str, str]:
     c = empty_flow(cfg, *size).centers
     det = ObstacleDetector(ObstacleConfig(), load_model(path, c, size), c, size)
     ft = FlowTracker(cfg)
-    state = {"k": 0}
+    spent = {"match": 0.0}
+    real_match = obstacles.compute_flow
 
-    def ours() -> None:
-        k = state["k"] = (state["k"] + 1) % len(frames)
-        if k == 0:  # the drive starts again: a new episode
-            det.reset()
-        img = frames[k]
-        flow = ft.update(img, 0, state["k"] if k else -5)
-        det.update(img, flow.vectors, flow.valid, 5 if k else None)
+    def match(*args, **kw):  # the detector's own match, timed where it runs
+        t0 = time.perf_counter()
+        out = real_match(*args, **kw)
+        spent["match"] += time.perf_counter() - t0
+        return out
 
-    for _ in range(10):
-        ours()
-    expected = sum(f for _, f, _ in list(det.ring)[1:])  # as the detector sums it
-    base = det.cfg.baseline
-    match_only = lambda: compute_flow(det.grid_cfg, frames[0], frames[base],  # noqa: E731
-                                      offsets=np.round(expected[:, ::-1]))
-    rows_ys, rows_xs = grid(TrackerConfig(rows=10, cols=14), *size)
-    t_ours, t_flow49, t_match, t_base = [], [], [], []
-    for _ in range(REPEATS):  # the four timings of each repeat side by side in its minute
-        t_ours.append(1e3 * best_time(ours, repeat=3, number=len(frames)))
-        t_flow49.append(1e3 * best_time(lambda: compute_flow(cfg, frames[0], frames[1]),
-                                        repeat=3, number=100))
-        t_match.append(1e3 * best_time(match_only, repeat=3, number=100))
-        t_base.append(1e3 * best_time(lambda: opencv_loop(frames[0], frames[1], rows_ys,
-                                                          rows_xs), repeat=3, number=50))
+    def one_pass() -> tuple[float, float, float]:
+        """ms per frame of (everything, the 7x7 flow, the detection's match) over the drive."""
+        det.reset()
+        spent["match"] = t_flow = 0.0
+        t0 = time.perf_counter()
+        for k, img in enumerate(frames):
+            t1 = time.perf_counter()
+            flow = ft.update(img, 0, k if k else -5)
+            t_flow += time.perf_counter() - t1
+            det.update(img, flow.vectors, flow.valid, 5 if k else None)
+        n = len(frames) / 1e3
+        return (time.perf_counter() - t0) / n, t_flow / n, spent["match"] / n
+
+    ys49, xs49 = grid(cfg, *size)
+    ys169, xs169 = grid(det.grid_cfg, *size)
+
+    def same_windows() -> None:
+        for k in range(1, len(frames)):
+            opencv_loop(frames[k - 1], frames[k], ys49, xs49)
+            if k >= det.cfg.baseline:
+                opencv_loop(frames[k - det.cfg.baseline], frames[k], ys169, xs169)
+
+    obstacles.compute_flow = match
+    try:
+        one_pass()  # compiled, cached
+        t_ours, t_rest, t_match, t_base = [], [], [], []
+        for _ in range(REPEATS):  # ours and the baseline alternating, each the best of 3
+            passes = [one_pass() for _ in range(3)]
+            total, flow, matched = min(passes)
+            t_ours.append(total)
+            t_rest.append(total - flow - matched)
+            t_match.append(matched)
+            t_base.append(1e3 * best_time(same_windows, repeat=3, number=1) / len(frames))
+    finally:
+        obstacles.compute_flow = real_match
     line = report("tracker-obstacles", t_ours, t_base, "ms/frame", higher_is_better=False)
-    rest = [max(o - f - m, 1e-6) for o, f, m in zip(t_ours, t_flow49, t_match, strict=True)]
-    share = report("detection-overhead", rest, t_match, "ms/frame", higher_is_better=False)
+    share = report("detection-overhead", t_rest, t_match, "ms/frame", higher_is_better=False)
     return line, share
 
 
