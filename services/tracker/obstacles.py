@@ -17,6 +17,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import cv2
+import numba as nb
 import numpy as np
 
 from roboinfant import npzfile
@@ -127,15 +128,45 @@ class Candidates:
     motion: np.ndarray = field(default_factory=lambda: np.zeros(2, np.float32))
 
 
+MUS = np.linspace(0.0, 1.0, 21)  # the blends tried
+MUS.flags.writeable = False
+
+
 def blend(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray) -> float:
     """The blend mu in [0, 1] for which old + mu (new - old) fits the observed flow best, by
     least median of squares over the valid windows (the wheels' lag, seen in the image)."""
     if not valid.any():
         return 1.0
-    mus = np.linspace(0.0, 1.0, 21)
-    fields = old[None] + mus[:, None, None] * (new - old)[None]
-    r2 = ((fields[:, valid] - observed[None, valid]) ** 2).sum(-1)
-    return float(mus[np.median(r2, axis=1).argmin()])
+    return float(MUS[_least_median(np.ascontiguousarray(observed, np.float64),
+                                   np.ascontiguousarray(valid, np.bool_),
+                                   np.ascontiguousarray(old, np.float64),
+                                   np.ascontiguousarray(new, np.float64), MUS)])
+
+
+@nb.njit(cache=True)
+def _least_median(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new: np.ndarray,
+                  mus: np.ndarray) -> int:
+    """The index of the blend whose squared residuals over the valid windows have the least
+    median: numpy's ``np.median(r2, axis=1).argmin()`` with the same operations in the same
+    order (a NaN median is the first chosen, as argmin chooses it), compiled."""
+    idx = np.flatnonzero(valid)
+    n = len(idx)
+    r2 = np.empty(n)
+    best, best_k = np.inf, -1
+    for k in range(len(mus)):
+        mu = mus[k]
+        for j in range(n):
+            w = idx[j]
+            d0 = (old[w, 0] + mu * (new[w, 0] - old[w, 0])) - observed[w, 0]
+            d1 = (old[w, 1] + mu * (new[w, 1] - old[w, 1])) - observed[w, 1]
+            r2[j] = d0 * d0 + d1 * d1
+        if np.isnan(r2).any():
+            return k
+        srt = np.sort(r2)
+        med = srt[n // 2] if n % 2 else (srt[n // 2 - 1] + srt[n // 2]) / 2.0
+        if med < best or best_k < 0:
+            best, best_k = med, k
+    return best_k
 
 
 @dataclass

@@ -5,7 +5,7 @@ import pytest
 
 from roboinfant.lab.inprocess import detection_study
 from roboinfant.tracker.core import TrackerConfig, empty_flow
-from roboinfant.tracker.obstacles import ExpectedFlow, blend, load_model
+from roboinfant.tracker.obstacles import MUS, ExpectedFlow, blend, load_model
 
 SIZE = (240, 320)
 
@@ -38,6 +38,28 @@ def test_blend_finds_the_lag():
     obs = old + 0.4 * (new - old)
     obs[:10] = 9.0  # an obstacle's windows do not disturb the median
     assert blend(obs, np.ones(49, bool), old, new) == pytest.approx(0.4)
+
+
+def test_the_compiled_blend_is_numpys_least_median_exactly():
+    """The same blend as numpy's median of the squared residuals and its argmin, on random
+    fields with ties, rounded flow, few valid windows and a NaN (the first NaN row is chosen)."""
+    def numpy_blend(observed, valid, old, new):
+        fields = old[None] + MUS[:, None, None] * (new - old)[None]
+        r2 = ((fields[:, valid] - observed[None, valid]) ** 2).sum(-1)
+        return float(MUS[np.median(r2, axis=1).argmin()])
+    rng = np.random.default_rng(0)
+    for t in range(3000):
+        old, new = rng.normal(0, 2, (49, 2)), rng.normal(0, 2, (49, 2))
+        if t % 3 == 0:
+            new = old.copy()  # every blend fits the same: the first wins
+        obs = old + rng.uniform(0, 1) * (new - old) + rng.normal(0, [0, 0.01, 1][t % 3], (49, 2))
+        if t % 7 == 0:
+            obs = np.round(obs)
+        valid = rng.random(49) < rng.uniform(0.05, 1)
+        valid[t % 49] = True
+        if t % 101 == 0:
+            obs[t % 49, 0] = np.nan
+        assert blend(obs, valid, old, new) == numpy_blend(obs, valid, old, new), t
 
 
 def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
