@@ -134,6 +134,14 @@ def timed(fn, repeat: int = 3) -> float:
     return best
 
 
+def per_frame(name: str, ours, baseline, frames: int, repeat: int) -> str:
+    """The BENCH line of two passes over ``frames`` frames, in ms a frame: the best of
+    ``repeat`` runs each, ours and the baseline interleaved."""
+    t_ours, t_base = interleaved(lambda: timed(ours, repeat) / frames * 1e3,
+                                 lambda: timed(baseline, repeat) / frames * 1e3)
+    return report(name, t_ours, t_base, "ms/frame", higher_is_better=False)
+
+
 def main() -> int:
     pics, box = frames()
     cfg = TargetConfig()
@@ -157,9 +165,7 @@ def main() -> int:
         for img, (x, y, s) in zip(pics, states, strict=True):
             exhaustive(tr, img, window(cfg, x, y, s, img), s)
 
-    t_ours, t_base = interleaved(lambda: timed(ours_local, 2) / len(pics) * 1e3,
-                                 lambda: timed(base_local, 2) / len(pics) * 1e3)
-    report("target-local", t_ours, t_base, "ms/frame", higher_is_better=False)
+    per_frame("target-local", ours_local, base_local, len(pics), 2)
 
     work = [kernel_work(tr, cfg, img, x, y, s) for img, (x, y, s) in zip(pics, states,
                                                                        strict=True)]
@@ -167,18 +173,14 @@ def main() -> int:
         for ra, rb in zip(a, b, strict=True):
             ok = np.isfinite(rb) & (ra > -1)
             assert np.allclose(ra[ok], rb[ok], atol=2e-3), "the kernels' scores differ"
-    t_ours, t_base = interleaved(lambda: timed(lambda: kernels_ours(work), 2) / len(pics) * 1e3,
-                                 lambda: timed(lambda: kernels_opencv(work), 2) / len(pics)
-                                 * 1e3)
-    report("target-kernel", t_ours, t_base, "ms/frame", higher_is_better=False)
+    per_frame("target-kernel", lambda: kernels_ours(work), lambda: kernels_opencv(work),
+              len(pics), 2)
 
     def base_local_ours() -> None:
         for img, (x, y, s) in zip(pics, states, strict=True):
             exhaustive_ours(tr, img, window(cfg, x, y, s, img), s)
 
-    t_ours, t_base = interleaved(lambda: timed(ours_local, 2) / len(pics) * 1e3,
-                                 lambda: timed(base_local_ours, 2) / len(pics) * 1e3)
-    report("target-local-strategy", t_ours, t_base, "ms/frame", higher_is_better=False)
+    per_frame("target-local-strategy", ours_local, base_local_ours, len(pics), 2)
 
     some = list(zip(pics, states, strict=True))[::8]
     for img, (x, y, s) in some:  # lost: the whole image, found where the exhaustive one is
@@ -196,17 +198,13 @@ def main() -> int:
         for img, (_x, _y, s) in some:
             exhaustive(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
 
-    t_ours, t_base = interleaved(lambda: timed(ours_search, 1) / len(some) * 1e3,
-                                 lambda: timed(base_search, 1) / len(some) * 1e3)
-    report("target-search", t_ours, t_base, "ms/frame", higher_is_better=False)
+    per_frame("target-search", ours_search, base_search, len(some), 1)
 
     def base_search_ours() -> None:
         for img, (_x, _y, s) in some:
             exhaustive_ours(tr, img, (0, 0, img.shape[1], img.shape[0]), s)
 
-    t_ours, t_base = interleaved(lambda: timed(ours_search, 1) / len(some) * 1e3,
-                                 lambda: timed(base_search_ours, 1) / len(some) * 1e3)
-    report("target-search-strategy", t_ours, t_base, "ms/frame", higher_is_better=False)
+    per_frame("target-search-strategy", ours_search, base_search_ours, len(some), 1)
     return 0
 
 

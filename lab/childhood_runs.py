@@ -103,7 +103,6 @@ class PursuitEpisode:
     held: int = 0  # frames world_sim stepped without their command (bus only)
 
 
-
 @dataclass(frozen=True)
 class PursuitEval:
     """A policy's episodes beside the random policy's, as a user counts them."""

@@ -22,6 +22,7 @@ from roboinfant import asking, bus, config, msgs, topics
 from roboinfant.graph import Graph
 from roboinfant.join import Join, subscribe_joined
 from roboinfant.launcher import service_flags
+from roboinfant.liveliness import AllAlive
 from roboinfant.service import parser_for
 
 TICK = 0.05  # s between ticks while nothing is in flight (a node's spin period)
@@ -42,21 +43,6 @@ def entries() -> dict[str, tuple[type, Callable]]:
     return {"world_sim": (WorldSimConfig, world_sim), "tracker": (TrackerConfig, tracker),
             "learner": (LearnerConfig, learner), "arbiter": (ArbiterConfig, arbiter),
             "motor": (MotorConfig, motor)}
-
-
-class Everyone:
-    """Liveliness on the local bus: every service is alive and none restarts."""
-
-    def missing(self, services: Any) -> set[str]:
-        """Nothing is missing."""
-        return set()
-
-    def gone(self, services: Any) -> set[str]:
-        """Nothing is gone."""
-        return set()
-
-    def on_return(self, service: str, fn: Any) -> None:
-        """Nothing comes back."""
 
 
 class LocalPublisher:
@@ -115,9 +101,9 @@ class LocalNode:
         """One thread delivers everything: run ``fn()``."""
         fn()
 
-    def watch_liveliness(self) -> Everyone:
+    def watch_liveliness(self) -> AllAlive:
         """Every service is alive."""
-        return Everyone()
+        return AllAlive()
 
     def on_close(self, fn: Callable[[], None]) -> None:
         """Run ``fn`` at close."""

@@ -170,7 +170,6 @@ class YouthEpisode:
     held: int = 0  # frames world_sim stepped without their command (bus only)
 
 
-
 @dataclass
 class YouthEval:
     """The coordinated robot and its yardsticks on the same seeded rooms (youth.Outcome

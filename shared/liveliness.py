@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Any
 
 import zenoh
 
@@ -133,3 +134,19 @@ class Liveliness:
     def close(self) -> None:
         """Undeclare the subscriber."""
         self._sub.undeclare()
+
+
+class AllAlive:
+    """A liveliness watcher for which every service is alive and none restarts (the test double's
+    and the lab's local bus)."""
+
+    def missing(self, services: Any) -> set[str]:
+        """Nothing is missing."""
+        return set()
+
+    def gone(self, services: Any) -> set[str]:
+        """Nothing is gone."""
+        return set()
+
+    def on_return(self, service: str, fn: Any) -> None:
+        """Nothing ever restarts here."""

@@ -17,6 +17,7 @@ from typing import Any
 
 from roboinfant import bus, msgs, topics
 from roboinfant.join import Join, subscribe_joined
+from roboinfant.liveliness import AllAlive
 
 
 class FakePublisher:
@@ -34,21 +35,6 @@ class FakePublisher:
         self.node.published[self.stream.name] += 1
         self.node.sent[self.stream.name].append(msg)
         return msg
-
-
-class AllAlive:
-    """A liveliness watcher for which every service is alive."""
-
-    def missing(self, services: Any) -> set[str]:
-        """Nothing is missing."""
-        return set()
-
-    def gone(self, services: Any) -> set[str]:
-        """Nothing is gone."""
-        return set()
-
-    def on_return(self, service: str, fn: Any) -> None:
-        """Nothing ever restarts here."""
 
 
 class FakeNode:
