@@ -1,9 +1,12 @@
 """restart-recovery: kill -9 each service of `up babyhood` (the lockstep loop) in turn, first with
 nothing beside it, then with two busy processes beside it, and time each kill to the loop back at
 half its rate: the first 0.2 s bin of wheel commands after the kill that holds half the commands
-of a bin before it. The two conditions alternate, ``--repeats`` runs each. Prints one line per
-kill and a BENCH line per condition: the median of each run's worst recovery (``ours``), with
-its spread, against the target of 1.5 s (``baseline``), so ``ratio`` >= 1 meets it.
+of a bin before it. Each kill waits for the victim's warm standby (`up --standby-after`): the
+restart a run longer than that gets. A third condition, loaded and without standbys
+(`--no-standby`), shows what they buy. The conditions alternate, ``--repeats`` runs each.
+Prints one line per kill and a BENCH line per condition: the median of each run's worst
+recovery (``ours``), with its spread, against the target of 1.5 s (``baseline``), so
+``ratio`` >= 1 meets it.
 
     python -m benchmarks.bench_restart [--services world_sim,tracker,...] [--repeats 5]
 """
@@ -67,8 +70,14 @@ class Wheels:
         self.sub.undeclare()
 
 
-def recovery(up: Up, wheels: Wheels, victim: str, timeout: float = 20.0) -> float:
-    """Seconds from the kill of ``victim`` to the first bin at half the rate before it."""
+def recovery(up: Up, wheels: Wheels, victim: str, standby: bool,
+             timeout: float = 20.0) -> float:
+    """Seconds from the kill of ``victim`` (once its standby is there) to the first bin at
+    half the rate before it."""
+    if standby:
+        up.wait_line(rf"\[launcher\] standby {victim} pid=", 60,
+                     up.last_line(rf"\[launcher\] started {victim} pid="))
+        wheels.steady()  # the standby's own start is over
     now = time.monotonic()
     before = statistics.median(wheels.bins(now - 2.0, now))
     pid = up.pids()[victim][-1]
@@ -86,19 +95,21 @@ def recovery(up: Up, wheels: Wheels, victim: str, timeout: float = 20.0) -> floa
                        f"killing {victim}")
 
 
-def run(services: tuple[str, ...], busy: int) -> list[float]:
+def run(services: tuple[str, ...], busy: int, standby: bool = True) -> list[float]:
     """Each service killed once, with ``busy`` spinning processes beside the graph."""
     spin = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    flags = ("--standby-after", "0.5") if standby else ("--no-standby",)
     try:
-        with Up("babyhood", "--duration", "600", "--max-restarts", "20") as up:
+        with Up("babyhood", "--duration", "600", "--max-restarts", "20", *flags) as up:
             wheels = Wheels(up.session())
             try:
                 wheels.steady()  # the rate before the first kill
                 out = []
                 for victim in services:
-                    secs = recovery(up, wheels, victim)
+                    secs = recovery(up, wheels, victim, standby)
                     print(f"restart-recovery: {victim} killed, loop at half its rate after "
-                          f"{secs:.1f} s ({busy} busy processes beside it)", flush=True)
+                          f"{secs:.1f} s ({busy} busy processes beside it"
+                          f"{'' if standby else ', no standby'})", flush=True)
                     out.append(secs)
                     wheels.steady()  # its rate again before the next kill
             finally:
@@ -117,12 +128,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
     services = tuple(s for s in args.services.split(",") if s)
-    worst: dict[int, list[float]] = {0: [], 2: []}
-    for _ in range(args.repeats):  # alone and loaded, alternating
-        for busy in worst:
-            worst[busy].append(max(run(services, busy)))
-    for busy, times in worst.items():
-        report(f"restart-recovery-busy{busy}", times, [TARGET] * len(times), "s",
+    conditions = {"busy0": (0, True), "busy2": (2, True), "busy2-cold": (2, False)}
+    worst: dict[str, list[float]] = {name: [] for name in conditions}
+    for _ in range(args.repeats):  # the conditions alternating
+        for name, (busy, standby) in conditions.items():
+            worst[name].append(max(run(services, busy, standby)))
+    for name, times in worst.items():
+        report(f"restart-recovery-{name}", times, [TARGET] * len(times), "s",
                higher_is_better=False)
     return 0
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import msgs, record, topics
+from roboinfant import columns, msgs, record, topics
 from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, label
 from roboinfant.learner import babyhood
 
@@ -26,84 +26,49 @@ class FitResult:
     problem: str | None
 
 
-def _finite_only(seq: list, values: list, extra: list | None = None
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, int]:
-    """The messages whose float ``values`` are all finite (as ``msgs.decode`` demands of
-    every float array), checked at once: their seqs, values and ``extra``, and how many were
-    dropped."""
-    vals = np.array(values) if values else np.zeros((0, 2))
-    ok = np.isfinite(vals).all(axis=tuple(range(1, vals.ndim)))
-    keep = np.array(extra)[ok] if extra is not None else None
-    return np.array(seq, int)[ok], vals[ok], keep, int((~ok).sum())
-
-
 def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
                ) -> tuple[babyhood.Pairs, np.ndarray, tuple[int, int], str | None]:
     """Flow fields paired with actions (and true speeds when sim/truth was recorded)."""
     keys = {s: topics.key(s, robot) for s in ("tracker/flow", "motor/wheels", "sim/truth")}
     rec = record.Recording(path)
-    flow_seq, flows, valid = [], [], []
-    wheel_seq, wheel_act, truth_seq, truth_vel = [], [], [], []
-    centers, shape = None, None
-    bad = other_grid = 0
-    wanted = {
-        keys["tracker/flow"]: (msgs.FlowField, ("frame_seq", "vectors", "valid")),
-        keys["motor/wheels"]: (msgs.WheelCommand, ("frame_seq", "action", "reason")),
-        keys["sim/truth"]: (msgs.SimTruth, ("frame_seq", "velocity")),
-    }
     payloads = record.indexed_payloads(path, list(keys.values()), rec)
     if payloads is None:  # no index (a killed recorder): the tolerant scan
         payloads = ((ch.topic, m.log_time, m.data)
                     for ch, m in record.messages(path, list(keys.values()), rec))
-    for topic, _log_time, data in payloads:
-        cls, names = wanted[topic]  # pairing goes by frame_seq: file order will do
-        try:
-            f = msgs.decode_fields(data, cls, names, finite=False)  # checked below, at once
-        except msgs.MessageError:
-            bad += 1
-            continue
-        if cls is msgs.FlowField:
-            grid = f["vectors"].shape[:2]
-            if f["valid"].shape != grid:
-                bad += 1
-                continue
-            if shape is None:  # the first flow's grid is the recording's
-                try:
-                    centers = msgs.decode_fields(data, cls, ("centers",))["centers"]
-                except msgs.MessageError:
-                    bad += 1
-                    continue
-                shape = grid
-            elif grid != shape:  # a tracker restarted with another grid: not this model's
-                other_grid += 1
-                continue
-            flow_seq.append(f["frame_seq"])
-            flows.append(f["vectors"].reshape(-1, 2))
-            valid.append(f["valid"].reshape(-1))
-        elif cls is msgs.WheelCommand:
-            if f["reason"] == "action":
-                wheel_seq.append(f["frame_seq"])
-                wheel_act.append(f["action"])
-        else:
-            truth_seq.append(f["frame_seq"])
-            truth_vel.append(f["velocity"])
-    flow_seq, flows, valid, dropped = _finite_only(flow_seq, flows, valid)
-    truth_seq, truth_vel, _, dropped_truth = _finite_only(truth_seq, truth_vel)
-    bad += dropped + dropped_truth
+    by_key: dict[str, list] = {k: [] for k in keys.values()}
+    for topic, _log_time, data in payloads:  # pairing goes by frame_seq: file order will do
+        by_key[topic].append(data)
+    flows = columns.decode_columns(by_key[keys["tracker/flow"]], msgs.FlowField,
+                                   ("frame_seq", "vectors", "valid", "centers"))
+    wheels = columns.decode_columns(by_key[keys["motor/wheels"]], msgs.WheelCommand,
+                                    ("frame_seq", "action", "reason"))
+    truth = columns.decode_columns(by_key[keys["sim/truth"]], msgs.SimTruth,
+                                   ("frame_seq", "velocity"))
+    bad = len(flows.bad) + len(wheels.bad) + len(truth.bad)
     problem = rec.problem
-    if not len(flows) or not wheel_seq:
+    if not flows.groups or not wheels.groups:
         raise ValueError(f"{path}: no {keys['tracker/flow']} or {keys['motor/wheels']} messages"
                          + (f" ({problem})" if problem else ""))
+    flow = flows.groups[0].values  # the first flow's grid is the recording's
+    shape = flow["vectors"].shape[1:3]
+    other_grid = sum(len(g) for g in flows.groups[1:])  # a tracker restarted with another grid
+    n = len(flow["frame_seq"])
+    wheel = wheels.groups[0].values
+    by_action = np.array([r == "action" for r in wheel["reason"]], bool)
+    truth_seq = truth_vel = None
+    if truth.groups:
+        truth_seq = np.array(truth.groups[0].values["frame_seq"], int)
+        truth_vel = truth.groups[0].values["velocity"]
     pairs = babyhood.pair_flows(
-        flow_seq, flows, valid, np.array(wheel_seq), np.array(wheel_act),
-        truth_seq if len(truth_seq) else None, truth_vel if len(truth_vel) else None,
-        settle=settle)
+        np.array(flow["frame_seq"], int), flow["vectors"].reshape(n, -1, 2),
+        flow["valid"].reshape(n, -1), np.array(wheel["frame_seq"], int)[by_action],
+        np.array(wheel["action"], int)[by_action], truth_seq, truth_vel, settle=settle)
     if bad:
         problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"
     if other_grid:
         problem = ((problem + "; " if problem else "") + f"{other_grid} flow fields of another "
                    f"grid than the first ({shape[0]}x{shape[1]}) skipped")
-    return pairs, centers, shape, problem
+    return pairs, flow["centers"][0], tuple(shape), problem
 
 
 def fit_file(path: str, robot: str = topics.DEFAULT_ROBOT) -> FitResult:

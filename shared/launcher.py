@@ -1,7 +1,9 @@
 """`roboinfant up`: an embedded zenoh router and one OS process per service.
 
 The launcher waits for every service's liveliness token, prefixes each child's log lines with its
-name, restarts a crashed child (bounded, with backoff), and on Ctrl-C, SIGTERM or the end of
+name, restarts a crashed child (bounded, with backoff) from a warm standby process that has
+already imported and warmed the service (so the restart skips that half second), and on
+Ctrl-C, SIGTERM or the end of
 ``--duration`` stops every child within 3 s (SIGTERM, then SIGKILL) and waits for all of them.
 Children run in their own sessions (a terminal's Ctrl-C reaches only the launcher) and get SIGTERM
 if the launcher dies (PR_SET_PDEATHSIG).
@@ -25,7 +27,7 @@ import zenoh
 
 from roboinfant import bus, liveliness, topics
 from roboinfant.graph import Graph, ServiceSpec
-from roboinfant.service import EXIT_CONFIG, EXIT_FINISHED, EXIT_REPLACED
+from roboinfant.service import EXIT_CONFIG, EXIT_FINISHED, EXIT_REPLACED, STANDBY
 from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
@@ -71,6 +73,10 @@ class Child:
     next_start: float = 0.0
     reader: threading.Thread | None = None
     exits: list[int] = field(default_factory=list)
+    # its warm standby: the same command, imported and warmed, waiting on its stdin for "go"
+    spare: subprocess.Popen | None = None
+    spare_reader: threading.Thread | None = None
+    spare_due: float = float("inf")
 
 
 class Launcher:
@@ -82,12 +88,15 @@ class Launcher:
                  record: str | None = None, router: bool = True,
                  everyone: tuple[str, ...] | None = None, host: str | None = None,
                  zenoh_config: str | None = None, certs: str | None = None,
-                 peers: bool | None = None) -> None:
+                 peers: bool | None = None, standby_after: float | None = None) -> None:
         """``graph`` is this host's share; ``router``: run the embedded router listening on
         ``endpoint`` (else join the router there); ``everyone``: the services of the whole
         graph, on every host (a recording's world_sim waits for them all); ``peers``: the
         services meet as zenoh peers, directly, not through the router (None: when this host
-        runs the router and the bus is neither secured nor configured by a file)."""
+        runs the router and the bus is neither secured nor configured by a file);
+        ``standby_after``: seconds after ready (and after a standby took over) before each
+        service gets a warm standby to restart from (None: none; a short run never pays for
+        them)."""
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
         self.router, self.host, self.zenoh_config = router, host, zenoh_config
         self.certs = certs  # a secured bus: mutual TLS, the router enforcing access control
@@ -100,7 +109,7 @@ class Launcher:
                                         "through it)" if certs else
                                         f"host {host} joins the router: its services are "
                                         "clients (peers tell each other loopback addresses)"))
-        self.peers = peers
+        self.peers, self.standby_after = peers, standby_after
         self.max_restarts, self.ready_timeout = max_restarts, ready_timeout
         self.signalled: int | None = None  # the signal that stopped the run, if one did
         self.out = out or sys.stdout
@@ -145,13 +154,68 @@ class Launcher:
             print(f"[launcher] {text}", file=self.out, flush=True)
 
     # -- children ----------------------------------------------------------------------------
+    def _popen(self, child: Child, standby: bool) -> tuple[subprocess.Popen, threading.Thread]:
+        env = {**os.environ, STANDBY: "1"} if standby else None
+        proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                stdin=subprocess.PIPE if standby else subprocess.DEVNULL,
+                                start_new_session=True, preexec_fn=_die_with_parent,
+                                text=True, bufsize=1, env=env)
+        reader = threading.Thread(target=self._pump, args=(child, proc), daemon=True)
+        reader.start()
+        return proc, reader
+
     def _start(self, child: Child) -> None:
-        child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                      preexec_fn=_die_with_parent, text=True, bufsize=1)
+        if child.spare is not None and child.spare.poll() is None:
+            try:  # the standby takes over at once: it has imported and warmed already
+                assert child.spare.stdin is not None
+                child.spare.stdin.write("go\n")
+                child.spare.stdin.flush()
+            except OSError:
+                self._drop_spare(child)
+            else:
+                child.proc, child.reader = child.spare, child.spare_reader
+                child.spare = child.spare_reader = None
+                child.spare_due = time.monotonic() + (self.standby_after or 0.0)
+                self.say(f"started {child.spec.name} pid={child.proc.pid} (its standby)")
+                return
+        self._drop_spare(child)
+        child.proc, child.reader = self._popen(child, standby=False)
         self.say(f"started {child.spec.name} pid={child.proc.pid}")
-        child.reader = threading.Thread(target=self._pump, args=(child, child.proc), daemon=True)
-        child.reader.start()
+
+    def _keep_spare(self, child: Child) -> None:
+        """Start a child's standby when one is due; forget one that exited (a standby that
+        failed is not started again: its service restarts cold)."""
+        if child.spare is not None:
+            code = child.spare.poll()
+            if code is not None:
+                self._drop_spare(child)
+                child.spare_due = float("inf")
+                self.say(f"the standby of {child.spec.name} exited with code {code}; "
+                         "it restarts without one")
+            return
+        if child.proc is not None and time.monotonic() >= child.spare_due:
+            child.spare, child.spare_reader = self._popen(child, standby=True)
+            child.spare_due = float("inf")
+            self.say(f"standby {child.spec.name} pid={child.spare.pid}")
+
+    def _drop_spare(self, child: Child) -> None:
+        """Close a child's standby (its stdin: it exits) and wait for it."""
+        spare, child.spare = child.spare, None
+        if spare is None:
+            return
+        try:
+            if spare.stdin is not None:
+                spare.stdin.close()
+        except OSError:
+            pass
+        try:
+            spare.wait(timeout=STOP_GRACE)
+        except subprocess.TimeoutExpired:
+            spare.kill()
+            spare.wait()
+        if child.spare_reader is not None:
+            child.spare_reader.join(timeout=1.0)
+            child.spare_reader = None
 
     def _pump(self, child: Child, proc: subprocess.Popen) -> None:
         assert proc.stdout is not None
@@ -163,6 +227,7 @@ class Launcher:
     def _watch(self) -> None:
         """Restart children that died while we were not stopping."""
         for child in self.children:
+            self._keep_spare(child)
             proc = child.proc
             if proc is None:
                 if time.monotonic() >= child.next_start and not self.stop_event.is_set():
@@ -176,6 +241,9 @@ class Launcher:
                 child.reader.join(timeout=1.0)
             child.exits.append(code)
             child.proc = None
+            if code in (EXIT_REPLACED, EXIT_FINISHED, EXIT_CONFIG):
+                self._drop_spare(child)  # not to be restarted: its standby is not needed
+                child.spare_due = float("inf")
             if code == EXIT_REPLACED:
                 child.next_start = float("inf")  # it lives elsewhere now
                 self.say(f"{child.spec.name} was replaced by another instance (--replace); "
@@ -208,16 +276,24 @@ class Launcher:
         """SIGTERM every child's process group (the recorder last, so it keeps what the others
         sent), SIGKILL what is left after the grace period."""
         deadline = time.monotonic() + STOP_GRACE
+        for c in self.children:  # a standby exits when its stdin closes; SIGTERM too, below
+            if c.spare is not None and c.spare.stdin is not None:
+                try:
+                    c.spare.stdin.close()
+                except OSError:
+                    pass
         services = [c.proc for c in self.children if c.proc is not None
-                    and c.spec.name != "recorder"]
+                    and c.spec.name != "recorder"] + [c.spare for c in self.children
+                                                      if c.spare is not None]
         tools = [c.proc for c in self.children if c.proc is not None
                  and c.spec.name == "recorder"]
         self._terminate(services, deadline - 0.8 if tools else deadline)
         self._terminate(tools, deadline)
         for c in self.children:
-            if c.reader is not None:
-                c.reader.join(timeout=1.0)
-            c.proc = None
+            for reader in (c.reader, c.spare_reader):
+                if reader is not None:
+                    reader.join(timeout=1.0)
+            c.proc = c.spare = c.reader = c.spare_reader = None
 
     def _terminate(self, procs: list[subprocess.Popen], deadline: float) -> None:
         for p in procs:
@@ -300,6 +376,10 @@ class Launcher:
             else:
                 return 0 if self.failed is None else 1
             self.say(f"ready: {len(names)} services alive ({', '.join(names)})")
+            if self.standby_after is not None:  # not the recorder's: it would record at once
+                for c in self.children:
+                    if c.spec.name != "recorder":
+                        c.spare_due = time.monotonic() + self.standby_after
             if on_ready is not None:
                 on_ready(self.session)
             end = time.monotonic() + duration if duration else None

@@ -579,6 +579,28 @@ def _check_dims(cls: type[Message], values: dict[str, Any]) -> None:
                                f"{arr.shape[axis]}, field {first[0]!r}'s {first[1]}")
 
 
+def typed_fields(cls: type[Message], names: tuple[str, ...]
+                 ) -> tuple[Any, list[tuple[str, bool, np.dtype | None]],
+                            tuple[tuple[str, int, str], ...], frozenset[str]]:
+    """A typed decoder of only ``names`` of a type (with ``_type`` and ``_v``; the other fields
+    skipped unread, as ``decode_fields``' checked path leaves them), for readers of many
+    messages at once (``columns``): the decoder, the fields (name, may it be missing, an
+    array's dtype), the named dimensions (field, axis, name) and the fields that may be
+    missing from the wire (left UNSET)."""
+    found = _SOME.get((cls, names))
+    if found is None:
+        fspecs, added = specs(cls), _added(cls)
+        st = wire.struct(cls.TYPE, SCHEMA_VERSION, {n: fspecs[n] for n in names},
+                         added & frozenset(names), tagged=False, others=True)
+        fields = [(n, False, _dtype(fspecs[n].dtype) if fspecs[n].kind == "array" else None)
+                  for n in names]
+        found = _SOME[cls, names] = (msgspec.msgpack.Decoder(st), fields, _dims(cls), added)
+    return found
+
+
+_SOME: dict[tuple[type[Message], tuple[str, ...]], tuple] = {}
+
+
 def decode_fields(data: bytes, cls: type[Message], names: tuple[str, ...],
                   finite: bool = True) -> dict[str, Any]:
     """Validate and return only some fields of a message of type ``cls`` (a fast path for

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -14,6 +15,7 @@ EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one d
 EXIT_CONFIG = 2  # its flags or the files they name are bad: a restart would fail the same way
 EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
 EXIT_FINISHED = 5  # its work is done (a camera's file ended): not to be restarted
+STANDBY = "ROBOINFANT_STANDBY"  # set by the launcher for a service's warm standby process
 
 
 def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
@@ -28,11 +30,21 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
     return p
 
 
+def wait_for_go(stdin=None) -> bool:
+    """In a warm standby process (the launcher's, ``STANDBY`` set): wait, imported and warmed,
+    for the launcher's word to take over a service that died; False when the launcher closed
+    the pipe instead (not needed any more)."""
+    line = (stdin or sys.stdin).readline()
+    return line.strip() == "go"
+
+
 def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | None = None,
-                tick_period: float = 0.05, stands_in: str | None = None) -> int:
+                tick_period: float = 0.05, stands_in: str | None = None,
+                warm: Callable[[Any], None] | None = None) -> int:
     """Parse flags, open the node, let ``setup`` declare everything, then spin until stopped;
     ``stands_in``: the service whose place it takes on the bus (its identity, token, streams:
-    the camera is world_sim's)."""
+    the camera is world_sim's); ``warm(cfg)``: what a standby process does before it waits
+    (loading compiled kernels), so that a restart from it starts at once."""
     args = parser_for(service, cfg_cls).parse_args(argv)
     bus.setup_logging(service, args.log_level)
     try:
@@ -41,6 +53,11 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     except (ValueError, TypeError) as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
+    if os.environ.get(STANDBY) == "1":
+        if warm is not None:
+            warm(cfg)
+        if not wait_for_go():
+            return 0
     node = bus.Node(stands_in or service, bus_cfg)
     node.install_signal_handlers()
     node.log.info("config %s", config.describe(cfg))

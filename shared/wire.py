@@ -65,10 +65,12 @@ def _scalar(spec: Any) -> Any:
 
 
 def struct(tag: str, version: int, specs: dict[str, Any], optional: frozenset[str],
-           tagged: bool = True) -> type[msgspec.Struct]:
+           tagged: bool = True, others: bool = False) -> type[msgspec.Struct]:
     """The msgspec Struct of a message type: ``_type``, ``_v`` and its fields; ``optional``
     fields may be missing (UNSET). ``tagged``: the type is a tag, for decoding it as one of a
-    union (a lone tagged Struct lets the tag be missing); else ``_type`` is a required field."""
+    union (a lone tagged Struct lets the tag be missing); else ``_type`` is a required field.
+    ``others``: fields not in ``specs`` are skipped unread (some fields of a message), not
+    refused."""
     head = [("wire_version_", Literal[version])]
     if not tagged:
         head.insert(0, ("wire_type_", Literal[tag]))
@@ -83,7 +85,7 @@ def struct(tag: str, version: int, specs: dict[str, Any], optional: frozenset[st
     return msgspec.defstruct(
         f"{tag}Wire", [*head, *required, *later], **tagging,
         rename={"wire_version_": "_v", "wire_type_": "_type"},
-        forbid_unknown_fields=True, frozen=True)
+        forbid_unknown_fields=not others, frozen=True)
 
 
 def union_decoder(structs: tuple[type[msgspec.Struct], ...]) -> msgspec.msgpack.Decoder:

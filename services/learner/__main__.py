@@ -2,14 +2,14 @@
 
 import sys
 
-from roboinfant.learner.node import setup
+from roboinfant.learner.node import setup, warm
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.service import run_service
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the learner service."""
-    return run_service("learner", LearnerConfig, setup, argv)
+    return run_service("learner", LearnerConfig, setup, argv, warm=warm)
 
 
 if __name__ == "__main__":

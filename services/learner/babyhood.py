@@ -51,24 +51,47 @@ def pair_flows(flow_seq: np.ndarray, flows: np.ndarray, valid: np.ndarray,
                truth_seq: np.ndarray | None = None, truth_vel: np.ndarray | None = None,
                settle: int = 3) -> Pairs:
     """Pair the flow of frame k (motion from frame k-1 to k) with the action commanded for frame
-    k-1, dropping the first ``settle`` frames after each change of action (motor lag)."""
-    act_of = dict(zip(wheel_seq.tolist(), wheel_action.tolist(), strict=True))
-    vel_of = ({} if truth_seq is None else
-              dict(zip(truth_seq.tolist(), map(tuple, truth_vel), strict=True)))
-    keep, acts, vels = [], [], []
-    for i, k in enumerate(flow_seq.tolist()):
-        a = act_of.get(k - 1)
-        if a is None or a < 0:
-            continue
-        settled = all(act_of.get(k - 1 - j) == a for j in range(1, settle + 1))
-        if not settled or not valid[i].any():
-            continue
-        keep.append(i)
-        acts.append(a)
-        vels.append(vel_of.get(k, (np.nan, np.nan)))
-    keep_idx = np.array(keep, dtype=int)
-    return Pairs(vectors=flows[keep_idx], valid=valid[keep_idx],
-                 actions=np.array(acts, dtype=int), velocity=np.array(vels, float).reshape(-1, 2))
+    k-1, dropping the first ``settle`` frames after each change of action (motor lag); a frame
+    commanded twice goes by its last command, as does a frame's true speed."""
+    k = np.asarray(flow_seq, np.int64).reshape(-1)
+    seqs, acts = _last_of(wheel_seq, np.asarray(wheel_action, np.int64))
+    a = _lookup(seqs, acts, k - 1, -2)  # -2: no command for that frame
+    keep = a >= 0
+    for j in range(1, settle + 1):
+        keep &= _lookup(seqs, acts, k - 1 - j, -2) == a
+    keep &= np.asarray(valid).reshape(len(k), -1).any(axis=1)
+    idx = np.flatnonzero(keep)
+    vel = np.full((len(idx), 2), np.nan)
+    if truth_seq is not None and len(truth_seq):
+        tseq, tvel = _last_of(truth_seq, np.asarray(truth_vel, float).reshape(len(truth_seq), 2))
+        pos, found = _find(tseq, k[idx])
+        vel[found] = tvel[pos[found]]
+    return Pairs(vectors=flows[idx], valid=valid[idx], actions=a[idx].astype(int), velocity=vel)
+
+
+def _last_of(seq: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct ``seq`` in order, each with the value that came last for it."""
+    seq = np.asarray(seq, np.int64).reshape(-1)
+    if len(seq) != len(values):
+        raise ValueError(f"{len(seq)} frame numbers for {len(values)} values")
+    order = np.argsort(seq, kind="stable")
+    s = seq[order]
+    last = np.ones(len(s), bool)
+    last[:-1] = s[1:] != s[:-1]
+    return s[last], values[order][last]
+
+
+def _find(seqs: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where each of ``k`` is in the sorted ``seqs``, and whether it is there at all."""
+    pos = np.minimum(np.searchsorted(seqs, k), max(len(seqs) - 1, 0))
+    found = seqs[pos] == k if len(seqs) else np.zeros(len(k), bool)
+    return pos, found
+
+
+def _lookup(seqs: np.ndarray, values: np.ndarray, k: np.ndarray, missing: int) -> np.ndarray:
+    """The value of each frame number of ``k`` (``missing`` where it has none)."""
+    pos, found = _find(seqs, k)
+    return np.where(found, values[pos] if len(seqs) else missing, missing)
 
 
 @dataclass(frozen=True)

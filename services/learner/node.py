@@ -12,10 +12,15 @@ from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_node import setup_youth
 
 
+def warm(cfg: LearnerConfig) -> None:
+    """Load the compiled kernels of the learned behaviours (before the first decision)."""
+    if cfg.mode in ("pursuit", "youth"):
+        pursuit.warm_up()
+
+
 def setup(node: bus.Node, cfg: LearnerConfig) -> None:
     """Declare the mode's streams."""
-    if cfg.mode in ("pursuit", "youth"):
-        pursuit.warm_up()  # a late first decision would make a lockstep world hold a command
+    warm(cfg)  # a late first decision would make a lockstep world hold a command
     if cfg.mode == "pursuit":
         return setup_pursuit(node, cfg)
     if cfg.mode == "youth":

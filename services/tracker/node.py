@@ -15,13 +15,18 @@ from roboinfant.tracker.core import TrackerConfig, compute_flow
 from roboinfant.tracker.step import TrackerStep
 
 
+def warm(cfg: TrackerConfig) -> None:
+    """Load the compiled kernels (before the first frame arrives)."""
+    blank = np.zeros((CAMERA_HEIGHT, CAMERA_WIDTH), np.uint8)
+    compute_flow(cfg, blank, blank)
+    correlation.warm_up()
+
+
 def setup(node: bus.Node, cfg: TrackerConfig) -> Callable[[], None] | None:
     """One target observation, one flow field and (with a model) one set of obstacle
     candidates per frame, each from that frame alone."""
     step = TrackerStep(cfg)
-    warm = np.zeros((CAMERA_HEIGHT, CAMERA_WIDTH), np.uint8)
-    compute_flow(cfg, warm, warm)  # load the compiled kernels before the first frame arrives
-    correlation.warm_up()
+    warm(cfg)
     pubs = {stream: node.publisher(stream) for stream in step.outputs}
 
     def on_frame(frame: msgs.Frame) -> None:

@@ -15,10 +15,15 @@ from roboinfant.world_sim.step import OUTPUTS, SimStep
 START_PATIENCE = 60.0  # s to wait for the awaited services before starting without them
 
 
+def warm(_cfg: WorldSimConfig) -> None:
+    """Load the compiled kernels (before the first frame and step)."""
+    physics.warm_up()
+    exposure.warm_up()
+
+
 def setup(node: bus.Node, cfg: WorldSimConfig) -> Callable[[], None]:
     """Build the sim; it starts once the services it waits for are alive."""
-    physics.warm_up()  # the compiled kernels loaded before the first frame and step
-    exposure.warm_up()
+    warm(cfg)
     sim, runner = SimStep(cfg), Runner(node, OUTPUTS)
     live = node.watch_liveliness()
     since = time.monotonic()

@@ -19,6 +19,8 @@ from roboinfant.cli.common import (
 from roboinfant.cli.errors import at_least, positive
 from roboinfant.topics import SERVICES, STAND_INS
 
+STANDBY_AFTER = 10.0  # s: a run shorter than this never starts a standby process
+
 
 def add_up_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of `roboinfant up`."""
@@ -65,6 +67,12 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=at_least(1), default=None,
                    help="stop after world_sim has published this many frames")
     p.add_argument("--max-restarts", type=at_least(0), default=5, help="restarts per service")
+    p.add_argument("--standby-after", type=positive, default=STANDBY_AFTER, metavar="SECONDS",
+                   help="seconds after ready (and after a standby took over) before each "
+                        "service gets a warm standby process, imported and warmed, that a "
+                        f"restart takes over at once (default {STANDBY_AFTER:g})")
+    p.add_argument("--no-standby", action="store_true",
+                   help="no standby processes: a restart starts the service from nothing")
     p.add_argument("--ready-timeout", type=positive, default=60.0,
                    help="seconds to wait for every service's liveliness token")
     for svc in (*SERVICES, *STAND_INS):
@@ -182,7 +190,8 @@ def cmd_up(args: argparse.Namespace) -> int:
                             extra=extra, record=args.record, router=runs_router,
                             everyone=tuple(s.name for s in whole.services), host=host,
                             certs=os.path.abspath(certs) if certs else None,
-                            peers=None if mode is None else mode == "peer")
+                            peers=None if mode is None else mode == "peer",
+                            standby_after=None if args.no_standby else args.standby_after)
     except ValueError as exc:
         raise CliError(f"--service-mode peer: {exc}") from None
     monitors: list[Monitor] = []
@@ -249,7 +258,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         os.replace(mcap_path, mcap_path + ".previous")  # keep the last run, record afresh
     ns = argparse.Namespace(graph="babyhood", duration=None, seed=args.seed,
                             robot=topics.DEFAULT_ROBOT, listen=args.listen, monitor=True,
-                            max_restarts=5, ready_timeout=120.0, record=mcap_path, clock=None,
+                            max_restarts=5, standby_after=STANDBY_AFTER, no_standby=False,
+                            ready_timeout=120.0, record=mcap_path, clock=None,
                             policy=None, model=None,
                             frames=args.frames, **{f"{s}_args": "" for s in SERVICES})
     code = cmd_up(ns)

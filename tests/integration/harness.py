@@ -94,6 +94,12 @@ class Up:
                 self.lines.append(line.rstrip("\n"))
                 self.cond.notify_all()
 
+    def last_line(self, pattern: str) -> int:
+        """The index of the last output line so far matching ``pattern`` (0 when none does)."""
+        rx = re.compile(pattern)
+        with self.cond:
+            return max((i for i, ln in enumerate(self.lines) if rx.search(ln)), default=0)
+
     def wait_line(self, pattern: str, timeout: float, start: int = 0) -> re.Match:
         """Wait for an output line matching ``pattern`` (from line index ``start``)."""
         rx = re.compile(pattern)

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -33,7 +34,8 @@ def _chain_ok(col: Collector, n: int) -> None:
 
 
 def test_lockstep_chain_kill_restart_and_clean_stop():
-    with Up("--duration", "600", "--seed", "3") as up:
+    """A killed service comes back from its warm standby, which is replaced in turn."""
+    with Up("--duration", "600", "--seed", "3", "--standby-after", "0.5") as up:
         col = Collector(up.session(), ["camera/frame", "tracker/flow", "motor/wheels"])
         _chain_ok(col, 60)
         frames = col.snapshot("camera/frame")
@@ -44,18 +46,27 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
         assert [w.frame_seq for w in wheels] == list(range(wheels[0].frame_seq,
                                                            wheels[0].frame_seq + len(wheels)))
 
-        # kill -9 each service in turn: it is restarted and the loop goes on
-        for svc in SERVICES:
+        # kill -9 each service in turn, twice: it is restarted from its standby (a process
+        # already imported and warmed), then gets a new standby, and the loop goes on
+        standbys = []
+        for svc in [*SERVICES, *SERVICES]:
+            spare = int(up.wait_line(rf"\[launcher\] standby {svc} pid=(\d+)", 60,
+                                     up.last_line(rf"\[launcher\] started {svc} pid=")
+                                     ).group(1))
+            standbys.append(spare)
             old = up.pids()[svc][-1]
             start = len(up.lines)
             subprocess.run(["kill", "-9", str(old)], check=True)
-            up.wait_line(rf"\[launcher\] started {svc} pid=(\d+)", 30, start)
-            assert up.pids()[svc][-1] != old and not alive(old)
+            new = int(up.wait_line(rf"\[launcher\] started {svc} pid=(\d+) \(its standby\)",
+                                   30, start).group(1))
+            assert new == spare == up.pids()[svc][-1] and not alive(old)
             n = len(col.snapshot("motor/wheels"))
             col.wait(lambda m, n=n: len(m["motor/wheels"]) >= n + 30, timeout=60)
         col.close()
 
-        pids = [p for ps in up.pids().values() for p in ps]
+        pids = [p for ps in up.pids().values() for p in ps] + standbys
+        pids += [int(m.group(1)) for m in map(
+            lambda ln: re.search(r"\[launcher\] standby \w+ pid=(\d+)", ln), up.lines) if m]
         assert up.stop(signal.SIGINT) == 0
         # every service stopped on SIGTERM, inside the grace period: none had to be killed
         assert not [ln for ln in up.lines if "did not stop in" in ln]

@@ -36,6 +36,45 @@ def test_pairing_uses_the_command_of_the_previous_frame_and_skips_settling():
     assert p.actions.tolist() == [3, 3, 3, 7, 7]
 
 
+def _pairs_one_by_one(flow_seq, flows, valid, wheel_seq, wheel_act, truth_seq, truth_vel,
+                      settle):
+    """pair_flows' rule a frame at a time, with dicts (a frame's last command holds)."""
+    act_of = dict(zip(wheel_seq.tolist(), wheel_act.tolist(), strict=True))
+    vel_of = dict(zip(truth_seq.tolist(), map(tuple, truth_vel), strict=True))
+    keep, acts, vels = [], [], []
+    for i, k in enumerate(flow_seq.tolist()):
+        a = act_of.get(k - 1)
+        if a is None or a < 0 or not valid[i].any():
+            continue
+        if all(act_of.get(k - 1 - j) == a for j in range(1, settle + 1)):
+            keep.append(i)
+            acts.append(a)
+            vels.append(vel_of.get(k, (np.nan, np.nan)))
+    return keep, acts, np.array(vels, float).reshape(-1, 2)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_pairing_at_once_is_pairing_frame_by_frame(seed):
+    """Gaps, repeated and out-of-order frame numbers, watchdog stops (-1), invalid fields."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 60))
+    flow_seq = rng.integers(0, 40, n)
+    flows = rng.normal(size=(n, 4, 2))
+    valid = rng.random((n, 4)) > 0.3
+    wheel_seq = rng.integers(0, 40, int(rng.integers(0, 80)))
+    wheel_act = rng.integers(-1, 3, len(wheel_seq))
+    truth_seq = rng.integers(0, 40, int(rng.integers(0, 30)))
+    truth_vel = rng.normal(size=(len(truth_seq), 2))
+    settle = int(rng.integers(0, 4))
+    keep, acts, vels = _pairs_one_by_one(flow_seq, flows, valid, wheel_seq, wheel_act,
+                                         truth_seq, truth_vel, settle)
+    p = babyhood.pair_flows(flow_seq, flows, valid, wheel_seq, wheel_act, truth_seq,
+                            truth_vel, settle=settle)
+    assert p.actions.tolist() == acts
+    assert np.array_equal(p.vectors, flows[keep]) and np.array_equal(p.valid, valid[keep])
+    assert np.array_equal(p.velocity, vels, equal_nan=True)
+
+
 def test_svd_of_a_rank_two_world():
     rng = np.random.default_rng(2)
     e = np.linalg.qr(rng.normal(size=(98, 2)))[0].T  # two orthonormal principal motions
