@@ -183,15 +183,17 @@ class Launcher:
         self.say(f"started {child.spec.name} pid={child.proc.pid}")
 
     def _keep_spare(self, child: Child) -> None:
-        """Start a child's standby when one is due; forget one that exited (a standby that
-        failed is not started again: its service restarts cold)."""
+        """Start a child's standby when one is due; replace one that died later (one that
+        refused its flags is not started again: its service restarts cold)."""
         if child.spare is not None:
             code = child.spare.poll()
             if code is not None:
                 self._drop_spare(child)
-                child.spare_due = float("inf")
+                again = code != EXIT_CONFIG and self.standby_after is not None
+                child.spare_due = (time.monotonic() + (self.standby_after or 0.0) if again
+                                   else float("inf"))
                 self.say(f"the standby of {child.spec.name} exited with code {code}; "
-                         "it restarts without one")
+                         + ("another one follows" if again else "it restarts without one"))
             return
         if child.proc is not None and time.monotonic() >= child.spare_due:
             child.spare, child.spare_reader = self._popen(child, standby=True)

@@ -62,6 +62,14 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
             assert new == spare == up.pids()[svc][-1] and not alive(old)
             n = len(col.snapshot("motor/wheels"))
             col.wait(lambda m, n=n: len(m["motor/wheels"]) >= n + 30, timeout=60)
+        # a standby that dies is replaced; the service it stood by never noticed
+        spare = int(up.wait_line(r"\[launcher\] standby motor pid=(\d+)", 60,
+                                 up.last_line(r"\[launcher\] started motor pid=")).group(1))
+        start = len(up.lines)
+        subprocess.run(["kill", "-9", str(spare)], check=True)
+        up.wait_line(r"the standby of motor exited with code -9; another one follows", 30, start)
+        up.wait_line(r"\[launcher\] standby motor pid=", 30, start)
+        assert up.pids()["motor"][-1] == standbys[-1] and alive(standbys[-1])
         col.close()
 
         pids = [p for ps in up.pids().values() for p in ps] + standbys
