@@ -16,8 +16,9 @@ import os
 import struct
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
-import msgpack
+import msgspec
 import zstandard
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
@@ -44,15 +45,28 @@ class NotMcap(RecordingError):
     """The file is not MCAP at all."""
 
 
+class _Header(msgspec.Struct, rename={"type_": "_type"}):
+    """The three fields a recorder reads of every message; the others skipped unread (a
+    frame's image is not copied)."""
+
+    type_: Any = None
+    seq: Any = -1
+    t: Any = 0.0
+
+
+_HEADER = msgspec.msgpack.Decoder(_Header)
+
+
 def header_fields(data: bytes) -> tuple[str | None, int, float]:
     """(type, seq, t) of wire bytes without validation; (None, -1, 0.0) if unreadable."""
     try:
-        raw = msgpack.unpackb(data, raw=False)
-        seq, t = raw.get("seq", -1), raw.get("t", 0.0)
-        return (raw.get("_type"), seq if isinstance(seq, int) else -1,
-                float(t) if isinstance(t, (int, float)) else 0.0)
-    except Exception:
+        head = _HEADER.decode(data)
+    except (msgspec.MsgspecError, ValueError):
         return None, -1, 0.0
+    seq, t = head.seq, head.t
+    return (head.type_ if isinstance(head.type_, str) else None,
+            seq if isinstance(seq, int) else -1,
+            float(t) if isinstance(t, (int, float)) else 0.0)
 
 
 @dataclass

@@ -87,3 +87,16 @@ def test_every_compression_reads_back_and_a_cut_file_keeps_its_whole_chunks(tmp_
 def test_an_unknown_compression_is_refused_by_name(tmp_path):
     with pytest.raises(ValueError, match="compression 'brotli': choose zstd, lz4, none"):
         record.RecordingWriter(str(tmp_path / "x.mcap"), compression="brotli")
+
+
+def test_the_recorder_reads_a_message_s_header_and_nothing_of_bad_bytes():
+    import msgpack
+    frame = msgs.Frame(t=2.5, seq=7, frame_seq=7, episode=0,
+                       image=np.zeros((240, 320), np.uint8))
+    assert record.header_fields(msgs.encode(frame)) == ("Frame", 7, 2.5)
+    assert record.header_fields(msgpack.packb({"_type": "X", "seq": "7", "t": "x"})) == (
+        "X", -1, 0.0)
+    assert record.header_fields(msgpack.packb({"_type": 3, "seq": 4, "t": 1})) == (None, 4, 1.0)
+    for bad in (b"", b"\xc1", b"\x00\xff garbage", msgpack.packb([1, 2]),
+                msgpack.packb({1: 2}), msgs.encode(frame)[:-5]):
+        assert record.header_fields(bad) == (None, -1, 0.0), bad
