@@ -169,6 +169,109 @@ def _least_median(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new:
     return best_k
 
 
+@nb.njit(cache=True)
+def _pairwise_mean(a: np.ndarray) -> float:
+    """numpy's ``a.mean()`` of a float64 array: its pairwise summation (blocks of up to 128
+    summed eight ways, larger arrays split in two at a multiple of 8), with the recursion kept
+    on a stack (numba's cache and recursion do not mix), divided by the count."""
+    n = len(a)
+    if n <= 128:
+        return _block_sum(a, 0, n) / n
+    los, ns = np.empty(64, np.int64), np.empty(64, np.int64)
+    right, left = np.zeros(64, np.bool_), np.empty(64)
+    top, los[0], ns[0] = 0, 0, n
+    ret, returned = 0.0, False
+    while True:
+        lo, m = los[top], ns[top]
+        half = m // 2 - (m // 2) % 8
+        if returned:  # a half of this frame came back with its sum
+            if not right[top]:
+                left[top], right[top] = ret, True
+                top += 1
+                los[top], ns[top], right[top], returned = lo + half, m - half, False, False
+                continue
+            ret = left[top] + ret
+        elif m <= 128:
+            ret = _block_sum(a, lo, m)
+        else:
+            top += 1
+            los[top], ns[top], right[top] = lo, half, False
+            continue
+        if top == 0:
+            return ret / n
+        top -= 1
+        returned = True
+
+
+@nb.njit(cache=True)
+def _block_sum(a: np.ndarray, lo: int, n: int) -> float:
+    """numpy's pairwise sum of ``a[lo:lo + n]``, n <= 128: one by one under 8, else eight
+    running sums, combined in pairs, then the rest."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r = a[lo:lo + 8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@nb.njit(cache=True)
+def _regions(lab: np.ndarray, count: int, diff: np.ndarray, where: np.ndarray,
+             min_windows: int, half: np.ndarray, w: int, h: int
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per label of a labelling of the windows: its size; and for each label from 1 with at
+    least ``min_windows`` windows, in label order, its box around the windows' points
+    ``where`` (widened by ``half``, within the image) and its mean ``diff``: the numpy
+    reductions of the first version with the same operations in the same order (a min or
+    max with a NaN is NaN, np.maximum and np.minimum keep a -0.0 they are given), compiled."""
+    sizes = np.zeros(count, np.int64)
+    for i in range(len(lab)):
+        sizes[lab[i]] += 1
+    m = 0
+    for k in range(1, count):
+        m += sizes[k] >= min_windows
+    boxes, scores = np.empty((m, 4)), np.empty(m)
+    vals = np.empty(len(lab))
+    r = 0
+    for k in range(1, count):
+        if sizes[k] < min_windows:
+            continue
+        lo = np.full(2, np.inf)
+        hi = np.full(2, -np.inf)
+        n = 0
+        for i in range(len(lab)):
+            if lab[i] != k:
+                continue
+            vals[n] = diff[i]
+            n += 1
+            for d in range(2):
+                v = where[i, d]
+                if lo[d] == lo[d] and (v != v or v < lo[d]):
+                    lo[d] = v
+                if hi[d] == hi[d] and (v != v or v > hi[d]):
+                    hi[d] = v
+        x0, y0 = lo[0] - half[0], lo[1] - half[1]
+        x0 = x0 if (x0 >= 0.0 or x0 != x0) else 0.0
+        y0 = y0 if (y0 >= 0.0 or y0 != y0) else 0.0
+        x1, y1 = hi[0] + half[0], hi[1] + half[1]
+        x1 = x1 if (x1 <= w - 1 or x1 != x1) else float(w - 1)
+        y1 = y1 if (y1 <= h - 1 or y1 != y1) else float(h - 1)
+        boxes[r, 0], boxes[r, 1], boxes[r, 2], boxes[r, 3] = x0, y0, x1 - x0, y1 - y0
+        scores[r] = _pairwise_mean(vals[:n])
+        r += 1
+    return sizes, boxes, scores
+
+
 @dataclass
 class ObstacleDetector:
     """Flags windows whose flow differs from the expected field and groups them (§4.3(a)).
@@ -308,26 +411,18 @@ class ObstacleDetector:
         scores, the windows kept in them, and each box's windows (largest box first)."""
         grid_mask = flagged.reshape(self.cfg.rows, self.cfg.cols).astype(np.uint8)
         count, lab = cv2.connectedComponents(grid_mask, connectivity=8)
-        boxes, scores, members = [], [], []
         lab = lab.ravel()
-        kept = np.zeros_like(flagged)
-        half = self.spacing / 2
         h, w = self.image_size
-        for k in range(1, count):
-            sel = lab == k
-            if sel.sum() < self.cfg.min_windows:
-                continue
-            kept |= sel
-            c = where[sel]
-            x0, y0 = np.maximum(c.min(axis=0) - half, 0)
-            x1, y1 = np.minimum(c.max(axis=0) + half, [w - 1, h - 1])
-            boxes.append([x0, y0, x1 - x0, y1 - y0])
-            scores.append(float(diff[sel].mean()))
-            members.append(np.flatnonzero(sel))
-        order = np.argsort([-b[2] * b[3] for b in boxes]) if boxes else []
-        return (np.array([boxes[i] for i in order], np.float32).reshape(-1, 4),
-                np.array([scores[i] for i in order], np.float32), kept,
-                [members[i] for i in order])
+        sizes, boxes, scores = _regions(lab, count, np.ascontiguousarray(diff, np.float64),
+                                        np.ascontiguousarray(where, np.float64),
+                                        self.cfg.min_windows, self.spacing / 2, w, h)
+        big = sizes >= self.cfg.min_windows
+        big[0] = False  # label 0: the windows not flagged
+        labels = np.flatnonzero(big)
+        order = np.argsort(-boxes[:, 2] * boxes[:, 3]) if len(boxes) else []
+        return (boxes[order].astype(np.float32).reshape(-1, 4),
+                scores[order].astype(np.float32), big[lab],
+                [np.flatnonzero(lab == labels[i]) for i in order])
 
     def _hold(self, boxes: np.ndarray, scores: np.ndarray, base: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -237,7 +237,8 @@ def test_a_full_disk_stops_the_recording_by_name_and_keeps_what_was_flushed(tmp_
         path = str(disk / "run.mcap")
         up = Up("--record", path, "--frames", "3000")
         with up:
-            assert up.proc.wait(timeout=180) == 1, "\n".join(up.lines[-40:])  # the recording asked for failed: so did up
+            # the recording asked for failed: so did up
+            assert up.proc.wait(timeout=180) == 1, "\n".join(up.lines[-40:])
         text = "\n".join(up.lines)
         assert "Traceback" not in text
         line = next(ln for ln in up.lines if "roboinfant record: cannot write" in ln)

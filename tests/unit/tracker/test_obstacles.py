@@ -62,6 +62,67 @@ def test_the_compiled_blend_is_numpys_least_median_exactly():
         assert blend(obs, valid, old, new) == numpy_blend(obs, valid, old, new), t
 
 
+def test_the_compiled_mean_is_numpys_pairwise_mean_exactly():
+    from roboinfant.tracker.obstacles import _pairwise_mean
+    rng = np.random.default_rng(5)
+    for n in [*range(1, 300), 511, 512, 513, 1000, 4099]:
+        a = rng.random(n) * 10 ** rng.uniform(-4, 4, n)
+        assert _pairwise_mean(a) == a.mean(), n
+
+
+def _detector(model_file):
+    from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector
+    centers = empty_flow(TrackerConfig(), *SIZE).centers
+    return ObstacleDetector(ObstacleConfig(), load_model(model_file, centers, SIZE), centers,
+                            SIZE)
+
+
+def test_the_compiled_grouping_is_the_numpy_grouping_exactly(sensorimotor_file):
+    """The same boxes, scores, kept windows and members, bit for bit, as the numpy loop it
+    replaced, on random flags (singletons, large regions, ties in area) and points at and past
+    the image's edges."""
+    import cv2
+
+    def numpy_group(det, flagged, diff, where):
+        count, lab = cv2.connectedComponents(
+            flagged.reshape(det.cfg.rows, det.cfg.cols).astype(np.uint8), connectivity=8)
+        boxes, scores, members = [], [], []
+        lab = lab.ravel()
+        kept = np.zeros_like(flagged)
+        half = det.spacing / 2
+        h, w = det.image_size
+        for k in range(1, count):
+            sel = lab == k
+            if sel.sum() < det.cfg.min_windows:
+                continue
+            kept |= sel
+            c = where[sel]
+            x0, y0 = np.maximum(c.min(axis=0) - half, 0)
+            x1, y1 = np.minimum(c.max(axis=0) + half, [w - 1, h - 1])
+            boxes.append([x0, y0, x1 - x0, y1 - y0])
+            scores.append(float(diff[sel].mean()))
+            members.append(np.flatnonzero(sel))
+        order = np.argsort([-b[2] * b[3] for b in boxes]) if boxes else []
+        return (np.array([boxes[i] for i in order], np.float32).reshape(-1, 4),
+                np.array([scores[i] for i in order], np.float32), kept,
+                [members[i] for i in order])
+
+    det = _detector(sensorimotor_file)
+    rng = np.random.default_rng(3)
+    n = len(det.centers)
+    for t in range(2000):
+        flagged = rng.random(n) < [0.05, 0.3, 0.7, 1.0][t % 4]
+        diff = rng.random(n) * 10 ** rng.uniform(-2, 2)
+        moved = rng.normal(0, [0.5, 5, 40][t % 3], (n, 2))
+        if t % 5 == 0:
+            moved = np.round(moved)  # equal points: ties in area
+        where = det.centers + moved
+        got, want = det._group(flagged, diff, where), numpy_group(det, flagged, diff, where)
+        for a, b in zip(got[:3], want[:3], strict=True):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), t
+        assert [m.tolist() for m in got[3]] == [m.tolist() for m in want[3]], t
+
+
 def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
     centers = empty_flow(TrackerConfig(), *SIZE).centers
     with pytest.raises(ValueError, match="no such file"):
@@ -84,10 +145,7 @@ def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
 
 
 def test_a_frame_of_another_size_starts_detection_over(sensorimotor_file):
-    from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector
-    centers = empty_flow(TrackerConfig(), *SIZE).centers
-    det = ObstacleDetector(ObstacleConfig(), load_model(sensorimotor_file, centers, SIZE),
-                           centers, SIZE)
+    det = _detector(sensorimotor_file)
     img = np.random.default_rng(0).integers(0, 255, SIZE, dtype=np.uint8)
     for _ in range(3):
         det.update(img, np.zeros((7, 7, 2)), np.ones((7, 7), bool), 0)
