@@ -12,7 +12,9 @@ of the recorder's compressions (`record-mbps` is the default's, zstd; then `reco
 
 fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against the mcap
 library's own indexed read of the same streams (`iter_messages(topics=...)`) of the same file
-(>= 100,000 messages), interleaved in the same run; a full scan's time is printed beside them.
+(>= 100,000 messages), each message's fields that fit reads decoded and checked on both sides,
+interleaved in the same run; the library's read decoding each message whole, and a full
+scan's time, are printed beside them.
 """
 
 from __future__ import annotations
@@ -190,16 +192,26 @@ def record_rate() -> None:
           f"enough={int(best >= loop)}", flush=True)
 
 
-def library_indexed_pairs(path: str) -> int:
+FIT_FIELDS = {"tracker/flow": (msgs.FlowField, ("frame_seq", "vectors", "valid", "centers")),
+              "motor/wheels": (msgs.WheelCommand, ("frame_seq", "action", "reason")),
+              "sim/truth": (msgs.SimTruth, ("frame_seq", "velocity"))}
+
+
+def library_indexed_pairs(path: str, whole: bool = False) -> int:
     """The comparison: the mcap library's own indexed read of the three streams
     (``make_reader(...).iter_messages(topics=...)``, through the summary's chunk index), each
-    message decoded, as ``babyhood fit`` needs them. (Not ``record.scan``: that is ours.)"""
+    message's fields that ``babyhood fit`` reads decoded and checked (``msgs.decode_fields``,
+    the same fields fit decodes); ``whole``: every message decoded whole (``msgs.decode``).
+    (Not ``record.scan``: that is ours.)"""
     from mcap.reader import make_reader
-    keys = [topics.key("tracker/flow"), topics.key("motor/wheels"), topics.key("sim/truth")]
+    fields = {topics.key(s): v for s, v in FIT_FIELDS.items()}
     n = 0
     with open(path, "rb") as fh:
-        for _schema, _channel, message in make_reader(fh).iter_messages(topics=keys):
-            msgs.decode(message.data)
+        for _schema, channel, message in make_reader(fh).iter_messages(topics=list(fields)):
+            if whole:
+                msgs.decode(message.data)
+            else:
+                msgs.decode_fields(message.data, *fields[channel.topic])
             n += 1
     return n
 
@@ -244,8 +256,12 @@ def fit_indexed(n_messages: int = 102_000) -> None:
         t0 = time.perf_counter()
         full_scan_pairs(path)
         t_scan = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        library_indexed_pairs(path, whole=True)
+        t_whole = time.perf_counter() - t0
         print(f"fit-indexed: {6 * steps} messages, {os.path.getsize(path) / 1e6:.0f} MB, "
-              f"{len(pairs.actions)} pairs; a full scan without the index {t_scan:.2f} s",
+              f"{len(pairs.actions)} pairs; the library's indexed read decoding each message "
+              f"whole {t_whole:.2f} s; a full scan without the index {t_scan:.2f} s",
               flush=True)
     report("fit-indexed", t_index, t_lib, "s", higher_is_better=False)
 

@@ -268,6 +268,7 @@ def scan(path: str, streams: Iterable[str] | None = None,
 
 
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_MESSAGE_KEY = struct.Struct("<H4xQ8x")  # the same, read for its channel id and log time
 _RECORD_HEAD = salvage.RECORD_HEAD
 OP_MESSAGE = salvage.Opcode.MESSAGE
 
@@ -285,6 +286,8 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
     rec.channels.update(summary.channels)
     wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in set(streams)}
 
+    head, message = _RECORD_HEAD.unpack_from, _MESSAGE_KEY.unpack_from
+
     def walk() -> Iterator[tuple[str, int, bytes]]:
         dec = zstandard.ZstdDecompressor()
         with open(path, "rb") as fh:
@@ -296,18 +299,19 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
                     chunk, _end = salvage.chunk_from(fh.read(ci.chunk_length), 0)
                     data = salvage.chunk_data(chunk, dec)
                     found = []
+                    add, record_head, message_head = found.append, head, message
+                    hsize, msize = _RECORD_HEAD.size, _MESSAGE_HEAD.size
                     off, end = 0, len(data)
-                    while off < end:
-                        op, length = _RECORD_HEAD.unpack_from(data, off)
-                        off += _RECORD_HEAD.size
+                    while off < end:  # the loop of every record: names bound locally
+                        op, length = record_head(data, off)
+                        off += hsize
                         if off + length > end:
                             raise ValueError("a record runs past its chunk")
                         if op == OP_MESSAGE:
-                            cid, _seq, log_time, _pub = _MESSAGE_HEAD.unpack_from(data, off)
+                            cid, log_time = message_head(data, off)
                             key = wanted.get(cid)
                             if key is not None:
-                                found.append((key, log_time,
-                                              data[off + _MESSAGE_HEAD.size:off + length]))
+                                add((key, log_time, data[off + msize:off + length]))
                         off += length
                 except salvage.ERRORS as exc:
                     rec.damaged(ci.chunk_start_offset, exc)
