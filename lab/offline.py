@@ -60,8 +60,8 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
         truth_seq = np.array(truth.groups[0].values["frame_seq"], int)
         truth_vel = truth.groups[0].values["velocity"]
     pairs = babyhood.pair_flows(
-        np.array(flow["frame_seq"], int), flow["vectors"].reshape(n, -1, 2),
-        flow["valid"].reshape(n, -1), np.array(wheel["frame_seq"], int)[by_action],
+        np.array(flow["frame_seq"], int), flow["vectors"].reshape(n, shape[0] * shape[1], 2),
+        flow["valid"].reshape(n, shape[0] * shape[1]), np.array(wheel["frame_seq"], int)[by_action],
         np.array(wheel["action"], int)[by_action], truth_seq, truth_vel, settle=settle)
     if bad:
         problem = (problem + "; " if problem else "") + f"{bad} undecodable messages skipped"
