@@ -171,12 +171,18 @@ def _least_median(observed: np.ndarray, valid: np.ndarray, old: np.ndarray, new:
 
 @nb.njit(cache=True)
 def _pairwise_mean(a: np.ndarray) -> float:
-    """numpy's ``a.mean()`` of a float64 array: its pairwise summation (blocks of up to 128
+    """numpy's ``a.mean()`` of a float64 array."""
+    return _pairwise_sum(a) / len(a)
+
+
+@nb.njit(cache=True)
+def _pairwise_sum(a: np.ndarray) -> float:
+    """numpy's ``a.sum()`` of a float64 array: its pairwise summation (blocks of up to 128
     summed eight ways, larger arrays split in two at a multiple of 8), with the recursion kept
-    on a stack (numba's cache and recursion do not mix), divided by the count."""
+    on a stack (numba's cache and recursion do not mix)."""
     n = len(a)
     if n <= 128:
-        return _block_sum(a, 0, n) / n
+        return _block_sum(a, 0, n)
     los, ns = np.empty(64, np.int64), np.empty(64, np.int64)
     right, left = np.zeros(64, np.bool_), np.empty(64)
     top, los[0], ns[0] = 0, 0, n
@@ -198,7 +204,7 @@ def _pairwise_mean(a: np.ndarray) -> float:
             los[top], ns[top], right[top] = lo, half, False
             continue
         if top == 0:
-            return ret / n
+            return ret
         top -= 1
         returned = True
 
@@ -467,26 +473,55 @@ class ObstacleDetector:
     def _follow(self, box: np.ndarray, pts: np.ndarray, vec: np.ndarray) -> np.ndarray | None:
         """The box moved with its blocks (centres ``pts``, motion ``vec``, NaN where no valid
         match); None when none of them matched or the box left the image."""
-        ok = np.isfinite(vec[:, 0])
-        if not ok.any():
-            return None
-        x, y, w, h = box
-        vec, pts = vec[ok], pts[ok]
-        d = np.median(vec, axis=0)
-        grow = np.ones(2)
-        if len(pts) >= 3:  # the spread of the motion: the region grows as it comes nearer
-            rel = pts - pts.mean(axis=0)
-            for k in range(2):
-                den = float((rel[:, k] ** 2).sum())
-                if den > 1.0:
-                    grow[k] = 1.0 + float((rel[:, k] * (vec[:, k] - d[k])).sum()) / den
-        grow = np.clip(grow, 0.95, 1.08)
         h_img, w_img = self.image_size
-        nw, nh = w * grow[0], h * grow[1]
-        nx = x + d[0] - (nw - w) / 2
-        ny = y + d[1] - (nh - h) / 2
-        x0, y0 = max(nx, 0.0), max(ny, 0.0)
-        x1, y1 = min(nx + nw, w_img - 1.0), min(ny + nh, h_img - 1.0)
-        if x1 - x0 < 2 or y1 - y0 < 2:
+        out = np.empty(4)
+        if not _followed(np.ascontiguousarray(box, np.float64),
+                         np.ascontiguousarray(pts, np.float64),
+                         np.ascontiguousarray(vec, np.float64), float(w_img), float(h_img), out):
             return None
-        return np.array([x0, y0, x1 - x0, y1 - y0])
+        return out
+
+
+@nb.njit(cache=True)
+def _followed(box: np.ndarray, pts: np.ndarray, vec: np.ndarray, w_img: float, h_img: float,
+              out: np.ndarray) -> bool:
+    """The box moved by its matched blocks' median motion and grown by the spread of their
+    motion about their centre (the region grows as it comes nearer), within the image, into
+    ``out``; False when no block matched or the box left the image. The numpy version's
+    operations in its order (np.median's mean of the middle two, the sequential sum of a mean
+    over rows, the pairwise sums of a column), compiled."""
+    ok = np.isfinite(vec[:, 0])
+    m = int(ok.sum())
+    if m == 0:
+        return False
+    v, p = vec[ok], pts[ok]
+    d = np.empty(2)
+    for k in range(2):
+        srt = np.sort(v[:, k])
+        d[k] = srt[m // 2] if m % 2 else ((0.0 + srt[m // 2 - 1]) + srt[m // 2]) / 2.0
+    grow = np.ones(2)
+    if m >= 3:
+        mean = np.zeros(2)
+        for i in range(m):
+            mean[0] += p[i, 0]
+            mean[1] += p[i, 1]
+        mean /= m
+        for k in range(2):
+            rel = p[:, k] - mean[k]
+            den = _pairwise_sum(rel * rel)
+            if den > 1.0:
+                grow[k] = 1.0 + _pairwise_sum(rel * (v[:, k] - d[k])) / den
+    for k in range(2):  # np.clip(grow, 0.95, 1.08)
+        grow[k] = min(max(grow[k], 0.95), 1.08)
+    x, y, w, h = box[0], box[1], box[2], box[3]
+    nw, nh = w * grow[0], h * grow[1]
+    nx = x + d[0] - (nw - w) / 2
+    ny = y + d[1] - (nh - h) / 2
+    x0 = nx if not 0.0 > nx else 0.0  # Python's max(nx, 0.0): the first of equals, a NaN kept
+    y0 = ny if not 0.0 > ny else 0.0
+    x1 = nx + nw if not w_img - 1.0 < nx + nw else w_img - 1.0
+    y1 = ny + nh if not h_img - 1.0 < ny + nh else h_img - 1.0
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return False
+    out[0], out[1], out[2], out[3] = x0, y0, x1 - x0, y1 - y0
+    return True

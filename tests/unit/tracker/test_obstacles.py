@@ -62,12 +62,12 @@ def test_the_compiled_blend_is_numpys_least_median_exactly():
         assert blend(obs, valid, old, new) == numpy_blend(obs, valid, old, new), t
 
 
-def test_the_compiled_mean_is_numpys_pairwise_mean_exactly():
-    from roboinfant.tracker.obstacles import _pairwise_mean
+def test_the_compiled_sum_and_mean_are_numpys_pairwise_exactly():
+    from roboinfant.tracker.obstacles import _pairwise_mean, _pairwise_sum
     rng = np.random.default_rng(5)
     for n in [*range(1, 300), 511, 512, 513, 1000, 4099]:
-        a = rng.random(n) * 10 ** rng.uniform(-4, 4, n)
-        assert _pairwise_mean(a) == a.mean(), n
+        a = rng.normal(0, 1, n) * 10 ** rng.uniform(-4, 4, n)
+        assert _pairwise_mean(a) == a.mean() and _pairwise_sum(a) == a.sum(), n
 
 
 def _detector(model_file):
@@ -121,6 +121,54 @@ def test_the_compiled_grouping_is_the_numpy_grouping_exactly(sensorimotor_file):
         for a, b in zip(got[:3], want[:3], strict=True):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), t
         assert [m.tolist() for m in got[3]] == [m.tolist() for m in want[3]], t
+
+
+def test_the_compiled_follow_is_the_numpy_follow_exactly(sensorimotor_file):
+    """A held box moved and grown by its blocks as the numpy version moved it, bit for bit:
+    few and many blocks, some unmatched (NaN), boxes at and past the image's edges."""
+    def numpy_follow(image_size, box, pts, vec):
+        ok = np.isfinite(vec[:, 0])
+        if not ok.any():
+            return None
+        x, y, w, h = box
+        vec, pts = vec[ok], pts[ok]
+        d = np.median(vec, axis=0)
+        grow = np.ones(2)
+        if len(pts) >= 3:
+            rel = pts - pts.mean(axis=0)
+            for k in range(2):
+                den = float((rel[:, k] ** 2).sum())
+                if den > 1.0:
+                    grow[k] = 1.0 + float((rel[:, k] * (vec[:, k] - d[k])).sum()) / den
+        grow = np.clip(grow, 0.95, 1.08)
+        h_img, w_img = image_size
+        nw, nh = w * grow[0], h * grow[1]
+        nx = x + d[0] - (nw - w) / 2
+        ny = y + d[1] - (nh - h) / 2
+        x0, y0 = max(nx, 0.0), max(ny, 0.0)
+        x1, y1 = min(nx + nw, w_img - 1.0), min(ny + nh, h_img - 1.0)
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            return None
+        return np.array([x0, y0, x1 - x0, y1 - y0])
+
+    det = _detector(sensorimotor_file)
+    rng = np.random.default_rng(4)
+    seen = set()
+    for t in range(3000):
+        n = int(rng.integers(1, 40))
+        box = np.array([rng.uniform(-20, 330), rng.uniform(-20, 250), rng.uniform(0, 120),
+                        rng.uniform(0, 90)])
+        pts = box[:2] + rng.random((n, 2)) * box[2:]
+        vec = rng.normal(0, [0.3, 3, 30][t % 3], (n, 2))
+        if t % 4 == 0:
+            vec = np.round(vec)  # ties in the median
+        vec[rng.random(n) < [0, 0.3, 1][t % 3 if t % 5 else 2]] = np.nan
+        got, want = det._follow(box, pts, vec), numpy_follow(det.image_size, box, pts, vec)
+        seen.add(want is None)
+        assert (got is None) == (want is None), t
+        if got is not None:
+            assert got.tobytes() == want.tobytes(), (t, got, want)
+    assert seen == {True, False}
 
 
 def test_bad_model_files_are_named(tmp_path, sensorimotor_file):
