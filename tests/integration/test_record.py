@@ -232,7 +232,9 @@ def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys)
 def test_a_full_disk_stops_the_recording_by_name_and_keeps_what_was_flushed(tmp_path):
     disk = tmp_path / "disk"
     disk.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=6m", "tmpfs", str(disk)], check=True)
+    # room for a flush or two (half a second of frames at the loop's full rate is about 20 MB),
+    # not for the run's 3000 frames (230 MB)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(disk)], check=True)
     try:
         path = str(disk / "run.mcap")
         up = Up("--record", path, "--frames", "3000")
