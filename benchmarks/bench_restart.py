@@ -75,7 +75,7 @@ def recovery(up: Up, wheels: Wheels, victim: str, standby: bool,
     """Seconds from the kill of ``victim`` (once its standby is there) to the first bin at
     half the rate before it."""
     if standby:
-        up.wait_line(rf"\[launcher\] standby {victim} pid=", 60,
+        up.wait_line(rf"\[launcher\] standby {victim} pid=\d+ warm", 60,
                      up.last_line(rf"\[launcher\] started {victim} pid="))
         wheels.steady()  # the standby's own start is over
     now = time.monotonic()

@@ -77,6 +77,7 @@ class Child:
     spare: subprocess.Popen | None = None
     spare_reader: threading.Thread | None = None
     spare_due: float = float("inf")
+    spare_ready: int | None = None  # the pipe its standby says "warm" on, until it has
 
 
 class Launcher:
@@ -155,14 +156,48 @@ class Launcher:
 
     # -- children ----------------------------------------------------------------------------
     def _popen(self, child: Child, standby: bool) -> tuple[subprocess.Popen, threading.Thread]:
-        env = {**os.environ, STANDBY: "1"} if standby else None
-        proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                stdin=subprocess.PIPE if standby else subprocess.DEVNULL,
-                                start_new_session=True, preexec_fn=_die_with_parent,
-                                text=True, bufsize=1, env=env)
+        env, fds = None, ()
+        if standby:  # it says "warm" on a pipe of its own when it has imported and warmed
+            ready, says = os.pipe()
+            os.set_blocking(ready, False)
+            env, fds, child.spare_ready = {**os.environ, STANDBY: str(says)}, (says,), ready
+        try:
+            proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.PIPE if standby else subprocess.DEVNULL,
+                                    start_new_session=True, preexec_fn=_die_with_parent,
+                                    text=True, bufsize=1, env=env, pass_fds=fds)
+        finally:
+            for fd in fds:
+                os.close(fd)
         reader = threading.Thread(target=self._pump, args=(child, proc), daemon=True)
         reader.start()
         return proc, reader
+
+    @staticmethod
+    def _stop_listening(child: Child) -> None:
+        """Close the pipe a child's standby says "warm" on."""
+        if child.spare_ready is not None:
+            os.close(child.spare_ready)
+            child.spare_ready = None
+
+    def _warming(self) -> bool:
+        """Whether a standby is still importing (one at a time: five at once would take the
+        running loop's CPU for a second); a standby that said "warm", or closed its pipe, is
+        done."""
+        busy = False
+        for c in self.children:
+            if c.spare_ready is None:
+                continue
+            try:
+                said = os.read(c.spare_ready, 16)
+            except BlockingIOError:
+                busy = True
+                continue
+            os.close(c.spare_ready)  # b"warm", or b"" when it exited first
+            c.spare_ready = None
+            if said:
+                self.say(f"standby {c.spec.name} pid={c.spare.pid if c.spare else '?'} warm")
+        return busy
 
     def _start(self, child: Child) -> None:
         if child.spare is not None and child.spare.poll() is None:
@@ -175,6 +210,7 @@ class Launcher:
             else:
                 child.proc, child.reader = child.spare, child.spare_reader
                 child.spare = child.spare_reader = None
+                self._stop_listening(child)
                 child.spare_due = time.monotonic() + (self.standby_after or 0.0)
                 self.say(f"started {child.spec.name} pid={child.proc.pid} (its standby)")
                 return
@@ -182,7 +218,7 @@ class Launcher:
         child.proc, child.reader = self._popen(child, standby=False)
         self.say(f"started {child.spec.name} pid={child.proc.pid}")
 
-    def _keep_spare(self, child: Child) -> None:
+    def _keep_spare(self, child: Child, warming: bool) -> None:
         """Start a child's standby when one is due; replace one that died later (one that
         refused its flags is not started again: its service restarts cold)."""
         if child.spare is not None:
@@ -195,13 +231,14 @@ class Launcher:
                 self.say(f"the standby of {child.spec.name} exited with code {code}; "
                          + ("another one follows" if again else "it restarts without one"))
             return
-        if child.proc is not None and time.monotonic() >= child.spare_due:
+        if child.proc is not None and time.monotonic() >= child.spare_due and not warming:
             child.spare, child.spare_reader = self._popen(child, standby=True)
             child.spare_due = float("inf")
             self.say(f"standby {child.spec.name} pid={child.spare.pid}")
 
     def _drop_spare(self, child: Child) -> None:
         """Close a child's standby (its stdin: it exits) and wait for it."""
+        self._stop_listening(child)
         spare, child.spare = child.spare, None
         if spare is None:
             return
@@ -228,8 +265,10 @@ class Launcher:
 
     def _watch(self) -> None:
         """Restart children that died while we were not stopping."""
+        warming = self._warming()
         for child in self.children:
-            self._keep_spare(child)
+            self._keep_spare(child, warming)
+            warming = warming or child.spare_ready is not None
             proc = child.proc
             if proc is None:
                 if time.monotonic() >= child.next_start and not self.stop_event.is_set():
@@ -296,6 +335,7 @@ class Launcher:
                 if reader is not None:
                     reader.join(timeout=1.0)
             c.proc = c.spare = c.reader = c.spare_reader = None
+            self._stop_listening(c)
 
     def _terminate(self, procs: list[subprocess.Popen], deadline: float) -> None:
         for p in procs:

@@ -15,7 +15,8 @@ EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one d
 EXIT_CONFIG = 2  # its flags or the files they name are bad: a restart would fail the same way
 EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
 EXIT_FINISHED = 5  # its work is done (a camera's file ended): not to be restarted
-STANDBY = "ROBOINFANT_STANDBY"  # set by the launcher for a service's warm standby process
+# set by the launcher for a service's warm standby process: the pipe it says "warm" on
+STANDBY = "ROBOINFANT_STANDBY"
 
 
 def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
@@ -30,10 +31,16 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
     return p
 
 
-def wait_for_go(stdin=None) -> bool:
-    """In a warm standby process (the launcher's, ``STANDBY`` set): wait, imported and warmed,
-    for the launcher's word to take over a service that died; False when the launcher closed
-    the pipe instead (not needed any more)."""
+def wait_for_go(ready_fd: int | None, stdin=None) -> bool:
+    """In a warm standby process (the launcher's, ``STANDBY`` set): say on ``ready_fd`` that it
+    is imported and warmed, then wait for the launcher's word to take over a service that died;
+    False when the launcher closed the pipe instead (not needed any more)."""
+    if ready_fd is not None:
+        try:
+            os.write(ready_fd, b"warm")
+            os.close(ready_fd)
+        except OSError:  # the launcher stopped listening: it will not need this one
+            return False
     line = (stdin or sys.stdin).readline()
     return line.strip() == "go"
 
@@ -53,10 +60,11 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     except (ValueError, TypeError) as exc:
         print(f"roboinfant {service}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
-    if os.environ.get(STANDBY) == "1":
+    standby = os.environ.pop(STANDBY, None)
+    if standby is not None:
         if warm is not None:
             warm(cfg)
-        if not wait_for_go():
+        if not wait_for_go(int(standby) if standby.isdigit() else None):
             return 0
     node = bus.Node(stands_in or service, bus_cfg)
     node.install_signal_handlers()

@@ -50,7 +50,7 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
         # already imported and warmed), then gets a new standby, and the loop goes on
         standbys = []
         for svc in [*SERVICES, *SERVICES]:
-            spare = int(up.wait_line(rf"\[launcher\] standby {svc} pid=(\d+)", 60,
+            spare = int(up.wait_line(rf"\[launcher\] standby {svc} pid=(\d+) warm", 60,
                                      up.last_line(rf"\[launcher\] started {svc} pid=")
                                      ).group(1))
             standbys.append(spare)
@@ -63,18 +63,22 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
             n = len(col.snapshot("motor/wheels"))
             col.wait(lambda m, n=n: len(m["motor/wheels"]) >= n + 30, timeout=60)
         # a standby that dies is replaced; the service it stood by never noticed
-        spare = int(up.wait_line(r"\[launcher\] standby motor pid=(\d+)", 60,
+        spare = int(up.wait_line(r"\[launcher\] standby motor pid=(\d+) warm", 60,
                                  up.last_line(r"\[launcher\] started motor pid=")).group(1))
         start = len(up.lines)
         subprocess.run(["kill", "-9", str(spare)], check=True)
         up.wait_line(r"the standby of motor exited with code -9; another one follows", 30, start)
-        up.wait_line(r"\[launcher\] standby motor pid=", 30, start)
+        up.wait_line(r"\[launcher\] standby motor pid=\d+ warm", 30, start)
         assert up.pids()["motor"][-1] == standbys[-1] and alive(standbys[-1])
         col.close()
 
         pids = [p for ps in up.pids().values() for p in ps] + standbys
         pids += [int(m.group(1)) for m in map(
             lambda ln: re.search(r"\[launcher\] standby \w+ pid=(\d+)", ln), up.lines) if m]
+        # one standby imported at a time: each started after the one before said it was warm
+        order = [ln.split("] ", 1)[1] for ln in up.lines if "[launcher] standby " in ln]
+        assert all(a.endswith(" warm") != b.endswith(" warm")
+                   for a, b in zip(order, order[1:], strict=False))
         assert up.stop(signal.SIGINT) == 0
         # every service stopped on SIGTERM, inside the grace period: none had to be killed
         assert not [ln for ln in up.lines if "did not stop in" in ln]
