@@ -54,9 +54,9 @@ def test_live_view_serves_the_robots_eye_and_the_top_view():
                     other[json.loads(msg).get("op", "?") if isinstance(msg, str)
                           else f"binary {msg[0]}"] += 1
         images = got[1]
-        assert len(images) >= 5, (f"{len(images)} images and {len(got[2])} scenes in 60 s; "
-                                  f"besides: {dict(other)}; last lines:\n"
-                                  + "\n".join(up.lines[-15:]))
+        came = (f"{len(images)} images and {len(got[2])} scenes in 60 s; besides: "
+                f"{dict(other)}; last lines:\n" + "\n".join(up.lines[-15:]))
+        assert len(images) >= 5 and got[2], came
         for img in images:
             assert (img.width, img.height, img.encoding) == (320, 240, "mono8")
             assert len(img.data) == 320 * 240
