@@ -192,11 +192,6 @@ def record_rate() -> None:
           f"enough={int(best >= loop)}", flush=True)
 
 
-FIT_FIELDS = {"tracker/flow": (msgs.FlowField, ("frame_seq", "vectors", "valid", "centers")),
-              "motor/wheels": (msgs.WheelCommand, ("frame_seq", "action", "reason")),
-              "sim/truth": (msgs.SimTruth, ("frame_seq", "velocity"))}
-
-
 def library_indexed_pairs(path: str, whole: bool = False) -> int:
     """The comparison: the mcap library's own indexed read of the three streams
     (``make_reader(...).iter_messages(topics=...)``, through the summary's chunk index), each
@@ -204,7 +199,7 @@ def library_indexed_pairs(path: str, whole: bool = False) -> int:
     the same fields fit decodes); ``whole``: every message decoded whole (``msgs.decode``).
     (Not ``record.scan``: that is ours.)"""
     from mcap.reader import make_reader
-    fields = {topics.key(s): v for s, v in FIT_FIELDS.items()}
+    fields = {topics.key(s): v for s, v in offline.FIT_FIELDS.items()}
     n = 0
     with open(path, "rb") as fh:
         for _schema, channel, message in make_reader(fh).iter_messages(topics=list(fields)):

@@ -26,10 +26,16 @@ class FitResult:
     problem: str | None
 
 
+# per stream, the message type and the fields `babyhood fit` reads of it
+FIT_FIELDS = {"tracker/flow": (msgs.FlowField, ("frame_seq", "vectors", "valid", "centers")),
+              "motor/wheels": (msgs.WheelCommand, ("frame_seq", "action", "reason")),
+              "sim/truth": (msgs.SimTruth, ("frame_seq", "velocity"))}
+
+
 def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
                ) -> tuple[babyhood.Pairs, np.ndarray, tuple[int, int], str | None]:
     """Flow fields paired with actions (and true speeds when sim/truth was recorded)."""
-    keys = {s: topics.key(s, robot) for s in ("tracker/flow", "motor/wheels", "sim/truth")}
+    keys = {s: topics.key(s, robot) for s in FIT_FIELDS}
     rec = record.Recording(path)
     payloads = record.indexed_payloads(path, list(keys.values()), rec)
     if payloads is None:  # no index (a killed recorder): the tolerant scan
@@ -38,12 +44,8 @@ def read_pairs(path: str, robot: str = topics.DEFAULT_ROBOT, settle: int = 3
     by_key: dict[str, list] = {k: [] for k in keys.values()}
     for topic, _log_time, data in payloads:  # pairing goes by frame_seq: file order will do
         by_key[topic].append(data)
-    flows = columns.decode_columns(by_key[keys["tracker/flow"]], msgs.FlowField,
-                                   ("frame_seq", "vectors", "valid", "centers"))
-    wheels = columns.decode_columns(by_key[keys["motor/wheels"]], msgs.WheelCommand,
-                                    ("frame_seq", "action", "reason"))
-    truth = columns.decode_columns(by_key[keys["sim/truth"]], msgs.SimTruth,
-                                   ("frame_seq", "velocity"))
+    flows, wheels, truth = (columns.decode_columns(by_key[keys[s]], *FIT_FIELDS[s])
+                            for s in ("tracker/flow", "motor/wheels", "sim/truth"))
     bad = len(flows.bad) + len(wheels.bad) + len(truth.bad)
     problem = rec.problem
     if not flows.groups or not wheels.groups:

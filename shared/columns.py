@@ -1,10 +1,11 @@
 """Many messages of one type decoded at once into columns: a reader of a recording's streams
 (`babyhood fit`) gets each field as one array or list instead of a message at a time.
 
-A message is in a column when ``msgs.decode_fields`` would accept it, by the same typed
-decoder and the same checks (the data's length against its shape, the named dimensions, with
-``finite`` the floats); the others are named by their place in ``Decoded.bad``. The checks
-that ``decode_fields`` makes once per message are made here once per column.
+A message is in a column when its named fields pass ``msgs.decode_fields``' checks (the typed
+decoder's, the data's length against its shape, the named dimensions, with ``finite`` the
+floats); its other fields are skipped unread, as ``decode_fields``' checked path leaves them.
+The others are named by their place in ``Decoded.bad``. The checks that ``decode_fields``
+makes once per message are made here once per column.
 """
 
 from __future__ import annotations
@@ -61,19 +62,19 @@ def decode_columns(payloads: Sequence[bytes | memoryview], cls: type[msgs.Messag
 
 def _columns(payloads: Sequence[bytes | memoryview], cls: type[msgs.Message],
              names: tuple[str, ...], finite: bool) -> Decoded:
-    decoder, fields, dims, optional = msgs.typed_fields(cls, names)
+    decoder, fields, optional = msgs.typed_fields(cls, names)
     out = Decoded()
     try:  # the common case, every message sound: the loops below run in C (map, zip, count)
         structs, where = list(map(decoder.decode, payloads)), list(range(len(payloads)))
     except msgspec.MsgspecError:
         structs, where = _one_by_one(payloads, cls, names, finite, decoder, out.bad)
     # a field added later may be missing (UNSET): decode_fields wants every field it names
-    for name in (n for n, _opt, _dt in fields if n in optional):
+    for name in optional:
         got = list(map(attrgetter(name), structs))
         if msgspec.UNSET in got:
             structs, where = _keep(structs, where, [v is not msgspec.UNSET for v in got],
                                    out.bad)
-    arrays = [(name, dtype) for name, _opt, dtype in fields if dtype is not None]
+    arrays = [(name, dtype) for name, dtype in fields if dtype is not None]
     held = {name: list(map(attrgetter(name), structs)) for name, _dt in arrays}
     sigs = list(zip(*(map(_SHAPE, held[name]) for name, _dt in arrays), strict=True)) \
         if arrays else [()] * len(structs)
@@ -82,7 +83,7 @@ def _columns(payloads: Sequence[bytes | memoryview], cls: type[msgs.Message],
         members = (list(range(len(structs))) if len(distinct) == 1 else
                    [k for k, s in enumerate(sigs) if s == sig])
         shape_of = dict(zip((n for n, _dt in arrays), sig, strict=True))
-        if not _dims_agree(dims, shape_of):
+        if msgs.dims_clash(cls, shape_of) is not None:
             out.bad.extend(where[k] for k in members)
             continue
         # each array's data as long as its shape says, else the message is bad
@@ -109,7 +110,7 @@ def _columns(payloads: Sequence[bytes | memoryview], cls: type[msgs.Message],
                 ok &= np.isfinite(stack.reshape(len(members), -1)).all(axis=1)
             values[name] = stack
         group = [structs[k] for k in members] if len(members) < len(structs) else structs
-        for name, _opt, dtype in fields:
+        for name, dtype in fields:
             if dtype is None:
                 values[name] = list(map(attrgetter(name), group))
         if not ok.all():  # floats that are not finite: those messages are bad
@@ -163,13 +164,3 @@ def _keep(structs: list, where: list[int], keep: list[bool], bad: list[int]
     bad.extend(w for w, k in zip(where, keep, strict=True) if not k)
     return ([s for s, k in zip(structs, keep, strict=True) if k],
             [w for w, k in zip(where, keep, strict=True) if k])
-
-
-def _dims_agree(dims: tuple[tuple[str, int, str], ...], shapes: dict[str, tuple]) -> bool:
-    """Whether the arrays of ``shapes`` agree on every dimension they name (``Spec.shape``)."""
-    seen: dict[str, int] = {}
-    for name, axis, dim in dims:
-        shape = shapes.get(name)
-        if shape is not None and seen.setdefault(dim, shape[axis]) != shape[axis]:
-            return False
-    return True

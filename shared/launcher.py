@@ -236,17 +236,22 @@ class Launcher:
             child.spare_due = float("inf")
             self.say(f"standby {child.spec.name} pid={child.spare.pid}")
 
+    @staticmethod
+    def _dismiss(spare: subprocess.Popen) -> None:
+        """Close a standby's stdin: it exits (``service.wait_for_go``)."""
+        try:
+            if spare.stdin is not None:
+                spare.stdin.close()
+        except OSError:
+            pass
+
     def _drop_spare(self, child: Child) -> None:
         """Close a child's standby (its stdin: it exits) and wait for it."""
         self._stop_listening(child)
         spare, child.spare = child.spare, None
         if spare is None:
             return
-        try:
-            if spare.stdin is not None:
-                spare.stdin.close()
-        except OSError:
-            pass
+        self._dismiss(spare)
         try:
             spare.wait(timeout=STOP_GRACE)
         except subprocess.TimeoutExpired:
@@ -318,11 +323,8 @@ class Launcher:
         sent), SIGKILL what is left after the grace period."""
         deadline = time.monotonic() + STOP_GRACE
         for c in self.children:  # a standby exits when its stdin closes; SIGTERM too, below
-            if c.spare is not None and c.spare.stdin is not None:
-                try:
-                    c.spare.stdin.close()
-                except OSError:
-                    pass
+            if c.spare is not None:
+                self._dismiss(c.spare)
         services = [c.proc for c in self.children if c.proc is not None
                     and c.spec.name != "recorder"] + [c.spare for c in self.children
                                                       if c.spare is not None]

@@ -568,33 +568,41 @@ def _check_dims(cls: type[Message], values: dict[str, Any]) -> None:
     """MessageError when two arrays of ``values`` disagree on a named dimension of their
     shapes (``Spec.shape``: a flow's vectors and its validity on the grid's rows); the checked
     paths' check (the typed one is written out by codegen)."""
+    clash = dims_clash(cls, {n: v.shape for n, v in values.items() if isinstance(v, np.ndarray)})
+    if clash is not None:
+        raise MessageError(clash)
+
+
+def dims_clash(cls: type[Message], shapes: dict[str, tuple[int, ...]]) -> str | None:
+    """What is wrong when arrays of these shapes (field name -> shape; a field not there is
+    not asked for, or left out by an older sender) disagree on a named dimension of a type
+    (``Spec.shape``); None when they agree."""
     seen: dict[str, tuple[str, int]] = {}
     for name, axis, dim in _dims(cls):
-        arr = values.get(name)
-        if arr is None:  # not asked for (decode_fields), or left out by an older sender
+        shape = shapes.get(name)
+        if shape is None:
             continue
-        first = seen.setdefault(dim, (name, arr.shape[axis]))
-        if first[1] != arr.shape[axis]:
-            raise MessageError(f"field {name!r} has shape {arr.shape}: its {dim} is "
-                               f"{arr.shape[axis]}, field {first[0]!r}'s {first[1]}")
+        first = seen.setdefault(dim, (name, shape[axis]))
+        if first[1] != shape[axis]:
+            return (f"field {name!r} has shape {shape}: its {dim} is {shape[axis]}, field "
+                    f"{first[0]!r}'s {first[1]}")
+    return None
 
 
 def typed_fields(cls: type[Message], names: tuple[str, ...]
-                 ) -> tuple[Any, list[tuple[str, bool, np.dtype | None]],
-                            tuple[tuple[str, int, str], ...], frozenset[str]]:
+                 ) -> tuple[Any, list[tuple[str, np.dtype | None]], frozenset[str]]:
     """A typed decoder of only ``names`` of a type (with ``_type`` and ``_v``; the other fields
     skipped unread, as ``decode_fields``' checked path leaves them), for readers of many
-    messages at once (``columns``): the decoder, the fields (name, may it be missing, an
-    array's dtype), the named dimensions (field, axis, name) and the fields that may be
-    missing from the wire (left UNSET)."""
+    messages at once (``columns``): the decoder, the fields (name, an array's dtype or None)
+    and those of them that may be missing from the wire (left UNSET)."""
     found = _SOME.get((cls, names))
     if found is None:
-        fspecs, added = specs(cls), _added(cls)
-        st = wire.struct(cls.TYPE, SCHEMA_VERSION, {n: fspecs[n] for n in names},
-                         added & frozenset(names), tagged=False, others=True)
-        fields = [(n, False, _dtype(fspecs[n].dtype) if fspecs[n].kind == "array" else None)
+        fspecs, later = specs(cls), _added(cls) & frozenset(names)
+        st = wire.struct(cls.TYPE, SCHEMA_VERSION, {n: fspecs[n] for n in names}, later,
+                         tagged=False, others=True)
+        fields = [(n, _dtype(fspecs[n].dtype) if fspecs[n].kind == "array" else None)
                   for n in names]
-        found = _SOME[cls, names] = (msgspec.msgpack.Decoder(st), fields, _dims(cls), added)
+        found = _SOME[cls, names] = (msgspec.msgpack.Decoder(st), fields, later)
     return found
 
 

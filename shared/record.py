@@ -286,10 +286,11 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
     rec.channels.update(summary.channels)
     wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in set(streams)}
 
-    head, message = _RECORD_HEAD.unpack_from, _MESSAGE_KEY.unpack_from
-
     def walk() -> Iterator[tuple[str, int, bytes]]:
         dec = zstandard.ZstdDecompressor()
+        # the loop of every record below: its names bound once
+        record_head, message_head = _RECORD_HEAD.unpack_from, _MESSAGE_KEY.unpack_from
+        hsize, msize = _RECORD_HEAD.size, _MESSAGE_HEAD.size
         with open(path, "rb") as fh:
             for ci in summary.chunk_indexes:
                 if not wanted.keys() & ci.message_index_offsets.keys():
@@ -299,10 +300,9 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
                     chunk, _end = salvage.chunk_from(fh.read(ci.chunk_length), 0)
                     data = salvage.chunk_data(chunk, dec)
                     found = []
-                    add, record_head, message_head = found.append, head, message
-                    hsize, msize = _RECORD_HEAD.size, _MESSAGE_HEAD.size
+                    add = found.append
                     off, end = 0, len(data)
-                    while off < end:  # the loop of every record: names bound locally
+                    while off < end:
                         op, length = record_head(data, off)
                         off += hsize
                         if off + length > end:

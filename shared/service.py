@@ -31,7 +31,7 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
     return p
 
 
-def wait_for_go(ready_fd: int | None, stdin=None) -> bool:
+def wait_for_go(ready_fd: int | None) -> bool:
     """In a warm standby process (the launcher's, ``STANDBY`` set): say on ``ready_fd`` that it
     is imported and warmed, then wait for the launcher's word to take over a service that died;
     False when the launcher closed the pipe instead (not needed any more)."""
@@ -41,7 +41,7 @@ def wait_for_go(ready_fd: int | None, stdin=None) -> bool:
             os.close(ready_fd)
         except OSError:  # the launcher stopped listening: it will not need this one
             return False
-    line = (stdin or sys.stdin).readline()
+    line = sys.stdin.readline()
     return line.strip() == "go"
 
 
