@@ -27,7 +27,7 @@ import zenoh
 
 from roboinfant import bus, liveliness, topics
 from roboinfant.graph import Graph, ServiceSpec
-from roboinfant.service import EXIT_CONFIG, EXIT_FINISHED, EXIT_REPLACED, STANDBY
+from roboinfant.service import EXIT_CONFIG, EXIT_DISMISSED, EXIT_FINISHED, EXIT_REPLACED, STANDBY
 from roboinfant.signals import StopSignals
 
 SEEDED = {"world_sim", "learner"}
@@ -180,6 +180,17 @@ class Launcher:
             os.close(child.spare_ready)
             child.spare_ready = None
 
+    def _said_warm(self, child: Child) -> bool:
+        """Whether a child's standby has said "warm" (read now if it is on the pipe)."""
+        if child.spare_ready is None:
+            return True
+        try:
+            said = os.read(child.spare_ready, 16)
+        except BlockingIOError:
+            return False
+        self._stop_listening(child)
+        return bool(said)
+
     def _warming(self) -> bool:
         """Whether a standby is still importing (one at a time: five at once would take the
         running loop's CPU for a second); a standby that said "warm", or closed its pipe, is
@@ -201,7 +212,10 @@ class Launcher:
 
     def _start(self, child: Child) -> None:
         if child.spare is not None and child.spare.poll() is None:
-            try:  # the standby takes over at once: it has imported and warmed already
+            # the standby takes over at once: imported and warmed already, or on its way there
+            # (it runs as soon as it is warm: "go" waits on its stdin, service.wait_for_go)
+            warm = self._said_warm(child)
+            try:
                 assert child.spare.stdin is not None
                 child.spare.stdin.write("go\n")
                 child.spare.stdin.flush()
@@ -212,7 +226,8 @@ class Launcher:
                 child.spare = child.spare_reader = None
                 self._stop_listening(child)
                 child.spare_due = time.monotonic() + (self.standby_after or 0.0)
-                self.say(f"started {child.spec.name} pid={child.proc.pid} (its standby)")
+                self.say(f"started {child.spec.name} pid={child.proc.pid} (its standby"
+                         + ("" if warm else ", still warming: it runs once warm") + ")")
                 return
         self._drop_spare(child)
         child.proc, child.reader = self._popen(child, standby=False)
@@ -298,6 +313,11 @@ class Launcher:
             if code == EXIT_FINISHED:
                 child.next_start = float("inf")
                 self.say(f"{child.spec.name} finished (its source ended); not restarting it")
+                continue
+            if code == EXIT_DISMISSED:  # a standby that never ran: no crash, not counted
+                child.next_start = time.monotonic()
+                self.say(f"{child.spec.name} pid={proc.pid} exited before it ran (a standby "
+                         "told to stop); starting it again at once, not counted as a restart")
                 continue
             if code == EXIT_CONFIG:  # argparse's code too: the same flags would fail again
                 self.failed = (f"{child.spec.name} refused its flags or files (exit code "

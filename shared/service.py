@@ -15,6 +15,7 @@ EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one d
 EXIT_CONFIG = 2  # its flags or the files they name are bad: a restart would fail the same way
 EXIT_REPLACED = 4  # another instance took over (--replace): not to be restarted
 EXIT_FINISHED = 5  # its work is done (a camera's file ended): not to be restarted
+EXIT_DISMISSED = 6  # a standby the launcher dismissed before it ran: no crash of the service
 # set by the launcher for a service's warm standby process: the pipe it says "warm" on
 STANDBY = "ROBOINFANT_STANDBY"
 
@@ -34,13 +35,16 @@ def parser_for(service: str, cfg_cls: type) -> argparse.ArgumentParser:
 def wait_for_go(ready_fd: int | None) -> bool:
     """In a warm standby process (the launcher's, ``STANDBY`` set): say on ``ready_fd`` that it
     is imported and warmed, then wait for the launcher's word to take over a service that died;
-    False when the launcher closed the pipe instead (not needed any more)."""
+    False when the launcher closed its stdin instead (not needed any more). Only stdin decides:
+    a launcher that handed this standby a restart before it was warm has stopped listening on
+    ``ready_fd`` already, and its "go" is waiting on stdin."""
     if ready_fd is not None:
         try:
             os.write(ready_fd, b"warm")
+        except OSError:  # nobody listens any more: handed a restart early, or dismissed
+            pass
+        finally:
             os.close(ready_fd)
-        except OSError:  # the launcher stopped listening: it will not need this one
-            return False
     line = sys.stdin.readline()
     return line.strip() == "go"
 
@@ -65,7 +69,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
         if warm is not None:
             warm(cfg)
         if not wait_for_go(int(standby) if standby.isdigit() else None):
-            return 0
+            return EXIT_DISMISSED
     node = bus.Node(stands_in or service, bus_cfg)
     node.install_signal_handlers()
     node.log.info("config %s", config.describe(cfg))

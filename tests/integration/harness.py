@@ -72,6 +72,7 @@ class Up:
                      "--no-monitor", *(["--certs", certs] if certs else [])]
         self.ready_timeout = ready_timeout
         self.lines: list[str] = []
+        self.stamps: list[float] = []  # when each line came (monotonic)
         self.cond = threading.Condition()
         self.proc: subprocess.Popen | None = None
         self.sessions: list[zenoh.Session] = []
@@ -91,8 +92,31 @@ class Up:
         assert self.proc is not None and self.proc.stdout is not None
         for line in self.proc.stdout:
             with self.cond:
+                self.stamps.append(time.monotonic())
                 self.lines.append(line.rstrip("\n"))
                 self.cond.notify_all()
+
+    def when(self, pattern: str, start: int = 0) -> float:
+        """When the first output line matching ``pattern`` (from ``start``) came (monotonic)."""
+        rx = re.compile(pattern)
+        with self.cond:
+            return next(t for ln, t in zip(self.lines[start:], self.stamps[start:], strict=True)
+                        if rx.search(ln))
+
+    def children(self) -> list[int]:
+        """The pids whose parent is the launcher, now (its services and standbys)."""
+        assert self.proc is not None
+        out = []
+        for d in os.listdir("/proc"):
+            if d.isdigit():
+                try:
+                    with open(f"/proc/{d}/stat") as fh:
+                        fields = fh.read().rsplit(")", 1)[1].split()
+                except (FileNotFoundError, ProcessLookupError):
+                    continue
+                if int(fields[1]) == self.proc.pid and fields[0] != "Z":
+                    out.append(int(d))
+        return out
 
     def last_line(self, pattern: str) -> int:
         """The index of the last output line so far matching ``pattern`` (0 when none does)."""

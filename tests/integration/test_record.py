@@ -142,6 +142,70 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
         router.close()
 
 
+def _recorded(path: str, stream: str, start: float, end: float) -> list[tuple[float, int]]:
+    """(seconds from the stream's first message, seq) of a recording's window of one stream."""
+    got = [(m.log_time, m.sequence) for _, m in record.messages(path, [topics.key(stream)])]
+    return [((t - got[0][0]) / 1e9, sq) for t, sq in got if start <= (t - got[0][0]) / 1e9 <= end]
+
+
+def test_replay_options_do_what_they_say(recording):
+    """--rate scales the recorded timing (both ways), --start/--end pick the window,
+    --streams only those, --loop plays the window again until stopped."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    sub_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    heard: list[tuple[float, str, int]] = []
+    cond = threading.Condition()
+
+    def on(sample) -> None:
+        with cond:
+            heard.append((time.monotonic(), str(sample.key_expr).split("r0/", 1)[1],
+                          sample.source_info.source_sn if sample.source_info else -1))
+            cond.notify_all()
+
+    def replay(*flags: str) -> list[tuple[float, str, int]]:
+        with cond:
+            heard.clear()
+        r = subprocess.run(CLI + ["replay", recording, *flags, "--connect", endpoint],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        sent = int(r.stdout.split("replayed ")[1].split()[0])
+        with cond:
+            assert cond.wait_for(lambda: len(heard) >= sent, timeout=30), (len(heard), sent)
+            return list(heard)
+    try:
+        sub = sub_session.declare_subscriber(topics.key("**"), on)
+        want = _recorded(recording, "camera/frame", 1.0, 3.0)
+        got = replay("--rate", "4", "--start", "1", "--end", "3", "--streams", "camera/frame")
+        assert {st for _, st, _ in got} == {"camera/frame"} and len(got) == len(want) > 50
+        span_rec, span_got = want[-1][0] - want[0][0], got[-1][0] - got[0][0]
+        assert 0.15 * span_rec < span_got < 0.6 * span_rec, (span_got, span_rec)  # 1/4
+        want = _recorded(recording, "motor/wheels", 0.0, 0.4)
+        got = replay("--rate", "0.5", "--end", "0.4", "--streams", "motor/wheels")
+        assert len(got) == len(want) > 5 and {st for _, st, _ in got} == {"motor/wheels"}
+        assert got[-1][0] - got[0][0] >= 1.6 * (want[-1][0] - want[0][0])  # twice as long
+        with cond:
+            heard.clear()
+        n = len(_recorded(recording, "motor/wheels", 0.0, 0.2))
+        p = subprocess.Popen(CLI + ["replay", recording, "--fast", "--loop", "--end", "0.2",
+                                    "--streams", "motor/wheels", "--connect", endpoint],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            with cond:  # the window, three times over
+                assert cond.wait_for(lambda: len(heard) >= 3 * n, timeout=60), len(heard)
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=30)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+        assert p.returncode == 0, err
+        assert int(out.split("replayed ")[1].split()[0]) >= 3 * n
+        sub.undeclare()
+    finally:
+        sub_session.close()
+        router.close()
+
+
 @pytest.mark.alone  # the loss it bounds grows with the recorder's backlog under another's load
 def test_killed_recorder_loses_at_most_its_flush_period_and_a_chunk(tmp_path):
     path = str(tmp_path / "killed.mcap")
@@ -225,6 +289,12 @@ def test_damaged_files_give_one_line_errors(recording, tmp_path, damage, capsys)
         out = str(tmp_path / "r.mcap")
         assert cli.main(["recover", path, "-o", out]) == 0
         assert record.info(out)[0].problem is None
+        # the run's metadata survives: the recovered file can be rerun from its flags
+        with open(recording, "rb") as a, open(out, "rb") as b:
+            runs = [{m.name: m.metadata for m in make_reader(fh).iter_metadata()}
+                    for fh in (a, b)]
+        assert runs[1]["roboinfant.run"] == runs[0]["roboinfant.run"]
+        assert runs[1]["roboinfant.summary"]["recovered_from"] == os.path.abspath(path)
 
 
 @pytest.mark.skipif(os.geteuid() != 0 or shutil.which("mount") is None,

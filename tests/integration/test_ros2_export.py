@@ -50,10 +50,13 @@ def test_the_bag_holds_the_streams_as_ros2_types(recording, tmp_path):
         assert types["/tf"] == "tf2_msgs/msg/TFMessage"
         assert types["/r0/json/sim/event"] == "std_msgs/msg/String"
         assert counts["/r0/camera/image_raw"] == FRAMES == counts["/r0/odom"]
-        first = {}
+        first, every = {}, {}
         for conn, stamp, raw in reader.messages():
             if conn.topic not in first:
                 first[conn.topic] = (stamp, ts.deserialize_cdr(raw, conn.msgtype))
+            if conn.topic in ("/r0/odom", "/tf", "/r0/camera/camera_info"):
+                every.setdefault(conn.topic, []).append(
+                    (stamp, ts.deserialize_cdr(raw, conn.msgtype)))
     frame = _first(recording, "camera/frame")
     stamp, image = first["/r0/camera/image_raw"]
     assert image.encoding == "mono8" and (image.height, image.width) == frame.image.shape
@@ -69,6 +72,38 @@ def test_the_bag_holds_the_streams_as_ros2_types(recording, tmp_path):
     odom = first["/r0/odom"][1]
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx(
         tuple(truth.pose[:2]))
+    # CameraInfo as image_proc and RViz read it: the image's size (height rows, width
+    # columns), K row-major [fx 0 cx; 0 fy cy; 0 0 1] with the centre of a 320 x 240 image,
+    # P = [K | 0], the image's frame and stamp
+    h, w = frame.image.shape
+    for st, info in every["/r0/camera/camera_info"][:1]:
+        assert (info.height, info.width) == (h, w) and st == stamp
+        k = np.asarray(info.k).reshape(3, 3)
+        assert k[0, 0] == k[1, 1] > 0 and k[0, 1] == k[1, 0] == 0 and list(k[2]) == [0, 0, 1]
+        assert (k[0, 2], k[1, 2]) == ((w - 1) / 2, (h - 1) / 2)
+        assert np.array_equal(np.asarray(info.p).reshape(3, 4), np.hstack([k, np.zeros((3, 1))]))
+        assert info.header.frame_id == image.header.frame_id == "camera"
+        assert info.distortion_model == "plumb_bob" and not np.any(info.d)
+    # odometry and tf: the heading as a unit quaternion about z, every message (the robot
+    # babbles: it turns both ways), stamped with its truth's sim time
+    truths = [msgs.decode(m.data) for _, m in record.messages(
+        recording, [record.stream_key("sim/truth")], record.Recording(recording))]
+    assert len(every["/r0/odom"]) == len(truths) == len(every["/tf"])
+    headings = []
+    for (st, od), (_, tf), tr in zip(every["/r0/odom"], every["/tf"], truths, strict=True):
+        x, y, th = tr.pose
+        t = tf.transforms[0]
+        assert st == round(tr.t * 1e9) and (od.header.frame_id, od.child_frame_id) == (
+            "odom", "base_link") == (t.header.frame_id, t.child_frame_id)
+        for q in (od.pose.pose.orientation, t.transform.rotation):
+            assert (q.x, q.y) == (0, 0) and q.z ** 2 + q.w ** 2 == pytest.approx(1.0)
+            yaw = 2 * np.arctan2(q.z, q.w)
+            assert np.angle(np.exp(1j * (yaw - th))) == pytest.approx(0, abs=1e-9)
+        assert (t.transform.translation.x, t.transform.translation.y) == pytest.approx((x, y))
+        assert od.twist.twist.linear.x == pytest.approx(tr.velocity[0])
+        assert od.twist.twist.angular.z == pytest.approx(tr.velocity[1])
+        headings.append(th)
+    assert np.ptp(headings) > 0.1  # the run turned: a heading's convention was tested
     # the other reader: mcap-ros2-support decodes the same bytes from the bag's MCAP file
     seen = 0
     for m2 in read_ros2_messages(str(bag / "bag.mcap"), topics=["/r0/camera/image_raw"]):

@@ -86,6 +86,46 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
         assert "stopped all services; exit code 0" in up.lines[-1]
 
 
+def test_a_restart_handed_a_standby_still_warming_runs_it_and_counts_one_restart():
+    """A crash while its standby is still importing: the restart takes the standby, which runs
+    once it is warm (it does not exit for want of the pipe the launcher stopped reading), and
+    nothing else is counted against the restart limit. ``--standby-after`` waits its seconds."""
+    with Up("--duration", "600", "--standby-after", "1.5", "--max-restarts", "1") as up:
+        ready = up.when(r"\[launcher\] ready:")
+        spare = int(up.wait_line(r"\[launcher\] standby tracker pid=(\d+)$", 60).group(1))
+        os.kill(spare, signal.SIGSTOP)  # held in its imports: it cannot have said "warm" yet
+        try:
+            assert not [ln for ln in up.lines if f"standby tracker pid={spare} warm" in ln]
+            first = up.when(r"\[launcher\] standby \w+ pid=\d+$")
+            assert first - ready >= 1.5  # --standby-after: none before its seconds
+            start = len(up.lines)
+            old = up.pids()["tracker"][-1]
+            os.kill(old, signal.SIGKILL)
+            up.wait_line(rf"\[launcher\] started tracker pid={spare} \(its standby, still "
+                         "warming", 30, start)
+        finally:
+            os.kill(spare, signal.SIGCONT)
+        up.wait_line(r"\[tracker +\] .*config", 60, start)  # it runs: its node opened
+        h = health_of(up, "tracker", lambda h: h.pid == spare and
+                      h.published.get("tracker/flow", 0) >= 30, timeout=60)
+        assert h.pid == spare and alive(spare) and not alive(old)
+        text = "\n".join(up.lines[start:])
+        assert "restart 1/1" in text and "restart 2/" not in text and "giving up" not in text
+        assert "exited before it ran" not in text and up.proc.poll() is None
+        assert up.stop() == 0
+
+
+def test_no_standby_starts_no_standby_process():
+    """``--no-standby``: no standby line, and only the services are the launcher's children,
+    also well past ``--standby-after``."""
+    with Up("--duration", "600", "--no-standby", "--standby-after", "0.1") as up:
+        health_of(up, "motor", lambda h: h.uptime > 3.0, timeout=60)
+        assert not [ln for ln in up.lines if "[launcher] standby" in ln]
+        pids = {p for ps in up.pids().values() for p in ps}
+        assert set(up.children()) == pids and len(pids) == len(SERVICES)
+        assert up.stop() == 0
+
+
 def test_malformed_messages_are_counted_never_fatal():
     with Up("--duration", "600") as up:
         s = up.session()
@@ -173,17 +213,23 @@ def test_introspection_commands():
         assert up.stop() == 0
 
 
-def test_a_service_that_keeps_crashing_is_named_and_everything_stops():
-    with Up("--max-restarts", "1", "--duration", "600") as up:
-        for k in range(2):  # killed twice: restarted once, then the launcher gives up
+def test_a_service_that_keeps_crashing_backs_off_is_named_and_everything_stops():
+    """Killed as soon as it is back, four times: restarted at once, then after 0.25 s and 0.5 s
+    (the back-off doubling), then the launcher gives up on it."""
+    with Up("--max-restarts", "3", "--duration", "600") as up:
+        waited = []
+        for k in range(4):  # killed four times: restarted three times, then it gives up
             start = len(up.lines)
             subprocess.run(["kill", "-9", str(up.pids()["motor"][-1])], check=True)
-            if k == 0:
+            if k < 3:
                 up.wait_line(r"\[launcher\] started motor pid=", 30, start)
+                waited.append(up.when(r"\[launcher\] started motor pid=", start)
+                              - up.when(r"\[launcher\] motor exited with code -9", start))
                 up.wait_line(r"\[motor +\] .*config", 30, start)
         assert up.proc.wait(timeout=30) == 1
     text = "\n".join(up.lines)
-    assert "motor exited with code -9 and was restarted 1 times already; giving up" in text
+    assert "motor exited with code -9 and was restarted 3 times already; giving up" in text
+    assert "restart 1/3 in 0.00 s" in text and waited[1] >= 0.24 and waited[2] >= 0.49, waited
     assert not [p for ps in up.pids().values() for p in ps if alive(p)]
 
 

@@ -51,3 +51,29 @@ def test_the_step_limit_is_a_timeout_and_the_world_may_end_it_first():
     a.observe(101, True, 160.0, 40.0)
     end = a.close()  # the parents started the next one: a timeout of the frames seen
     assert end is not None and not end.success and end.frames == 1
+
+
+def test_each_decision_backs_up_the_next_decisions_value_by_eq6():
+    """Online learning mid-episode (not only at the contact): when the next decision comes,
+    the last one's Q(s, a) moves by eq. (6) toward gamma max_a' Q(s', a'), with reward 0; the
+    contact's update is eq. (6) with reward 1 and no bootstrap."""
+    q = np.random.default_rng(3).random((pursuit.N_STATES, pursuit.N_ACTIONS))
+    a = PursuitAgent(pursuit.PursuitConfig(max_steps=50), q, learn=True, epsilon=0.0)
+    alpha, gamma, fpa = a.cfg.alpha_min, a.cfg.gamma, a.cfg.frames_per_action
+    a.begin(0)
+    a.observe(0, True, 60.0, 20.0)
+    s0, a0 = a.last
+    held = a.q.copy()
+    for k in range(1, fpa):
+        a.observe(k, True, 60.0, 20.0)
+    assert np.array_equal(a.q, held)  # nothing learnt while an action is held
+    a.observe(fpa, True, 250.0, 70.0)  # the next decision, in another state
+    s1, a1 = a.last
+    assert s1 != s0
+    expect = held.copy()
+    expect[s0, a0] = (1 - alpha) * held[s0, a0] + alpha * (0.0 + gamma * held[s1].max())
+    assert np.allclose(a.q, expect, rtol=0, atol=1e-12)
+    a.contact(fpa + 1)
+    a.observe(fpa + 1, True, 250.0, 70.0)
+    expect[s1, a1] = (1 - alpha) * expect[s1, a1] + alpha * 1.0
+    assert np.allclose(a.q, expect, rtol=0, atol=1e-12)

@@ -207,3 +207,55 @@ def test_forged_messages_on_every_stream_are_rejected_counted_never_delivered():
     finally:
         router.close()
 
+
+
+def test_messages_parked_for_a_token_keep_their_order_when_the_token_comes_in():
+    """On a real bus, at the token's arrival: a message that comes while the token is being
+    heard (the watcher knows it, the parked ones are not handed on yet) waits behind them."""
+    import threading
+
+    import zenoh
+
+    from tests.integration.harness import free_endpoint
+    ep = free_endpoint()
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    try:
+        with bus.Node("tracker", bus.BusConfig(connect=(ep,))) as node:
+            got, done = [], threading.Event()
+
+            def on_frame(m: msgs.Frame) -> None:
+                got.append(m.frame_seq)
+                if len(got) == 6:
+                    done.set()
+            node.subscribe("camera/frame", on_frame)
+            sender = bus.open_session(bus.BusConfig(connect=(ep,)))
+            try:
+                pub = sender.declare_publisher(topics.key("camera/frame", node.robot))
+                zid = str(sender.zid())
+
+                def between(service: str, z: str) -> None:
+                    """The token is known, its parked messages not released yet: frame 5."""
+                    if service == "world_sim" and z == zid:
+                        pub.put(frame(5), source_info=zenoh.SourceInfo(pub.id, 5))
+                        deadline = time.monotonic() + 5.0
+                        while time.monotonic() < deadline and len(got) + sum(
+                                len(w) for w in node._parked._waiting.values()) < 6:
+                            time.sleep(0.001)
+                node._live._listeners.insert(0, between)  # before the node's own release
+                for k in range(5):  # no token yet: parked
+                    pub.put(frame(k), source_info=zenoh.SourceInfo(pub.id, k))
+                deadline = time.monotonic() + 5.0
+                while sum(len(w) for w in node._parked._waiting.values()) < 5:
+                    assert time.monotonic() < deadline, "the first five were never parked"
+                    time.sleep(0.005)
+                assert got == []
+                token = sender.liveliness().declare_token(
+                    topics.liveliness_key("world_sim", node.robot, ("elsewhere", 1))
+                    + f"/{zid}")
+                assert done.wait(10.0), got
+                token.undeclare()
+            finally:
+                sender.close()
+            assert got == [0, 1, 2, 3, 4, 5] and not node.rejected
+    finally:
+        router.close()

@@ -36,7 +36,8 @@ def _run(frames: int = 6):
         out.append(("tracker/obstacles", msgs.ObstacleCandidates(
             **h, boxes=np.array([[10, 20, 30, 40]], np.float32), scores=np.ones(1, np.float32))))
         out.append(("sim/truth", msgs.SimTruth(
-            **h, episode=0, pose=np.array([0.1 * k, 0.0, 0.2]), velocity=np.zeros(2),
+            **h, episode=0, pose=np.array([0.1 * k, 0.05 * k, 0.2 + 0.4 * k]),
+            velocity=np.zeros(2),
             wheels=np.zeros(2), env="youth", target=np.array([0.7, 0.1, 0.05]),
             target_box=np.zeros(0, np.float32), obstacles=np.array([[0.4, 0.1, 0.06, 0.3]]),
             obstacle_boxes=np.zeros((1, 4), np.float32), collisions=0)))
@@ -113,6 +114,30 @@ def test_export_decodes_every_schema_and_keeps_the_image_bytes(tmp_path):
     scene = by_topic["/r0/scene"][-1][3]
     ids = [e.id for e in scene.entities]
     assert ids == ["robot", "ball", "obstacles"] and len(scene.entities[2].cylinders) == 1
+    # the conventions a viewer reads: world -> base_link at the robot's pose, the heading as a
+    # unit quaternion about z (yaw = 2 atan2(z, w)), the scene in metres in the world frame
+    truths = [m for s, m in items if s == "sim/truth"]
+    for (*_, tf), (*_, sc), tr in zip(by_topic["/r0/tf"], by_topic["/r0/scene"], truths,
+                                      strict=True):
+        x, y, th = tr.pose
+        assert (tf.parent_frame_id, tf.child_frame_id) == ("world", "base_link")
+        assert (tf.translation.x, tf.translation.y, tf.translation.z) == pytest.approx((x, y, 0))
+        for q in (tf.rotation, sc.entities[0].arrows[0].pose.orientation,
+                  sc.entities[0].cylinders[0].pose.orientation):
+            assert (q.x, q.y) == (0, 0) and q.z ** 2 + q.w ** 2 == pytest.approx(1.0)
+            assert 2 * np.arctan2(q.z, q.w) == pytest.approx(th)
+        robot, ball, obstacles = sc.entities
+        assert robot.frame_id == ball.frame_id == obstacles.frame_id == "world"
+        p = robot.arrows[0].pose.position
+        assert (p.x, p.y) == pytest.approx((x, y))
+        bx, by, br = tr.target
+        p = ball.spheres[0].pose.position
+        assert (p.x, p.y, p.z, ball.spheres[0].size.x) == pytest.approx((bx, by, br, 2 * br))
+        ox, oy, orad, oh = tr.obstacles[0]
+        c = obstacles.cylinders[0]
+        assert (c.pose.position.x, c.pose.position.y, c.pose.position.z) == pytest.approx(
+            (ox, oy, oh / 2))
+        assert (c.size.x, c.size.z) == pytest.approx((2 * orad, oh))
     log = by_topic["/r0/log"][0][3]
     assert "collision" in log.message and log.level == 3  # WARNING
     assert dst.with_suffix(".mcap.part").exists() is False

@@ -31,7 +31,10 @@ def test_found_accurate_lost_on_the_right_side_and_found_again():
             lost_sides.append(seen.lost_side)
             was_lost = True
     e = np.array(errs)
-    assert e[:, :2].max() <= 3.0 and e[:, 2].max() <= 4.0  # within a few pixels
+    assert e[:, :2].max() <= 3.0  # within a few pixels
+    # the size refined between the scales (a parabola through three scores): 2.5 px at most
+    # and 1.0 px on average here, 1.4 px on average unrefined, 3.3 px at most run backwards
+    assert e[:, 2].max() <= 3.0 and e[:, 2].mean() <= 1.2, (e[:, 2].max(), e[:, 2].mean())
     assert lost_sides and set(lost_sides) == {"right"}
     assert refound  # the whole-image search found it again when it came back
 
