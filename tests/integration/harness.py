@@ -58,18 +58,19 @@ class Up:
 
     def __init__(self, *args: str, ready_timeout: float = 120.0, listen: str | None = None,
                  connect: str | None = None, certs: str | None = None,
-                 prefix: tuple[str, ...] = ()) -> None:
+                 prefix: tuple[str, ...] = (), monitor: bool = False) -> None:
         """``connect``: join the router there (a host of a multi-host graph) instead of
         embedding one on ``listen`` (default: a free loopback port); ``certs``: a secured
         bus (the test's sessions show the observer's certificate); ``prefix``: run it under
-        e.g. ``ip netns exec NAME``."""
+        e.g. ``ip netns exec NAME``; ``monitor``: with up's status block."""
         self.endpoint = connect or listen or free_endpoint()
         self.certs = certs
         if certs:
             self.endpoint = "tls/" + self.endpoint.split("/", 1)[1]
         where = ["--connect", connect] if connect else ["--listen", self.endpoint]
         self.argv = [*prefix, sys.executable, "-u", "-m", "roboinfant.cli", "up", *args, *where,
-                     "--no-monitor", *(["--certs", certs] if certs else [])]
+                     "--monitor" if monitor else "--no-monitor",
+                     *(["--certs", certs] if certs else [])]
         self.ready_timeout = ready_timeout
         self.lines: list[str] = []
         self.stamps: list[float] = []  # when each line came (monotonic)

@@ -126,6 +126,35 @@ def test_no_standby_starts_no_standby_process():
         assert up.stop() == 0
 
 
+def test_robot_duration_and_monitor_do_what_they_say():
+    """``--robot`` puts every stream and token under its name, ``--duration`` stops the run by
+    itself that long after ready (exit 0), and the monitor prints the robot's rates."""
+    with Up("--robot", "r7", "--duration", "6", monitor=True) as up:
+        mine = Collector(up.session(), ["camera/frame", "motor/wheels"], robot="r7")
+        other = Collector(up.session(), ["camera/frame"], robot="r0")
+        mine.wait(lambda m: len(m["motor/wheels"]) >= 20, timeout=60)
+        assert up.proc.wait(timeout=60) == 0
+        assert not other.snapshot("camera/frame")
+        mine.close()
+        other.close()
+    ran = up.when(r"\[launcher\] duration of 6 s reached") - up.when(r"\[launcher\] ready:")
+    assert ran >= 5.95, ran
+    status = [ln for ln in up.lines if ln.startswith("── sim t=")]
+    assert any(re.search(r"camera/frame [1-9]\d*/s", ln) for ln in status), status[-3:]
+
+
+def test_ready_timeout_gives_up_on_services_not_alive_in_time():
+    """``--ready-timeout``: services that cannot be alive that soon (their imports alone take
+    longer) are named, the run fails, and nothing is left running."""
+    up = Up("--ready-timeout", "0.3", "--duration", "5", ready_timeout=30)
+    with pytest.raises(AssertionError):
+        up.__enter__()
+    assert up.proc.wait(timeout=30) == 1
+    assert any(re.search(r"\[launcher\] not alive after 0 s: ", ln) for ln in up.lines)
+    up.__exit__(None, None, None)
+    assert not [p for ps in up.pids().values() for p in ps if alive(p)]
+
+
 def test_malformed_messages_are_counted_never_fatal():
     with Up("--duration", "600") as up:
         s = up.session()
