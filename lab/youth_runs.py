@@ -308,9 +308,13 @@ def _figures(d: str, env, env_name: str, seeds: list[int], out: dict, policy,
     drawn = [layouts.draw(env, s) for s in seeds[:4]]
     y4 = out["youth"]
     paths = [os.path.join(d, "fig13_coordinated.png"), os.path.join(d, "fig12b_avoidance.png")]
+    # pursuit alone as the baseline ran it, or on the drawn rooms (--no-baseline ran none)
+    alone = out["pursuit"] if "pursuit" in out else youth.run(
+        GeometricYouth(geometric_youth(env_name, table)(seeds[:4]), policy.geometry), policy,
+        "pursuit", policy.cfg.max_steps, seed=seed)
     youth_figures.top_views(paths[0], "Fig. 13: coordinated (thick: the detour; rings: the "
                             "memory) vs pursuit alone", drawn,
-                            {"youth": y4.paths[:4], "pursuit only": out["pursuit"].paths[:4]},
+                            {"youth": y4.paths[:4], "pursuit only": alone.paths[:4]},
                             held={"youth": (y4.active or [])[:4]},
                             remembered=(y4.remembered or [])[:4])
     avoiding = youth.run(GeometricYouth(geometric_youth(env_name, table)(seeds[:4]),

@@ -63,6 +63,8 @@ def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     """Success rate and mean steps of a policy beside a random policy's; EVAL line."""
+    world = world_of(args)
+    unused_flags(args, args.task, "pixels" if args.task == "detection" else world)
     if args.task == "detection":
         from roboinfant.cli.youth import cmd_eval_detection
         return cmd_eval_detection(args)
@@ -76,7 +78,6 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.env is None:
         args.env = "target"
     from roboinfant.lab import childhood_runs
-    world = world_of(args)
     if world == "local" and args.record:
         raise CliError("--record: the local bus has no recorder; use --bus")
     try:
@@ -170,6 +171,41 @@ def add_parsers(sub) -> None:
     ev.add_argument("--seed", type=at_least(0), default=100)
     from roboinfant.cli.youth import add_parsers as youth_parsers
     youth_parsers(tr, ev)
+    # each flag's names and default: what a run was given, for `unused_flags`
+    ev.set_defaults(_flags={a.dest: (tuple(a.option_strings), a.default)
+                            for a in ev._actions if a.option_strings and a.dest != "help"})
+
+
+# what each `eval` task reads, and the worlds a flag needs (any other flag given is refused:
+# a flag accepted and then ignored is a run the user did not ask for)
+EVAL_READS = {
+    "pursuit": {"policy", "episodes", "pixels", "bus", "local", "list", "listen", "bus_log",
+                "record", "baseline", "env", "seed"},
+    "youth": {"policy", "episodes", "pixels", "bus", "local", "list", "listen", "bus_log",
+              "record", "baseline", "env", "seed", "model", "figures", "learned", "reference",
+              "planner", "switch_px"},
+    "detection": {"model", "episodes", "env", "seed"},
+}
+NEEDS_WORLD = {"listen": ("bus",), "bus_log": ("bus", "local"), "record": ("bus", "local")}
+
+
+def unused_flags(args: argparse.Namespace, task: str, world: str) -> None:
+    """CliError naming the first flag given that ``task`` in ``world`` would not use."""
+    for dest, (names, default) in getattr(args, "_flags", {}).items():
+        value = getattr(args, dest, default)
+        if value == default:
+            continue
+        name = next((n for n in names if n.startswith("--no-")), names[-1]) \
+            if value is False and default is True else names[-1]
+        if dest not in EVAL_READS[task]:
+            uses = [t for t, reads in EVAL_READS.items() if dest in reads]
+            raise CliError(f"{name}: a flag of `eval {' or '.join(uses)}`, not of `eval {task}`")
+        worlds = NEEDS_WORLD.get(dest)
+        if worlds and world not in worlds:
+            raise CliError(f"{name}: only with {' or '.join('--' + w for w in worlds)}")
+    if task == "youth" and args.model and world == "geometric" and not args.figures:
+        raise CliError("--model: eval youth reads it through pixels (--pixels, --bus, --local) "
+                       "or for --figures' Fig. 11")
 
 
 HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
