@@ -8,7 +8,13 @@ Prints one line per kill and a BENCH line per condition: the median of each run'
 recovery (``ours``), with its spread, against the target of 1.5 s (``baseline``), so
 ``ratio`` >= 1 meets it.
 
+A real crash does not wait for a standby: the early-kill lines (``restart-recovery-at-Ns``)
+kill the tracker N s after ready (0, 2, 5, 10, 12) with two busy processes beside it and the
+default ``--standby-after`` (10 s), before its standby exists, while it warms, and after;
+each kill in a run of its own, the kill times alternating.
+
     python -m benchmarks.bench_restart [--services world_sim,tracker,...] [--repeats 5]
+        [--kill-at 0,2,5,10,12] [--victim tracker]
 """
 
 from __future__ import annotations
@@ -122,19 +128,69 @@ def run(services: tuple[str, ...], busy: int, standby: bool = True) -> list[floa
             p.wait()
 
 
+def early(kill_at: float, victim: str, busy: int = 2) -> tuple[float, str]:
+    """One run of `up babyhood` (default standbys), ``victim`` killed ``kill_at`` s after
+    ready with ``busy`` spinning processes beside it: seconds to the first bin at half the rate
+    the loop runs at once it is steady again, and how the launcher restarted it."""
+    spin = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    try:
+        with Up("babyhood", "--duration", "600", "--max-restarts", "20") as up:
+            wheels = Wheels(up.session())
+            try:
+                ready = up.when(r"\[launcher\] ready:")
+                time.sleep(max(0.0, ready + kill_at - time.monotonic()))  # the schedule
+                start = len(up.lines)
+                t_kill = time.monotonic()
+                os.kill(up.pids()[victim][-1], signal.SIGKILL)
+                how = up.wait_line(rf"\[launcher\] started {victim} pid=\d+(.*)$", 30,
+                                   start).group(1).strip() or "(cold)"
+                wheels.steady()  # back, and steady for 2 s: the rate to come back to half of
+                now = time.monotonic()
+                rate = statistics.median(wheels.bins(now - 2.0, now))
+                counts = wheels.bins(t_kill, now)
+                secs = next(((k + 1) * BIN for k, n in enumerate(counts)
+                             if k > 0 and n >= rate / 2 and min(counts[:k]) < rate / 2), BIN)
+                text = "\n".join(up.lines[start:])
+                if "restart 2/" in text:
+                    how += ", restarted twice"
+            finally:
+                wheels.close()
+            up.stop()
+        return secs, how
+    finally:
+        for p in spin:
+            p.kill()
+            p.wait()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--services", default=",".join(SERVICES))
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--kill-at", default="0,2,5,10,12",
+                    help="the early-kill lines: seconds after ready ('' for none)")
+    ap.add_argument("--victim", default="tracker", help="the early-kill lines' service")
     args = ap.parse_args(argv)
     services = tuple(s for s in args.services.split(",") if s)
     conditions = {"busy0": (0, True), "busy2": (2, True), "busy2-cold": (2, False)}
-    worst: dict[str, list[float]] = {name: [] for name in conditions}
+    worst: dict[str, list[float]] = {name: [] for name in conditions if services}
+    kill_at = [float(k) for k in args.kill_at.split(",") if k]
+    at: dict[float, list[float]] = {k: [] for k in kill_at}
     for _ in range(args.repeats):  # the conditions alternating
         for name, (busy, standby) in conditions.items():
-            worst[name].append(max(run(services, busy, standby)))
+            if services:
+                worst[name].append(max(run(services, busy, standby)))
+        for k in kill_at:
+            secs, how = early(k, args.victim)
+            print(f"restart-recovery: {args.victim} killed {k:g} s after ready, loop at half "
+                  f"its rate after {secs:.1f} s (2 busy processes beside it; started {how})",
+                  flush=True)
+            at[k].append(secs)
     for name, times in worst.items():
         report(f"restart-recovery-{name}", times, [TARGET] * len(times), "s",
+               higher_is_better=False)
+    for k, times in at.items():
+        report(f"restart-recovery-at-{k:g}s", times, [TARGET] * len(times), "s",
                higher_is_better=False)
     return 0
 

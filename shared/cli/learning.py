@@ -144,7 +144,12 @@ def add_parsers(sub) -> None:
                          "(--total-steps is each run's budget)")
     tr.add_argument("--study-seeds", type=at_least(1), default=3, help="seeds per size and method")
     cfgmod.add_arguments(tr, PursuitConfig)
-    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy, or obstacle detection")
+    ev = sub.add_parser("eval", help="evaluate a pursuit or youth policy, or obstacle detection",
+                        description="Evaluate a pursuit or youth policy, or obstacle detection. "
+                        "A flag its task does not read (the youth flags for pursuit, the policy "
+                        "and world flags for detection), or a bus flag (--listen, --bus-log, "
+                        "--record) without --bus or --local, is refused in one line, never "
+                        "ignored.")
     ev.add_argument("task", choices=["pursuit", "youth", "detection"])
     ev.add_argument("--policy", default=None, help="pursuit, youth: the policy file")
     ev.add_argument("--episodes", type=at_least(1), default=100)
