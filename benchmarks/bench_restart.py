@@ -60,14 +60,15 @@ class Wheels:
                 out[k] += 1
         return out
 
-    def steady(self, seconds: float = 2.0, timeout: float = 60.0) -> None:
-        """Wait until every bin of the last ``seconds`` held commands (the loop runs)."""
+    def steady(self, seconds: float = 2.0, timeout: float = 60.0, since: float = 0.0) -> None:
+        """Wait until every bin of the last ``seconds`` held commands (the loop runs), those
+        seconds all after ``since``."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             now = time.monotonic()
             with self.lock:
                 old = bool(self.times) and self.times[0] <= now - seconds
-            if old and min(self.bins(now - seconds, now)) > 0:
+            if old and now - seconds >= since and min(self.bins(now - seconds, now)) > 0:
                 return
             time.sleep(BIN)
         raise RuntimeError(f"the loop did not run steadily for {seconds} s")
@@ -144,7 +145,9 @@ def early(kill_at: float, victim: str, busy: int = 2) -> tuple[float, str]:
                 os.kill(up.pids()[victim][-1], signal.SIGKILL)
                 how = up.wait_line(rf"\[launcher\] started {victim} pid=\d+(.*)$", 30,
                                    start).group(1).strip() or "(cold)"
-                wheels.steady()  # back, and steady for 2 s: the rate to come back to half of
+                back = up.when(rf"\[launcher\] started {victim} pid=", start)
+                # back, and steady for 2 s after its restart: the rate to come back to half of
+                wheels.steady(since=back + 1.0)
                 now = time.monotonic()
                 rate = statistics.median(wheels.bins(now - 2.0, now))
                 counts = wheels.bins(t_kill, now)

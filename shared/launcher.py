@@ -33,6 +33,7 @@ from roboinfant.signals import StopSignals
 SEEDED = {"world_sim", "learner"}
 CLOCKED = {"world_sim", "motor"}
 STOP_GRACE = 2.5  # seconds between SIGTERM and SIGKILL (the whole stop stays under 3 s)
+RESTART_QUIET = 10.0  # s at most that warming standbys are paused for one restart
 
 
 def service_flags(graph: Graph, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
@@ -78,6 +79,8 @@ class Child:
     spare_reader: threading.Thread | None = None
     spare_due: float = float("inf")
     spare_ready: int | None = None  # the pipe its standby says "warm" on, until it has
+    spare_paused: bool = False  # its warming standby is stopped (SIGSTOP) while one restarts
+    restarting: float | None = None  # when its restart began, until its new token is heard
 
 
 class Launcher:
@@ -132,6 +135,7 @@ class Launcher:
             rec.argv += ["--run", json.dumps(run)]
         self.session = None
         self.failed: str | None = None
+        self._live: liveliness.Liveliness | None = None  # the run's, to see a restart back
 
     def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
         argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
@@ -211,6 +215,9 @@ class Launcher:
         return busy
 
     def _start(self, child: Child) -> None:
+        if child.restarts:  # its warming standbys (others') wait until it is back
+            child.restarting = time.monotonic()
+        self._resume(child)
         if child.spare is not None and child.spare.poll() is None:
             # the standby takes over at once: imported and warmed already, or on its way there
             # (it runs as soon as it is warm: "go" waits on its stdin, service.wait_for_go)
@@ -251,6 +258,48 @@ class Launcher:
             child.spare_due = float("inf")
             self.say(f"standby {child.spec.name} pid={child.spare.pid}")
 
+    def _back(self, child: Child) -> bool:
+        """Whether a restarting child's new process has shown its liveliness token (or its
+        restart is over otherwise: it died again, or RESTART_QUIET passed)."""
+        if child.proc is None or child.restarting is None:
+            return True
+        if time.monotonic() - child.restarting > RESTART_QUIET or self._live is None:
+            return True
+        name = topics.STAND_INS.get(child.spec.name, child.spec.name)
+        return any((liveliness.token_where(k) or ("", -1))[1] == child.proc.pid
+                   for k in self._live.keys_of(name))
+
+    def _quiet_for_restarts(self) -> bool:
+        """While a service restarts, the standbys still warming are stopped (SIGSTOP) and none
+        starts: a restart never shares the CPU with a standby's imports. True while one does."""
+        for c in self.children:
+            if c.restarting is not None and self._back(c):
+                c.restarting = None
+        quiet = any(c.restarting is not None for c in self.children)
+        for c in self.children:
+            if quiet and c.spare is not None and c.spare_ready is not None and not c.spare_paused:
+                try:
+                    os.kill(c.spare.pid, signal.SIGSTOP)
+                    c.spare_paused = True
+                    self.say(f"standby {c.spec.name} pid={c.spare.pid} paused while "
+                             + ", ".join(x.spec.name for x in self.children
+                                         if x.restarting is not None) + " restarts")
+                except ProcessLookupError:
+                    pass
+            elif not quiet and c.spare_paused:
+                self._resume(c)
+        return quiet
+
+    def _resume(self, child: Child) -> None:
+        """Let a paused standby go on (SIGCONT)."""
+        if child.spare_paused and child.spare is not None:
+            try:
+                os.kill(child.spare.pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+            self.say(f"standby {child.spec.name} pid={child.spare.pid} resumed")
+        child.spare_paused = False
+
     @staticmethod
     def _dismiss(spare: subprocess.Popen) -> None:
         """Close a standby's stdin: it exits (``service.wait_for_go``)."""
@@ -262,6 +311,7 @@ class Launcher:
 
     def _drop_spare(self, child: Child) -> None:
         """Close a child's standby (its stdin: it exits) and wait for it."""
+        self._resume(child)
         self._stop_listening(child)
         spare, child.spare = child.spare, None
         if spare is None:
@@ -286,6 +336,7 @@ class Launcher:
     def _watch(self) -> None:
         """Restart children that died while we were not stopping."""
         warming = self._warming()
+        warming = self._quiet_for_restarts() or warming  # read every standby's pipe first
         for child in self.children:
             self._keep_spare(child, warming)
             warming = warming or child.spare_ready is not None
@@ -343,6 +394,7 @@ class Launcher:
         sent), SIGKILL what is left after the grace period."""
         deadline = time.monotonic() + STOP_GRACE
         for c in self.children:  # a standby exits when its stdin closes; SIGTERM too, below
+            self._resume(c)
             if c.spare is not None:
                 self._dismiss(c.spare)
         services = [c.proc for c in self.children if c.proc is not None
@@ -422,7 +474,7 @@ class Launcher:
             stop_signals.close()
 
     def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
-        live = liveliness.Liveliness(self.session, self.robot)
+        live = self._live = liveliness.Liveliness(self.session, self.robot)
         try:
             names = [topics.STAND_INS.get(c.spec.name, c.spec.name) for c in self.children]
             for c in self.children:

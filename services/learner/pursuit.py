@@ -18,82 +18,13 @@ from roboinfant.actions import (
     CAMERA_WIDTH,
     N_ACTIONS,
     STOP_ACTION,
-    TARGET_LARGE_PX,
-    TARGET_SMALL_PX,
 )
-from roboinfant.config import doc
-from roboinfant.curriculum import NEAR_DISTANCE, draw_starts
+from roboinfant.curriculum import draw_starts
+from roboinfant.learner.settings import PursuitConfig  # noqa: F401 (its home: settings)
 
 N_SITUATIONS = 92
 N_STATES = N_SITUATIONS * N_ACTIONS  # 2300
 LOST_LEFT, LOST_RIGHT = 90, 91
-
-
-@dataclass
-class PursuitConfig:
-    """Settings of pursuit learning (every one a flag of `roboinfant train pursuit`)."""
-
-    gamma: float = doc("discount factor of eq. (6)", 0.9)
-    alpha: float = doc("learning rate at the start", 0.5)
-    alpha_min: float = doc("learning rate floor", 0.1)
-    alpha_decay_steps: int = doc("steps over which alpha falls linearly to its floor",
-                                 1_000_000)
-    epsilon: float = doc("exploration rate at the start (epsilon-greedy)", 0.3)
-    epsilon_min: float = doc("exploration floor", 0.05)
-    epsilon_decay_steps: int = doc("steps over which epsilon falls linearly", 1_000_000)
-    max_steps: int = doc("frames before an episode ends without contact", 300)
-    frames_per_action: int = doc("frames each chosen action is held (one decision each)", 4)
-    envs: int = doc("geometric worlds stepped together", 64)
-    total_steps: int = doc("environment steps (frames) to train for", 2_000_000)
-    lem: bool = doc("Learning from Easy Missions (else uniform random starts)", True)
-    lem_levels: int = doc("LEM: number of start difficulty levels", 5)
-    lem_advance: float = doc("LEM: success rate over the window that moves to the next level",
-                             0.8)
-    lem_window: int = doc("LEM: episodes in the success window", 100)
-    eval_every: int = doc("steps between greedy evaluations on hard starts", 50_000)
-    keep_best: bool = doc("return the Q table of the best greedy evaluation (else the last)",
-                          True)
-    eval_episodes: int = doc("episodes per greedy evaluation", 200)
-    target_motion: str = doc("still or circle", "still")
-    seed: int = doc("random seed", 0)
-    width: int = doc("image width, px (for the position thirds)", CAMERA_WIDTH)
-    size_small: float = doc("apparent diameter below which the target is small (far), px",
-                            TARGET_SMALL_PX)
-    size_large: float = doc("apparent diameter above which the target is large (near), px",
-                            TARGET_LARGE_PX)
-    move_px: float = doc("image x change counted as moving left/right, px", 2.0)
-    grow_px: float = doc("size change counted as enlarging/shrinking, px", 3.0)
-    noise_px: float = doc("training: tracker-like noise added to the geometric x and size, px",
-                          1.0)
-    task_distance: float = doc("the task: farthest start of the ball, m", 0.8)
-    task_bearing: float = doc("the task: widest start bearing either side, rad", 0.5)
-    in_view: bool = doc("starts only where the whole ball is in view (else the ball may start "
-                        "out of view, and the lost states matter)", True)
-    compiled: bool = doc("train and evaluate in compiled loops where the worlds allow it "
-                         "(geometric, no obstacles): the same table and curve as the loops in "
-                         "Python, bit for bit, 3-4 times sooner", True)
-    stop_at: float = doc("stop training once greedy success reaches this (0: train the whole "
-                         "budget)", 0.0)
-
-    def validate(self) -> None:
-        """Raise ValueError naming a bad setting."""
-        if not 0 < self.gamma < 1:
-            raise ValueError("--gamma must be in (0, 1)")
-        if not 0 < self.alpha_min <= self.alpha <= 1:
-            raise ValueError("need 0 < --alpha-min <= --alpha <= 1")
-        if not 0 <= self.epsilon_min <= self.epsilon <= 1:
-            raise ValueError("need 0 <= --epsilon-min <= --epsilon <= 1")
-        if self.frames_per_action < 1:
-            raise ValueError("--frames-per-action must be >= 1")
-        if self.seed < 0:
-            raise ValueError("--seed must be >= 0")
-        if self.envs < 1 or self.total_steps < 1 or self.max_steps < 1:
-            raise ValueError("--envs, --total-steps and --max-steps must be >= 1")
-        if self.task_distance < NEAR_DISTANCE or not 0.05 <= self.task_bearing <= 3.1:
-            raise ValueError(f"--task-distance must be >= {NEAR_DISTANCE} m and --task-bearing "
-                             "in [0.05, 3.1] rad")
-        if self.target_motion not in ("still", "circle"):
-            raise ValueError("--target-motion must be still or circle")
 
 
 # -- the state (§4.2.2) ------------------------------------------------------------------------

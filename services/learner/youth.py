@@ -22,13 +22,12 @@ import numpy as np
 from roboinfant import egomotion, npzfile
 from roboinfant.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.actions import index as action_index
-from roboinfant.config import doc
 from roboinfant.egomotion import FloorGeometry
 from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.learner.detour_learning import N_STATES as DETOUR_STATES
 from roboinfant.learner.detour_learning import LearnedDetour, SmdpLearner
-from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.learner.settings import PursuitConfig, YouthConfig  # noqa: F401 (their home)
 
 SOURCES = ("pursuit", "avoid")
 # The hand-made reference of ``run``'s mode ``reference`` (not the paper's): over the same
@@ -36,23 +35,6 @@ SOURCES = ("pursuit", "avoid")
 # keep that turn for REF_HOLD decisions after it was last seen so; pursue otherwise.
 REF_SWITCH_PX, REF_HOLD = 35.0, 6
 REF_ARC_RIGHT, REF_ARC_LEFT = action_index(3, 0), action_index(0, 3)  # (right, left) levels
-
-
-@dataclass
-class YouthConfig:
-    """The coordination's settings (``compose/youth.toml`` sets them for the bus)."""
-
-    switch_px: float = doc("avoid when the obstacle candidate is at least this wide, px", 65.0)
-    only_obstacle: bool = doc("avoid only when the target is not seen nearer than the obstacle",
-                              False)
-    latch: int = doc("decisions avoidance keeps control after the obstacle was last seen very "
-                     "large", 2)
-    max_steps: int = doc("frames before an episode ends without contact", 900)
-
-    def validate(self) -> None:
-        """Raise ValueError naming a bad setting."""
-        if not 0 < self.switch_px < float("inf") or self.max_steps < 1:
-            raise ValueError("--switch-px and --max-steps must be positive")
 
 
 @dataclass

@@ -128,7 +128,7 @@ class _EpisodeBar:
 def add_parsers(sub) -> None:
     """This family's subcommands."""
     from roboinfant import config as cfgmod
-    from roboinfant.learner.pursuit import PursuitConfig
+    from roboinfant.learner.settings import PursuitConfig
     tr = sub.add_parser("train", help="train pursuit or obstacle tracking/avoidance (geometric)")
     tr.add_argument("task", choices=["pursuit", "avoid", "detour"],
                     help="pursuit (childhood), avoid (obstacle tracking, then avoidance) or "

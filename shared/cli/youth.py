@@ -158,7 +158,7 @@ def cmd_eval_detection(args: argparse.Namespace) -> int:
 
 def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParser) -> None:
     """The youth flags of `train` and `eval` (their task argument selects them)."""
-    from roboinfant.learner.youth import YouthConfig
+    from roboinfant.learner.settings import YouthConfig
     train.add_argument("--model", default=None,
                        help="avoid: babyhood's model (its (a1, a2) give the categories; "
                             "default sensorimotor.npz)")

@@ -76,7 +76,8 @@ def test_lockstep_chain_kill_restart_and_clean_stop():
         pids += [int(m.group(1)) for m in map(
             lambda ln: re.search(r"\[launcher\] standby \w+ pid=(\d+)", ln), up.lines) if m]
         # one standby imported at a time: each started after the one before said it was warm
-        order = [ln.split("] ", 1)[1] for ln in up.lines if "[launcher] standby " in ln]
+        order = [ln.split("] ", 1)[1] for ln in up.lines
+                 if re.search(r"\[launcher\] standby \w+ pid=\d+( warm)?$", ln)]
         assert all(a.endswith(" warm") != b.endswith(" warm")
                    for a, b in zip(order, order[1:], strict=False))
         assert up.stop(signal.SIGINT) == 0

@@ -1,11 +1,23 @@
 """Every pair of `eval youth`'s flags (off the bus) either works together or is refused in one
 line: no traceback, nothing half done."""
 
+import dataclasses
 import itertools
 
 import pytest
 
 from roboinfant import cli
+from roboinfant.learner import youth
+
+
+@pytest.fixture(scope="module")
+def short_policy(youth_policy_file, tmp_path_factory):
+    """The youth policy with 150-frame episodes: the pairs are about flags, not the room."""
+    pol = youth.load(youth_policy_file)
+    pol.cfg = dataclasses.replace(pol.cfg, max_steps=150)
+    path = str(tmp_path_factory.mktemp("pairs") / "youth-short.npz")
+    youth.save(path, pol)
+    return path
 
 FLAGS = {
     "pixels": ["--pixels"],
@@ -17,16 +29,15 @@ FLAGS = {
     "list": ["--list"],
     "switch-px": ["--switch-px", "40"],
     "model": ["--model", "{model}"],
-    "seed": ["--seed", "3"],
 }
 REFUSED = {("pixels", "planner"): "--planner"}  # the planner reads the geometric world's truth
 
 
 @pytest.mark.parametrize("a,b", list(itertools.combinations(FLAGS, 2)))
 def test_a_pair_of_eval_youth_flags_works_or_is_refused_in_one_line(
-        a, b, youth_policy_file, sensorimotor_file, tmp_path, capsys):
+        a, b, short_policy, sensorimotor_file, tmp_path, capsys):
     fill = {"tmp": str(tmp_path), "model": sensorimotor_file}
-    argv = ["eval", "youth", "--policy", youth_policy_file, "--episodes", "1"]
+    argv = ["eval", "youth", "--policy", short_policy, "--episodes", "1", "--seed", "3"]
     for f in (a, b):
         argv += [x.format(**fill) for x in FLAGS[f]]
     if "pixels" in (a, b) and "model" not in (a, b):
