@@ -232,9 +232,10 @@ class Collector:
             s.undeclare()
 
 
-def health_of(up: Up, service: str, pred, timeout: float = 15.0) -> msgs.Health:
-    """Wait for a health message of ``service`` satisfying ``pred``."""
-    col = Collector(up.session(), [f"{service}/health"])
+def health_of(up: Up, service: str, pred, timeout: float = 15.0,
+              robot: str = "r0") -> msgs.Health:
+    """Wait for a health message of ``service`` (of ``robot``) satisfying ``pred``."""
+    col = Collector(up.session(), [f"{service}/health"], robot)
     try:
         col.wait(lambda m: any(pred(h) for h in m[f"{service}/health"]), timeout)
         return next(h for h in col.snapshot(f"{service}/health") if pred(h))

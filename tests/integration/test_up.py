@@ -123,7 +123,7 @@ def test_robot_duration_monitor_and_no_standby_do_what_they_say():
         mine = Collector(up.session(), ["camera/frame", "motor/wheels"], robot="r7")
         other = Collector(up.session(), ["camera/frame"], robot="r0")
         mine.wait(lambda m: len(m["motor/wheels"]) >= 20, timeout=60)
-        health_of(up, "motor", lambda h: h.uptime > 3.0, timeout=60)
+        health_of(up, "motor", lambda h: h.uptime > 3.0, timeout=60, robot="r7")
         pids = {p for ps in up.pids().values() for p in ps}
         assert set(up.children()) == pids and len(pids) == len(SERVICES)
         assert up.proc.wait(timeout=60) == 0

@@ -119,11 +119,19 @@ def test_realtime_clock_and_motor_watchdog():
         assert np.allclose(np.diff(ts), 1 / 30)
         seqs = [f.seq for f in col.snapshot("camera/frame")]
         assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
-        # the arbiter dies: no more actions, so the motor's watchdog stops the wheels
-        subprocess.run(["kill", "-9", str(up.pids()["arbiter"][-1])], check=True)
-        col.wait(lambda m: any(w.reason == "watchdog" for w in m["motor/wheels"]), timeout=10)
+        # the arbiter falls silent (stopped: a crash's restart could outrun the watchdog): no
+        # more actions, so the motor's watchdog stops the wheels; it resumes, and so do they
+        arbiter = up.pids()["arbiter"][-1]
+        os.kill(arbiter, signal.SIGSTOP)
+        try:
+            col.wait(lambda m: any(w.reason == "watchdog" for w in m["motor/wheels"]),
+                     timeout=10)
+        finally:
+            os.kill(arbiter, signal.SIGCONT)
         stop = next(w for w in col.snapshot("motor/wheels") if w.reason == "watchdog")
         assert (stop.omega_r, stop.omega_l, stop.action) == (0.0, 0.0, -1)
+        n = len(col.snapshot("motor/wheels"))
+        col.wait(lambda m: any(w.reason == "action" for w in m["motor/wheels"][n:]), timeout=30)
         col.close()
         assert up.stop() == 0
 
