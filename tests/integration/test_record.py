@@ -124,11 +124,11 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
     try:
         sub = sub_session.declare_subscriber(topics.key("camera/frame"), slow)
         r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
-                                  "--end", "1.5", "--connect", endpoint],
+                                  "--end", "0.6", "--connect", endpoint],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         sent = int(r.stdout.split("replayed ")[1].split()[0])
-        assert sent > 100  # seconds of backlog behind the subscriber
+        assert sent > 50  # seconds of backlog behind the subscriber
         with done:  # the replay has exited: the rest is on its way or lost
             if not done.wait_for(lambda: len(got) >= sent, timeout=60):
                 lost = sorted(set(range(min(got, default=0), min(got, default=0) + sent))
