@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from roboinfant import bus, cli, msgs, record, topics
+from roboinfant import bus, cli, liveliness, msgs, record, topics
 from tests.integration.harness import Collector, Up, alive, free_endpoint, health_of
 
 FRAMES = 1500
@@ -203,6 +203,64 @@ def test_replay_options_do_what_they_say(recording):
         sub.undeclare()
     finally:
         sub_session.close()
+        router.close()
+
+
+def test_record_options_do_what_they_say(recording, tmp_path):
+    """`record --streams` keeps only those streams; a file already there is never written over
+    (the recording goes to NAME.1.mcap) unless `--overwrite`; each time every message the
+    recorder heard is in the file."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
+    out = tmp_path / "r.mcap"
+    out.write_bytes(b"a file of the user's")
+
+    def recorder(*flags: str) -> tuple[str, int]:
+        """A recorder with ``flags`` during one replay of half a second: (its summary line, the
+        messages the replay sent)."""
+        p = subprocess.Popen(CLI + ["record", "-o", str(out), *flags, "--connect", endpoint],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:  # ready once its token (its pid in it) is on the bus: it has subscribed
+            deadline = time.monotonic() + 60
+            while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
+                          for k in watch.keys_of("recorder")):
+                assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
+                time.sleep(0.02)
+            r = subprocess.run(CLI + ["replay", recording, "--fast", "--end", "0.5", "--streams",
+                                      "camera/frame", "motor/wheels", "--connect", endpoint],
+                               capture_output=True, text=True, timeout=120)
+            assert r.returncode == 0, r.stderr
+            p.send_signal(signal.SIGINT)
+            text, _ = p.communicate(timeout=60)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+        assert p.returncode == 0, text
+        return text.strip().splitlines()[-1], int(r.stdout.split("replayed ")[1].split()[0])
+    try:
+        # the replay's window: half a second from the first of the two streams' messages
+        times = {st: [m.log_time for _, m in record.messages(recording, [topics.key(st)])]
+                 for st in ("camera/frame", "motor/wheels")}
+        t0 = min(ts[0] for ts in times.values())
+        want = sum((t - t0) / 1e9 <= 0.5 for t in times["motor/wheels"])
+        line, _ = recorder("--streams", "motor/wheels")
+        assert out.read_bytes() == b"a file of the user's"  # kept
+        second = tmp_path / "r.1.mcap"
+        assert f"to {second};" in line
+        _, stats = record.info(str(second))
+        assert set(stats) == {"infant/r0/motor/wheels"} and stats[
+            "infant/r0/motor/wheels"].count == want
+        line, sent = recorder("--overwrite")
+        assert f"to {out};" in line
+        _, stats = record.info(str(out))
+        assert {"infant/r0/motor/wheels", "infant/r0/camera/frame"} <= set(stats)
+        assert sum(stats[k].count for k in ("infant/r0/motor/wheels",
+                                            "infant/r0/camera/frame")) == sent
+    finally:
+        watch.close()
+        watch_session.close()
         router.close()
 
 
