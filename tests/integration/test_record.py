@@ -174,14 +174,15 @@ def test_replay_options_do_what_they_say(recording):
             return list(heard)
     try:
         sub = sub_session.declare_subscriber(topics.key("**"), on)
-        want = _recorded(recording, "camera/frame", 1.0, 3.0)
-        got = replay("--rate", "4", "--start", "1", "--end", "3", "--streams", "camera/frame")
-        assert {st for _, st, _ in got} == {"camera/frame"} and len(got) == len(want) > 50
+        # small messages where the bound is from above (a loaded machine sends them on time)
+        want = _recorded(recording, "motor/wheels", 1.0, 3.0)
+        got = replay("--rate", "4", "--start", "1", "--end", "3", "--streams", "motor/wheels")
+        assert {st for _, st, _ in got} == {"motor/wheels"} and len(got) == len(want) > 50
         span_rec, span_got = want[-1][0] - want[0][0], got[-1][0] - got[0][0]
         assert 0.15 * span_rec < span_got < 0.6 * span_rec, (span_got, span_rec)  # 1/4
-        want = _recorded(recording, "motor/wheels", 0.0, 0.4)
-        got = replay("--rate", "0.5", "--end", "0.4", "--streams", "motor/wheels")
-        assert len(got) == len(want) > 5 and {st for _, st, _ in got} == {"motor/wheels"}
+        want = _recorded(recording, "camera/frame", 0.0, 0.4)
+        got = replay("--rate", "0.5", "--end", "0.4", "--streams", "camera/frame")
+        assert len(got) == len(want) > 5 and {st for _, st, _ in got} == {"camera/frame"}
         assert got[-1][0] - got[0][0] >= 1.6 * (want[-1][0] - want[0][0])  # twice as long
         with cond:
             heard.clear()
