@@ -13,17 +13,10 @@ import numpy as np
 
 from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import pursuit
+from roboinfant.learner.episodes import Decision, EpisodeEnd
 from roboinfant.learner.pursuit import PursuitConfig
 
 STOP = STOP_ACTION
-
-
-@dataclass
-class EpisodeEnd:
-    """Why an episode ended and how long it took (frames)."""
-
-    success: bool
-    frames: int
 
 
 @dataclass
@@ -49,8 +42,7 @@ class PursuitAgent:
         self.rng = np.random.default_rng(self.seed)
         self.memory = pursuit.Tracker(1, self.cfg.width)
         self.values = np.zeros(pursuit.N_ACTIONS, np.float32)
-        # this frame's decision: (state, previous action, reward, action), or None
-        self.decided: tuple[int, int, float, int] | None = None
+        self.decided: Decision | None = None  # this frame's decision, if it took one
 
     def begin(self, frame_seq: int) -> None:
         """A new episode starts at ``frame_seq`` (the operator has pointed at the target)."""
@@ -91,7 +83,7 @@ class PursuitAgent:
         self.last_frame = frame_seq
         if self.contact_frame is not None and frame_seq >= self.contact_frame:
             self._reward()  # the contact's reward ends the episode
-            self.decided = (-1, self.last[1] if self.last else -1, 1.0, STOP)
+            self.decided = Decision("pursuit", -1, self.last[1] if self.last else -1, 1.0, STOP)
             return self._end(True, k)
         if k >= self.cfg.max_steps:
             return self._end(False, k)
@@ -110,7 +102,7 @@ class PursuitAgent:
             self.memory.prev_action = np.array([self.action])
             self.values = self.q[s].astype(np.float32)
             self.last = (s, self.action)
-            self.decided = (s, s % pursuit.N_ACTIONS, 0.0, self.action)
+            self.decided = Decision("pursuit", s, s % pursuit.N_ACTIONS, 0.0, self.action)
         return self.action, None
 
     def _end(self, success: bool, frames: int) -> tuple[int, EpisodeEnd]:

@@ -9,8 +9,8 @@ import numpy as np
 
 from roboinfant import msgs
 from roboinfant.learner import policy_file, pursuit
-from roboinfant.learner.episodes import reset_request, state_tuple
-from roboinfant.learner.online import EpisodeEnd, PursuitAgent
+from roboinfant.learner.episodes import EpisodeEnd, reset_request, state_tuple
+from roboinfant.learner.online import PursuitAgent
 from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_starts
 from roboinfant.outbox import Outbox
@@ -61,8 +61,7 @@ class PursuitStep:
             t=obs.t, seq=0, frame_seq=obs.frame_seq, behavior="pursuit", action=action,
             values=agent.values, active=True))
         if agent.decided is not None:
-            self.out.put("learner/state", state_tuple(obs.t, obs.frame_seq, "pursuit",
-                                                      *agent.decided))
+            self.out.put("learner/state", state_tuple(obs.t, obs.frame_seq, agent.decided))
         if end is not None:
             self._ended(end)
             self._next()

@@ -27,6 +27,7 @@ from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.learner.detour_learning import N_STATES as DETOUR_STATES
 from roboinfant.learner.detour_learning import LearnedDetour, SmdpLearner
+from roboinfant.learner.episodes import Decision, EpisodeEnd
 from roboinfant.learner.settings import PursuitConfig, YouthConfig  # noqa: F401 (their home)
 
 SOURCES = ("pursuit", "avoid")
@@ -334,13 +335,13 @@ class YouthAgent:
     active: bool = False
     latched: int = 0
     collisions: int = 0
-    results: list = dataclasses.field(default_factory=list)
+    results: list[EpisodeEnd] = dataclasses.field(default_factory=list)
     mode: str = "youth"  # youth: the committed detour over the memory; paper: §5's rule
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
         # this frame's decision: (behaviour, state, previous action, reward, action), or None
-        self.decided: tuple[str, int, int, float, int] | None = None
+        self.decided: Decision | None = None  # this frame's decision, if it took one
         self.trk_p = pursuit.Tracker(1, self.policy.pursuit_cfg.width)
         self.trk_o = pursuit.Tracker(1, self.policy.track_cfg.width)
         self.detour = (Detour(DetourConfig(), self.policy.geometry)
@@ -368,7 +369,7 @@ class YouthAgent:
 
     def observe(self, frame_seq: int, t_found: bool, t_x: float, t_size: float, o_found: bool,
                 o_x: float, o_size: float, t_y: float = 0.0, memory: np.ndarray | None = None,
-                motion: np.ndarray | None = None) -> tuple[int, int, bool, tuple | None]:
+                motion: np.ndarray | None = None) -> tuple[int, int, bool, EpisodeEnd | None]:
         """(pursuit action, avoidance action, avoidance active, episode end or None); the
         tracker's memory and motion feed the detour (mode youth), the boxes §5's rule."""
         self.decided = None
@@ -377,10 +378,10 @@ class YouthAgent:
         k = frame_seq - self.start_frame
         done = self.contact_frame is not None and frame_seq >= self.contact_frame
         if done:  # the contact's reward ends the episode
-            self.decided = ("avoid" if self.active else "pursuit", -1,
-                            int(self.trk_p.prev_action[0]), 1.0, STOP_ACTION)
+            self.decided = Decision("avoid" if self.active else "pursuit", -1,
+                                    int(self.trk_p.prev_action[0]), 1.0, STOP_ACTION)
         if done or k >= self.policy.cfg.max_steps:
-            end = (done, k, self.collisions)
+            end = EpisodeEnd(done, k, self.collisions)
             self.results.append(end)
             self.start_frame = None
             self.action = self.avoid_action = STOP_ACTION
@@ -403,8 +404,8 @@ class YouthAgent:
                 self.avoid_action = int(p.avoid[s_o[0]])
             chosen = self.avoid_action if self.active else self.action
             s = int((s_o if self.active else s_p)[0])
-            self.decided = ("avoid" if self.active else "pursuit", s, s % N_ACTIONS, 0.0,
-                            chosen)
+            self.decided = Decision("avoid" if self.active else "pursuit", s, s % N_ACTIONS,
+                                    0.0, chosen)
             self.trk_p.prev_action = f(chosen)
             self.trk_o.prev_action = f(chosen)
             if self.detour is not None:

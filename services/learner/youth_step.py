@@ -75,15 +75,15 @@ class YouthStep:
             t=t, seq=0, frame_seq=frame_seq, behavior="pursuit", action=a_p, values=ZERO_VALUES,
             active=True))
         if agent.decided is not None:
-            self.out.put("learner/state", state_tuple(t, frame_seq, *agent.decided))
+            self.out.put("learner/state", state_tuple(t, frame_seq, agent.decided))
         self.out.put("behavior/avoid", msgs.BehaviorProposal(
             t=t, seq=0, frame_seq=frame_seq, behavior="avoid", action=a_o, values=ZERO_VALUES,
             active=active))
         if end is not None:
             done = agent.results
             self.out.say("info", f"episode {len(done)} (room seed {self.plan.current}): "
-                                 f"{'contact' if end[0] else 'timeout'} after {end[1]} frames, "
-                                 f"{end[2]} collisions; success over the last "
-                                 f"{min(len(done), 20)}: "
-                                 f"{np.mean([r[0] for r in done[-20:]]):.2f}")
+                                 f"{'contact' if end.contact else 'timeout'} after {end.frames} "
+                                 f"frames, {end.collisions} collisions; success (a contact "
+                                 f"with no collision) over the last {min(len(done), 20)}: "
+                                 f"{np.mean([r.success for r in done[-20:]]):.2f}")
             self.out.ask("sim/reset", self.plan.next())

@@ -1,6 +1,7 @@
 """The generated pages of ``docs/``: the command line from the argparse parsers (``cli.md``) and
-the stream table from ``topics.STREAMS`` (``streams.md``). ``python -m roboinfant.cli.docgen``
-writes them; ``tests/unit/shared/cli/test_docgen.py`` fails when a page in the tree is stale."""
+the stream table from ``topics.STREAMS`` (``streams.md``), and the README's stream diagram from
+the same table. ``python -m roboinfant.cli.docgen`` writes them;
+``tests/unit/shared/cli/test_docgen.py`` fails when a page or the diagram is stale."""
 
 from __future__ import annotations
 
@@ -75,6 +76,49 @@ def streams_page() -> str:
             + "\n".join(rows) + "\n")
 
 
+DIAGRAM_BEGIN = "<!-- the stream diagram: generated from topics.STREAMS by docgen -->\n"
+DIAGRAM_END = "<!-- end of the stream diagram -->\n"
+
+
+def stream_diagram() -> str:
+    """The README's mermaid flowchart of the services' streams: an arrow per publisher and
+    reader (a service's streams to one reader on one arrow), and the data streams no service
+    reads, dotted, to the recorder."""
+    def node(name: str) -> str:
+        return f"{name}[(recorder)]" if name == "recorder" else f"{name}[{name}]"
+    edges: dict[tuple[str, str], list[str]] = {}
+    unread: dict[str, list[str]] = {}
+    for s in topics.STREAMS:
+        if s.kind != "data":
+            continue
+        for reader in s.subscribers:
+            edges.setdefault((s.publisher, reader), []).append(s.name)
+        if not s.subscribers:
+            unread.setdefault(s.publisher, []).append(s.name)
+    seen: set[str] = set()
+    lines = ["flowchart LR"]
+    for (pub, reader), names in edges.items():
+        a, b = (n if n in seen else node(n) for n in (pub, reader))
+        seen |= {pub, reader}
+        lines.append(f'  {a} -- "{", ".join(names)}" --> {b}')
+    for pub, names in unread.items():
+        a = pub if pub in seen else node(pub)
+        b = "recorder" if "recorder" in seen else node("recorder")
+        seen |= {pub, "recorder"}
+        them = "it" if len(names) == 1 else "them"
+        lines.append(f'  {a} -. "{", ".join(names)}: recorded, no service reads {them}" .-> {b}')
+    return "```mermaid\n" + "\n".join(lines) + "\n```\n"
+
+
+def readme_with_diagram(text: str) -> str:
+    """``text`` (the README) with its stream diagram block made current; ValueError when the
+    README lacks the block's markers."""
+    start, end = text.find(DIAGRAM_BEGIN), text.find(DIAGRAM_END)
+    if start < 0 or end < start:
+        raise ValueError("README.md has no stream diagram markers")
+    return text[:start + len(DIAGRAM_BEGIN)] + stream_diagram() + text[end:]
+
+
 def pages() -> dict[str, str]:
     """Every generated page, by its path under docs/."""
     from roboinfant.cli import build_parser
@@ -92,6 +136,19 @@ def main(argv: list[str] | None = None) -> int:
         with open(os.path.join(docs, name), "w", encoding="utf-8") as f:
             f.write(text)
         print(f"wrote {os.path.join(docs, name)}")
+    readme = os.path.join(os.path.dirname(os.path.abspath(docs)), "README.md")
+    if os.path.isfile(readme):
+        with open(readme, encoding="utf-8") as f:
+            text = f.read()
+        try:
+            new = readme_with_diagram(text)
+        except ValueError as exc:
+            print(f"docgen: {exc}", file=sys.stderr)
+            return 1
+        if new != text:
+            with open(readme, "w", encoding="utf-8") as f:
+                f.write(new)
+            print(f"wrote the stream diagram in {readme}")
     return 0
 
 

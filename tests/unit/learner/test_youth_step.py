@@ -28,7 +28,7 @@ def test_a_rooms_collision_and_its_contact_are_both_counted(youth_policy_file):
     ((name, req),) = box.asks
     assert name == "sim/reset" and req.seed == 5  # the next seed's room
     (done,) = step.agent.results
-    assert done[0] == 1 and done[2] == 1  # the contact came, after one collision
+    assert done.contact and done.collisions == 1 and not done.success  # after one collision
     assert any("1 collisions" in n.text for n in box.notes)
 
 

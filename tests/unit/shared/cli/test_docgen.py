@@ -1,4 +1,4 @@
-"""docs/cli.md and docs/streams.md are what the code says now
+"""docs/cli.md, docs/streams.md and the README's stream diagram are what the code says now
 (`python -m roboinfant.cli.docgen`)."""
 
 import os
@@ -31,3 +31,31 @@ def test_every_subcommand_and_stream_is_documented():
 def test_a_missing_docs_directory_is_one_line(tmp_path, capsys):
     assert docgen.main([str(tmp_path / "nowhere")]) == 1
     assert "no directory" in capsys.readouterr().err
+
+
+def test_the_readme_diagram_is_the_stream_tables():
+    with open(os.path.join(os.path.dirname(DOCS), "README.md"), encoding="utf-8") as f:
+        text = f.read()
+    assert docgen.readme_with_diagram(text) == text, (
+        "README.md's stream diagram is stale: run `.venv/bin/python -m roboinfant.cli.docgen`")
+    from roboinfant import topics
+    diagram = docgen.stream_diagram()
+    for s in topics.STREAMS:  # every data stream on an arrow from its publisher
+        if s.kind == "data":
+            assert s.name in diagram, s.name
+            for reader in s.subscribers:
+                assert any(ln.lstrip().startswith(s.publisher) and s.name in ln
+                           and reader in ln.split("-->")[-1] for ln in diagram.splitlines())
+    assert "motor/wheels" not in next(ln for ln in diagram.splitlines() if "--> tracker" in ln)
+
+
+def test_a_new_reader_in_the_table_is_a_new_arrow(monkeypatch):
+    import dataclasses
+
+    from roboinfant import topics
+    rows = tuple(dataclasses.replace(s, subscribers=(*s.subscribers, "tracker"))
+                 if s.name == "sim/event" else s for s in topics.STREAMS)
+    monkeypatch.setattr(topics, "STREAMS", rows)
+    assert '-- "camera/frame, sim/event" --> tracker' in docgen.stream_diagram()
+    with pytest.raises(ValueError, match="no stream diagram markers"):
+        docgen.readme_with_diagram("# a README without one\n")
