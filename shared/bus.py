@@ -32,6 +32,7 @@ from roboinfant import asking, claim, msgs, topics
 from roboinfant.dedupe import SequenceCheck
 from roboinfant.join import Join, subscribe_joined
 from roboinfant.liveliness import Liveliness
+from roboinfant.node_protocol import Counted
 from roboinfant.parking import Parking
 from roboinfant.signals import StopSignals
 
@@ -546,7 +547,7 @@ class Node:
                 return
 
 
-def deliver(node: Any, stream: str, cls: type[msgs.Message], handler: Handler,
+def deliver(node: Counted, stream: str, cls: type[msgs.Message], handler: Handler,
             data: bytes) -> None:
     """Count, decode and hand a message to its handler (under the node's lock); a bad message
     or a failing handler is counted on ``node``, logged and dropped (the real node and the

@@ -11,10 +11,10 @@ from __future__ import annotations
 import os
 import socket
 import time
-from typing import Any
 
 from roboinfant import topics
 from roboinfant.liveliness import token_where
+from roboinfant.node_protocol import ClaimingNode
 
 
 class AlreadyRunning(ConnectionError):
@@ -36,12 +36,12 @@ def gone_here(where: tuple[str, int]) -> bool:
     return False
 
 
-def others(node: Any) -> list[tuple[str, int]]:
+def others(node: ClaimingNode) -> list[tuple[str, int]]:
     """(host, pid) of every other live instance of this service of this robot (asked of
     the bus, and as the node's liveliness watcher has heard of them); one on this host whose
     process is gone does not count."""
     assert node.session is not None
-    found = [w for w in (token_where(k) for k in node._live.keys_of(node.service))
+    found = [w for w in (token_where(k) for k in node.watch_liveliness().keys_of(node.service))
              if w is not None and w != node.where]
     for reply in node.session.liveliness().get(
             topics.liveliness_key(node.service, node.robot) + "/**", timeout=2.0):
@@ -52,7 +52,7 @@ def others(node: Any) -> list[tuple[str, int]]:
     return [w for w in found if not gone_here(w)]
 
 
-def claim(node: Any, replace: bool = False, grace: float = 3.0) -> None:
+def claim(node: ClaimingNode, replace: bool = False, grace: float = 3.0) -> None:
     """One service of a robot lives once on the bus; call before declaring anything. If
     another instance is alive (and has not gone within ``grace`` s, as a crashed one being
     restarted does), raise AlreadyRunning naming it, or with ``replace`` ask it to stop and
@@ -67,7 +67,7 @@ def claim(node: Any, replace: bool = False, grace: float = 3.0) -> None:
     mine = "/{}/{}/".format(*node.where)
     look_until = time.monotonic() + 1.0
     while not alive and time.monotonic() < look_until:
-        if any(mine not in key for key in set(node._live.heard)):
+        if any(mine not in key for key in set(node.watch_liveliness().heard)):
             alive = others(node)  # the bus has answered: this look is complete
             break
         time.sleep(0.01)

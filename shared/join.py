@@ -9,9 +9,9 @@ complete once each stream has delivered that frame's message. Frames whose other
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
 
 from roboinfant import msgs
+from roboinfant.node_protocol import ServiceNode
 
 
 class Join:
@@ -50,7 +50,7 @@ class Join:
         return len(self._parts)
 
 
-def subscribe_joined(node: Any, streams: Sequence[str],
+def subscribe_joined(node: ServiceNode, streams: Sequence[str],
                      handler: Callable[[dict[str, msgs.Message]], None], window: int = 64) -> Join:
     """Subscribe ``node`` to each of ``streams`` and call ``handler`` with each complete frame's
     parts (``Node.join``; the test double joins through this too)."""
