@@ -10,7 +10,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant import msgs
 from roboinfant.actions import N_ACTIONS
+from roboinfant.learner.episodes import ZERO_VALUES
+from roboinfant.outbox import Outbox
+from roboinfant.step import Inputs, part
 
 
 @dataclass
@@ -38,3 +42,19 @@ class Babbler:
             self.left = self.hold
         self.left -= 1
         return self.action
+
+
+class BabbleStep:
+    """Babyhood's step: tracker/flow in, one babble proposal per flow (per frame) out."""
+
+    inputs, outputs = ("tracker/flow",), ("behavior/babble",)
+
+    def __init__(self, hold: int = 15, seed: int = 0) -> None:
+        self.babbler, self.out = Babbler(hold=hold, seed=seed), Outbox()
+
+    def __call__(self, inputs: Inputs, now: float) -> None:
+        """Propose the next random action for this flow's frame."""
+        flow = part(inputs, "tracker/flow", msgs.FlowField)
+        self.out.put("behavior/babble", msgs.BehaviorProposal(
+            t=flow.t, seq=0, frame_seq=flow.frame_seq, behavior="babble",
+            action=self.babbler.next_action(), values=ZERO_VALUES, active=True))

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-from roboinfant import bus, msgs
+from roboinfant import bus
 from roboinfant.learner import pursuit
-from roboinfant.learner.babble import Babbler
-from roboinfant.learner.episodes import ZERO_VALUES
+from roboinfant.learner.babble import BabbleStep
 from roboinfant.learner.pursuit_node import setup_pursuit
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_node import setup_youth
+from roboinfant.step import run_step
 
 
 def warm(cfg: LearnerConfig) -> None:
@@ -25,12 +25,4 @@ def setup(node: bus.Node, cfg: LearnerConfig) -> None:
         return setup_pursuit(node, cfg)
     if cfg.mode == "youth":
         return setup_youth(node, cfg)
-    babbler = Babbler(hold=cfg.hold, seed=cfg.seed)
-    pub = node.publisher("behavior/babble")
-
-    def on_flow(flow: msgs.FlowField) -> None:
-        pub.put(msgs.BehaviorProposal(t=flow.t, seq=0, frame_seq=flow.frame_seq,
-                                      behavior="babble", action=babbler.next_action(),
-                                      values=ZERO_VALUES, active=True))
-
-    node.subscribe("tracker/flow", on_flow)
+    run_step(node, BabbleStep(hold=cfg.hold, seed=cfg.seed))
