@@ -20,7 +20,7 @@ import numpy as np
 
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import report_loop
-from roboinfant.arbiter.core import Subsumption
+from roboinfant.arbiter.core import subsume
 from roboinfant.lab import childhood, pursuit_training
 from roboinfant.learner import policy_file, pursuit
 from roboinfant.learner.online import PursuitAgent
@@ -38,7 +38,7 @@ ENV = "target"
 def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) -> float:
     """Frames per second of world -> flow + target -> pursuit -> subsumption -> motor, one
     process, episode after episode over ``starts`` (each ended by contact or the step limit)."""
-    arb, mc = Subsumption(("pursuit",)), MotorConfig()
+    mc = MotorConfig()
     agent = PursuitAgent(cfg, q.copy(), learn=False, epsilon=0.0)
     env = envs.load(ENV)
     k, episode, t0 = 0, 0, time.perf_counter()
@@ -59,8 +59,8 @@ def in_process(q: np.ndarray, cfg: PursuitConfig, starts: list, seconds: float) 
                 agent.contact(k)
             action, end = agent.observe(k, seen.found, seen.x if seen.found else 0.0,
                                         seen.size if seen.found else 0.0)
-            dec = arb.propose("pursuit", k, action, True, world.state.t)
-            world.step(*wheel_velocities(mc, dec.action if dec is not None else action))
+            chosen, _ = subsume(("pursuit",), {"pursuit": (action, True)})
+            world.step(*wheel_velocities(mc, chosen))
             img = world.render()
             k += 1
         episode += 1

@@ -8,7 +8,7 @@ import sys
 import time
 
 from benchmarks.common import report_loop
-from roboinfant.arbiter.core import Subsumption
+from roboinfant.arbiter.core import subsume
 from roboinfant.learner.babble import Babbler
 from roboinfant.motor.core import MotorConfig, wheel_velocities
 from roboinfant.tracker.core import FlowTracker, TrackerConfig
@@ -20,12 +20,12 @@ from tests.integration.harness import Collector, Up
 def in_process(seconds: float) -> float:
     """Steps per second of world -> tracker -> babble -> subsumption -> motor in one loop."""
     world, tracker = World(PRESETS["empty"], seed=0), FlowTracker(TrackerConfig())
-    babbler, arb, mc = Babbler(seed=0), Subsumption(("babble",)), MotorConfig()
+    babbler, mc = Babbler(seed=0), MotorConfig()
     k, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         tracker.update(world.render(), 0, k)
-        d = arb.propose("babble", k, babbler.next_action(), True, world.state.t)
-        world.step(*wheel_velocities(mc, d.action))
+        action, _ = subsume(("babble",), {"babble": (babbler.next_action(), True)})
+        world.step(*wheel_velocities(mc, action))
         k += 1
     return k / (time.perf_counter() - t0)
 

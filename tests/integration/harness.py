@@ -243,10 +243,17 @@ def health_of(up: Up, service: str, pred, timeout: float = 15.0,
         col.close()
 
 
-def cmdline(pid: int) -> list[bytes]:
-    """A live process's command line, from /proc."""
-    with open(f"/proc/{pid}/cmdline", "rb") as fh:
-        return fh.read().split(b"\0")
+def cmdline(pid: int, timeout: float = 5.0) -> list[bytes]:
+    """A live process's command line, from /proc. A process just started may show an empty
+    one for a moment (its exec has closed the launcher's pipe but not yet set up its
+    arguments): read again until it has one, for ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            got = fh.read()
+        if got or time.monotonic() > deadline:
+            return got.split(b"\0")
+        time.sleep(0.01)
 
 
 def kill_each_and_see_it_back(up: Up, victims: tuple[str, ...]) -> None:
@@ -262,7 +269,9 @@ def kill_each_and_see_it_back(up: Up, victims: tuple[str, ...]) -> None:
             os.kill(old, signal.SIGKILL)
             new = int(up.wait_line(rf"\[launcher\] started {victim} pid=(\d+)", 30,
                                    start).group(1))
-            assert cmdline(new) == first, f"{victim} came back with other flags"
+            assert cmdline(new) == first, (f"{victim} came back with other flags: "
+                                           f"{cmdline(new)}; the launcher said:\n"
+                                           + "\n".join(up.lines[start:][-30:]))
             n = len(col.snapshot("behavior/pursuit"))
             col.wait(lambda m, n=n: sum(p.action != 12 for p in m["behavior/pursuit"][n:]) >= 20,
                      timeout=90)  # the learner moves again: its policy is loaded
