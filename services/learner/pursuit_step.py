@@ -14,13 +14,18 @@ from roboinfant.learner.online import PursuitAgent
 from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_starts
 from roboinfant.outbox import Outbox
+from roboinfant.step import Inputs, part
 
+INPUTS = ("tracker/target",)
 OUTPUTS = ("behavior/pursuit", "learner/state")
 
 
 class PursuitStep:
-    """``step(observation)``: the agent's decision and what it asks for; its state is the
-    agent's (Q table, running episode) and the plan's (which episodes are its own)."""
+    """``step({"tracker/target": observation}, now)``: the agent's decision and what it asks
+    for (the step contract, ``roboinfant.step``); its state is the agent's (Q table, running
+    episode) and the plan's (which episodes are its own)."""
+
+    inputs, outputs = INPUTS, OUTPUTS
 
     def __init__(self, cfg: LearnerConfig) -> None:
         if cfg.policy:
@@ -40,8 +45,9 @@ class PursuitStep:
                          if cfg.resets == "learner" else None,
                          ask_midway=bool(cfg.starts) or cfg.resets == "learner")
 
-    def __call__(self, obs: msgs.TargetObservation) -> None:
-        """Decide on one frame's observation (§4.2, eq. (3)'s update when learning)."""
+    def __call__(self, inputs: Inputs, now: float = 0.0) -> None:
+        """Decide on one frame's observation (§4.2, eq. (6)'s update when learning)."""
+        obs = part(inputs, "tracker/target", msgs.TargetObservation)
         agent = self.agent
         what = self.plan.on_frame(obs.episode, obs.pointed, agent.start_frame is not None)
         if what == BEGIN:

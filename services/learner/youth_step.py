@@ -16,14 +16,18 @@ from roboinfant.learner.episodes import ZERO_VALUES, reset_request, state_tuple
 from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_rooms
 from roboinfant.outbox import Outbox
+from roboinfant.step import Inputs, part
 
 INPUTS = ("tracker/target", "tracker/obstacles")
 OUTPUTS = ("behavior/pursuit", "behavior/avoid", "learner/state")
 
 
 class YouthStep:
-    """``step({stream: message})``: one frame's decision; its state is the agent's (the
-    running room, the detour) and the plan's (which rooms are its own)."""
+    """``step({stream: message}, now)``: one frame's decision (the step contract,
+    ``roboinfant.step``); its state is the agent's (the running room, the detour) and the
+    plan's (which rooms are its own)."""
+
+    inputs, outputs = INPUTS, OUTPUTS
 
     def __init__(self, cfg: LearnerConfig) -> None:
         if not cfg.policy:
@@ -49,10 +53,10 @@ class YouthStep:
         self.plan.current += 1
         return reset_request(self.env, seed=int(self.plan.current))
 
-    def __call__(self, parts: dict[str, msgs.Message]) -> None:
+    def __call__(self, inputs: Inputs, now: float = 0.0) -> None:
         """Decide on one frame's observation and candidates, with their events."""
-        tgt: msgs.TargetObservation = parts["tracker/target"]  # type: ignore[assignment]
-        cand: msgs.ObstacleCandidates = parts["tracker/obstacles"]  # type: ignore[assignment]
+        tgt = part(inputs, "tracker/target", msgs.TargetObservation)
+        cand = part(inputs, "tracker/obstacles", msgs.ObstacleCandidates)
         agent, frame_seq, t = self.agent, tgt.frame_seq, tgt.t
         what = self.plan.on_frame(tgt.episode, tgt.pointed, agent.start_frame is not None)
         if what == BEGIN:

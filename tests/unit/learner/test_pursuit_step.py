@@ -10,7 +10,7 @@ from tests.unit.learner.observations import observation as _obs
 def test_a_pointed_episode_ends_at_its_contact_and_asks_for_the_next():
     step = PursuitStep(LearnerConfig(mode="pursuit", resets="learner", seed=3))
     for k in range(4):
-        step(_obs(k, 2, pointed=k == 0, contact=k == 3))
+        step({"tracker/target": _obs(k, 2, pointed=k == 0, contact=k == 3)}, now=k / 30)
     box = step.out.take()
     proposals = [m for s, m in box.messages if s == "behavior/pursuit"]
     states = [m for s, m in box.messages if s == "learner/state"]
@@ -24,5 +24,5 @@ def test_a_pointed_episode_ends_at_its_contact_and_asks_for_the_next():
 def test_without_learner_resets_the_world_starts_the_next_episode_itself():
     step = PursuitStep(LearnerConfig(mode="pursuit", resets="parents"))
     for k in range(3):
-        step(_obs(k, 0, pointed=k == 0, contact=k == 2))
+        step({"tracker/target": _obs(k, 0, pointed=k == 0, contact=k == 2)}, now=k / 30)
     assert step.out.take().asks == []

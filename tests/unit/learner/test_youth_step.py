@@ -21,7 +21,7 @@ def _parts(k: int, **events) -> dict[str, msgs.Message]:
 def test_a_rooms_collision_and_its_contact_are_both_counted(youth_policy_file):
     step = YouthStep(LearnerConfig(mode="youth", policy=youth_policy_file, seed=4))
     for k in range(4):
-        step(_parts(k, episode=0, pointed=k == 0, collision=k == 1, contact=k == 3))
+        step(_parts(k, episode=0, pointed=k == 0, collision=k == 1, contact=k == 3), k / 30)
     box = step.out.take()
     streams = [s for s, _ in box.messages]
     assert streams.count("behavior/pursuit") == 4 and streams.count("behavior/avoid") == 4
