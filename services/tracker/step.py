@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 from roboinfant import egomotion, msgs
 from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+from roboinfant.outbox import Outbox
+from roboinfant.step import Inputs, part
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import (
     ExpectedFlow,
@@ -122,3 +124,23 @@ class TrackerStep:
         except ValueError as exc:
             return (("select", f"cannot select the target: {exc}"),)
         return ()
+
+
+class TrackerOnBus:
+    """The tracker's step on the step contract (``roboinfant.step``): camera/frame in, the
+    frame's outputs into the outbox in order, a bad pointing's complaint as a rate-limited
+    note. ``core`` is the ``TrackerStep`` the lab's pixel pipelines run."""
+
+    inputs = ("camera/frame",)
+
+    def __init__(self, core: TrackerStep) -> None:
+        self.core, self.out = core, Outbox()
+        self.outputs = core.outputs
+
+    def __call__(self, inputs: Inputs, now: float = 0.0) -> None:
+        """One frame's target observation, flow field and obstacle candidates."""
+        seen = self.core(part(inputs, "camera/frame", msgs.Frame))
+        for kind, text in seen.complaints:
+            self.out.say("warning", text, kind)
+        for stream, msg in seen.messages():
+            self.out.put(stream, msg)
