@@ -18,12 +18,13 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from roboinfant import asking, bus, config, msgs, topics
+from roboinfant import asking, bus, config, msgs, topics, user_services
 from roboinfant.graph import Graph
 from roboinfant.join import Join, subscribe_joined
 from roboinfant.launcher import service_flags
 from roboinfant.liveliness import AllAlive
 from roboinfant.service import parser_for
+from roboinfant.step import run_step
 
 TICK = 0.05  # s between ticks while nothing is in flight (a node's spin period)
 
@@ -40,9 +41,20 @@ def entries() -> dict[str, tuple[type, Callable]]:
     from roboinfant.tracker.node import setup as tracker
     from roboinfant.world_sim.node import setup as world_sim
     from roboinfant.world_sim.settings import WorldSimConfig
-    return {"world_sim": (WorldSimConfig, world_sim), "tracker": (TrackerConfig, tracker),
-            "learner": (LearnerConfig, learner), "arbiter": (ArbiterConfig, arbiter),
-            "motor": (MotorConfig, motor)}
+    own: dict[str, tuple[type, Callable]] = {
+        "world_sim": (WorldSimConfig, world_sim), "tracker": (TrackerConfig, tracker),
+        "learner": (LearnerConfig, learner), "arbiter": (ArbiterConfig, arbiter),
+        "motor": (MotorConfig, motor)}
+    for name, added in user_services.ADDED.items():  # a graph's users' services: their steps
+        own[name] = (added.config, _hosted(added.step))
+    return own
+
+
+def _hosted(step_cls: type) -> Callable:
+    """The setup of a user's step: the step on the node, as ``hosted`` puts it on a bus."""
+    def setup(node: Any, cfg: Any) -> Callable[[], None] | None:
+        return run_step(node, step_cls(cfg))
+    return setup
 
 
 class LocalPublisher:

@@ -58,7 +58,7 @@ def claim(node: ClaimingNode, replace: bool = False, grace: float = 3.0) -> None
     restarted does), raise AlreadyRunning naming it, or with ``replace`` ask it to stop and
     wait until it has. Tools (recorders) may run side by side."""
     assert node.session is not None
-    if node.service not in topics.SERVICES:
+    if node.service not in topics.services():
         return
     deadline = time.monotonic() + grace
     alive = others(node)

@@ -27,6 +27,8 @@ class ServiceSpec:
     name: str
     args: tuple[str, ...] = ()
     host: str = ""  # "" : the router's host
+    module: str = ""  # a user's module that holds the service's step ("": one of the five)
+    path: str = ""  # the graph's directory, where a dotted module name is looked for first
 
 
 @dataclass(frozen=True)
@@ -88,9 +90,19 @@ def load_graph(name_or_path: str) -> Graph:
         raise ValueError(f"{path}: needs a [services.<name>] table per service")
     specs = []
     for name, body in services.items():
-        if name not in SERVICES and name not in STAND_INS:
+        module = (body or {}).get("module", "")
+        if not isinstance(module, str):
+            raise ValueError(f"{path}: services.{name}.module must be a module name or a path")
+        if not module and name not in SERVICES and name not in STAND_INS:
             raise ValueError(f"{path}: unknown service {name!r}; known: "
-                             f"{', '.join((*SERVICES, *STAND_INS))}")
+                             f"{', '.join((*SERVICES, *STAND_INS))} (or name a module: "
+                             f"[services.{name}] module = \"pkg.mod\")")
+        if module and (name in SERVICES or name in STAND_INS):
+            raise ValueError(f"{path}: services.{name}: {name} is one of the robot's own "
+                             "services; a user's module needs a name of its own")
+        here = os.path.dirname(os.path.abspath(path))
+        if module.endswith(".py") or "/" in module:
+            module = os.path.normpath(os.path.join(here, module))
         args = (body or {}).get("args", [])
         if not isinstance(args, list) or not all(isinstance(a, str) for a in args):
             raise ValueError(f"{path}: services.{name}.args must be a list of strings")
@@ -98,10 +110,10 @@ def load_graph(name_or_path: str) -> Graph:
         if not isinstance(host, str) or (host and not _NAME.fullmatch(host)):
             raise ValueError(f"{path}: services.{name}.host must be a name (letters, digits, "
                              "-, _)")
-        unknown = set(body or {}) - {"args", "host"}
+        unknown = set(body or {}) - {"args", "host", "module"}
         if unknown:
             raise ValueError(f"{path}: services.{name}: unknown field(s) {', '.join(unknown)}")
-        specs.append(ServiceSpec(name, tuple(args), host))
+        specs.append(ServiceSpec(name, tuple(args), host, module, here if module else ""))
     clock = data.get("clock", "lockstep")
     if clock not in ("lockstep", "realtime"):
         raise ValueError(f"{path}: clock must be lockstep or realtime")
@@ -120,6 +132,7 @@ def load_graph(name_or_path: str) -> Graph:
     certs = str(busd.get("certs", ""))
     if certs and not os.path.isabs(certs):
         certs = os.path.join(os.path.dirname(os.path.abspath(path)), certs)
+    _add_modules(path, specs)
     return Graph(name=str(data.get("name", os.path.basename(path))),
                  description=str(data.get("description", "")), clock=clock,
                  services=tuple(specs), path=path, router=router, router_host=router_host,
@@ -127,3 +140,23 @@ def load_graph(name_or_path: str) -> Graph:
 
 
 _NAME = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _add_modules(path: str, specs: list[ServiceSpec]) -> None:
+    """Import the graph's users' modules and add their services (user_services.add), then
+    check that every stream they read is published; ValueError with the file and the problem,
+    and ``ENV`` set for the processes the graph starts."""
+    from roboinfant import user_services
+    mine = [s for s in specs if s.module]
+    if not mine:
+        return
+    before = set(user_services.ADDED)
+    try:
+        for s in mine:
+            user_services.add(s.name, s.module, s.path)
+        user_services.check_reads()
+    except ValueError as exc:  # a graph that is refused adds nothing
+        for name in set(user_services.ADDED) - before:
+            user_services.forget(name)
+        raise ValueError(f"{path}: {exc}") from None
+    user_services.export()

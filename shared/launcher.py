@@ -124,8 +124,9 @@ class Launcher:
         if record:
             specs.insert(0, ServiceSpec("recorder", ("-o", record, "--graph", graph.name,
                                                      "--seed", str(seed))))
+        if record or any(s.module for s in graph.services):  # frame 0 waits for them too
             names = [n for n in ("recorder", *(everyone or [s.name for s in graph.services]))
-                     if n != "world_sim"]
+                     if n != "world_sim" and (record or n != "recorder")]
             extra.setdefault("world_sim", []).extend(["--wait-for", *names])
         self.children = [Child(s, self._argv(s, seed, extra.get(s.name, []))) for s in specs]
         if record:  # the run's metadata: how `up` was called and every service's flags
@@ -138,7 +139,8 @@ class Launcher:
         self._live: liveliness.Liveliness | None = None  # the run's, to see a restart back
 
     def _argv(self, spec: ServiceSpec, seed: int, extra: list[str]) -> list[str]:
-        argv = [sys.executable, "-u", "-m", f"roboinfant.{spec.name}",
+        what = ["roboinfant.hosted", spec.name] if spec.module else [f"roboinfant.{spec.name}"]
+        argv = [sys.executable, "-u", "-m", *what,
                 "--connect", local_endpoint(self.endpoint), "--robot", self.robot]
         if self.peers:  # connected to the router, and to each other as the router tells them
             argv += ["--zenoh-mode", "peer"]

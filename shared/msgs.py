@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
 from typing import Any, ClassVar
 
 import msgpack
@@ -315,6 +315,47 @@ def _quick_init(cls: type[Message]) -> Callable[..., None]:
 _UNSET = object()  # a field with a default left out
 for _cls in MESSAGE_TYPES.values():
     _cls.__init__ = _quick_init(_cls)
+
+
+def register(cls: type[Message]) -> type[Message]:
+    """Add a user's message type to the codec (its own ``TYPE``, a frozen dataclass of
+    ``Message`` whose every field is declared with ``field``); ValueError naming what is wrong:
+    a taken type name, a field without a spec."""
+    if not (isinstance(cls, type) and issubclass(cls, Message) and is_dataclass(cls)
+            and cls.__dataclass_params__.frozen):  # type: ignore[attr-defined]
+        raise ValueError(f"{cls!r} is not a frozen dataclass of roboinfant's Message")
+    name = cls.__dict__.get("TYPE")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"message {cls.__name__} declares no TYPE of its own")
+    if name in MESSAGE_TYPES:
+        if MESSAGE_TYPES[name] is cls:
+            return cls
+        raise ValueError(f"message type {name!r} ({cls.__module__}.{cls.__name__}) clashes "
+                         f"with {MESSAGE_TYPES[name].__module__}.{MESSAGE_TYPES[name].__name__}")
+    for f in fields(cls):
+        spec = f.metadata.get("spec")
+        if not isinstance(spec, Spec):
+            raise ValueError(f"message {name}: field {f.name!r} is not declared with field()")
+        if spec.kind not in ("int", "float", "bool", "str", "array", "counts"):
+            raise ValueError(f"message {name}: field {f.name!r} has kind {spec.kind!r}")
+    MESSAGE_TYPES[name] = cls
+    cls.__init__ = _quick_init(cls)  # type: ignore[method-assign]
+    _ANY.clear()  # the decoder of any type is made again with it
+    return cls
+
+
+def unregister(cls: type[Message]) -> None:
+    """Take a user's message type out of the codec again (``register``'s undo, for tests)."""
+    if MESSAGE_TYPES.get(cls.TYPE) is cls and cls.__module__ != __name__:
+        del MESSAGE_TYPES[cls.TYPE]
+        _ANY.clear()
+
+
+def field_spec(kind: str, doc: str = "", factory: Any = None, **kw: Any) -> Any:
+    """A message field: ``kind`` int, float, bool, str, array or counts, with its ``doc`` and
+    checks (``lo``/``hi``, ``choices``, an array's ``dtype`` and ``shape``); ``factory``: a
+    default (for a field added to a type after its first version)."""
+    return _f(kind, doc, factory, **kw)
 
 
 _SPECS: dict[type, dict[str, Spec]] = {}

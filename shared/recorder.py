@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from roboinfant import bus, config, topics
+from roboinfant import bus, config, topics, user_services
 from roboinfant.config import doc
 from roboinfant.record import RecordingWriter, stream_key
 from roboinfant.service import EXIT_CONFIG
@@ -133,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     bus.setup_logging("recorder")
     try:
+        user_services.add_from_env()  # a graph's added services: their streams' schemas
         cfg = config.from_args(RecorderConfig, args)
         bus_cfg = bus.bus_config_from_args(args, identity="recorder")
     except ValueError as exc:

@@ -37,7 +37,7 @@ def stand_in(session: zenoh.Session, plan: ReplayPlan) -> list:
     """Liveliness tokens for every service whose streams this replay publishes: services accept
     a stream only from its table publisher's session, and the replayer is that now."""
     where = (socket.gethostname(), os.getpid())
-    services = {s.publisher for s in topics.STREAMS if s.publisher in topics.SERVICES
+    services = {s.publisher for s in topics.STREAMS if s.publisher in topics.services()
                 and s.publisher not in plan.replace}
     keys = [topics.liveliness_key(svc, plan.robot, where) + f"/{session.zid()}"
             for svc in sorted(services)]

@@ -19,7 +19,13 @@ from collections.abc import Iterable
 from roboinfant import topics
 
 TOOL_IDENTITIES = ("recorder", "observer", "launcher", "replay")
-IDENTITIES = ("router", *topics.SERVICES, *TOOL_IDENTITIES)
+IDENTITIES = ("router", *topics.SERVICES, *TOOL_IDENTITIES)  # and users' added services
+
+
+def identities() -> tuple[str, ...]:
+    """Every identity a certificate may name: the router, the services (a graph's added ones
+    too) and the tools."""
+    return ("router", *topics.services(), *TOOL_IDENTITIES)
 ANY = "infant/*"  # every robot of the bus
 
 
@@ -33,8 +39,8 @@ def check_certs(certs: str, identity: str, now: datetime.datetime | None = None)
     unreadable file, a certificate the CA did not sign, one of another identity, out of its
     validity, or a key that is not the certificate's. (A TLS handshake that fails on any of
     these looks, from zenoh, like a router that is not there.)"""
-    if identity not in IDENTITIES:
-        raise ValueError(f"unknown identity {identity!r}; known: {', '.join(IDENTITIES)}")
+    if identity not in identities():
+        raise ValueError(f"unknown identity {identity!r}; known: {', '.join(identities())}")
     ca_path = os.path.join(certs, "ca.pem")
     crt_path, key_path = cert_paths(certs, identity)
     for path in (ca_path, crt_path, key_path):
@@ -130,7 +136,7 @@ def make_certs(directory: str, hosts: Iterable[str] = (), days: int = 365) -> li
             alt.append(x509.IPAddress(ipaddress.ip_address(h)))
         except ValueError:
             alt.append(x509.DNSName(h))
-    for ident in IDENTITIES:
+    for ident in identities():
         key = ec.generate_private_key(ec.SECP256R1())
         cert = (x509.CertificateBuilder().subject_name(name(ident)).issuer_name(ca.subject)
                 .public_key(key.public_key()).serial_number(x509.random_serial_number())
@@ -167,7 +173,7 @@ def _rule(rid: str, messages: list[str], keys: list[str]) -> dict:
 
 def _service_rules(svc: str) -> list[dict]:
     puts = [f"{ANY}/{s.name}" for s in topics.STREAMS if s.publisher == svc]
-    subs = [f"{ANY}/{s.name}" for s in topics.STREAMS if svc in s.subscribers]
+    subs = [f"{ANY}/{s.name}" for s in topics.STREAMS if svc in topics.readers(s.name)]
     answers = [f"{ANY}/control/stop/{svc}/**"] + [
         f"{ANY}/{q}" for q, owner in topics.QUERYABLES.items() if owner == svc]
     asks = [f"{ANY}/control/stop/{svc}/**"]
@@ -214,8 +220,8 @@ def access_control() -> dict:
              _rule("liveliness", ["liveliness_query", "declare_liveliness_subscriber"],
                    [f"{ANY}/alive/**"])]
     subjects, policies = [], []
-    for ident in (*topics.SERVICES, *TOOL_IDENTITIES):
-        own = _service_rules(ident) if ident in topics.SERVICES else _tool_rules(ident)
+    for ident in (*topics.services(), *TOOL_IDENTITIES):
+        own = _service_rules(ident) if ident in topics.services() else _tool_rules(ident)
         rules += own
         subjects.append({"id": ident, "cert_common_names": [ident]})
         policies.append({"id": f"{ident}-policy", "subjects": [ident],

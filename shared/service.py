@@ -8,7 +8,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from roboinfant import bus, claim, config
+from roboinfant import bus, claim, config, user_services
 
 Setup = Callable[[bus.Node, Any], Callable[[], None] | None]
 EXIT_ALREADY_RUNNING = 3  # another instance of the service is alive: this one did not start
@@ -59,6 +59,7 @@ def run_service(service: str, cfg_cls: type, setup: Setup, argv: list[str] | Non
     args = parser_for(service, cfg_cls).parse_args(argv)
     bus.setup_logging(service, args.log_level)
     try:
+        user_services.add_from_env()  # a graph's added services: their streams and messages
         cfg = config.from_args(cfg_cls, args)
         bus_cfg = bus.bus_config_from_args(args, identity=stands_in or service)
     except (ValueError, TypeError) as exc:

@@ -67,6 +67,42 @@ QUERYABLES: dict[str, str] = {
 }
 
 BY_NAME: dict[str, Stream] = {s.name: s for s in STREAMS}
+# services a graph adds from a user's module (user_services.add): name -> the streams it reads
+ADDED: dict[str, tuple[str, ...]] = {}
+
+
+def services() -> tuple[str, ...]:
+    """The robot's five services, then those a graph added from users' modules."""
+    return SERVICES + tuple(ADDED)
+
+
+def declare(service: str, streams: tuple[Stream, ...], reads: tuple[str, ...]) -> None:
+    """Add a user's service to the tables: the streams it publishes (and its health stream)
+    and the streams it reads; ValueError naming a clash (a service or stream name taken)."""
+    if service in SERVICES or service in STAND_INS or service in TOOLS or service in ADDED:
+        raise ValueError(f"service name {service!r} is taken")
+    if not service.isidentifier():
+        raise ValueError(f"service name {service!r} is not a name (letters, digits, _)")
+    health = Stream(f"{service}/health", msgs.Health, service, (), "control",
+                    "1 Hz heartbeat with counters")
+    for s in (*streams, health):
+        if s.name in BY_NAME:
+            raise ValueError(f"stream {s.name!r} of {service} clashes with "
+                             f"{BY_NAME[s.name].publisher}'s")
+        if s.publisher != service:
+            raise ValueError(f"stream {s.name!r}: declared by {service}, published by "
+                             f"{s.publisher!r}")
+    global STREAMS
+    STREAMS = STREAMS + (*streams, health)
+    BY_NAME.update({s.name: s for s in (*streams, health)})
+    ADDED[service] = tuple(reads)
+
+
+def readers(stream: str) -> tuple[str, ...]:
+    """Every service that reads ``stream``: its row's subscribers and added services'."""
+    row = BY_NAME.get(stream)
+    own = row.subscribers if row is not None else ()
+    return own + tuple(svc for svc, reads in ADDED.items() if stream in reads and svc not in own)
 
 
 def key(stream: str, robot: str = DEFAULT_ROBOT) -> str:

@@ -59,3 +59,18 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
         youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),
                                                  visits, egomotion.from_model(sensorimotor_file)))
     return made_once(tmp_path_factory, "youth.npz", make)
+
+
+@pytest.fixture
+def added_services():
+    """What a test adds from users' modules (user_services.add) is taken out of the tables
+    again after it, and the environment's word of it too."""
+    from roboinfant import user_services
+    before, env = set(user_services.ADDED), os.environ.get(user_services.ENV)
+    yield user_services
+    for name in set(user_services.ADDED) - before:
+        user_services.forget(name)
+    if env is None:
+        os.environ.pop(user_services.ENV, None)
+    else:
+        os.environ[user_services.ENV] = env

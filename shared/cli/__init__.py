@@ -12,7 +12,7 @@ from collections.abc import Callable
 from roboinfant.cli import learning, live, network, recordings, up
 from roboinfant.cli.common import CliError
 from roboinfant.cli.errors import check_outputs
-from roboinfant.topics import SERVICES
+from roboinfant.topics import services
 
 __all__ = ["CliError", "main", "build_parser"]
 FAMILIES = (up, recordings, learning, network, live)
@@ -27,14 +27,37 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _added_services(argv: list[str]) -> list[str]:
+    """Add the services a graph names from users' modules, for a command given
+    ``--graph GRAPH`` first (`roboinfant --graph G echo STREAM`) or run by a launcher
+    (user_services.ENV); the rest of ``argv``."""
+    from roboinfant import user_services
+    user_services.add_from_env()
+    if argv[:1] == ["--graph"] or (argv[:1] and argv[0].startswith("--graph=")):
+        if argv[0] == "--graph":
+            if len(argv) < 2:
+                raise ValueError("--graph needs a graph (a file or a name in compose/)")
+            name, argv = argv[1], argv[2:]
+        else:
+            name, argv = argv[0].split("=", 1)[1], argv[1:]
+        from roboinfant.graph import load_graph
+        load_graph(name)
+    return argv
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `roboinfant` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        argv = _added_services(argv)
+    except ValueError as exc:
+        print(f"roboinfant: {exc}", file=sys.stderr)
+        return 1
     parser = build_parser()
     if argv[:1] == ["run"] and (len(argv) == 1 or argv[1] in ("-h", "--help")):
         print("usage: roboinfant run SERVICE [--connect tcp/HOST:7447] [service flags...]\n\n"
               "Run one service in this process against a router elsewhere.\n"
-              f"services: {', '.join(SERVICES)}\n"
+              f"services: {', '.join(services())}\n"
               "`roboinfant run SERVICE --help` lists that service's flags.")
         return 0 if len(argv) > 1 else 2
     if argv[:1] == ["run"]:

@@ -30,8 +30,8 @@ def cmd_certs(args: argparse.Namespace) -> int:
         written = security.make_certs(args.dir, hosts, days=args.days)
     except OSError as exc:
         raise CliError(f"cannot write certificates to {args.dir}: {exc.strerror}") from None
-    print(f"wrote a CA and {len(security.IDENTITIES)} identities "
-          f"({', '.join(security.IDENTITIES)}) to {args.dir}: {len(written)} files; the "
+    print(f"wrote a CA and {len(security.identities())} identities "
+          f"({', '.join(security.identities())}) to {args.dir}: {len(written)} files; the "
           f"router's certificate names 127.0.0.1, localhost"
           + (f", {', '.join(hosts)}" if hosts else ""))
     print("copy the directory to every host except ca-key.pem, which signs new identities "

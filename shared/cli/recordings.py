@@ -20,7 +20,7 @@ from roboinfant.cli.common import (
 )
 from roboinfant.cli.errors import at_least, positive, stream_name
 from roboinfant.config import number
-from roboinfant.topics import SERVICES
+from roboinfant.topics import services
 
 
 def cmd_record(args: argparse.Namespace, rest: list[str]) -> int:
@@ -82,8 +82,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from roboinfant import record, replay
     check_span(args)
     for svc in args.replace:
-        if svc not in SERVICES:
-            raise CliError(f"--replace {svc!r}: unknown service; known: {', '.join(SERVICES)}")
+        if svc not in services():
+            raise CliError(f"--replace {svc!r}: unknown service; known: {', '.join(services())}")
     plan = replay.ReplayPlan(
         path=existing_file(args.file), rate=args.rate, fast=args.fast, start=args.start,
         end=args.end,

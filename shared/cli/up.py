@@ -307,9 +307,12 @@ def cmd_bringup(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace, rest: list[str]) -> int:
     """Run one service in this process against a router elsewhere."""
+    from roboinfant import hosted, user_services
+    if args.service in user_services.ADDED:  # `roboinfant --graph G run NAME`
+        return hosted.main([args.service, *rest])
     if args.service not in SERVICES and args.service not in STAND_INS:
         raise CliError(f"unknown service {args.service!r}; known: "
-                       f"{', '.join((*SERVICES, *STAND_INS))}")
+                       f"{', '.join((*topics.services(), *STAND_INS))}")
     mod = importlib.import_module(f"roboinfant.{args.service}.__main__")
     return int(mod.main(rest))
 
