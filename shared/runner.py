@@ -26,7 +26,13 @@ class Runner:
         empty."""
         got = box.take()
         for stream, msg in got.messages:
-            self.pubs[stream].put(msg)
+            pub = self.pubs.get(stream)
+            if pub is None:  # a step's own bug: said once in a while, the rest goes out
+                self.node.bad_log.warning(
+                    "undeclared:" + stream, f"the step put a message on {stream}, which is not "
+                    f"one of its declared outputs ({', '.join(self.pubs) or 'none'}): dropped")
+                continue
+            pub.put(msg)
         for name, msg in got.asks:
             if self.asker is None:
                 raise RuntimeError(f"the step asked {name}, and its runner has no asker")

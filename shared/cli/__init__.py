@@ -21,6 +21,9 @@ FAMILIES = (up, recordings, learning, network, live)
 def build_parser() -> argparse.ArgumentParser:
     """The whole command line."""
     p = argparse.ArgumentParser(prog="roboinfant", description="bring up a one-eyed robo-infant")
+    p.add_argument("--graph", metavar="GRAPH", help="first, before the command: add the "
+                   "services a graph names from users' modules, so that the command knows "
+                   "their streams and messages (docs/your-own-service.md)")
     sub = p.add_subparsers(dest="command", required=True)
     for family in FAMILIES:
         family.add_parsers(sub)

@@ -44,6 +44,10 @@ def cli_page(parser: argparse.ArgumentParser) -> str:
     out = [HEADER, "# The `roboinfant` command\n\n",
            "Every subcommand's arguments, as the code defines them (`roboinfant CMD --help` says "
            "the same). `roboinfant run SERVICE --help` lists a service's own flags.\n\n"]
+    top = _flag_rows(parser)
+    if top:  # options of `roboinfant` itself, given before the command
+        out.append("Before the command (`roboinfant OPTION COMMAND ...`):\n\n| argument | default "
+                   "| what |\n| --- | --- | --- |\n" + "\n".join(top) + "\n\n")
     subs = _subparsers(parser)
     out.append("".join(f"- [`{name}`](#roboinfant-{name})\n" for name in subs) + "\n")
     for name, sub in subs.items():

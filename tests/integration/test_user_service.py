@@ -87,6 +87,24 @@ def test_a_users_service_runs_with_the_five(added_services, tmp_path, youth_poli
         assert counts[near.id] > 10
 
 
+def test_the_tutorials_flow_meter_runs_beside_babyhood(tmp_path):
+    """docs/your-own-service.md's first steps, from a directory outside the repository: up,
+    then echo with --graph in another process."""
+    shutil.copy(os.path.join(EXAMPLE, "..", "flow_meter", "flow_meter.py"), tmp_path)
+    shutil.copy(os.path.join(EXAMPLE, "..", "flow_meter", "babyhood-meter.toml"), tmp_path)
+    graph = str(tmp_path / "babyhood-meter.toml")
+    with Up(graph, "--duration", "600") as up:
+        assert any("ready: 6 services alive" in ln and "meter" in ln for ln in up.lines)
+        echo = subprocess.run(CLI + ["--graph", graph, "echo", "meter/flow", "-n", "3",
+                                     "--json", "--connect", up.endpoint],
+                              capture_output=True, text=True, timeout=60)
+        assert up.stop() == 0
+    assert echo.returncode == 0, echo.stderr
+    shown = [json.loads(ln) for ln in echo.stdout.strip().splitlines()]
+    assert len(shown) == 3 and all(m["type"] == "meter.FlowMean" for m in shown)
+    assert all(0 <= m["valid"] <= 49 for m in shown)
+
+
 def test_replay_replace_recomputes_the_users_stream(added_services, tmp_path,
                                                     youth_policy_file, sensorimotor_file):
     graph = own_graph(tmp_path)

@@ -27,7 +27,11 @@ PUBLIC = {"roboinfant.api", "roboinfant.lab.local_bus"}
 
 
 def test_the_example_and_its_test_import_only_the_public_contract():
-    for path in (os.path.join(os.path.dirname(GRAPH), "bumper.py"), __file__):
+    here = os.path.dirname(__file__)
+    examples = os.path.dirname(os.path.dirname(GRAPH))
+    for path in (os.path.join(examples, "bumper", "bumper.py"),
+                 os.path.join(examples, "flow_meter", "flow_meter.py"),
+                 __file__, os.path.join(here, "test_flow_meter.py")):
         tree = ast.parse(open(path).read())
         used = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         used |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}

@@ -97,3 +97,18 @@ def test_standbys_still_warming_are_paused_while_a_service_restarts_and_resumed_
             os.kill(p.pid, 18)  # SIGCONT, whatever happened
             p.kill()
             p.wait()
+
+
+def test_a_graphs_added_service_runs_hosted_and_frame_0_waits_for_it():
+    g = Graph("g", "", "lockstep", (ServiceSpec("world_sim"), ServiceSpec("tracker"),
+                                    ServiceSpec("meter", ("--x", "1"), "", "/a/meter.py", "/a")))
+    lau = Launcher(g, "tcp/127.0.0.1:1", out=io.StringIO())
+    argv = {c.spec.name: c.argv for c in lau.children}
+    assert argv["meter"][3:5] == ["roboinfant.hosted", "meter"] and argv["meter"][-2:] == [
+        "--x", "1"]
+    sim = argv["world_sim"]
+    assert sim[sim.index("--wait-for") + 1:][:2] == ["tracker", "meter"]
+    plain = Launcher(Graph("g", "", "lockstep", (ServiceSpec("world_sim"),
+                                                 ServiceSpec("tracker"))),
+                     "tcp/127.0.0.1:1", out=io.StringIO())
+    assert "--wait-for" not in plain.children[0].argv  # the five: world_sim's own default

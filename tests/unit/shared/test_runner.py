@@ -43,3 +43,15 @@ def test_a_question_without_an_asker_is_refused():
     box.ask("sim/reset", _event(0))
     with pytest.raises(RuntimeError, match="sim/reset"):
         runner.flush(box)
+
+
+def test_a_message_on_an_undeclared_output_is_dropped_in_one_line_and_the_rest_go_out(caplog):
+    node = FakeNode("world_sim")
+    runner = Runner(node, ("sim/event",))
+    box = Outbox()
+    box.put("sim/truth", _event(1))  # not one of its outputs: a step's own bug
+    box.put("sim/event", _event(2))
+    runner.flush(box)
+    assert [e.frame_seq for e in node.sent["sim/event"]] == [2] and not node.sent["sim/truth"]
+    said = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(said) == 1 and "sim/truth, which is not one of its declared outputs" in said[0]

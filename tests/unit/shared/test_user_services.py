@@ -137,3 +137,18 @@ def test_the_step_runs_on_the_test_double(added_services, tmp_path):
                                                  image=np.zeros((4, 4), np.uint8)))
         assert [m.n for m in node.sent["counter/n"]] == [1, 2, 3]
         assert [m.seq for m in node.sent["counter/n"]] == [0, 1, 2]  # stamped by the runner
+
+
+def test_the_cli_takes_a_graph_first_and_knows_its_services():
+    g = os.path.join(EXAMPLE, "youth-bumper.toml")
+    r = subprocess.run(CLI + ["--graph", g, "run"], capture_output=True, text=True, timeout=60)
+    assert "services: world_sim, tracker, learner, arbiter, motor, bumper" in r.stdout
+    r = subprocess.run(CLI + ["run"], capture_output=True, text=True, timeout=60)
+    assert "bumper" not in r.stdout  # without the graph, the five
+    r = subprocess.run(CLI + ["--graph", g, "run", "bumper", "--help"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and "--distance" in r.stdout  # its own Config's flags
+    for bad, says in ((["--graph"], "--graph needs a graph"),
+                      (["--graph", "no-such-graph", "topics"], "no process graph 'no-such-graph'")):
+        r = subprocess.run(CLI + bad, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
