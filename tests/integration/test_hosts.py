@@ -1,6 +1,8 @@
 """One graph, its services placed on three hosts (here three `up --host` launchers on loopback):
 the same run, byte for byte, as on one host."""
 
+import os
+import shutil
 import subprocess
 import sys
 
@@ -11,13 +13,21 @@ from tests.integration.harness import Up, free_endpoint
 from tests.integration.netns import graph_file
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
 FRAMES = 300
 DATA = ["camera/frame", "tracker/flow", "behavior/babble", "arbiter/action", "motor/wheels",
         "sim/truth"]
 
 
-def three_host_graph(path, router: str) -> str:
-    return graph_file(path, router=router)
+def three_host_graph(path, router: str, meter: bool = False) -> str:
+    """``meter``: with the tutorial's flow meter (a user's module, copied beside the graph,
+    outside the repository) on host c."""
+    g = graph_file(path, router=router)
+    if meter:
+        shutil.copy(os.path.join(EXAMPLES, "flow_meter", "flow_meter.py"), path.parent)
+        with open(g, "a") as fh:
+            fh.write('[services.meter]\nhost = "c"\nmodule = "flow_meter.py"\n')
+    return g
 
 
 def test_graph_shares_by_host(tmp_path):
@@ -39,7 +49,7 @@ def test_graph_shares_by_host(tmp_path):
 
 def test_three_hosts_record_what_one_host_records(tmp_path):
     router = free_endpoint()
-    g = three_host_graph(tmp_path / "three.toml", router)
+    g = three_host_graph(tmp_path / "three.toml", router, meter=True)  # a user's service too
     one, three = str(tmp_path / "one.mcap"), str(tmp_path / "three.mcap")
     with Up(g, "--record", one, "--frames", str(FRAMES), "--seed", "3") as up:
         assert up.proc.wait(timeout=180) == 0
@@ -53,7 +63,7 @@ def test_three_hosts_record_what_one_host_records(tmp_path):
             assert b.stop() == 0 and c.stop() == 0
     finally:
         a.__exit__(None, None, None)
-    d = subprocess.run(CLI + ["diff", one, three, "--streams", *DATA], capture_output=True,
-                       text=True, timeout=120)
+    d = subprocess.run(CLI + ["--graph", g, "diff", one, three, "--streams", *DATA,
+                              "meter/flow"], capture_output=True, text=True, timeout=120)
     assert d.returncode == 0, d.stdout + d.stderr
-    assert f"equal ({FRAMES} messages)" in d.stdout
+    assert d.stdout.count(f"equal ({FRAMES} messages)") == len(DATA) + 1

@@ -152,3 +152,15 @@ def test_the_cli_takes_a_graph_first_and_knows_its_services():
                       (["--graph", "no-such-graph", "topics"], "no process graph 'no-such-graph'")):
         r = subprocess.run(CLI + bad, capture_output=True, text=True, timeout=60)
         assert r.returncode == 1 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_foxglove_shows_its_messages_raw_with_their_schema(added_services):
+    from roboinfant.foxglove_view import Converter, json_schema
+    load_graph(os.path.join(EXAMPLE, "youth-bumper.toml"))
+    cls = topics.lookup("bumper/nearest").msg
+    views = Converter("r0").convert("bumper/nearest", cls(t=1.5, seq=2, frame_seq=45,
+                                                         distance=0.75, stop=True))
+    assert len(views) == 1
+    topic, view = views[0]
+    assert topic.endswith("bumper/nearest") and view["distance"] == 0.75 and view["stop"] is True
+    assert {"distance", "stop", "frame_seq"} <= set(json_schema(cls)["properties"])
