@@ -14,7 +14,8 @@ import time
 import numpy as np
 
 from benchmarks.common import report
-from roboinfant import bus, msgs, topics
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus
 from tests.integration.harness import free_endpoint
 
 

@@ -14,7 +14,7 @@ import msgpack
 import numpy as np
 
 from benchmarks.common import best_time, interleaved, report
-from roboinfant import msgs
+from roboinfant.messages import msgs
 
 
 def step_messages() -> list[msgs.Message]:

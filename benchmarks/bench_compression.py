@@ -12,7 +12,8 @@ import tempfile
 import time
 
 from benchmarks.common import REPEATS, report
-from roboinfant import msgs, record
+from roboinfant.messages import msgs
+from roboinfant.recording import record
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.envs import PRESETS
 

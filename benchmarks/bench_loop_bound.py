@@ -22,7 +22,8 @@ import numpy as np
 
 from benchmarks.bench_loop import in_process, over_bus
 from benchmarks.common import REPEATS, best_time, report
-from roboinfant import bus, msgs
+from roboinfant.messages import msgs
+from roboinfant.runtime import bus
 from tests.integration.harness import free_endpoint
 
 HOPS = 5  # world_sim -> tracker -> learner -> arbiter -> motor -> world_sim

@@ -26,7 +26,7 @@ import sys
 import tempfile
 
 from benchmarks.common import report
-from roboinfant import bus
+from roboinfant.runtime import bus
 from tests.integration.harness import free_endpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

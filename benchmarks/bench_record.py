@@ -33,8 +33,10 @@ from mcap.stream_reader import StreamReader
 
 from benchmarks.bench_loop import over_bus
 from benchmarks.common import REPEATS, report
-from roboinfant import bus, liveliness, msgs, record, topics
 from roboinfant.lab import offline
+from roboinfant.messages import msgs, topics
+from roboinfant.recording import record
+from roboinfant.runtime import bus, liveliness
 from tests.integration.harness import free_endpoint
 
 
@@ -86,7 +88,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
     ep = free_endpoint()
     path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
-    rec = subprocess.Popen([sys.executable, "-m", "roboinfant.recorder", "-o", path,
+    rec = subprocess.Popen([sys.executable, "-m", "roboinfant.recording.recorder", "-o", path,
                             "--overwrite", "--compression", compression, "--connect", ep],
                            stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)

@@ -29,7 +29,7 @@ import threading
 import time
 
 from benchmarks.common import report
-from roboinfant import topics
+from roboinfant.messages import topics
 from tests.integration.harness import Up
 
 BIN = 0.2  # s

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 
-from roboinfant import bus
+from roboinfant.runtime import bus
 
 
 def main(endpoint: str) -> int:

@@ -28,7 +28,8 @@ import time
 import msgpack
 import numpy as np
 
-from roboinfant import msgs, record
+from roboinfant.messages import msgs
+from roboinfant.recording import record
 from tests.integration.harness import Up
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

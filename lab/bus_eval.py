@@ -14,7 +14,8 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass, field
 
-from roboinfant import bus, msgs
+from roboinfant.messages import msgs
+from roboinfant.runtime import bus
 
 
 @dataclass
@@ -88,8 +89,8 @@ def episodes_on_bus(graph: str, extra: dict[str, list[str]], n: int, listen: str
                     record: str | None = None) -> list[Episode]:
     """Run ``graph`` (embedded router on ``listen``) until world_sim's episodes 1..n ended
     (the learner asks for each); their events. RuntimeError if the run ends first."""
-    from roboinfant import graph as graphs
-    from roboinfant.launcher import Launcher
+    from roboinfant.tools import graph as graphs
+    from roboinfant.tools.launcher import Launcher
     book = EpisodeLog(n)
     launcher = Launcher(graphs.load_graph(graph), listen, seed=seed, out=log, extra=extra,
                         record=record)
@@ -115,8 +116,8 @@ def episodes_in_process(graph: str, extra: dict[str, list[str]], n: int, log: io
                         timeout: float, seed: int = 0) -> list[Episode]:
     """As ``episodes_on_bus``, with the graph's services in this process on the local bus
     (``local_bus``): the same services' code, no processes, no zenoh."""
-    from roboinfant import graph as graphs
     from roboinfant.lab.local_bus import LocalBus
+    from roboinfant.tools import graph as graphs
     book = EpisodeLog(n)
     with LocalBus(graphs.load_graph(graph), seed=seed, extra=extra, log=log) as local:
         local.watch("sim/event", book.on_event)
@@ -156,8 +157,8 @@ def wander(record: str, frames: int, seed: int, listen: str, log: io.TextIOBase,
     """Babyhood on the bus (§3): `up babyhood` (embedded router on ``listen``) recorded to
     ``record`` until world_sim has published its ``frames`` frames; RuntimeError if the run
     ends first, KeyboardInterrupt on a signal."""
-    from roboinfant import graph as graphs
-    from roboinfant.launcher import Launcher
+    from roboinfant.tools import graph as graphs
+    from roboinfant.tools.launcher import Launcher
     launcher = Launcher(graphs.load_graph("babyhood"), listen, seed=seed, out=log,
                         extra={"world_sim": ["--max-frames", str(frames)]}, record=record)
     subs: list = []

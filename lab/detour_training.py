@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS
 from roboinfant.learner import youth
 from roboinfant.learner.detour_learning import (
     N_STATES,
@@ -18,6 +17,7 @@ from roboinfant.learner.detour_learning import (
     SmdpLearner,
     forward_actions,
 )
+from roboinfant.science.actions import N_ACTIONS
 
 TRAINING_SEEDS = 1_000_000  # training rooms' seeds start here: apart from every evaluation's
 

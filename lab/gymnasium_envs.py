@@ -22,10 +22,10 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, N_ACTIONS
 from roboinfant.lab import childhood
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import N_STATES, PursuitConfig
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH, N_ACTIONS
 
 
 def _action(action: Any) -> int:

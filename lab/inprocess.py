@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from roboinfant import egomotion, msgs
-from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory, sighting
+from roboinfant.messages import msgs
+from roboinfant.science import egomotion
+from roboinfant.science.obstacle_memory import MemoryConfig, ObstacleMemory, sighting
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
 from roboinfant.tracker.step import TrackerStep

@@ -18,13 +18,14 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from roboinfant import asking, bus, config, msgs, topics, user_services
-from roboinfant.graph import Graph
-from roboinfant.join import Join, subscribe_joined
-from roboinfant.launcher import service_flags
-from roboinfant.liveliness import AllAlive
-from roboinfant.service import parser_for
-from roboinfant.step import run_step
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import asking, bus, config, user_services
+from roboinfant.runtime.join import Join, subscribe_joined
+from roboinfant.runtime.liveliness import AllAlive
+from roboinfant.runtime.service import parser_for
+from roboinfant.runtime.step import run_step
+from roboinfant.tools.graph import Graph
+from roboinfant.tools.launcher import service_flags
 
 TICK = 0.05  # s between ticks while nothing is in flight (a node's spin period)
 

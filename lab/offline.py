@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import columns, msgs, record, topics
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH, label
 from roboinfant.learner import babyhood
+from roboinfant.messages import columns, msgs, topics
+from roboinfant.recording import record
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH, label
 
 
 @dataclass

@@ -22,9 +22,6 @@ from collections.abc import Callable
 import numba as nb
 import numpy as np
 
-from roboinfant import actions, curriculum
-from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.curriculum import LemSchedule
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import (
     PursuitConfig,
@@ -33,6 +30,9 @@ from roboinfant.learner.pursuit import (
     _q_update,
     _situation,
 )
+from roboinfant.science import actions, curriculum
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.science.curriculum import LemSchedule
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.geometric import GeometricWorld
 

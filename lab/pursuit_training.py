@@ -10,8 +10,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS
-from roboinfant.curriculum import LemSchedule
 from roboinfant.lab import pursuit_compiled
 from roboinfant.learner.pursuit import (
     N_STATES,
@@ -25,6 +23,8 @@ from roboinfant.learner.pursuit import (
     q_update,
     run_episodes,
 )
+from roboinfant.science.actions import N_ACTIONS
+from roboinfant.science.curriculum import LemSchedule
 
 
 def train(cfg: PursuitConfig, make_world: Callable[[int], object],

@@ -82,7 +82,7 @@ def _episode_media(run, mcap: str, stem: str, frames: int = 150) -> tuple[str | 
     """An MP4 of the recording's first episode of at least MIN_EPISODE frames (an evaluation's
     recording opens with world_sim's own few frames before the first start it asks for), at
     most ``frames``; for pursuit also the Fig. 9 strip; (video path or None, a note)."""
-    from roboinfant import record, video
+    from roboinfant.recording import record, video
     path = run.path(mcap)
     if not os.path.isfile(path):
         return None, f"{mcap} missing"

@@ -9,7 +9,7 @@ import os
 import cv2
 import numpy as np
 
-from roboinfant.actions import label
+from roboinfant.science.actions import label
 
 COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 

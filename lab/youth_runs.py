@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant import egomotion, npzfile
 from roboinfant.lab.childhood_runs import Say, quiet
 from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.messages import npzfile
+from roboinfant.science import egomotion
 
 
 def load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:

@@ -19,11 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TypeVar
 
-from roboinfant import topics
-from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.config import doc as option
-from roboinfant.graph import load_graph
-from roboinfant.msgs import (
+from roboinfant.messages import topics
+from roboinfant.messages.msgs import (
     Action,
     BehaviorProposal,
     FlowField,
@@ -35,9 +32,12 @@ from roboinfant.msgs import (
     field_spec,
     register,
 )
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, Step, TickingStep, part, run_step
-from roboinfant.testing import FakeNode
+from roboinfant.runtime.config import doc as option
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, Step, TickingStep, part, run_step
+from roboinfant.runtime.testing import FakeNode
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.tools.graph import load_graph
 
 __all__ = ["Action", "BehaviorProposal", "FakeNode", "FlowField", "Frame", "Inputs",
            "Message", "N_ACTIONS", "ObstacleCandidates", "Outbox", "STOP_ACTION", "Step",

@@ -43,9 +43,9 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
     def make(path: str) -> None:
         import numpy as np
 
-        from roboinfant import egomotion
         from roboinfant.lab import avoid_training, childhood, pursuit_training
         from roboinfant.learner import avoid, pursuit, youth
+        from roboinfant.science import egomotion
         from roboinfant.world_sim.geometric import GeometricWorld
         pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
         qp, _ = pursuit_training.train(pcfg, childhood.geometric_maker(pcfg))
@@ -65,7 +65,7 @@ def youth_policy_file(tmp_path_factory, sensorimotor_file):
 def added_services():
     """What a test adds from users' modules (user_services.add) is taken out of the tables
     again after it, and the environment's word of it too."""
-    from roboinfant import user_services
+    from roboinfant.runtime import user_services
     before, env = set(user_services.ADDED), os.environ.get(user_services.ENV)
     yield user_services
     for name in set(user_services.ADDED) - before:

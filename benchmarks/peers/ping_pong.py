@@ -28,7 +28,8 @@ import time
 import numpy as np
 import zenoh
 
-from roboinfant import bus, msgs, topics
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus
 
 WARMUP = 50
 

@@ -4,7 +4,7 @@ import sys
 
 from roboinfant.arbiter.core import ArbiterConfig
 from roboinfant.arbiter.node import setup
-from roboinfant.service import run_service
+from roboinfant.runtime.service import run_service
 
 
 def main(argv: list[str] | None = None) -> int:

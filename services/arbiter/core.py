@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roboinfant.actions import STOP_ACTION
-from roboinfant.config import doc
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import STOP_ACTION
 
 __all__ = ["STOP_ACTION", "ArbiterConfig", "subsume"]
 

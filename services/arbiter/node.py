@@ -3,10 +3,10 @@ by the runtime."""
 
 from __future__ import annotations
 
-from roboinfant import bus
 from roboinfant.arbiter.core import ArbiterConfig
 from roboinfant.arbiter.step import ArbiterStep
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def setup(node: bus.Node, cfg: ArbiterConfig) -> None:

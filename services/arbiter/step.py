@@ -7,10 +7,10 @@ and the bus drops a publisher's repeated message before it arrives."""
 
 from __future__ import annotations
 
-from roboinfant import msgs
 from roboinfant.arbiter.core import ArbiterConfig, subsume
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
 
 
 class ArbiterStep:

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-from roboinfant.config import doc
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 
 
 @dataclass

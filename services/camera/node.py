@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import threading
 
-from roboinfant import bus
 from roboinfant.camera.core import CameraConfig, is_device
 from roboinfant.camera.source import Source, open_source
+from roboinfant.runtime import bus
 
 
 def setup(node: bus.Node, cfg: CameraConfig) -> None:

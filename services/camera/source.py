@@ -11,8 +11,8 @@ from collections.abc import Callable
 
 import cv2
 
-from roboinfant import msgs
 from roboinfant.camera.core import CameraConfig, parse_box, to_frame
+from roboinfant.messages import msgs
 
 
 def open_source(source: str) -> cv2.VideoCapture:

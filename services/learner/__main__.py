@@ -4,7 +4,7 @@ import sys
 
 from roboinfant.learner.node import setup, warm
 from roboinfant.learner.settings import LearnerConfig
-from roboinfant.service import run_service
+from roboinfant.runtime.service import run_service
 
 
 def main(argv: list[str] | None = None) -> int:

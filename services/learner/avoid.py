@@ -18,8 +18,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS, OBSTACLE_LARGE_PX, OBSTACLE_SMALL_PX, STOP_ACTION
 from roboinfant.learner.pursuit import N_SITUATIONS, PursuitConfig
+from roboinfant.science.actions import N_ACTIONS, OBSTACLE_LARGE_PX, OBSTACLE_SMALL_PX, STOP_ACTION
 
 N_CATEGORIES = 4
 MIN_VISITS = 3  # updates before a learned Q(s, a) is read by the avoidance rule

@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant import msgs
-from roboinfant.actions import N_ACTIONS
 from roboinfant.learner.episodes import ZERO_VALUES
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
+from roboinfant.science.actions import N_ACTIONS
 
 
 @dataclass

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS
+from roboinfant.science.actions import N_ACTIONS
 
 
 def lmeds_mean(samples: np.ndarray, candidates: int = 64, seed: int = 0) -> np.ndarray:

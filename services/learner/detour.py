@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS
-from roboinfant.config import doc
-from roboinfant.egomotion import FloorGeometry, carry
-from roboinfant.obstacle_memory import LAG_GAIN, sighting
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import N_ACTIONS
+from roboinfant.science.egomotion import FloorGeometry, carry
+from roboinfant.science.obstacle_memory import LAG_GAIN, sighting
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS
-from roboinfant.config import doc
 from roboinfant.learner.detour import Detour
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import N_ACTIONS
 
 BEARING_EDGES = np.array([-1.6, -0.9, -0.4, 0.0, 0.4, 0.9, 1.6])  # rad: 8 bins of the obstacle
 GAP_EDGES = np.array([0.0, 0.4, 1.0, 2.0])  # camera heights beyond clearance: 5 bins

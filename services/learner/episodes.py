@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 
 ZERO_VALUES = np.zeros(25, np.float32)  # a proposal's values where a behaviour has none
 

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-from roboinfant import bus
 from roboinfant.learner import pursuit
 from roboinfant.learner.babble import BabbleStep
 from roboinfant.learner.pursuit_node import setup_pursuit
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_node import setup_youth
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def warm(cfg: LearnerConfig) -> None:

@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import pursuit
 from roboinfant.learner.episodes import Decision, EpisodeEnd
 from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.science.actions import STOP_ACTION
 
 STOP = STOP_ACTION
 

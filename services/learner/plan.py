@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from roboinfant import msgs
 from roboinfant.learner.episodes import reset_request
+from roboinfant.messages import msgs
 
 BEGIN, ASK_FIRST, ASK_MIDWAY = "begin", "ask first", "ask midway"
 

@@ -8,9 +8,9 @@ import os
 
 import numpy as np
 
-from roboinfant import npzfile
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.messages import npzfile
 
 
 def save_policy(path: str, q: np.ndarray, cfg: PursuitConfig, curve: pursuit.Curve) -> None:

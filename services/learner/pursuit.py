@@ -14,13 +14,13 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from roboinfant.actions import (
+from roboinfant.learner.settings import PursuitConfig  # noqa: F401 (its home: settings)
+from roboinfant.science.actions import (
     CAMERA_WIDTH,
     N_ACTIONS,
     STOP_ACTION,
 )
-from roboinfant.curriculum import draw_starts
-from roboinfant.learner.settings import PursuitConfig  # noqa: F401 (its home: settings)
+from roboinfant.science.curriculum import draw_starts
 
 N_SITUATIONS = 92
 N_STATES = N_SITUATIONS * N_ACTIONS  # 2300

@@ -4,10 +4,10 @@ mode's step (``pursuit_step.PursuitStep``) on the node."""
 
 from __future__ import annotations
 
-from roboinfant import bus
 from roboinfant.learner.pursuit_step import PursuitStep
 from roboinfant.learner.settings import LearnerConfig
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def setup_pursuit(node: bus.Node, cfg: LearnerConfig) -> None:

@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from roboinfant import msgs
 from roboinfant.learner import policy_file, pursuit
 from roboinfant.learner.episodes import EpisodeEnd, reset_request, state_tuple
 from roboinfant.learner.online import PursuitAgent
 from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_starts
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
 
 INPUTS = ("tracker/target",)
 OUTPUTS = ("behavior/pursuit", "learner/state")
@@ -22,7 +22,7 @@ OUTPUTS = ("behavior/pursuit", "learner/state")
 
 class PursuitStep:
     """``step({"tracker/target": observation}, now)``: the agent's decision and what it asks
-    for (the step contract, ``roboinfant.step``); its state is the agent's (Q table, running
+    for (the step contract, ``roboinfant.runtime.step``); its state is the agent's (Q table, running
     episode) and the plan's (which episodes are its own)."""
 
     inputs, outputs = INPUTS, OUTPUTS

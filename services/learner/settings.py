@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roboinfant.actions import CAMERA_WIDTH, TARGET_LARGE_PX, TARGET_SMALL_PX
-from roboinfant.config import doc
-from roboinfant.curriculum import NEAR_DISTANCE
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import CAMERA_WIDTH, TARGET_LARGE_PX, TARGET_SMALL_PX
+from roboinfant.science.curriculum import NEAR_DISTANCE
 
 MODES = ("babble", "pursuit", "youth")
 

@@ -19,16 +19,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import egomotion, npzfile
-from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.actions import index as action_index
-from roboinfant.egomotion import FloorGeometry
 from roboinfant.learner import avoid, pursuit
 from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.learner.detour_learning import N_STATES as DETOUR_STATES
 from roboinfant.learner.detour_learning import LearnedDetour, SmdpLearner
 from roboinfant.learner.episodes import Decision, EpisodeEnd
 from roboinfant.learner.settings import PursuitConfig, YouthConfig  # noqa: F401 (their home)
+from roboinfant.messages import npzfile
+from roboinfant.science import egomotion
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.science.actions import index as action_index
+from roboinfant.science.egomotion import FloorGeometry
 
 SOURCES = ("pursuit", "avoid")
 # The hand-made reference of ``run``'s mode ``reference`` (not the paper's): over the same

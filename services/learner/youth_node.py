@@ -4,10 +4,10 @@ seeded room at each episode's end. The mode's step (``youth_step.YouthStep``) on
 
 from __future__ import annotations
 
-from roboinfant import bus
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_step import YouthStep
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def setup_youth(node: bus.Node, cfg: LearnerConfig) -> None:

@@ -10,13 +10,13 @@ import dataclasses
 
 import numpy as np
 
-from roboinfant import msgs
 from roboinfant.learner import youth
 from roboinfant.learner.episodes import ZERO_VALUES, reset_request, state_tuple
 from roboinfant.learner.plan import ASK_MIDWAY, BEGIN, Plan
 from roboinfant.learner.settings import LearnerConfig, parse_rooms
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
 
 INPUTS = ("tracker/target", "tracker/obstacles")
 OUTPUTS = ("behavior/pursuit", "behavior/avoid", "learner/state")
@@ -24,7 +24,7 @@ OUTPUTS = ("behavior/pursuit", "behavior/avoid", "learner/state")
 
 class YouthStep:
     """``step({stream: message}, now)``: one frame's decision (the step contract,
-    ``roboinfant.step``); its state is the agent's (the running room, the detour) and the
+    ``roboinfant.runtime.step``); its state is the agent's (the running room, the detour) and the
     plan's (which rooms are its own)."""
 
     inputs, outputs = INPUTS, OUTPUTS

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roboinfant.actions import LEVEL_NAMES, N_ACTIONS, N_LEVELS, STOP_ACTION, split
-from roboinfant.config import doc
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import LEVEL_NAMES, N_ACTIONS, N_LEVELS, STOP_ACTION, split
 
 __all__ = ["LEVEL_NAMES", "N_ACTIONS", "N_LEVELS", "STOP_ACTION", "MotorConfig", "split_action",
            "level_velocity", "wheel_velocities", "watchdog_expired"]

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from roboinfant import bus
 from roboinfant.motor.core import MotorConfig
 from roboinfant.motor.step import MotorStep
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def setup(node: bus.Node, cfg: MotorConfig) -> Callable[[], None] | None:

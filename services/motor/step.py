@@ -3,10 +3,10 @@ the watchdog as the step's tick (the wheels stop when actions stop coming)."""
 
 from __future__ import annotations
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.motor.core import MotorConfig, watchdog_expired, wheel_velocities
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
 
 INPUTS = ("arbiter/action",)
 OUTPUTS = ("motor/wheels",)

@@ -2,7 +2,7 @@
 
 import sys
 
-from roboinfant.service import run_service
+from roboinfant.runtime.service import run_service
 from roboinfant.tracker.core import TrackerConfig
 from roboinfant.tracker.node import setup, warm
 

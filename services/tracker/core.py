@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant.config import doc
+from roboinfant.runtime.config import doc
 from roboinfant.tracker.sad import BLOCK, HALF, SEARCH, block_std, match_blocks
 
 

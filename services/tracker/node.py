@@ -9,9 +9,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roboinfant import bus
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-from roboinfant.step import run_step
+from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 from roboinfant.tracker import correlation
 from roboinfant.tracker.core import TrackerConfig, compute_flow
 from roboinfant.tracker.step import TrackerOnBus, TrackerStep

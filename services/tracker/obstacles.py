@@ -20,11 +20,11 @@ import cv2
 import numba as nb
 import numpy as np
 
-from roboinfant import npzfile
-from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.config import doc
-from roboinfant.egomotion import FloorGeometry, parallax_points
-from roboinfant.obstacle_memory import MemoryConfig, ObstacleMemory
+from roboinfant.messages import npzfile
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.science.egomotion import FloorGeometry, parallax_points
+from roboinfant.science.obstacle_memory import MemoryConfig, ObstacleMemory
 from roboinfant.tracker.core import TrackerConfig, compute_flow, flow_at, grid
 from roboinfant.tracker.sad import BLOCK
 
@@ -85,7 +85,7 @@ class ExpectedFlow:
 def check_model(path: str) -> ExpectedFlow:
     """The model as the tracker with its default grid and the camera's size would load it;
     ValueError naming the file (callers check it before any process starts)."""
-    from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+    from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
     from roboinfant.tracker.core import TrackerConfig, empty_flow
     size = (CAMERA_HEIGHT, CAMERA_WIDTH)
     return load_model(path, empty_flow(TrackerConfig(), *size).centers, size)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roboinfant import egomotion, msgs
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
-from roboinfant.outbox import Outbox
-from roboinfant.step import Inputs, part
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
+from roboinfant.science import egomotion
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import (
     ExpectedFlow,
@@ -127,7 +128,7 @@ class TrackerStep:
 
 
 class TrackerOnBus:
-    """The tracker's step on the step contract (``roboinfant.step``): camera/frame in, the
+    """The tracker's step on the step contract (``roboinfant.runtime.step``): camera/frame in, the
     frame's outputs into the outbox in order, a bad pointing's complaint as a rate-limited
     note. ``core`` is the ``TrackerStep`` the lab's pixel pipelines run."""
 

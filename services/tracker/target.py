@@ -11,8 +11,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from roboinfant.actions import TARGET_LARGE_PX, TARGET_SMALL_PX
-from roboinfant.config import doc
+from roboinfant.runtime.config import doc
+from roboinfant.science.actions import TARGET_LARGE_PX, TARGET_SMALL_PX
 from roboinfant.tracker import correlation
 
 

@@ -2,7 +2,7 @@
 
 import sys
 
-from roboinfant.service import run_service
+from roboinfant.runtime.service import run_service
 from roboinfant.world_sim.node import setup, warm
 from roboinfant.world_sim.settings import WorldSimConfig
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant.actions import CAMERA_HEIGHT, CAMERA_WIDTH
+from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 
 
 @dataclass(frozen=True)

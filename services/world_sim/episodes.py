@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.parents import Parents

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant.actions import STOP_ACTION
+from roboinfant.science.actions import STOP_ACTION
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.ball import TargetSpec
 from roboinfant.world_sim.camera import Camera

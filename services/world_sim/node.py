@@ -6,8 +6,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from roboinfant import bus, msgs
-from roboinfant.runner import Runner
+from roboinfant.messages import msgs
+from roboinfant.runtime import bus
+from roboinfant.runtime.runner import Runner
 from roboinfant.world_sim import exposure, physics
 from roboinfant.world_sim.settings import WorldSimConfig
 from roboinfant.world_sim.step import OUTPUTS, SimStep

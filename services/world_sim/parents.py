@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from roboinfant.curriculum import LemSchedule, draw_starts
+from roboinfant.science.curriculum import LemSchedule, draw_starts
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.camera import Camera
 

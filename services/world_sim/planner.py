@@ -17,8 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from roboinfant.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.actions import index as action_index
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
+from roboinfant.science.actions import index as action_index
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.geometric import GeometricWorld
 

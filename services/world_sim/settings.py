@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roboinfant.config import doc
-from roboinfant.topics import SERVICES
+from roboinfant.messages.topics import SERVICES
+from roboinfant.runtime.config import doc
 
 
 @dataclass

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from roboinfant import msgs
-from roboinfant.actions import STOP_ACTION
-from roboinfant.outbox import Outbox
+from roboinfant.messages import msgs
+from roboinfant.runtime.outbox import Outbox
+from roboinfant.science.actions import STOP_ACTION
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.episodes import Episode, parents_of, requested, start_of

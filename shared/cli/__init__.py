@@ -12,7 +12,7 @@ from collections.abc import Callable
 from roboinfant.cli import learning, live, network, recordings, up
 from roboinfant.cli.common import CliError
 from roboinfant.cli.errors import check_outputs
-from roboinfant.topics import services
+from roboinfant.messages.topics import services
 
 __all__ = ["CliError", "main", "build_parser"]
 FAMILIES = (up, recordings, learning, network, live)
@@ -34,7 +34,7 @@ def _added_services(argv: list[str]) -> list[str]:
     """Add the services a graph names from users' modules, for a command given
     ``--graph GRAPH`` first (`roboinfant --graph G echo STREAM`) or run by a launcher
     (user_services.ENV); the rest of ``argv``."""
-    from roboinfant import user_services
+    from roboinfant.runtime import user_services
     user_services.add_from_env()
     if argv[:1] == ["--graph"] or (argv[:1] and argv[0].startswith("--graph=")):
         if argv[0] == "--graph":
@@ -43,7 +43,7 @@ def _added_services(argv: list[str]) -> list[str]:
             name, argv = argv[1], argv[2:]
         else:
             name, argv = argv[0].split("=", 1)[1], argv[1:]
-        from roboinfant.graph import load_graph
+        from roboinfant.tools.graph import load_graph
         load_graph(name)
     return argv
 

@@ -13,9 +13,10 @@ import threading
 import time
 from collections.abc import Callable
 
-from roboinfant import bus, msgs, topics
 from roboinfant.cli.errors import CliError
-from roboinfant.signals import StopSignals
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus
+from roboinfant.runtime.signals import StopSignals
 
 __all__ = ["CliError"]
 

@@ -4,8 +4,8 @@ the files a command will write."""
 import argparse
 import os
 
-from roboinfant import topics
-from roboinfant.config import number
+from roboinfant.messages import topics
+from roboinfant.runtime.config import number
 
 
 class CliError(Exception):

@@ -25,9 +25,9 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise CliError(f"{flag}: a flag of `train avoid`, not of `train pursuit`")
     args.output = args.output or "pursuit.npz"
     args.env = args.env or "target"
-    from roboinfant import config as cfgmod
     from roboinfant.lab import childhood_runs
     from roboinfant.learner.pursuit import PursuitConfig
+    from roboinfant.runtime import config as cfgmod
     try:
         cfg = cfgmod.from_args(PursuitConfig, args)
         if args.study:
@@ -127,8 +127,8 @@ class _EpisodeBar:
 
 def add_parsers(sub) -> None:
     """This family's subcommands."""
-    from roboinfant import config as cfgmod
     from roboinfant.learner.settings import PursuitConfig
+    from roboinfant.runtime import config as cfgmod
     tr = sub.add_parser("train", help="train pursuit or obstacle tracking/avoidance (geometric)")
     tr.add_argument("task", choices=["pursuit", "avoid", "detour"],
                     help="pursuit (childhood), avoid (obstacle tracking, then avoidance) or "

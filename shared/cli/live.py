@@ -8,7 +8,6 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
-from roboinfant import bus, liveliness, msgs, topics
 from roboinfant.cli.common import (
     CliError,
     Printer,
@@ -19,6 +18,8 @@ from roboinfant.cli.common import (
     typed,
 )
 from roboinfant.cli.errors import at_least, positive
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus, liveliness
 
 
 def cmd_topics(args: argparse.Namespace) -> int:

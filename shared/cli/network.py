@@ -10,18 +10,18 @@ from collections.abc import Callable
 
 import zenoh
 
-from roboinfant import bus
 from roboinfant.cli.common import (
     CliError,
     interruptible,
     loopback,
 )
 from roboinfant.cli.errors import at_least
+from roboinfant.runtime import bus
 
 
 def cmd_certs(args: argparse.Namespace) -> int:
     """A CA and one certificate per identity (the router, each service, each tool)."""
-    from roboinfant import security
+    from roboinfant.runtime import security
     hosts = [h for part in args.hosts for h in part.split(",") if h]
     if os.path.exists(os.path.join(args.dir, "ca.pem")) and not args.force:
         raise CliError(f"{args.dir} already holds a CA (ca.pem); --force makes a new one "

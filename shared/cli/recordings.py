@@ -9,7 +9,6 @@ import sys
 import threading
 from collections.abc import Callable
 
-from roboinfant import bus, msgs, topics
 from roboinfant.cli.common import (
     CliError,
     Printer,
@@ -19,13 +18,15 @@ from roboinfant.cli.common import (
     open_client,
 )
 from roboinfant.cli.errors import at_least, positive, stream_name
-from roboinfant.config import number
-from roboinfant.topics import services
+from roboinfant.messages import msgs, topics
+from roboinfant.messages.topics import services
+from roboinfant.runtime import bus
+from roboinfant.runtime.config import number
 
 
 def cmd_record(args: argparse.Namespace, rest: list[str]) -> int:
     """Run the recorder process in this process."""
-    from roboinfant import recorder
+    from roboinfant.recording import recorder
     return recorder.main(rest)
 
 
@@ -39,7 +40,7 @@ def check_span(args: argparse.Namespace) -> None:
 
 def cmd_info(args: argparse.Namespace) -> int:
     """Streams, types, counts, rates, duration, sequence gaps and metadata of a recording."""
-    from roboinfant import record
+    from roboinfant.recording import record
     try:
         rec, stats = record.info(existing_file(args.file))
     except record.RecordingError as exc:
@@ -67,7 +68,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_recover(args: argparse.Namespace) -> int:
     """Write every readable message of a damaged recording into a whole file."""
-    from roboinfant import record
+    from roboinfant.recording import record
     try:
         n, problem = record.recover(existing_file(args.file), args.output)
     except (record.RecordingError, OSError) as exc:
@@ -79,7 +80,7 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Republish a recording's bytes on the bus."""
-    from roboinfant import record, replay
+    from roboinfant.recording import record, replay
     check_span(args)
     for svc in args.replace:
         if svc not in services():
@@ -121,7 +122,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_diff(args: argparse.Namespace) -> int:
     """Compare two recordings message by message (exit 0 when equal)."""
-    from roboinfant import record
+    from roboinfant.recording import record
     keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
     try:
         ra, a = record.by_stream(existing_file(args.a), keys)
@@ -147,9 +148,9 @@ def cmd_diff(args: argparse.Namespace) -> int:
 
 def cmd_babyhood_fit(args: argparse.Namespace) -> int:
     """§3 off-line: averaged pmvfs (LMedS), SVD, principal motions, coefficients, figures."""
-    from roboinfant import record
     from roboinfant.lab import offline
     from roboinfant.learner import babyhood
+    from roboinfant.recording import record
     try:
         res = offline.fit_file(existing_file(args.file), args.robot)
     except (record.RecordingError, ValueError) as exc:
@@ -172,7 +173,7 @@ def cmd_babyhood_fit(args: argparse.Namespace) -> int:
 
 def cmd_cat(args: argparse.Namespace) -> int:
     """A recording's messages off-line, one a line (as `mcap cat`)."""
-    from roboinfant import record
+    from roboinfant.recording import record
     keys = [record.stream_key(s, args.robot) for s in args.streams] if args.streams else None
     show = Printer(args)
     n = 0
@@ -199,7 +200,7 @@ def cmd_cat(args: argparse.Namespace) -> int:
 def cmd_video(args: argparse.Namespace) -> int:
     """The robot's-eye view of a recording as an MP4 or WebM: flow arrows, target box,
     candidates."""
-    from roboinfant import record, video
+    from roboinfant.recording import record, video
     check_span(args)
     try:
         video.codec_for(args.output)  # a bad suffix before the recording is read
@@ -236,16 +237,16 @@ def cmd_video(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """A recording as Foxglove views (images, annotations, scene, logs, JSON) in a new MCAP,
     or as a rosbag2 directory for ROS 2's tools; what a damaged recording held is exported."""
-    from roboinfant import record
+    from roboinfant.recording import record
     src = existing_file(args.file)
     if args.format == "ros2":
         if os.path.exists(args.output):
             raise CliError(f"-o {args.output}: exists; a rosbag2 export writes a new directory")
-        from roboinfant.ros2_export import export
+        from roboinfant.recording.ros2_export import export
     else:
         if os.path.abspath(src) == os.path.abspath(args.output):
             raise CliError(f"-o {args.output}: the export would overwrite its own recording")
-        from roboinfant.foxglove_sink import export
+        from roboinfant.recording.foxglove_sink import export
     parent = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(parent):
         raise CliError(f"-o {args.output}: no directory {parent}")

@@ -11,13 +11,15 @@ import threading
 import time
 from collections.abc import Callable
 
-from roboinfant import bus, graph, msgs, topics
 from roboinfant.cli.common import (
     CliError,
     loopback,
 )
 from roboinfant.cli.errors import at_least, positive
-from roboinfant.topics import SERVICES, STAND_INS
+from roboinfant.messages import msgs, topics
+from roboinfant.messages.topics import SERVICES, STAND_INS
+from roboinfant.runtime import bus
+from roboinfant.tools import graph
 
 STANDBY_AFTER = 10.0  # s: a run shorter than this never starts a standby process
 
@@ -116,8 +118,8 @@ def check_policy(path: str, learner: list[str]) -> None:
 
 def cmd_up(args: argparse.Namespace) -> int:
     """Start the embedded router and the graph's services; stop them all at the end."""
-    from roboinfant.launcher import Launcher
-    from roboinfant.monitor import Monitor
+    from roboinfant.tools.launcher import Launcher
+    from roboinfant.tools.monitor import Monitor
     try:
         whole = graph.load_graph(args.graph)
         g = whole.share(getattr(args, "host", None))
@@ -139,7 +141,7 @@ def cmd_up(args: argparse.Namespace) -> int:
         raise CliError(f"host {host} runs no service of graph {whole.name}")
     certs = getattr(args, "certs", None) or whole.certs or None
     if certs:
-        from roboinfant import security
+        from roboinfant.runtime import security
         try:
             security.check_certs(certs, "router" if runs_router else "launcher")
         except ValueError as exc:
@@ -214,7 +216,7 @@ def cmd_up(args: argparse.Namespace) -> int:
 
     def on_ready(session) -> None:
         if fox_port is not None:
-            from roboinfant.foxglove_sink import LiveView
+            from roboinfant.recording.foxglove_sink import LiveView
             try:
                 views.append(LiveView(session, args.robot, fox_port, say=launcher.say))
             except Exception as exc:  # the SDK raises its own error when the port is taken
@@ -307,7 +309,7 @@ def cmd_bringup(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace, rest: list[str]) -> int:
     """Run one service in this process against a router elsewhere."""
-    from roboinfant import hosted, user_services
+    from roboinfant.runtime import hosted, user_services
     if args.service in user_services.ADDED:  # `roboinfant --graph G run NAME`
         return hosted.main([args.service, *rest])
     if args.service not in SERVICES and args.service not in STAND_INS:

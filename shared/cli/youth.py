@@ -23,10 +23,10 @@ def _load_babyhood(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 def cmd_train_avoid(args: argparse.Namespace) -> int:
     """Q-learn obstacle tracking in the geometric world, derive avoidance, write youth.npz."""
-    from roboinfant import config as cfgmod
     from roboinfant.lab import youth_runs
     from roboinfant.learner import avoid
     from roboinfant.learner.pursuit import PursuitConfig
+    from roboinfant.runtime import config as cfgmod
     for flag, value in (("--env", args.env), ("--compare-uniform", args.compare_uniform or None),
                         ("--study", args.study)):
         if value is not None:
@@ -47,9 +47,9 @@ def cmd_train_avoid(args: argparse.Namespace) -> int:
 def cmd_train_detour(args: argparse.Namespace) -> int:
     """Q-learn the detour over the obstacle memory in graded geometric youth rooms and add it
     to the youth policy file (-o); the TRAIN line."""
-    from roboinfant import config as cfgmod
     from roboinfant.lab import youth_runs
     from roboinfant.learner.pursuit import PursuitConfig
+    from roboinfant.runtime import config as cfgmod
     given = cfgmod.given(PursuitConfig, args)
     wrong = sorted(set(given) - {"seed", "envs"})
     if wrong or args.model or args.pursuit or args.switch_px is not None or args.study:

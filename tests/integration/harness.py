@@ -15,7 +15,8 @@ from collections import defaultdict
 
 import zenoh
 
-from roboinfant import bus, msgs, topics
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus
 
 
 def free_endpoint() -> str:

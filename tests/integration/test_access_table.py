@@ -11,7 +11,8 @@ import time
 import pytest
 import zenoh
 
-from roboinfant import bus, security, topics
+from roboinfant.messages import topics
+from roboinfant.runtime import bus, security
 from tests.integration.harness import free_endpoint
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from roboinfant import bus
+from roboinfant.runtime import bus
 from tests.integration.harness import Collector, Up, free_endpoint
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from roboinfant import graph
+from roboinfant.tools import graph
 from tests.integration.harness import Up, free_endpoint
 from tests.integration.netns import graph_file
 

@@ -10,7 +10,8 @@ import time
 
 import pytest
 
-from roboinfant import msgs, record
+from roboinfant.messages import msgs
+from roboinfant.recording import record
 from tests.integration.harness import Collector, Up
 from tests.integration.netns import A_B, A_C, A_ROOT, PORT, Hosts, graph_file, three
 

@@ -13,7 +13,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from roboinfant import bus, cli, liveliness, msgs, record, topics
+from roboinfant import cli
+from roboinfant.messages import msgs, topics
+from roboinfant.recording import record
+from roboinfant.runtime import bus, liveliness
 from tests.integration.harness import Collector, Up, alive, free_endpoint, health_of
 
 FRAMES = 1500

@@ -10,8 +10,9 @@ from mcap_ros2.reader import read_ros2_messages
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from roboinfant import msgs, record
+from roboinfant.messages import msgs
 from roboinfant.motor.core import MotorConfig
+from roboinfant.recording import record
 from tests.integration.harness import Up
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import zenoh
 
-from roboinfant import bus, msgs, security, topics
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus, security
 from tests.integration.harness import Collector, Up, health_of
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

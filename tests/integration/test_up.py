@@ -10,7 +10,8 @@ import time
 
 import pytest
 
-from roboinfant import liveliness, topics
+from roboinfant.messages import topics
+from roboinfant.runtime import liveliness
 from tests.integration.harness import Collector, Up, alive, health_of
 
 SERVICES = topics.SERVICES

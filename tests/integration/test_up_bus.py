@@ -12,7 +12,8 @@ import time
 import msgpack
 import numpy as np
 
-from roboinfant import bus, msgs, topics
+from roboinfant.messages import msgs, topics
+from roboinfant.runtime import bus
 from tests.integration.harness import Collector, Up, alive, health_of
 
 SERVICES = topics.SERVICES

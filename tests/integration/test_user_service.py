@@ -15,8 +15,10 @@ import time
 import zenoh
 from mcap.reader import make_reader
 
-from roboinfant import api, bus, security, topics
-from roboinfant.graph import load_graph
+from roboinfant import api
+from roboinfant.messages import topics
+from roboinfant.runtime import bus, security
+from roboinfant.tools.graph import load_graph
 from tests.integration.harness import Collector, Up, free_endpoint, health_of
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]

@@ -1,12 +1,17 @@
-"""The house's floors, read from the imports (an import inside a function counts):
+"""The house's floors, read from the folders and the imports (an import inside a function
+counts):
 
-0. the floor: messages, topics, the bus runtime, configuration (``shared/`` but the tools);
+0. the floor (``shared/runtime``, ``shared/messages``, ``shared/science``): the bus runtime and
+   its configuration, the messages, the wire and the stream table, the robot's shared science;
 1. the services (``services/*``): each imports the floor only, never another service;
-2. the tools (recording, replay, the launcher, the monitor, Foxglove, video);
+2. the tools (``shared/tools``, ``shared/recording``): the launcher, graphs, the monitor,
+   Foxglove, recording, replay, the exports; and the public contract of a user's service
+   (``roboinfant.api``, which names graphs);
 3. the lab (``lab/``): trainers, studies, the one-process runner, the bring-up, its report;
 4. the command line (``roboinfant.cli``).
 
-No module imports one on a higher floor, and no modules import each other in a circle.
+No module imports one on a higher floor, no modules import each other in a circle, and no more
+than a dozen modules stand loose at the package's top.
 """
 
 from __future__ import annotations
@@ -16,9 +21,8 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SERVICES = ("tracker", "motor", "world_sim", "learner", "arbiter", "camera")
-TOOLS = {"foxglove_view", "foxglove_sink", "foxglove_layout", "launcher", "monitor", "recorder",
-         "ros2_export",
-         "replay", "record", "mcap_salvage", "video"}
+FLOORS = {"runtime": 0, "messages": 0, "science": 0, "tools": 2, "recording": 2, "api": 2,
+          "lab": 3, "cli": 4, **{s: 1 for s in SERVICES}}
 
 
 def modules() -> dict[str, pathlib.Path]:
@@ -36,15 +40,9 @@ def modules() -> dict[str, pathlib.Path]:
 
 
 def floor(name: str) -> int:
-    """The floor a module stands on."""
+    """The floor a module stands on: its folder's (a loose module at the top: 0)."""
     parts = name.split(".")
-    if len(parts) > 1 and parts[1] in SERVICES:
-        return 1
-    if len(parts) > 1 and parts[1] == "lab":
-        return 3
-    if len(parts) > 1 and parts[1] == "cli":
-        return 4
-    return 2 if len(parts) > 1 and parts[1] in TOOLS else 0
+    return FLOORS.get(parts[1], 0) if len(parts) > 1 else 0
 
 
 def imports(mods: dict[str, pathlib.Path]) -> dict[str, set[str]]:
@@ -129,3 +127,11 @@ def test_the_reader_sees_an_import_inside_a_function(tmp_path):
     mods = {"roboinfant.x": src, "roboinfant.lab.childhood": src}
     assert imports(mods)["roboinfant.x"] == {"roboinfant.lab.childhood"}
     assert floor("roboinfant.x") < floor("roboinfant.lab.childhood")
+
+
+def test_no_more_than_a_dozen_loose_modules_at_the_top():
+    loose = sorted(p.stem for p in (ROOT / "shared").glob("*.py") if p.stem != "__init__")
+    assert len(loose) <= 12, loose
+    folders = sorted(p.name for p in (ROOT / "shared").iterdir()
+                     if p.is_dir() and (p / "__init__.py").exists())
+    assert set(folders) <= set(FLOORS), folders  # every folder has its floor

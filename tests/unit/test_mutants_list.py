@@ -37,11 +37,11 @@ def test_every_mutant_applies_once_and_names_tests_that_exist():
 def test_a_mutant_whose_text_moved_is_named(tmp_path):
     run = _runner()
     bad = tmp_path / "m.toml"
-    bad.write_text('[[mutant]]\nname = "gone"\nfile = "shared/bus.py"\n'
+    bad.write_text('[[mutant]]\nname = "gone"\nfile = "shared/runtime/bus.py"\n'
                    'find = "this text is in no file"\nreplace = ""\ntests = ["tests"]\n')
     try:
         run.load(str(bad))
     except ValueError as exc:
-        assert "'gone'" in str(exc) and "occurs 0 times in shared/bus.py" in str(exc)
+        assert "'gone'" in str(exc) and "occurs 0 times in shared/runtime/bus.py" in str(exc)
     else:
         raise AssertionError("a mutant whose text is not in its file was accepted")

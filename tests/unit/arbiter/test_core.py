@@ -4,11 +4,11 @@ restarted world_sim's frames from 0 again."""
 
 import numpy as np
 
-from roboinfant import msgs
 from roboinfant.arbiter.core import STOP_ACTION, ArbiterConfig, subsume
 from roboinfant.arbiter.step import ArbiterStep
-from roboinfant.step import run_step
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.step import run_step
+from roboinfant.runtime.testing import FakeNode
 
 
 def prop(behavior: str, k: int, action: int, active: bool) -> msgs.BehaviorProposal:

@@ -6,8 +6,9 @@ import io
 
 import pytest
 
-from roboinfant import graph, msgs
 from roboinfant.lab.local_bus import LocalBus
+from roboinfant.messages import msgs
+from roboinfant.tools import graph
 
 
 def _babyhood(frames: int, seed: int = 3, log: io.StringIO | None = None, inject=None):

@@ -1,8 +1,8 @@
 """What the learner node tests feed the test double: observations carrying their frame's
 events, and the sim/reset requests it asked."""
 
-from roboinfant import msgs
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.testing import FakeNode
 
 
 def observation(k: int, episode: int = 0, **events) -> msgs.TargetObservation:

@@ -38,10 +38,10 @@ def test_avoid_picks_the_least_tracking_value_outside_the_trackers_category():
 
 @pytest.mark.parametrize("rule", ["paper", "detour"])
 def test_youth_node_pairs_each_frame_and_proposes_both(youth_policy_file, rule):
-    from roboinfant import msgs
     from roboinfant.learner import node as learner_node
     from roboinfant.learner.settings import LearnerConfig
-    from roboinfant.testing import FakeNode
+    from roboinfant.messages import msgs
+    from roboinfant.runtime.testing import FakeNode
     node = FakeNode("learner")
     learner_node.setup(node, LearnerConfig(mode="youth", policy=youth_policy_file,
                                            youth_rule=rule))

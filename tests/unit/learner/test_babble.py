@@ -16,11 +16,11 @@ def test_babbler_holds_and_is_seeded():
 def test_the_babble_step_proposes_one_held_action_per_flow_and_joined_steps_get_their_parts():
     import numpy as np
 
-    from roboinfant import msgs
     from roboinfant.learner.babble import BabbleStep
-    from roboinfant.outbox import Outbox
-    from roboinfant.step import Step, run_step
-    from roboinfant.testing import FakeNode
+    from roboinfant.messages import msgs
+    from roboinfant.runtime.outbox import Outbox
+    from roboinfant.runtime.step import Step, run_step
+    from roboinfant.runtime.testing import FakeNode
 
     def flow(k: int) -> msgs.FlowField:
         return msgs.FlowField(t=k / 30, seq=k, frame_seq=k,

@@ -3,8 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from roboinfant import msgs
 from roboinfant.learner import babyhood
+from roboinfant.messages import msgs
 
 
 def _field(n_windows=49, seed=0):
@@ -101,8 +101,9 @@ def test_non_finite_flows_and_speeds_are_skipped_and_counted(tmp_path):
     """read_pairs checks float arrays for NaN and infinity many messages at once: a bad flow
     or truth message is dropped and counted, and every good one is kept, as decode would."""
     from benchmarks.bench_record import step_messages
-    from roboinfant import record, topics
     from roboinfant.lab import offline
+    from roboinfant.messages import topics
+    from roboinfant.recording import record
 
     def poisoned(path, bad_flow: int | None, bad_truth: int | None, drop: bool = False
                  ) -> None:
@@ -140,8 +141,9 @@ def test_flows_of_another_grid_are_skipped_and_named(tmp_path):
     fits on the first grid's flows and says how many of the other it skipped, instead of
     failing on arrays of two shapes."""
     from benchmarks.bench_record import step_messages
-    from roboinfant import record, topics
     from roboinfant.lab import offline
+    from roboinfant.messages import topics
+    from roboinfant.recording import record
 
     def recording(path, others: bool) -> None:
         """200 steps; from frame 120 on the flows are 13x13 (``others``) or absent."""

@@ -4,8 +4,8 @@ side while the obstacle is beside, and gives control back once it is behind."""
 import numpy as np
 import pytest
 
-from roboinfant import egomotion
 from roboinfant.learner.detour import Detour, DetourConfig
+from roboinfant.science import egomotion
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from roboinfant import egomotion
 from roboinfant.learner import detour_learning as dl
 from roboinfant.learner.detour import DetourConfig
+from roboinfant.science import egomotion
 from roboinfant.world_sim import envs, layouts
 from roboinfant.world_sim.physics import ROBOT_RADIUS
 

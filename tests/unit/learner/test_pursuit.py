@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from roboinfant import curriculum
 from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
+from roboinfant.science import curriculum
 
 CFG = PursuitConfig()
 

@@ -3,10 +3,10 @@ a contact its frame carries ends the episode, a learner started mid-episode asks
 
 import logging
 
-from roboinfant.actions import STOP_ACTION
 from roboinfant.learner import node as learner_node
 from roboinfant.learner.settings import LearnerConfig
-from roboinfant.testing import FakeNode
+from roboinfant.runtime.testing import FakeNode
+from roboinfant.science.actions import STOP_ACTION
 from tests.unit.learner.observations import asked as _asked
 from tests.unit.learner.observations import observation as _obs
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from roboinfant import egomotion
 from roboinfant.lab import childhood
 from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
 from roboinfant.learner import youth
+from roboinfant.science import egomotion
 
 
 def test_a_success_is_a_contact_in_an_episode_with_no_collision():

@@ -3,10 +3,10 @@
 
 import numpy as np
 
-from roboinfant import msgs
 from roboinfant.learner import node as learner_node
 from roboinfant.learner.settings import LearnerConfig
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.testing import FakeNode
 from tests.unit.learner.observations import asked as _asked
 from tests.unit.learner.observations import observation as _obs
 

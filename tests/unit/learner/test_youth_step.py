@@ -4,9 +4,9 @@ a collision its frame carries is counted, and the room's contact asks for the ne
 import numpy as np
 import pytest
 
-from roboinfant import msgs
 from roboinfant.learner.settings import LearnerConfig
 from roboinfant.learner.youth_step import YouthStep
+from roboinfant.messages import msgs
 from tests.unit.learner.observations import observation as _obs
 
 

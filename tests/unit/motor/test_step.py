@@ -1,11 +1,11 @@
 """The motor's step: each action's wheel command, and the realtime watchdog as its tick, at
 given times (no bus, no clock)."""
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.motor.core import MotorConfig, wheel_velocities
 from roboinfant.motor.step import MotorStep
-from roboinfant.step import TickingStep, run_step
-from roboinfant.testing import FakeNode
+from roboinfant.runtime.step import TickingStep, run_step
+from roboinfant.runtime.testing import FakeNode
 
 
 def action(k: int, a: int = 3) -> dict:

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 
 H = dict(t=1.5, seq=3, frame_seq=2)
 

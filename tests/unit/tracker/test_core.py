@@ -2,9 +2,9 @@ import cv2
 import numpy as np
 import pytest
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.motor.core import MotorConfig, wheel_velocities
-from roboinfant.testing import FakeNode
+from roboinfant.runtime.testing import FakeNode
 from roboinfant.tracker import node as tracker_node
 from roboinfant.tracker.core import FlowTracker, TrackerConfig, compute_flow, grid
 from roboinfant.tracker.sad import match_blocks

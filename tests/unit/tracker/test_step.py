@@ -4,7 +4,7 @@ outputs go in their order, carrying the frame's episode and events."""
 
 import numpy as np
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.motor.core import MotorConfig, wheel_velocities
 from roboinfant.tracker.core import TrackerConfig
 from roboinfant.tracker.step import TrackerStep

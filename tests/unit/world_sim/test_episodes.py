@@ -4,7 +4,7 @@ the parents hearing how their episode went, and the world a reset request asks f
 import numpy as np
 import pytest
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
 from roboinfant.world_sim.episodes import Episode, parents_of, requested, start_of

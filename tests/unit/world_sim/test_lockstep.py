@@ -7,8 +7,8 @@ import types
 import numpy as np
 import pytest
 
-from roboinfant import msgs
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.testing import FakeNode
 from roboinfant.tracker import node as tracker_node
 from roboinfant.tracker.core import TrackerConfig
 from roboinfant.world_sim import node as sim_node
@@ -102,7 +102,7 @@ def test_patience_below_the_timeout_is_refused():
 def test_each_frame_carries_the_action_that_moved_the_world_into_it(monkeypatch, clock):
     """A frame's causes travel with it: the action stepped into it (a watchdog stop is the
     stop action; an episode's first frame has none) and whether lockstep held the last one."""
-    from roboinfant.actions import STOP_ACTION
+    from roboinfant.science.actions import STOP_ACTION
     node, watch, tick, now = _sim(WorldSimConfig(env="target", clock=clock, lockstep_timeout=0.5),
                                   monkeypatch)
 

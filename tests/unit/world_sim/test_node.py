@@ -4,8 +4,8 @@ import dataclasses
 
 import numpy as np
 
-from roboinfant import msgs
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.testing import FakeNode
 from roboinfant.world_sim import node as sim_node
 from roboinfant.world_sim.settings import WorldSimConfig
 

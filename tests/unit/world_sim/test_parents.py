@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from roboinfant import msgs
-from roboinfant.curriculum import start_ranges
-from roboinfant.testing import FakeNode
+from roboinfant.messages import msgs
+from roboinfant.runtime.testing import FakeNode
+from roboinfant.science.curriculum import start_ranges
 from roboinfant.world_sim import node as sim_node
 from roboinfant.world_sim import physics
 from roboinfant.world_sim.camera import Camera
@@ -56,7 +56,7 @@ def test_world_sim_asks_its_parents_when_a_reset_says_so():
 def test_the_learner_service_does_not_import_the_simulator(youth_policy_file):
     code = f"""
 import sys
-from roboinfant.testing import FakeNode
+from roboinfant.runtime.testing import FakeNode
 from roboinfant.learner import node
 from roboinfant.learner.settings import LearnerConfig
 for cfg in (LearnerConfig(mode="babble"), LearnerConfig(mode="pursuit"),

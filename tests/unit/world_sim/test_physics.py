@@ -113,7 +113,7 @@ def test_moving_obstacle_shuttles():
 def test_the_robot_is_one_consistent_body():
     """The wheels sit inside the bumper, and every LEM start of the pursuit task leaves the ball
     beyond touching reach and whole in view straight ahead."""
-    from roboinfant import curriculum
+    from roboinfant.science import curriculum
     from roboinfant.world_sim.ball import TargetSpec
     from roboinfant.world_sim.camera import Camera
     from roboinfant.world_sim.physics import TrueParams

@@ -1,7 +1,7 @@
 """world_sim's step without a node: the time it is given decides lockstep's waiting and the
 realtime clock; a reset it refuses leaves the running episode as it was; max_frames ends it."""
 
-from roboinfant import msgs
+from roboinfant.messages import msgs
 from roboinfant.world_sim.settings import WorldSimConfig
 from roboinfant.world_sim.step import DONE, SimStep
 

@@ -23,7 +23,7 @@ def test_every_subcommand_and_stream_is_documented():
     from roboinfant.cli import build_parser
     for name in docgen._subparsers(build_parser()):
         assert f"## roboinfant {name}\n" in pages["cli.md"]
-    from roboinfant import topics
+    from roboinfant.messages import topics
     for s in topics.STREAMS:
         assert f"| `{s.name}` |" in pages["streams.md"]
 
@@ -38,7 +38,7 @@ def test_the_readme_diagram_is_the_stream_tables():
         text = f.read()
     assert docgen.readme_with_diagram(text) == text, (
         "README.md's stream diagram is stale: run `.venv/bin/python -m roboinfant.cli.docgen`")
-    from roboinfant import topics
+    from roboinfant.messages import topics
     diagram = docgen.stream_diagram()
     for s in topics.STREAMS:  # every data stream on an arrow from its publisher
         if s.kind == "data":
@@ -52,7 +52,7 @@ def test_the_readme_diagram_is_the_stream_tables():
 def test_a_new_reader_in_the_table_is_a_new_arrow(monkeypatch):
     import dataclasses
 
-    from roboinfant import topics
+    from roboinfant.messages import topics
     rows = tuple(dataclasses.replace(s, subscribers=(*s.subscribers, "tracker"))
                  if s.name == "sim/event" else s for s in topics.STREAMS)
     monkeypatch.setattr(topics, "STREAMS", rows)

@@ -50,7 +50,7 @@ def test_number_flags_refuse_what_no_run_can_mean(tmp_path, capsys):
 
 
 def test_bus_errors_say_what_to_do():
-    from roboinfant import bus
+    from roboinfant.runtime import bus
     cfg = bus.BusConfig(connect=("tcp/127.0.0.1:9",))
     text = bus.session_error(cfg, "Unable to connect to any of [..]!  at /root/o.rs:447.")
     assert text.startswith("no router at tcp/127.0.0.1:9") and ".rs" not in text

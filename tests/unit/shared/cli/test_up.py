@@ -32,8 +32,8 @@ def test_up_youth_without_a_policy_is_refused_before_anything_starts(capsys):
 
 
 def test_services_meet_as_peers_only_on_an_unsecured_router_host(tmp_path, capsys):
-    from roboinfant import graph
-    from roboinfant.launcher import Launcher
+    from roboinfant.tools import graph
+    from roboinfant.tools.launcher import Launcher
     g = graph.load_graph("babyhood")
 
     def modes(**kw) -> set[bool]:

@@ -1,0 +1,219 @@
+"""The recorder process: subscribes to the robot's streams and writes them to MCAP.
+
+`roboinfant record` and `roboinfant up --record FILE` run it. It flushes a chunk every
+``flush_every`` seconds, so a recorder killed with SIGKILL loses at most about that much, and
+what it has received but not yet written: it warns when that backlog exceeds a flush period.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import queue
+import socket
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from roboinfant.messages import topics
+from roboinfant.recording.record import RecordingWriter, stream_key
+from roboinfant.runtime import bus, config, user_services
+from roboinfant.runtime.config import doc
+from roboinfant.runtime.service import EXIT_CONFIG
+from roboinfant.runtime.signals import StopSignals
+
+
+@dataclass
+class RecorderConfig:
+    """Recorder settings."""
+
+    output: str = doc("MCAP file to write", "run.mcap")
+    streams: tuple[str, ...] = doc("streams or key expressions to record", ("**",))
+    flush_every: float = doc("seconds between chunk flushes (the most a crash can lose)", 0.5)
+    compression: str = doc("chunk compression: zstd (the default: the smallest files at the "
+                           "loop's full output), lz4 or none", "zstd")
+    overwrite: bool = doc("replace an existing output file (default: write NAME.1.mcap, ...)",
+                          False)
+    graph: str = doc("graph name for the run metadata", "")
+    seed: int = doc("seed for the run metadata", -1)
+    run: str = doc("JSON for the run metadata: the launcher's command line and every "
+                   "service's (enough to rerun it)", "")
+
+    def validate(self) -> None:
+        """Raise ValueError naming a bad setting."""
+        if not 0.01 <= self.flush_every <= 10:
+            raise ValueError("--flush-every must be in 0.01..10 s")
+        if self.compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"--compression {self.compression!r}: choose zstd, lz4 or none")
+        parent = os.path.dirname(os.path.abspath(self.output))
+        if not os.path.isdir(parent):
+            raise ValueError(f"cannot write {self.output}: no directory {parent}")
+
+
+def free_path(path: str) -> str:
+    """``path`` if it does not exist, else the first free ``stem.N.ext`` (nothing is clobbered)."""
+    if not os.path.exists(path):
+        return path
+    stem, ext = os.path.splitext(path)
+    n = 1
+    while os.path.exists(f"{stem}.{n}{ext}"):
+        n += 1
+    return f"{stem}.{n}{ext}"
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages a run depends on."""
+    from importlib.metadata import PackageNotFoundError, version
+    out = {"python": platform.python_version()}
+    for pkg in ("roboinfant", "eclipse-zenoh", "numpy", "opencv-python-headless", "mcap",
+                "msgpack", "msgspec", "numba"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
+
+
+def run_metadata(cfg: RecorderConfig, robot: str) -> dict[str, str]:
+    """The run metadata record: graph, seed, versions, environment."""
+    return {"graph": cfg.graph, "seed": str(cfg.seed), "robot": robot,
+            "streams": json.dumps(list(cfg.streams)), "versions": json.dumps(versions()),
+            "host": socket.gethostname(), "platform": platform.platform(),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "argv": json.dumps(sys.argv), "run": cfg.run}
+
+
+def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
+          clock: Callable[[], float] = time.monotonic) -> OSError | None:
+    """Write what comes into ``inbox`` ((key, data, log time) items; None ends it) and flush a
+    chunk at least every ``flush_every`` s of ``clock``, also while nothing comes: the most a
+    killed recorder loses. Returns the write's error that stopped it, or None."""
+    next_flush = clock() + flush_every
+    while True:
+        try:
+            item = inbox.get(timeout=max(0.0, next_flush - clock()))
+        except queue.Empty:
+            item = ()
+        if item is None:
+            return None
+        try:
+            if item:
+                writer.write(*item)
+            if clock() >= next_flush:
+                writer.flush()
+                next_flush = clock() + flush_every
+        except OSError as exc:
+            return exc
+
+
+def watch_backlog(stop: threading.Event, backlog: Callable[[], int], flush_every: float,
+                  log) -> None:
+    """Until ``stop``: warn (at most every 10 s) when the writer's backlog (messages received,
+    not yet written) grew over a flush period: the disk or CPU is slower than the bus, and a kill
+    would lose that backlog on top of the flush period."""
+    before, warned = backlog(), -1e9
+    while not stop.wait(flush_every):
+        now, behind = time.monotonic(), backlog()
+        if behind > before > 0 and now - warned > 10:
+            log.warning("the writer is %d messages behind what came in (the disk or the CPU is "
+                        "slower than the bus); a kill now would lose them", behind)
+            warned = now
+        before = behind
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT/SIGTERM; finish the file; print the loss summary."""
+    p = argparse.ArgumentParser(prog="roboinfant record", description=RecorderConfig.__doc__)
+    config.add_arguments(p, RecorderConfig)
+    p.add_argument("-o", dest="output", default=None, help="MCAP file to write")
+    bus.add_bus_arguments(p)
+    args = p.parse_args(argv)
+    bus.setup_logging("recorder")
+    try:
+        user_services.add_from_env()  # a graph's added services: their streams' schemas
+        cfg = config.from_args(RecorderConfig, args)
+        bus_cfg = bus.bus_config_from_args(args, identity="recorder")
+    except ValueError as exc:
+        print(f"roboinfant record: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
+    node = bus.Node("recorder", bus_cfg)
+    stop = threading.Event()
+
+    def _on_signal(signum: int) -> None:
+        node.log.info("signal %d: draining and finishing the file", signum)
+        stop.set()
+    stop_signals = StopSignals(_on_signal).start()
+    node.log.info("config %s", config.describe(cfg))
+    out = cfg.output if cfg.overwrite else free_path(cfg.output)
+    if out != cfg.output:
+        node.log.warning("%s exists; recording to %s", cfg.output, out)
+    try:
+        writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot), cfg.compression)
+    except OSError as exc:
+        stop_signals.close()
+        print(f"roboinfant record: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_CONFIG
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+    last_rx = [time.monotonic()]
+    failed: list[OSError] = []  # the write that failed (a full disk), if one did
+
+    def write_loop() -> None:
+        """The only thread touching the file: the zenoh callbacks never wait for disk or zstd.
+        A write that fails stops the recording (and the recorder): what was flushed stays."""
+        error = drain(inbox, writer, cfg.flush_every)
+        if error is not None:
+            failed.append(error)
+            stop.set()
+
+    thread = threading.Thread(target=write_loop, name="writer")
+    thread.start()
+    try:
+        with node:
+            def on_sample(key: str, data: bytes) -> None:
+                inbox.put((key, data, time.time_ns()))
+                last_rx[0] = time.monotonic()
+                node.received[topics.stream_of(key, node.robot) or key] += 1
+
+            for pattern in cfg.streams:
+                node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
+            node.announce()
+            watch_backlog(stop, lambda: sum(node.received.values()) - writer.count,
+                          cfg.flush_every, node.log)
+            # drain what is still on its way: until the bus is quiet for a moment (at most 2 s)
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline and time.monotonic() - last_rx[0] < 0.2:
+                stop.wait(0.02)
+    except ConnectionError as exc:
+        print(f"roboinfant record: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        inbox.put(None)
+        thread.join()
+        lost = sum(writer.seqs.lost.values())
+        restarts = sum(writer.seqs.restarts.values())
+        if not failed:
+            try:
+                writer.close({"messages": str(writer.count), "lost": str(lost),
+                              "restarts": str(restarts),
+                              "lost_by_stream": json.dumps(writer.seqs.lost)})
+            except OSError as exc:  # the disk filled up while finishing
+                failed.append(exc)
+        if failed:
+            writer.abandon()
+        stop_signals.close()
+    if failed:
+        print(f"roboinfant record: cannot write {out}: {failed[0].strerror or failed[0]}; "
+              f"recording stopped; at least {writer.flushed} messages are in the file (`roboinfant "
+              f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
+        return EXIT_CONFIG
+    print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
+          f"{out}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

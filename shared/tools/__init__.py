@@ -1,0 +1,1 @@
+"""The tools: the launcher, the monitor, process graphs, the Foxglove views and layout."""
