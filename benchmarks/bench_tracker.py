@@ -59,7 +59,7 @@ def run_obstacles() -> tuple[str, str]:
     import tempfile
     import time
 
-    from roboinfant.lab.inprocess import babble_model
+    from roboinfant.lab.babble_model import babble_model
     from roboinfant.learner import babyhood
     from roboinfant.tracker import obstacles
     from roboinfant.tracker.core import FlowTracker, empty_flow

@@ -38,7 +38,7 @@ def geometric_maker(cfg: PursuitConfig, env: str = "target", noise: float | None
 
 def pixel_maker(env: str, seed: int) -> Callable[[int], object]:
     """A factory of in-process pixel pipelines (render + target tracker)."""
-    from roboinfant.lab.inprocess import PixelPursuit
+    from roboinfant.lab.pixel_pursuit import PixelPursuit
     table = wheel_table()
     return lambda n: PixelPursuit(n, table, env=env, seed=seed)
 

@@ -250,7 +250,7 @@ class YouthEnv(gym.Env):
 
     def __init__(self, env: str = "youth", max_steps: int = 900, frames_per_action: int = 4,
                  render_mode: str | None = None) -> None:
-        from roboinfant.lab.inprocess import geometric_youth
+        from roboinfant.lab.geometric_youth import geometric_youth
         from roboinfant.learner import avoid
         self.cfg = _config(max_steps, frames_per_action)
         self.track_cfg = avoid.tracking_config(frames_per_action=frames_per_action)

@@ -116,7 +116,7 @@ def train_detour(output: str, episodes: int, envs_at_once: int | None, seed: int
     from tqdm import tqdm
 
     from roboinfant.lab import childhood, detour_training
-    from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
+    from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
     from roboinfant.learner import youth
     from roboinfant.learner.detour_learning import DetourLearningConfig
     from roboinfant.world_sim import envs, layouts
@@ -222,7 +222,8 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
     rooms, in the geometric world, through pixels or on the bus; ValueError on a bad input,
     RuntimeError when the bus run ends early."""
     from roboinfant.lab import childhood
-    from roboinfant.lab.inprocess import GeometricYouth, PixelYouth, geometric_youth
+    from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
+    from roboinfant.lab.pixel_youth import PixelYouth
     from roboinfant.learner import youth
     from roboinfant.world_sim import envs
     policy = youth.load(policy_file)
@@ -302,7 +303,7 @@ def _figures(d: str, env, env_name: str, seeds: list[int], out: dict, policy,
              model: str | None, table: np.ndarray, seed: int) -> list[str]:
     """Figs. 13 and 12(b) in the geometric world, and Fig. 11 through pixels with a model."""
     from roboinfant.lab import youth_figures
-    from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
+    from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
     from roboinfant.learner import youth
     from roboinfant.world_sim import layouts
     d = youth_figures.ensure_dir(d)
@@ -333,7 +334,7 @@ def fig11_from_pixels(d: str, env_name: str, model: str, table: np.ndarray, seed
                       policy) -> str:
     """Fig. 11: a frame of the pixel pipeline, pursuing in a room, with its candidates."""
     from roboinfant.lab import youth_figures
-    from roboinfant.lab.inprocess import PixelYouth
+    from roboinfant.lab.pixel_youth import PixelYouth
     from roboinfant.learner import pursuit
     world = PixelYouth([seed], table, env_name, model)
     trk = pursuit.Tracker(1, policy.pursuit_cfg.width)
@@ -347,9 +348,8 @@ def fig11_from_pixels(d: str, env_name: str, model: str, table: np.ndarray, seed
             trk.prev_action = a
         world.step(a)
         c = world.cands[0]
-        if c.flagged.sum() > best[0]:
-            best = (int(c.flagged.sum()), (world.images[0].copy(), c.boxes.copy(),
-                                           world.detectors[0].centers[c.flagged]))
+        if len(c.windows) > best[0]:  # the frame with the most windows flagged
+            best = (len(c.windows), (world.images[0].copy(), c.boxes.copy(), c.windows.copy()))
         if world.touching()[0] or world.worlds[0].state.collisions:
             break
     image, boxes, centres = best[1] if best[1] is not None else (world.images[0], np.zeros(

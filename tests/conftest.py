@@ -30,7 +30,7 @@ def made_once(tmp_path_factory, name: str, make: Callable[[str], None]) -> str:
 def sensorimotor_file(tmp_path_factory):
     """A babyhood model (sensorimotor.npz) from 3000 frames of in-process wandering."""
     def make(path: str) -> None:
-        from roboinfant.lab.inprocess import babble_model
+        from roboinfant.lab.babble_model import babble_model
         from roboinfant.learner import babyhood
         model, centers, shape = babble_model(3000, seed=0)
         babyhood.save(model, path, centers, shape)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from roboinfant.messages import msgs
 from roboinfant.runtime.outbox import Outbox
 from roboinfant.runtime.step import Inputs, part
@@ -64,8 +66,6 @@ class TrackerStep:
         self.episode = -1
         self.pointed = False  # the operator has pointed in this episode (a tracker started
         # mid-episode never hears it, and reports the target unseen until the next episode)
-        self.seen = None  # the target routine's last result
-        self.candidates = None  # the detector's last result (its windows too)
 
     @property
     def outputs(self) -> tuple[str, ...]:
@@ -84,7 +84,7 @@ class TrackerStep:
         complaints = self._point(frame) if frame.pointed else ()
         events = {"episode": frame.episode, "pointed": frame.pointed,
                   "contact": frame.contact, "collision": frame.collision}
-        seen = self.seen = self.target.update(frame.image) if self.pointed else None
+        seen = self.target.update(frame.image) if self.pointed else None
         if seen is None:
             target = msgs.TargetObservation(
                 t=frame.t, seq=0, frame_seq=frame.frame_seq, found=False, lost_side="none",
@@ -105,11 +105,12 @@ class TrackerStep:
                 box = (seen.x - seen.size / 2, seen.y - seen.size / 2, seen.size, seen.size)
             # §4.3(a): the expected field is the one of the action that moved the robot here
             action = frame.action if flow.valid.any() and frame.action >= 0 else None
-            c = self.candidates = self.detector.update(frame.image, flow.vectors, flow.valid,
+            c = self.detector.update(frame.image, flow.vectors, flow.valid,
                                                        action, box)
             obstacles = msgs.ObstacleCandidates(
                 t=frame.t, seq=0, frame_seq=frame.frame_seq, boxes=c.boxes, scores=c.scores,
-                base=c.base, memory=c.memory, motion=c.motion, **events)
+                base=c.base, memory=c.memory, motion=c.motion,
+                windows=self.detector.centers[c.flagged].astype(np.float32), **events)
         return Seen(target, field, obstacles, complaints)
 
     def _point(self, frame: msgs.Frame) -> tuple[tuple[str, str], ...]:

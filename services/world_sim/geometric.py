@@ -27,8 +27,8 @@ class ObstacleSensor:
     """How the tracker's flow-difference detection reports an obstacle whose true image box is
     w px wide: found with probability ``1 - miss`` per decision, its box ``gain * w`` wide, at
     most ``cap`` (it flags the obstacle's upper, faster-moving part, not its rims). Measured
-    through pixels by ``roboinfant.lab.inprocess.sensor_calibration``; gain 1, cap inf, miss 0 is
-    the truth."""
+    through pixels by ``roboinfant.lab.detection_studies.sensor_calibration``; gain 1, cap inf,
+    miss 0 is the truth."""
 
     gain: float = 0.7
     cap: float = 80.0

@@ -134,7 +134,7 @@ def cmd_eval_detection(args: argparse.Namespace) -> int:
     """Obstacle detection through pixels against the renderer's labels (§4.3(a)): windows'
     precision and recall by distance, the memory's hold on the obstacle in the footprint's
     path, the floor sightings' distance error; the DETECTION line."""
-    from roboinfant.lab.inprocess import detection_study
+    from roboinfant.lab.detection_studies import detection_study
     if not args.model:
         raise CliError("eval detection needs --model sensorimotor.npz (the expected flow)")
     _load_babyhood(args.model)

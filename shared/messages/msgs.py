@@ -148,6 +148,9 @@ class ObstacleCandidates(Message):
     motion: np.ndarray = _f("array", "(2,) the robot's motion per frame now as babyhood learned "
                             "it: forward (camera heights), turn (rad, left +)", dtype="<f4",
                             shape=(2,), factory=lambda: np.zeros(2, np.float32))
+    windows: np.ndarray = _f("array", "(k, 2) centres of the windows whose flow differs from the "
+                             "expected field (what the boxes group), px", dtype="<f4",
+                             shape=(None, 2), factory=lambda: np.zeros((0, 2), np.float32))
 
 
 @dataclass(frozen=True)

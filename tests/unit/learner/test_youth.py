@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from roboinfant.lab import childhood
-from roboinfant.lab.inprocess import GeometricYouth, geometric_youth
+from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
 from roboinfant.learner import youth
 from roboinfant.science import egomotion
 

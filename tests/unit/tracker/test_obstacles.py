@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roboinfant.lab.inprocess import detection_study
+from roboinfant.lab.detection_studies import detection_study
 from roboinfant.tracker.core import TrackerConfig, empty_flow
 from roboinfant.tracker.obstacles import MUS, ExpectedFlow, blend, load_model
 

@@ -50,3 +50,27 @@ def test_a_malformed_pointing_is_a_complaint_and_the_target_stays_unseen():
     assert [kind for kind, _ in off.complaints] == ["select"] and not off.target.found
     unseen = step(frame(w, 0, episode=2, box=()))  # pointed, but the ball is not in view
     assert unseen.complaints == () and not unseen.target.found and unseen.target.pointed
+
+
+def test_the_obstacle_candidates_carry_their_windows_within_their_boxes(sensorimotor_file):
+    """What the lab's figure of the candidates reads (tracker/obstacles' ``windows``): the
+    centres of the windows whose flow differs, each inside one of the frame's boxes."""
+    w = World(envs.load("obstacles"), seed=2)
+    step = TrackerStep(TrackerConfig(model=sensorimotor_file))
+    assert step.outputs[-1] == "tracker/obstacles"
+    most = None
+    for k in range(40):
+        out = step(frame(w, k, action=-1 if k == 0 else 0))
+        c = out.obstacles
+        assert c.windows.dtype == np.float32 and c.windows.shape[1:] == (2,)
+        if most is None or len(c.windows) > len(most.windows):
+            most = c
+        w.step(*wheel_velocities(MotorConfig(), 0))
+    assert len(most.windows) >= 2 and len(most.boxes) >= 1
+    x, y = most.windows[:, 0:1], most.windows[:, 1:2]
+    b = most.boxes
+    inside = (x >= b[:, 0] - 4) & (x <= b[:, 0] + b[:, 2] + 4) & (y >= b[:, 1] - 4) & (
+        y <= b[:, 1] + b[:, 3] + 4)
+    assert inside.any(axis=1).mean() >= 0.9  # the boxes group the windows (held boxes aside)
+    back = msgs.decode(msgs.encode(most))
+    assert np.array_equal(back.windows, most.windows)

@@ -4,7 +4,7 @@ straight drive would hit, with room to go round on either side."""
 import numpy as np
 
 from roboinfant.lab import childhood
-from roboinfant.lab.inprocess import geometric_youth
+from roboinfant.lab.geometric_youth import geometric_youth
 from roboinfant.world_sim import envs, layouts
 
 

@@ -5,7 +5,7 @@ contact with no collision, frames to it within the limit)."""
 import numpy as np
 
 from roboinfant.lab import childhood
-from roboinfant.lab.inprocess import geometric_youth
+from roboinfant.lab.geometric_youth import geometric_youth
 from roboinfant.world_sim import planner
 
 
