@@ -59,16 +59,22 @@ class Up:
 
     def __init__(self, *args: str, ready_timeout: float = 120.0, listen: str | None = None,
                  connect: str | None = None, certs: str | None = None,
-                 prefix: tuple[str, ...] = (), monitor: bool = False) -> None:
+                 prefix: tuple[str, ...] = (), monitor: bool = False,
+                 standby: bool = False) -> None:
         """``connect``: join the router there (a host of a multi-host graph) instead of
         embedding one on ``listen`` (default: a free loopback port); ``certs``: a secured
         bus (the test's sessions show the observer's certificate); ``prefix``: run it under
-        e.g. ``ip netns exec NAME``; ``monitor``: with up's status block."""
+        e.g. ``ip netns exec NAME``; ``monitor``: with up's status block; ``standby``: with
+        up's warm standbys (also when ``args`` set them): a test of something else runs
+        without them, which spares two cores a second copy of every service's imports (a
+        restart then starts its service from nothing, as `--no-standby` says)."""
         self.endpoint = connect or listen or free_endpoint()
         self.certs = certs
         if certs:
             self.endpoint = "tls/" + self.endpoint.split("/", 1)[1]
         where = ["--connect", connect] if connect else ["--listen", self.endpoint]
+        if not standby and not {"--standby-after", "--no-standby"} & set(args):
+            args = (*args, "--no-standby")
         self.argv = [*prefix, sys.executable, "-u", "-m", "roboinfant.cli", "up", *args, *where,
                      "--monitor" if monitor else "--no-monitor",
                      *(["--certs", certs] if certs else [])]
