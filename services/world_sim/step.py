@@ -10,6 +10,7 @@ import numpy as np
 
 from roboinfant.messages import msgs
 from roboinfant.runtime.outbox import Outbox
+from roboinfant.runtime.step import Inputs, part
 from roboinfant.science.actions import STOP_ACTION
 from roboinfant.world_sim import envs
 from roboinfant.world_sim.core import World
@@ -217,3 +218,50 @@ class SimStep:
                                 "the last one", kind="lockstep")
         self._event("held", why, self.frame_seq)
         self.step(now, held=True)
+
+
+START_PATIENCE = 60.0  # s to wait for the awaited services before starting without them
+
+
+class SimOnBus:
+    """world_sim on the step contract: motor/wheels in, the frame, its truth and events out;
+    it answers sim/reset and watches the services it waits for (``--wait-for``): frame 0 waits
+    for them (at most START_PATIENCE s: frame 0 carries the operator's one pointing, which a
+    tracker not yet listening would never see), and lockstep holds for one that is gone or
+    came back after the frame went out."""
+
+    inputs = ("motor/wheels",)
+    outputs = OUTPUTS
+
+    def __init__(self, core: SimStep) -> None:
+        self.core, self.out = core, core.out
+        self.watches = tuple(core.cfg.wait_for)
+        self.answers = {"sim/reset": core.reset}
+        self.missing: set[str] = set()
+        self.gone: set[str] = set()
+        self.since: float | None = None  # the first tick: when it began to wait
+
+    def __call__(self, inputs: Inputs, now: float) -> None:
+        """One wheel command: in lockstep, the step it was waited for."""
+        self.core.wheels(part(inputs, "motor/wheels", msgs.WheelCommand), now)
+
+    def lives(self, missing: set[str], gone: set[str], now: float) -> None:
+        """The awaited services never alive yet, and those gone since."""
+        self.missing, self.gone = missing, gone
+
+    def came_back(self, service: str, now: float) -> None:
+        """An awaited service is back after a restart."""
+        self.core.came_back(service, now)
+
+    def tick(self, now: float) -> None:
+        """Start once the awaited services are alive (or the patience ran out); then the
+        clock's rules."""
+        if not self.core.started:
+            self.since = now if self.since is None else self.since
+            if self.missing and now - self.since < START_PATIENCE:
+                return
+            if self.missing:
+                self.out.say("warning", f"starting without {', '.join(sorted(self.missing))}")
+            self.core.start(now)
+        else:
+            self.core.tick(now, self.gone)

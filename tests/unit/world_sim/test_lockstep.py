@@ -2,17 +2,17 @@
 restarted one; each frame says which action moved the world into it, and the tracker's
 detection uses it at once."""
 
-import types
 
 import numpy as np
 import pytest
 
 from roboinfant.messages import msgs
+from roboinfant.runtime.step import run_step
 from roboinfant.runtime.testing import FakeNode
 from roboinfant.tracker import node as tracker_node
 from roboinfant.tracker.core import TrackerConfig
-from roboinfant.world_sim import node as sim_node
 from roboinfant.world_sim.settings import WorldSimConfig
+from roboinfant.world_sim.step import SimOnBus, SimStep
 
 
 class Watch:
@@ -33,13 +33,13 @@ class Watch:
 
 
 def _sim(cfg: WorldSimConfig, monkeypatch):
-    """world_sim on a fake node, liveliness watch and clock; frame 0 out. The clock is a list
-    whose first item the test moves on."""
+    """world_sim's step on the one runner, on a fake node, liveliness watch and clock; frame 0
+    out. The clock is a list whose first item the test moves on."""
     now = [1000.0]
-    monkeypatch.setattr(sim_node, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
     node, watch = FakeNode("world_sim"), Watch()
     node.watch_liveliness = lambda: watch  # type: ignore[method-assign]
-    tick = sim_node.setup(node, cfg)
+    tick = run_step(node, SimOnBus(SimStep(cfg)), clock=lambda: now[0])
+    assert tick is not None
     tick()  # everything alive: frame 0 goes out
     return node, watch, tick, now
 
@@ -158,3 +158,30 @@ def test_a_detection_goes_out_with_its_frame_given_the_frames_action(sensorimoto
         assert [c.frame_seq for c in node.sent["tracker/obstacles"]] == list(range(k + 1))
     assert given[0] is None and given[1:] == [24, 24, 12]
     assert np.all(np.isfinite(node.sent["tracker/obstacles"][-1].boxes))
+
+
+def test_frame_0_waits_for_the_awaited_services_then_starts_without_them(caplog):
+    """On the one runner: while a watched service has never been alive, no frame; once it is,
+    frame 0; and after START_PATIENCE s without it, frame 0 with one line naming it."""
+    from roboinfant.world_sim.step import START_PATIENCE
+    for comes in (True, False):
+        now = [50.0]
+        node, watch = FakeNode("world_sim"), Watch()
+        watch.gone_now = {"tracker"}
+        node.watch_liveliness = lambda watch=watch: watch  # type: ignore[method-assign]
+        tick = run_step(node, SimOnBus(SimStep(WorldSimConfig(wait_for=("tracker",)))),
+                        clock=lambda now=now: now[0])
+        for _ in range(5):
+            now[0] += 1.0
+            tick()
+        assert _frames(node) == []
+        if comes:
+            watch.gone_now = set()
+            tick()
+            assert _frames(node) == [0]
+        else:
+            now[0] += START_PATIENCE
+            tick()
+            assert _frames(node) == [0]
+            assert any("starting without tracker" in r.getMessage() for r in caplog.records)
+    assert node.queries.keys() == {"sim/reset"}  # the step's answers, declared by the runner
