@@ -8,12 +8,15 @@ from __future__ import annotations
 import numpy as np
 
 from roboinfant.lab.pixel_youth import PixelYouth
+from roboinfant.messages import msgs
 from roboinfant.science import egomotion
-from roboinfant.tracker.core import FlowTracker, TrackerConfig, empty_flow
-from roboinfant.tracker.obstacles import ObstacleConfig, ObstacleDetector, load_model
+from roboinfant.tracker.core import TrackerConfig, empty_flow
+from roboinfant.tracker.obstacles import ObstacleConfig, detection_centers, load_model
+from roboinfant.tracker.step import TrackerStep
 from roboinfant.world_sim import envs, physics
 from roboinfant.world_sim.core import World
 
+NO_BOX = np.zeros(0, np.float32)
 BANDS = ((0.0, 0.4, "<0.4 m"), (0.4, 0.7, "0.4-0.7 m"), (0.7, 99.0, ">0.7 m"))
 
 
@@ -27,7 +30,9 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
     its reference block shows one; recall is reported by the obstacle's distance band. Also: the
     share of decisions (every 4th frame) with an obstacle in the footprint's path within 0.5 m
     of the bumper whose place the memory holds (within its radius + 0.1 m), and the median
-    relative error of the floor sightings' distance against the true centres'."""
+    relative error of the floor sightings' distance against the true centres'. It runs the
+    tracker service's own step and reads what the step publishes (tracker/obstacles: its
+    flagged windows, floor sightings and memory), as a subscriber would."""
     from roboinfant.motor.core import MotorConfig, wheel_velocities
     ocfg = detection or ObstacleConfig()
     motor, flow_cfg = MotorConfig(), TrackerConfig()
@@ -42,19 +47,25 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
         world = World(envs.load(env), seed=seed)
         size = (world.camera.height, world.camera.width)
         centers = empty_flow(flow_cfg, *size).centers
-        flow_tracker = FlowTracker(flow_cfg)
-        det = ObstacleDetector(ocfg, load_model(model, centers, size), centers, size,
-                               geometry=geometry)
+        step = TrackerStep(flow_cfg, ocfg, load_model(model, centers, size), geometry)
+        windows = detection_centers(ocfg, size)
+        index = {(float(x), float(y)): i for i, (x, y) in enumerate(windows.astype(np.float32))}
         unit = world.camera.height_m  # the truth's metres per camera height (evaluation only)
         past: list = []
         action = None
-        ys = (det.centers[:, 1] - 3.5).astype(int)
-        xs = (det.centers[:, 0] - 3.5).astype(int)
+        ys = (windows[:, 1] - 3.5).astype(int)
+        xs = (windows[:, 0] - 3.5).astype(int)
         for k in range(frames):
             img = world.render()
             past.append((world.labels.copy(), world.state.pose.copy()))
-            flow = flow_tracker.update(img, 0, k)
-            cands = det.update(img, flow.vectors, flow.valid, action if k else None)
+            cands = step(msgs.Frame(t=float(world.state.t), seq=0, frame_seq=k, episode=0,
+                                    image=img, action=-1 if action is None or not k else action,
+                                    held=False, pointed=False, box=NO_BOX, contact=False,
+                                    collision=False)).obstacles
+            assert cands is not None  # a model was given: the step detects
+            flagged = np.zeros(len(windows), bool)
+            flagged[[index[(float(x), float(y))] for x, y in cands.windows]] = True
+            baseline = k + 1 >= ocfg.baseline + 1  # the detector has its baseline's frames
             if world.state.colliding.any():
                 break
             pose = world.state.pose
@@ -62,7 +73,7 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             c, s_ = np.cos(pose[2]), np.sin(pose[2])
             rel = table[:, :2] - pose[:2]
             truth = np.stack([c * rel[:, 0] + s_ * rel[:, 1], -s_ * rel[:, 0] + c * rel[:, 1]], 1)
-            for centre in det.sightings[0] * unit:  # each floor sighting against the nearest
+            for centre in cands.sighted[:, :2] * unit:  # each sighting against the nearest
                 if not len(truth):
                     phantom += 1  # a sighting where no obstacle stands
                     continue
@@ -73,25 +84,25 @@ def detection_study(model: str, seeds: list[int], frames: int = 120, env: str = 
             ahead = (truth[:, 0] > 0) & (np.abs(truth[:, 1]) < physics.ROBOT_RADIUS
                                          + table[:, 2]) & (
                 surface < 0.5)
-            if k % 4 == 0 and ahead.any() and len(det.ring) == det.ring.maxlen:
+            if k % 4 == 0 and ahead.any() and baseline:
                 j = int(np.flatnonzero(ahead)[np.argmin(surface[ahead])])
                 mem = cands.memory[:, :2] * unit
                 in_path[1] += 1
                 in_path[0] += int(len(mem) > 0 and np.hypot(*(mem - truth[j]).T).min()
                                   < table[j, 2] + 0.1)
-            if len(det.ring) == det.ring.maxlen:
+            if baseline:
                 labels, pose = past[-1 - ocfg.baseline]
                 blocks = np.stack([labels[y:y + 8, x:x + 8].ravel() for y, x in zip(ys, xs,
                                                                                      strict=True)])
                 on = (blocks >= 0).mean(axis=1) >= 0.5
-                tp += int((cands.flagged & on).sum())
-                fp += int((cands.flagged & ~on).sum())
+                tp += int((flagged & on).sum())
+                fp += int((flagged & ~on).sum())
                 for i in np.flatnonzero(on):
                     ob = np.bincount(blocks[i][blocks[i] >= 0]).argmax()
                     x, y, radius, _ = world.obstacle_table()[ob]
                     dist = np.hypot(x - pose[0], y - pose[1]) - radius
                     name = next(n for lo, hi, n in BANDS if lo <= dist < hi)
-                    bands[name][0] += int(cands.flagged[i])
+                    bands[name][0] += int(flagged[i])
                     bands[name][1] += 1
             if k % hold == 0:
                 action = int(rng.choice(actions))

@@ -278,6 +278,13 @@ def _regions(lab: np.ndarray, count: int, diff: np.ndarray, where: np.ndarray,
     return sizes, boxes, scores
 
 
+def detection_centers(cfg: ObstacleConfig, size: tuple[int, int]) -> np.ndarray:
+    """The detection grid's window centres (windows, 2) x, y in pixels, for an image of
+    ``size`` (rows, columns): what tracker/obstacles' ``windows`` are points of."""
+    ys, xs = grid(TrackerConfig(rows=cfg.rows, cols=cfg.cols, subpixel=True), *size)
+    return np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], -1).astype(float)
+
+
 @dataclass
 class ObstacleDetector:
     """Flags windows whose flow differs from the expected field and groups them (§4.3(a)).
@@ -305,7 +312,9 @@ class ObstacleDetector:
         self.grid_cfg = TrackerConfig(rows=self.cfg.rows, cols=self.cfg.cols, subpixel=True)
         ys, xs = grid(self.grid_cfg, h, w)
         self.ys, self.xs = ys, xs
-        self.centers = np.stack([xs + BLOCK / 2 - 0.5, ys + BLOCK / 2 - 0.5], -1).astype(float)
+        self.centers = detection_centers(self.cfg, self.image_size)
+        # this frame's floor sightings (centres, radii): empty until one is made
+        self.sightings: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros(0))
         c = self.centers.reshape(self.cfg.rows, self.cfg.cols, 2)
         self.spacing = np.array([
             (c[0, -1, 0] - c[0, 0, 0]) / max(self.cfg.cols - 1, 1),
@@ -333,6 +342,7 @@ class ObstacleDetector:
         (motion from the previous frame), ``action`` the command that caused it (None:
         unknown); ``exclude``, a box (the tracked target), is not searched. A frame of another
         size than the camera's starts the detection over and has no candidates."""
+        self.sightings = (np.zeros((0, 2)), np.zeros(0))  # until this frame makes some
         if image.shape != tuple(self.image_size):
             self.reset()
             n = len(self.centers)

@@ -47,6 +47,13 @@ class Seen:
         return out
 
 
+def sighted(detector: ObstacleDetector) -> np.ndarray:
+    """The detector's floor sightings of the frame it last saw, (s, 3) x, y, radius."""
+    centres, radii = detector.sightings
+    return np.column_stack([np.reshape(centres, (-1, 2)), np.reshape(radii, -1)]).astype(
+        np.float32)
+
+
 class TrackerStep:
     """``step(frame) -> Seen``: each output from that frame alone and the state it leaves."""
 
@@ -110,7 +117,8 @@ class TrackerStep:
             obstacles = msgs.ObstacleCandidates(
                 t=frame.t, seq=0, frame_seq=frame.frame_seq, boxes=c.boxes, scores=c.scores,
                 base=c.base, memory=c.memory, motion=c.motion,
-                windows=self.detector.centers[c.flagged].astype(np.float32), **events)
+                windows=self.detector.centers[c.flagged].astype(np.float32),
+                sighted=sighted(self.detector), **events)
         return Seen(target, field, obstacles, complaints)
 
     def _point(self, frame: msgs.Frame) -> tuple[tuple[str, str], ...]:

@@ -151,6 +151,10 @@ class ObstacleCandidates(Message):
     windows: np.ndarray = _f("array", "(k, 2) centres of the windows whose flow differs from the "
                              "expected field (what the boxes group), px", dtype="<f4",
                              shape=(None, 2), factory=lambda: np.zeros((0, 2), np.float32))
+    sighted: np.ndarray = _f("array", "(s, 3) this frame's floor sightings by motion parallax, "
+                             "before the memory fuses them: centre x, y and radius (camera "
+                             "heights, robot frame)", dtype="<f4", shape=(None, 3),
+                             factory=lambda: np.zeros((0, 3), np.float32))
 
 
 @dataclass(frozen=True)

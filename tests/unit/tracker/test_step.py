@@ -74,3 +74,20 @@ def test_the_obstacle_candidates_carry_their_windows_within_their_boxes(sensorim
     assert inside.any(axis=1).mean() >= 0.9  # the boxes group the windows (held boxes aside)
     back = msgs.decode(msgs.encode(most))
     assert np.array_equal(back.windows, most.windows)
+
+
+def test_the_floor_sightings_go_out_on_tracker_obstacles_and_are_emptied_each_frame(
+        sensorimotor_file):
+    """``sighted``: the frame's own floor sightings (what detection_study reads), never those
+    of an earlier frame; x ahead of the robot, a positive radius."""
+    w = World(envs.load("obstacles"), seed=1)
+    step = TrackerStep(TrackerConfig(model=sensorimotor_file))
+    counts = []
+    for k in range(60):
+        c = step(frame(w, k, action=-1 if k == 0 else 0)).obstacles
+        assert c.sighted.dtype == np.float32 and c.sighted.shape[1:] == (3,)
+        counts.append(len(c.sighted))
+        if len(c.sighted):
+            assert (c.sighted[:, 0] > 0).all() and (c.sighted[:, 2] > 0).all()
+        w.step(*wheel_velocities(MotorConfig(), 0))
+    assert sum(counts) > 0 and 0 in counts[1:]  # sighted on some frames, not carried over
