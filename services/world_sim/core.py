@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -136,11 +136,15 @@ class World:
 
     env: Environment
     seed: int = 0
-    params: TrueParams = field(default_factory=TrueParams)
-    camera: Camera = field(default_factory=Camera)
+    params: TrueParams | None = None  # None: the environment's body's
+    camera: Camera | None = None  # None: the environment's body's
     dt: float = 1.0 / 30.0
 
     def __post_init__(self) -> None:
+        if self.params is None:
+            self.params = self.env.body.params()
+        if self.camera is None:
+            self.camera = self.env.body.camera()
         self.texture = make_floor_texture(self.env.floor_seed)
         self._blurred = blurred_floor_texture(self.env.floor_seed)
         self._margin = view_margin(self.camera, self.texture.shape[0])

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from roboinfant.world_sim.body import Body
 from roboinfant.world_sim.physics import MOTIONS, ROBOT_RADIUS, path_positions
 
 LAYOUTS = ("fixed", "youth", "clutter", "passing")
@@ -70,6 +71,7 @@ class Environment:
     obstacles: tuple[Obstacle, ...] = ()
     layout: str = "fixed"  # fixed | youth | passing | clutter
     obstacle_motion: str = "still"  # drawn layouts: how their obstacles move
+    body: Body = Body()  # the robot world_sim renders and moves ([body]: world_sim alone)
 
     def target_spec(self):
         """The ball of this environment, or None."""
@@ -81,6 +83,7 @@ class Environment:
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
+        self.body.validate(f"environment {self.name}")
         if not 0 <= self.sensor_noise <= 50:
             raise ValueError(f"environment {self.name}: sensor_noise {self.sensor_noise} "
                              "outside [0, 50]")
@@ -226,7 +229,7 @@ def _fields(cls: type, row: dict[str, Any], where: str) -> dict[str, Any]:
     unknown = set(row) - set(kinds)
     if unknown:
         raise ValueError(f"{where}unknown fields {', '.join(sorted(unknown))}")
-    return {k: v if k == "obstacles" else _typed(where, k, kinds[k], v)
+    return {k: v if k in ("obstacles", "body") else _typed(where, k, kinds[k], v)
             for k, v in row.items()}
 
 
@@ -249,6 +252,10 @@ def from_dict(data: dict[str, Any]) -> Environment:
                     raise ValueError(f"obstacle {i}: needs x and y")
                 obs.append(Obstacle(**_fields(Obstacle, row, f"obstacle {i}: ")))
             data = {**data, "obstacles": tuple(obs)}
+        if "body" in data:
+            if not isinstance(data["body"], dict):
+                raise ValueError("body must be a table ([body] in TOML)")
+            data = {**data, "body": Body(**_fields(Body, data["body"], "body."))}
         env = Environment(**data)
     except (TypeError, ValueError) as exc:
         text = str(exc)

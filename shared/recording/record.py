@@ -371,6 +371,19 @@ class ExportStats:
     problems: list[str] = field(default_factory=list)
 
 
+def run_metadata_of(path: str) -> dict:
+    """The run a recording holds (its ``roboinfant.run`` metadata's ``run``: how `up` was
+    called and every service's flags), {} when it says none (a file without an index, or
+    from a bare `record`)."""
+    rec = Recording(path)
+    try:
+        for _ in messages(path, (), rec):
+            pass
+        return json.loads(rec.metadata.get("roboinfant.run", {}).get("run", "{}")) or {}
+    except (ValueError, RecordingError, OSError):
+        return {}
+
+
 def decoded(path: str, robot: str, stats: ExportStats,
             progress: Callable[[], None] | None = None) -> Iterator[tuple[str, msgs.Message,
                                                                            int]]:

@@ -151,6 +151,18 @@ class Converter:
                 ("/tf", "tf2_msgs/msg/TFMessage", T["tf2_msgs/msg/TFMessage"](transforms=[tf]))]
 
 
+def recorded_camera(src: str) -> Camera:
+    """The camera the recording's world_sim rendered through: its environment's ``[body]``
+    (the run's world_sim flags name the environment, ``--env``), else today's camera."""
+    from roboinfant.world_sim import envs
+    argv = record.run_metadata_of(src).get("services", {}).get("world_sim", [])
+    env = next((argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--env"), None)
+    try:
+        return envs.load(env).body.camera() if isinstance(env, str) else Camera()
+    except ValueError:  # the environment file is not here any more
+        return Camera()
+
+
 def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
            progress: Callable[[], None] | None = None) -> record.ExportStats:
     """Write ``src``'s messages of ``robot`` as a new rosbag2 directory ``dst`` (built as
@@ -165,7 +177,7 @@ def export(src: str, dst: str, robot: str = topics.DEFAULT_ROBOT,
         shutil.rmtree(work)
     os.makedirs(work)
     part = os.path.join(work, os.path.basename(dst.rstrip(os.sep)))
-    conv = Converter(robot)
+    conv = Converter(robot, camera=recorded_camera(src))  # CameraInfo's K: the body's camera
     conns: dict[str, Any] = {}
     writer = Writer(part, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP)
     writer.open()
