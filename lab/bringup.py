@@ -18,12 +18,17 @@ A stage whose outputs exist is skipped (``--force`` redoes it). Each stage's own
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+
+import numpy as np
+
+from roboinfant.world_sim.body import Body
 
 
 class StageError(RuntimeError):
@@ -76,6 +81,19 @@ class Run:
     listen: str
     numbers: dict = field(default_factory=dict)
     log: io.TextIOBase | None = None  # the running stage's log file
+    body: Body | None = None  # --body: the robot world_sim renders and moves (None: today's)
+
+    def env(self, name: str) -> str:
+        """The environment a stage's worlds run in: the preset ``name``, or with ``--body`` the
+        preset on that body (a file of the run, ``envs/NAME.toml``)."""
+        if self.body is None:
+            return name
+        from roboinfant.world_sim import envs
+        path = self.path(os.path.join("envs", f"{name}.toml"))
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as fh:
+            fh.write(envs.to_toml(dataclasses.replace(envs.load(name), body=self.body)))
+        return path
 
     def path(self, name: str) -> str:
         """A file of the run."""
@@ -109,7 +127,8 @@ def babyhood(run: Run) -> dict:
     rec = run.path("babyhood.mcap")
     if os.path.exists(rec):
         os.replace(rec, rec + ".previous")
-    bus_eval.wander(rec, run.sizes.babble_frames, run.seed, run.listen, run.log)
+    bus_eval.wander(rec, run.sizes.babble_frames, run.seed, run.listen, run.log,
+                    env=run.env("empty"))
     res = offline.fit_file(rec)
     if res.problem:
         raise StageError(f"babyhood.mcap: {res.problem}")
@@ -117,7 +136,19 @@ def babyhood(run: Run) -> dict:
     figures = offline.figures(res, run.path("figures"))
     _did(run, "babyhood fit", f"{res.pairs} settled flow fields paired; figures {figures}")
     return {"top2_energy": float(res.top2_energy), "r2_forward": float(res.r2_forward),
-            "r2_turn": float(res.r2_turn)}
+            "r2_turn": float(res.r2_turn), **learned_beside_truth(run)}
+
+
+def learned_beside_truth(run: Run) -> dict:
+    """What babyhood learned of the camera (egomotion's fit of the model) beside the body
+    world_sim rendered (evaluation only: the robot is never told the truth)."""
+    from roboinfant.science import egomotion
+    from roboinfant.world_sim.body import Body as TrueBody
+    geometry = egomotion.from_model(run.path("sensorimotor.npz"))
+    truth = run.body or TrueBody()
+    return {"learned_tilt_deg": float(np.degrees(geometry.tilt)),
+            "true_tilt_deg": truth.camera_tilt_deg,
+            "learned_focal_px": float(geometry.focal), "true_focal_px": truth.focal_px}
 
 
 def childhood(run: Run) -> dict:
@@ -135,10 +166,11 @@ def childhood(run: Run) -> dict:
                          run.path("figures/lem_study.png"), say)
     _did(run, "LEM study: hardest size's speed-up", study.speedup_hardest)
     seed = 100 + run.seed
-    px = cr.evaluate_pursuit(run.path("pursuit.npz"), s.pixel_episodes, "target", seed,
-                             "pixels")
+    px = cr.evaluate_pursuit(run.path("pursuit.npz"), s.pixel_episodes, run.env("target"),
+                             seed, "pixels")
     _did(run, "eval pursuit (pixels)", px)
-    bus = cr.evaluate_pursuit(run.path("pursuit.npz"), s.bus_episodes, "target", seed, "bus",
+    bus = cr.evaluate_pursuit(run.path("pursuit.npz"), s.bus_episodes, run.env("target"),
+                              seed, "bus",
                               baseline=False, listen=run.listen, log=run.log,
                               record=run.path("childhood.mcap"))
     _did(run, "eval pursuit (bus)", bus)
@@ -176,10 +208,11 @@ def youth(run: Run) -> dict:
     from roboinfant.lab import youth_runs as yr
     s = run.sizes
     policy, model, seed = run.path("youth.npz"), run.path("sensorimotor.npz"), 100 + run.seed
-    px = yr.evaluate_youth(policy, s.youth_rooms, "youth", seed, "pixels", model,
+    px = yr.evaluate_youth(policy, s.youth_rooms, run.env("youth"), seed, "pixels", model,
                            learned=False, figures=run.path("figures"))  # learned: geometric
     _did(run, "eval youth (pixels)", px.numbers())
-    bus = yr.evaluate_youth(policy, s.bus_rooms, "youth", seed, "bus", model, baseline=False,
+    bus = yr.evaluate_youth(policy, s.bus_rooms, run.env("youth"), seed, "bus", model,
+                            baseline=False,
                             listen=run.listen, log=run.log, record=run.path("youth.mcap"))
     _did(run, "eval youth (bus)", bus.numbers())
     geo = yr.evaluate_youth(policy, s.geometric_rooms, "youth", seed, "geometric", model,
@@ -235,20 +268,26 @@ STAGES = (
 
 
 def bringup(out: str, seed: int, quick: bool, force: bool, listen: str,
-            say: Callable[[str], None] = print) -> Run:
+            say: Callable[[str], None] = print, body: Body | None = None) -> Run:
     """Run (or skip) every stage in order, then write the report; StageError on a failure
-    (what earlier stages wrote is kept)."""
+    (what earlier stages wrote is kept). ``body``: every stage's worlds on that body (None:
+    today's); a run directory made on another body is redone, not skipped."""
     from roboinfant.lab import report
     sizes = QUICK if quick else FULL
-    run = Run(out, seed, sizes, listen)
+    run = Run(out, seed, sizes, listen, body=body)
     os.makedirs(run.path("logs"), exist_ok=True)
     os.makedirs(run.path("figures"), exist_ok=True)
     saved = run.path("numbers.json")
     if os.path.isfile(saved):
         try:
             with open(saved) as fh:
-                run.numbers = json.load(fh).get("stages", {})
-        except (OSError, ValueError):
+                kept = json.load(fh)
+            run.numbers = kept.get("stages", {})
+            if kept.get("body") != _body_row(body):  # made on another body: nothing is kept
+                say(f"the run directory was made on another body ({kept.get('body')}): "
+                    "every stage runs again")
+                run.numbers = {}
+        except (OSError, ValueError, AttributeError):
             run.numbers = {}
     scale = 0.25 if quick else 1.0
     left = sum(st.expect_s for st in STAGES) * scale
@@ -299,5 +338,10 @@ def estimate(spent: float, expected_done: float, expected_left: float) -> float 
 
 def _save(run: Run, timings: dict[str, float]) -> None:
     with open(run.path("numbers.json"), "w") as fh:
-        json.dump({"seed": run.seed, "quick": run.quick, "stages": run.numbers,
-                   "seconds": timings}, fh, indent=1)
+        json.dump({"seed": run.seed, "quick": run.quick, "body": _body_row(run.body),
+                   "stages": run.numbers, "seconds": timings}, fh, indent=1)
+
+
+def _body_row(body: Body | None) -> dict | None:
+    """The body as numbers.json keeps it (None: today's)."""
+    return None if body is None else dataclasses.asdict(body)

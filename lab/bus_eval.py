@@ -153,14 +153,16 @@ def run_youth(policy: str, model: str, rooms: list[int], env: str, max_steps: in
 
 
 def wander(record: str, frames: int, seed: int, listen: str, log: io.TextIOBase,
-           timeout: float | None = None) -> None:
+           timeout: float | None = None, env: str | None = None) -> None:
     """Babyhood on the bus (§3): `up babyhood` (embedded router on ``listen``) recorded to
-    ``record`` until world_sim has published its ``frames`` frames; RuntimeError if the run
-    ends first, KeyboardInterrupt on a signal."""
+    ``record`` until world_sim has published its ``frames`` frames (``env``: its room, else
+    the graph's); RuntimeError if the run ends first, KeyboardInterrupt on a signal."""
     from roboinfant.tools import graph as graphs
     from roboinfant.tools.launcher import Launcher
     launcher = Launcher(graphs.load_graph("babyhood"), listen, seed=seed, out=log,
-                        extra={"world_sim": ["--max-frames", str(frames)]}, record=record)
+                        extra={"world_sim": ["--max-frames", str(frames),
+                                             *(["--env", env] if env else [])]},
+                        record=record)
     subs: list = []
     all_frames: list[bool] = []
 

@@ -30,6 +30,11 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
      ">= 0.95"),
     ("babyhood", "r2_forward", "each action's pmvf is a1·u1 + a2·u2 (eq. 5)", ">= 0.97"),
     ("babyhood", "r2_turn", "", ">= 0.97"),
+    ("babyhood", "learned_tilt_deg", "the camera's tilt as babyhood learned it from the pmvfs "
+     "(the truth below: evaluation only, never told to the robot)", "within 1° of the truth"),
+    ("babyhood", "true_tilt_deg", "the body's tilt (the environment's [body], or today's)", ""),
+    ("babyhood", "learned_focal_px", "the focal length as babyhood learned it", ""),
+    ("babyhood", "true_focal_px", "the body's focal length", ""),
     ("childhood", "pixels_success", "the robot pursues the target (§4.2.3, Fig. 9)",
      "well above random"),
     ("childhood", "random_success", "a random policy, same starts", ""),
@@ -146,6 +151,7 @@ def write(run, timings: dict[str, float], total: float) -> str:
         else:
             vids.append(f"<p class=missing>{stem} video: {html.escape(note)}</p>")
     meta = [("seed", run.seed), ("size", "quick" if run.quick else "full"),
+            ("body", "today's (the drawing's)" if run.body is None else run.body.describe()),
             ("host", socket.gethostname()), ("versions", _versions()),
             ("written", time.strftime("%Y-%m-%d %H:%M:%S")),
             ("command", " ".join(sys.argv)),

@@ -283,3 +283,54 @@ def load(name_or_path: str) -> Environment:
         raise ValueError(f"environment file {name_or_path}: not a table")
     data.setdefault("name", os.path.splitext(os.path.basename(name_or_path))[0])
     return from_dict(data)
+
+
+def body_of(path: str) -> Body:
+    """The ``[body]`` table of a file (an environment file's, or a file of it alone),
+    checked; ValueError naming the file and what is wrong."""
+    if not os.path.isfile(path):
+        raise ValueError(f"body file {path}: no such file")
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"body file {path}: not valid TOML: {exc}") from None
+    table = data.get("body")
+    if not isinstance(table, dict):
+        raise ValueError(f"body file {path}: no [body] table")
+    try:
+        body = Body(**_fields(Body, table, "body."))
+        body.validate(f"body file {path}")
+    except (TypeError, ValueError) as exc:
+        text = str(exc)
+        raise ValueError(text if text.startswith("body file") else f"body file {path}: {text}"
+                         ) from None
+    return body
+
+
+def _toml(value: Any) -> str:
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+def to_toml(env: Environment) -> str:
+    """An environment as the file ``load`` reads back to it (``[[obstacles]]``, ``[body]``)."""
+    lines, tables = [], []
+    for f in dataclasses.fields(Environment):
+        value = getattr(env, f.name)
+        if f.name == "obstacles":
+            for ob in value:
+                tables.append("[[obstacles]]\n" + "".join(
+                    f"{g.name} = {_toml(getattr(ob, g.name))}\n"
+                    for g in dataclasses.fields(Obstacle)))
+        elif f.name == "body":
+            tables.append("[body]\n" + "".join(f"{g.name} = {_toml(getattr(value, g.name))}\n"
+                                                for g in dataclasses.fields(Body)))
+        else:
+            lines.append(f"{f.name} = {_toml(value)}")
+    return "\n".join(lines) + "\n\n" + "\n".join(tables)

@@ -283,17 +283,26 @@ def cmd_bringup(args: argparse.Namespace) -> int:
     from roboinfant.lab import bringup
     if not loopback(args.listen):  # its bus stages run an unsecured router
         raise CliError(f"--listen {args.listen}: the bring-up's router stays on the loopback")
+    body = None
+    if args.body:
+        from roboinfant.world_sim import envs
+        try:
+            body = envs.body_of(args.body)
+        except ValueError as exc:
+            raise CliError(f"--body: {exc}") from None
     t0 = time.monotonic()
     try:
         run = bringup.bringup(args.out, args.seed, args.quick, args.force, args.listen,
-                              say=lambda text: print(f"[bringup] {text}", flush=True))
+                              say=lambda text: print(f"[bringup] {text}", flush=True),
+                              body=body)
     except bringup.StageError as exc:
         raise CliError(f"{exc} (what earlier stages wrote is kept in {args.out})") from None
     except OSError as exc:
         raise CliError(f"cannot write the run to {args.out}: {exc.strerror or exc}") from None
     n = run.numbers
     print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
-    for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn")),
+    for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn", "learned_tilt_deg",
+                                      "true_tilt_deg", "learned_focal_px", "true_focal_px")),
                         ("childhood", ("pixels_success", "bus_success", "lem_speedup",
                                        "lem_speedup_hardest")),
                         ("avoid", ("tracking_success",)),
@@ -339,6 +348,9 @@ def add_parsers(sub) -> None:
     bu.add_argument("--seed", type=at_least(0), default=0)
     bu.add_argument("--quick", action="store_true", help="short stages (a few minutes)")
     bu.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
+    bu.add_argument("--body", metavar="FILE", help="every stage on the robot body of FILE's "
+                    "[body] table (an environment file's, or one of its own); the robot is "
+                    "told nothing of it")
     bu.add_argument("-l", "--listen", default="tcp/127.0.0.1:7447",
                     help="endpoint of the embedded router of the bus stages (on the loopback)")
 
