@@ -2,6 +2,7 @@
 doing what it says in the world world_sim moves and renders, each bad value one line naming it,
 and the exports' camera the recorded body's."""
 
+import dataclasses
 import json
 import math
 
@@ -103,3 +104,12 @@ def test_world_sim_and_the_pixel_pipelines_take_the_body_from_the_file(tmp_path,
     open(youth, "w").write(text)
     pixels = PixelYouth([3], wheel_table(), youth, sensorimotor_file)
     assert pixels.worlds[0].camera == body.camera() and pixels.worlds[0].params == body.params()
+
+
+def test_every_preset_goes_to_a_file_and_back_on_a_body(tmp_path):
+    body = Body(**OTHER)
+    for name, preset in envs.PRESETS.items():
+        path = tmp_path / f"{name}.toml"
+        path.write_text(envs.to_toml(dataclasses.replace(preset, body=body)))
+        assert envs.load(str(path)) == dataclasses.replace(preset, body=body), name
+    assert envs.body_of(str(tmp_path / "youth.toml")) == body
