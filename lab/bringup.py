@@ -132,11 +132,19 @@ def babyhood(run: Run) -> dict:
     res = offline.fit_file(rec)
     if res.problem:
         raise StageError(f"babyhood.mcap: {res.problem}")
-    bh.save(res.model, run.path("sensorimotor.npz"), res.centers, res.grid_shape)
+    bh.save(res.model, run.path("sensorimotor.npz"), res.centers, res.grid_shape, res.lag_gain)
     figures = offline.figures(res, run.path("figures"))
     _did(run, "babyhood fit", f"{res.pairs} settled flow fields paired; figures {figures}")
     return {"top2_energy": float(res.top2_energy), "r2_forward": float(res.r2_forward),
-            "r2_turn": float(res.r2_turn), **learned_beside_truth(run)}
+            "r2_turn": float(res.r2_turn), **learned_beside_truth(run),
+            "learned_lag_gain": float(res.lag_gain), "true_lag_gain": true_lag_gain(run)}
+
+
+def true_lag_gain(run: Run) -> float:
+    """The body's lag as the share per frame (evaluation only)."""
+    from roboinfant.world_sim.body import Body as TrueBody
+    from roboinfant.world_sim.physics import lag_gain
+    return float(lag_gain((run.body or TrueBody()).params(), 1 / 30))
 
 
 def learned_beside_truth(run: Run) -> dict:

@@ -25,6 +25,7 @@ class FitResult:
     centers: np.ndarray
     grid_shape: tuple[int, int]
     problem: str | None
+    lag_gain: float = float("nan")  # the wheels' lag per frame, learned (babyhood.learn_lag)
 
 
 # per stream, the message type and the fields `babyhood fit` reads of it
@@ -85,7 +86,7 @@ def fit_file(path: str, robot: str = topics.DEFAULT_ROBOT) -> FitResult:
     r2f = babyhood.r2_linear(model.coeffs, speeds[:, 0])
     r2t = babyhood.r2_linear(model.coeffs, speeds[:, 1])
     return FitResult(model, model.top_energy(2), r2f, r2t, len(pairs.actions), centers,
-                     tuple(shape), problem)
+                     tuple(shape), problem, babyhood.learn_lag(pairs, model))
 
 
 def figures(res: FitResult, outdir: str) -> list[str]:

@@ -44,6 +44,9 @@ class Pairs:
     valid: np.ndarray
     actions: np.ndarray
     velocity: np.ndarray  # (n, 2) true v, omega from sim/truth, nan when unknown
+    # the frames right after a change of action (the first under the new command, after the old
+    # one had settled): their flow, validity, and the old and new actions (what the lag shows)
+    changed: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
 def pair_flows(flow_seq: np.ndarray, flows: np.ndarray, valid: np.ndarray,
@@ -60,13 +63,40 @@ def pair_flows(flow_seq: np.ndarray, flows: np.ndarray, valid: np.ndarray,
     for j in range(1, settle + 1):
         keep &= _lookup(seqs, acts, k - 1 - j, -2) == a
     keep &= np.asarray(valid).reshape(len(k), -1).any(axis=1)
+    before = _lookup(seqs, acts, k - 2, -2)
+    first = (a >= 0) & (before >= 0) & (before != a)
+    for j in range(1, settle + 1):  # the old action had settled: held the frames before
+        first &= _lookup(seqs, acts, k - 2 - j, -2) == before
+    first &= np.asarray(valid).reshape(len(k), -1).any(axis=1)
+    ch = np.flatnonzero(first)
+    changed = (flows[ch], valid[ch], before[ch].astype(int), a[ch].astype(int))
     idx = np.flatnonzero(keep)
     vel = np.full((len(idx), 2), np.nan)
     if truth_seq is not None and len(truth_seq):
         tseq, tvel = _last_of(truth_seq, np.asarray(truth_vel, float).reshape(len(truth_seq), 2))
         pos, found = _find(tseq, k[idx])
         vel[found] = tvel[pos[found]]
-    return Pairs(vectors=flows[idx], valid=valid[idx], actions=a[idx].astype(int), velocity=vel)
+    return Pairs(vectors=flows[idx], valid=valid[idx], actions=a[idx].astype(int), velocity=vel,
+                 changed=changed)
+
+
+def learn_lag(p: Pairs, model: Sensorimotor, min_change_px: float = 1.0) -> float:
+    """The wheels' lag as the share of the way to a new command they go in one frame, from the
+    flow of each first frame after a change of action: that flow is the new action's pmvf plus
+    (1 - share) of the step from the old one's (a first-order lag, the settling that pairing
+    skips). The median over the changes whose pmvfs differ by at least ``min_change_px`` (mean
+    per window); nan when there are none."""
+    if p.changed is None or not len(p.changed[0]):
+        return float("nan")
+    vectors, valid, old, new = p.changed
+    rest = []
+    for f, ok, a0, a1 in zip(vectors, valid, old, new, strict=True):
+        d = (model.pmvf[a0] - model.pmvf[a1])[ok]
+        if not len(d) or np.linalg.norm(d, axis=1).mean() < min_change_px:
+            continue
+        e = f[ok].astype(float) - model.pmvf[a1][ok]
+        rest.append(float((e * d).sum() / (d * d).sum()))
+    return 1.0 - float(np.median(rest)) if rest else float("nan")
 
 
 def _last_of(seq: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -168,7 +198,10 @@ def true_speeds(p: Pairs) -> np.ndarray:
     return out
 
 
-def save(model: Sensorimotor, path: str, centers: np.ndarray, grid_shape: tuple[int, int]) -> None:
-    """Write the model file later stages load."""
+def save(model: Sensorimotor, path: str, centers: np.ndarray, grid_shape: tuple[int, int],
+         lag_gain: float = float("nan")) -> None:
+    """Write the model file later stages load (``lag_gain``: the wheels' lag babyhood learned,
+    ``learn_lag``; nan when it was not)."""
     np.savez(path, pmvf=model.pmvf, counts=model.counts, P=model.P, U=model.U, S=model.S,
-             Vt=model.Vt, coeffs=model.coeffs, centers=centers, grid_shape=np.array(grid_shape))
+             Vt=model.Vt, coeffs=model.coeffs, centers=centers, grid_shape=np.array(grid_shape),
+             lag_gain=np.array(lag_gain))

@@ -223,3 +223,44 @@ def test_the_fit_holds_against_outliers_where_a_plain_mean_fails():
     plain = babyhood.fit(pairs, robust=False).pmvf
     err = lambda p: float(np.median(np.linalg.norm(p - true, axis=2)))  # noqa: E731
     assert err(robust) < 0.3 and err(plain) > 3 * err(robust)
+
+
+def _babble_pairs(env: str, frames: int = 2500):
+    """In-process babbling in ``env``: (pairs, the true lag share per frame)."""
+    from roboinfant.learner.babble import Babbler
+    from roboinfant.motor.core import MotorConfig, wheel_velocities
+    from roboinfant.tracker.core import FlowTracker, TrackerConfig
+    from roboinfant.world_sim import envs
+    from roboinfant.world_sim.core import World
+    from roboinfant.world_sim.physics import lag_gain
+    world = World(envs.load(env), seed=0)
+    tracker, babbler, motor = FlowTracker(TrackerConfig()), Babbler(hold=15, seed=0), MotorConfig()
+    vecs, valid, acts = [], [], []
+    for k in range(frames):
+        flow = tracker.update(world.render(), 0, k)
+        vecs.append(flow.vectors.reshape(-1, 2))
+        valid.append(flow.valid.reshape(-1))
+        acts.append(babbler.next_action())
+        world.step(*wheel_velocities(motor, acts[-1]))
+    seq = np.arange(frames)
+    pairs = babyhood.pair_flows(seq, np.array(vecs), np.array(valid), seq, np.array(acts))
+    return pairs, lag_gain(world.params, world.dt)
+
+
+@pytest.mark.parametrize("lag", [None, 0.1])
+def test_babyhood_learns_the_wheels_lag_on_two_bodies(tmp_path, lag):
+    """The lag, learned from the first frame after each change of action, within 5 % of the
+    body's (today's 60 ms, and a slower 100 ms motor on other wheels), and saved with the
+    model."""
+    env = "empty"
+    if lag is not None:
+        env = str(tmp_path / "body.toml")
+        open(env, "w").write(f'name = "slow"\n[body]\nmotor_lag = {lag}\nradius_right = 0.034\n')
+    pairs, truth = _babble_pairs(env)
+    model = babyhood.fit(pairs)
+    learned = babyhood.learn_lag(pairs, model)
+    assert abs(learned - truth) <= 0.05 * truth, (learned, truth)
+    assert len(pairs.changed[0]) > 100
+    babyhood.save(model, str(tmp_path / "m.npz"), np.zeros((49, 2)), (7, 7), learned)
+    with np.load(tmp_path / "m.npz") as z:
+        assert float(z["lag_gain"]) == learned
