@@ -34,7 +34,8 @@ class DetourConfig:
     horizon: int = doc("frames an action's predicted path is followed", 16)
     touch: float = doc("a predicted path nearer than this beyond footprint and radius touches",
                        0.12)
-    lag_gain: float = doc("the wheels' lag in the prediction, share per frame", LAG_GAIN)
+    lag_gain: float = doc("the wheels' lag in the prediction, share per frame, where babyhood "
+                          "did not learn it (the drawing's)", LAG_GAIN)
 
 
 def paths(geometry: FloorGeometry, motion: np.ndarray, frames: int, lag_gain: float
@@ -113,7 +114,7 @@ class Detour:
         along = xy[:, 0] * cb + xy[:, 1] * sb
         across = -xy[:, 0] * sb + xy[:, 1] * cb
         blocked = (along > -0.2) & (along < reach) & (np.abs(across) < clear)
-        pred = paths(self.geometry, motion, cfg.horizon, cfg.lag_gain)
+        pred = paths(self.geometry, motion, cfg.horizon, self.geometry.lag_or(cfg.lag_gain))
         gap = self._gaps(pred, xy, r)  # (25, m) closest approach beyond the footprint
         if self.around is not None:  # follow the committed obstacle in the memory
             k = self._find(xy)

@@ -14,6 +14,7 @@ floor distance that does not depend on an obstacle's size.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -38,6 +39,11 @@ class FloorGeometry:
     tau: np.ndarray  # (25,) forward motion per frame, camera heights
     rho: np.ndarray  # (25,) turn per frame, rad (left positive)
     rms: float  # px, the fit's residual over all actions and windows
+    lag_gain: float = float("nan")  # the wheels' lag per frame babyhood learned (nan: not)
+
+    def lag_or(self, drawn: float) -> float:
+        """The learned lag share per frame, or the drawing's ``drawn`` where none was learned."""
+        return self.lag_gain if math.isfinite(self.lag_gain) else drawn
 
     def ray(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Robot-frame directions (..., 3) of the rays through image points."""
@@ -140,12 +146,18 @@ def calibrate(pmvf: np.ndarray, centers: np.ndarray, image_size: tuple[int, int]
 def from_model(path: str) -> FloorGeometry:
     """The floor geometry of a babyhood model file (its pmvf and window centres); ValueError
     naming the file when it is not one."""
-    z = npzfile.read_arrays(path, ("pmvf", "centers"), "sensorimotor model")
+    z = npzfile.read_arrays(path, ("pmvf", "centers"), "sensorimotor model",
+                            optional=("lag_gain",))
     pmvf, centers = z["pmvf"].astype(float), z["centers"].astype(float).reshape(-1, 2)
     if pmvf.ndim != 3 or pmvf.shape[1:] != (len(centers), 2) or not np.isfinite(pmvf).all():
         raise ValueError(f"model {path}: pmvf of shape {pmvf.shape} does not fit its "
                          f"{len(centers)} window centres")
-    return calibrate(pmvf, centers, (CAMERA_HEIGHT, CAMERA_WIDTH))
+    geometry = calibrate(pmvf, centers, (CAMERA_HEIGHT, CAMERA_WIDTH))
+    raw = np.asarray(z["lag_gain"], float).reshape(-1) if "lag_gain" in z else np.zeros(0)
+    lag = float(raw[0]) if raw.size == 1 else float("nan")
+    if math.isfinite(lag) and 0 < lag <= 1:  # babyhood learned it (else: not said, or bad)
+        geometry = dataclasses.replace(geometry, lag_gain=lag)
+    return geometry
 
 
 DEPTHS = np.geomspace(0.3, 12.0, 80)  # camera heights along the floor, the parallax search
@@ -185,18 +197,22 @@ def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndar
 
 
 def pack(geometry: FloorGeometry) -> np.ndarray:
-    """The geometry as one array (a policy file's ``floor``): focal, tilt, cx, cy, rms, then
-    the 25 forward steps and the 25 turns."""
+    """The geometry as one array (a policy file's ``floor``): focal, tilt, cx, cy, rms, the 25
+    forward steps, the 25 turns, then the learned lag (nan: none)."""
     g = geometry
-    return np.concatenate([[g.focal, g.tilt, g.cx, g.cy, g.rms], g.tau, g.rho]).astype(float)
+    return np.concatenate([[g.focal, g.tilt, g.cx, g.cy, g.rms], g.tau, g.rho,
+                           [g.lag_gain]]).astype(float)
 
 
 def unpack(values: np.ndarray) -> FloorGeometry:
     """The geometry of ``pack``'s array; ValueError naming what is wrong."""
     v = np.asarray(values, float).reshape(-1)
-    if v.shape != (55,) or not np.isfinite(v).all():
-        raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite")
+    if v.shape not in ((55,), (56,)) or not np.isfinite(v[:55]).all():
+        raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite (and a lag)")
     if not (v[0] > 0 and 0 < v[1] < math.pi / 2):
         raise ValueError(f"floor geometry with focal {v[0]:g} px and tilt {v[1]:g} rad")
+    lag = float(v[55]) if v.size == 56 else float("nan")  # older files: no learned lag
+    if math.isfinite(lag) and not 0 < lag <= 1:
+        raise ValueError(f"floor geometry with a lag share of {lag:g} per frame")
     return FloorGeometry(float(v[0]), float(v[1]), float(v[2]), float(v[3]), v[5:30].copy(),
-                         v[30:55].copy(), float(v[4]))
+                         v[30:55].copy(), float(v[4]), lag)

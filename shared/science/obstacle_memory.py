@@ -15,7 +15,8 @@ import numpy as np
 from roboinfant.runtime.config import doc
 from roboinfant.science.egomotion import FloorGeometry, carry
 
-LAG_GAIN = 0.45  # the wheels' lag as a share per frame, where no flow measures it
+# the drawing's lag as a share per frame: where no flow measures it and babyhood learned none
+LAG_GAIN = 0.45
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class ObstacleMemory:
         on): the motion moves ``mu`` (the detector's measured blend; else the configured lag
         gain) of the way to the action's own, and every remembered place is carried by it."""
         if action is not None:
-            g = self.cfg.lag_gain if mu is None else float(mu)
+            g = self.geometry.lag_or(self.cfg.lag_gain) if mu is None else float(mu)
             want = np.array([self.geometry.tau[action], self.geometry.rho[action]])
             self.motion = self.motion + g * (want - self.motion)
         if len(self.xy):

@@ -49,3 +49,22 @@ def test_the_ball_itself_is_no_obstacle(geometry):
     u, v, size = _ball_px(geometry, 2.5, 0.0)
     on_ball = np.array([[2.55, 0.0, 0.15, 0]], float)  # the ball seen moving like an obstacle
     assert d.decide(on_ball, np.zeros(2), True, u, v, size, 0) == (0, False)
+
+
+def test_the_prediction_takes_the_lag_babyhood_learned_else_the_drawings(geometry, monkeypatch):
+    """The detour's paths lag as babyhood learned (the model file's lag_gain); a model without
+    one falls back on the drawing's DetourConfig.lag_gain."""
+    import dataclasses
+
+    from roboinfant.learner import detour as detour_mod
+    seen: list[float] = []
+    real = detour_mod.paths
+    monkeypatch.setattr(detour_mod, "paths", lambda g, m, n, lag: seen.append(lag) or real(
+        g, m, n, lag))
+    u, v, size = _ball_px(geometry, 3.0, 0.0)
+    mem = np.array([[1.6, 0.3, 0.2, 0]], float)
+    Detour(DetourConfig(lag_gain=0.45), dataclasses.replace(geometry, lag_gain=0.28)).decide(
+        mem, np.zeros(2), True, u, v, size, 0)
+    Detour(DetourConfig(lag_gain=0.45), dataclasses.replace(geometry, lag_gain=float("nan"))
+           ).decide(mem, np.zeros(2), True, u, v, size, 0)
+    assert seen == [0.28, 0.45]

@@ -69,3 +69,28 @@ def test_geometry_packs_and_refuses_bad_arrays(geometry):
     bad[1] = 3.0
     with pytest.raises(ValueError, match="tilt"):
         egomotion.unpack(bad)
+
+
+def test_the_learned_lag_rides_with_the_geometry(sensorimotor_file, tmp_path):
+    """A model file's lag_gain (babyhood's learned lag) is the geometry's; the policy file's
+    packed floor keeps it; an older packed floor (55 numbers) and a model without one have
+    none; a lag outside (0, 1] is refused."""
+    import dataclasses
+
+    import numpy as np
+    import pytest
+
+    from roboinfant.science import egomotion
+    with np.load(sensorimotor_file) as z:
+        parts = {k: z[k] for k in z.files if k != "lag_gain"}
+    np.savez(tmp_path / "with.npz", **parts, lag_gain=np.array(0.31))
+    np.savez(tmp_path / "without.npz", **parts)
+    g = egomotion.from_model(str(tmp_path / "with.npz"))
+    assert g.lag_gain == 0.31 and g.lag_or(0.45) == 0.31
+    bare = egomotion.from_model(str(tmp_path / "without.npz"))
+    assert np.isnan(bare.lag_gain) and bare.lag_or(0.45) == 0.45
+    back = egomotion.unpack(egomotion.pack(g))
+    assert back.lag_gain == 0.31 and np.allclose(back.tau, g.tau)
+    assert np.isnan(egomotion.unpack(egomotion.pack(g)[:55]).lag_gain)
+    with pytest.raises(ValueError, match="lag share of 1.5"):
+        egomotion.unpack(egomotion.pack(dataclasses.replace(g, lag_gain=1.5)))
