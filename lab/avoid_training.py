@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roboinfant.science.drawing import DRAWING
 from roboinfant.world_sim.envs import Obstacle
 from roboinfant.world_sim.geometric import GeometricWorld, Observation
-from roboinfant.world_sim.physics import ROBOT_RADIUS
 
 
 @dataclass
@@ -30,7 +30,7 @@ class ObstacleTask:
         for i, d, b in zip(np.atleast_1d(idx), np.atleast_1d(distance), np.atleast_1d(bearing),
                            strict=True):
             r = float(self.rng.uniform(0.04, 0.08))
-            d = max(float(d), ROBOT_RADIUS + r + 0.06)
+            d = max(float(d), DRAWING.bumper_radius + r + 0.06)  # clear of the bumper
             self.world.place(int(i), None, (Obstacle(d * np.cos(b), d * np.sin(b), r,
                                                      float(self.rng.uniform(0.1, 0.4))),))
 

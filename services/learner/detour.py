@@ -19,6 +19,7 @@ import numpy as np
 
 from roboinfant.runtime.config import doc
 from roboinfant.science.actions import N_ACTIONS
+from roboinfant.science.drawing import DRAWING
 from roboinfant.science.egomotion import FloorGeometry, carry
 from roboinfant.science.obstacle_memory import LAG_GAIN, sighting
 
@@ -27,8 +28,8 @@ from roboinfant.science.obstacle_memory import LAG_GAIN, sighting
 class DetourConfig:
     """The detour's settings (lengths in camera heights)."""
 
-    footprint: float = doc("the bumper's radius in camera heights (the body's nominal "
-                           "drawing: 0.21 m under a camera 0.25 m up)", 0.84)
+    footprint: float = doc("the bumper's radius in camera heights (the designer's drawing: "
+                           "science.drawing)", DRAWING.footprint)
     margin: float = doc("clearance kept beyond the footprint and the obstacle's radius", 0.3)
     lookahead: float = doc("an obstacle farther along the way than this is not yet in it", 3.5)
     horizon: int = doc("frames an action's predicted path is followed", 16)

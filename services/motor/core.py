@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from roboinfant.runtime.config import doc
 from roboinfant.science.actions import LEVEL_NAMES, N_ACTIONS, N_LEVELS, STOP_ACTION, split
+from roboinfant.science.drawing import DRAWING
 
 __all__ = ["LEVEL_NAMES", "N_ACTIONS", "N_LEVELS", "STOP_ACTION", "MotorConfig", "split_action",
            "level_velocity", "wheel_velocities", "watchdog_expired"]
@@ -19,9 +20,11 @@ class MotorConfig:
     slow: float = doc("slow wheel angular velocity, rad/s", 2.0)
     watchdog: float = doc("realtime: stop the wheels after this many seconds without an action",
                           0.25)
-    wheel_radius: float = doc("nominal wheel radius, m, as the data sheet gives it (for the "
-                              "Twist of an export; world_sim's true wheels differ)", 0.03)
-    wheel_base: float = doc("nominal distance between the wheels, m", 0.40)
+    wheel_radius: float = doc("nominal wheel radius, m, as the drawing gives it (for the Twist "
+                              "of an export; world_sim's true wheels differ)",
+                              DRAWING.wheel_radius)
+    wheel_base: float = doc("nominal distance between the wheels, m (the drawing's)",
+                            DRAWING.wheel_base)
     clock: str = doc("lockstep or realtime (the watchdog runs only in realtime)", "lockstep")
 
     def validate(self) -> None:

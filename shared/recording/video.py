@@ -16,6 +16,7 @@ import numpy as np
 
 from roboinfant.messages import msgs, topics
 from roboinfant.recording import record
+from roboinfant.science.drawing import DRAWING
 
 STREAMS = ("camera/frame", "tracker/flow", "tracker/target", "tracker/obstacles")
 
@@ -115,7 +116,7 @@ def memory_panel(img: np.ndarray, memory: np.ndarray) -> None:
     x0, y0 = w - PANEL - 2, h - PANEL - 2
     img[y0:y0 + PANEL, x0:x0 + PANEL] //= 3
     cx, cy = x0 + PANEL // 2, y0 + PANEL - 14
-    cv2.circle(img, (cx, cy), int(0.84 * PANEL_SCALE), (200, 200, 200), 1)  # the footprint
+    cv2.circle(img, (cx, cy), int(DRAWING.footprint * PANEL_SCALE), (200, 200, 200), 1)  # bumper
     for mx, my, mr, age in np.asarray(memory, float).reshape(-1, 4):
         if not (np.isfinite(mx) and np.isfinite(my)):
             continue

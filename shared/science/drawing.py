@@ -1,0 +1,29 @@
+"""The robot as its designer drew it: what a behaviour may take as known without learning it.
+
+Not the body world_sim renders and moves (``world_sim.body``, the environment's ``[body]``):
+a drawing is nominal, and where the body differs the robot learns the difference in babyhood
+(the camera's tilt and focal length, each action's motion, the wheels' lag) or lives with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """Both wheels' nominal radius and the wheel base (m), the bumper's radius (m) and the
+    camera's height as drawn (m)."""
+
+    wheel_radius: float = 0.03
+    wheel_base: float = 0.40
+    bumper_radius: float = 0.21
+    camera_height: float = 0.25
+
+    @property
+    def footprint(self) -> float:
+        """The bumper's radius in camera heights, the unit the floor geometry is learned in."""
+        return self.bumper_radius / self.camera_height
+
+
+DRAWING = Drawing()
