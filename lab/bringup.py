@@ -136,27 +136,23 @@ def babyhood(run: Run) -> dict:
     figures = offline.figures(res, run.path("figures"))
     _did(run, "babyhood fit", f"{res.pairs} settled flow fields paired; figures {figures}")
     return {"top2_energy": float(res.top2_energy), "r2_forward": float(res.r2_forward),
-            "r2_turn": float(res.r2_turn), **learned_beside_truth(run),
-            "learned_lag_gain": float(res.lag_gain), "true_lag_gain": true_lag_gain(run)}
+            "r2_turn": float(res.r2_turn), **learned_beside_truth(run, res.lag_gain)}
 
 
-def true_lag_gain(run: Run) -> float:
-    """The body's lag as the share per frame (evaluation only)."""
-    from roboinfant.world_sim.body import Body as TrueBody
-    from roboinfant.world_sim.physics import lag_gain
-    return float(lag_gain((run.body or TrueBody()).params(), 1 / 30))
-
-
-def learned_beside_truth(run: Run) -> dict:
-    """What babyhood learned of the camera (egomotion's fit of the model) beside the body
-    world_sim rendered (evaluation only: the robot is never told the truth)."""
+def learned_beside_truth(run: Run, lag_gain: float) -> dict:
+    """What babyhood learned of the body (egomotion's fit of the model: the camera's tilt and
+    focal length; ``lag_gain``, the wheels' lag per frame) beside the body world_sim rendered
+    (evaluation only: the robot is never told the truth)."""
     from roboinfant.science import egomotion
-    from roboinfant.world_sim.body import Body as TrueBody
+    from roboinfant.world_sim import physics
+    from roboinfant.world_sim.settings import WorldSimConfig
     geometry = egomotion.from_model(run.path("sensorimotor.npz"))
-    truth = run.body or TrueBody()
+    truth = run.body or Body()
     return {"learned_tilt_deg": float(np.degrees(geometry.tilt)),
             "true_tilt_deg": truth.camera_tilt_deg,
-            "learned_focal_px": float(geometry.focal), "true_focal_px": truth.focal_px}
+            "learned_focal_px": float(geometry.focal), "true_focal_px": truth.focal_px,
+            "learned_lag_gain": float(lag_gain),
+            "true_lag_gain": float(physics.lag_gain(truth.params(), 1 / WorldSimConfig().rate))}
 
 
 def childhood(run: Run) -> dict:

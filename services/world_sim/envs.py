@@ -273,16 +273,21 @@ def load(name_or_path: str) -> Environment:
     if not os.path.isfile(name_or_path):
         raise ValueError(f"no environment preset or file {name_or_path!r}; "
                          f"presets: {', '.join(PRESETS)}")
-    with open(name_or_path, "rb") as fh:
-        try:
-            data = (tomllib.load(fh) if name_or_path.endswith(".toml")
-                    else json.loads(fh.read()))
-        except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ValueError(f"environment file {name_or_path}: {exc}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"environment file {name_or_path}: not a table")
+    data = _read(name_or_path, "environment")
     data.setdefault("name", os.path.splitext(os.path.basename(name_or_path))[0])
     return from_dict(data)
+
+
+def _read(path: str, what: str) -> dict[str, Any]:
+    """The table of a .toml (or .json) file; ValueError ``"{what} file {path}: ..."``."""
+    with open(path, "rb") as fh:
+        try:
+            data = tomllib.load(fh) if path.endswith(".toml") else json.loads(fh.read())
+        except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{what} file {path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{what} file {path}: not a table")
+    return data
 
 
 def body_of(path: str) -> Body:
@@ -290,12 +295,7 @@ def body_of(path: str) -> Body:
     checked; ValueError naming the file and what is wrong."""
     if not os.path.isfile(path):
         raise ValueError(f"body file {path}: no such file")
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"body file {path}: not valid TOML: {exc}") from None
-    table = data.get("body")
+    table = _read(path, "body").get("body")
     if not isinstance(table, dict):
         raise ValueError(f"body file {path}: no [body] table")
     try:
