@@ -156,7 +156,8 @@ def recorded_camera(src: str) -> Camera:
     (the run's world_sim flags name the environment, ``--env``), else today's camera."""
     from roboinfant.world_sim import envs
     argv = record.run_metadata_of(src).get("services", {}).get("world_sim", [])
-    env = next((argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--env"), None)
+    given = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--env"]
+    env = given[-1] if given else None  # the last one given, as world_sim's flags take it
     try:
         return envs.load(env).body.camera() if isinstance(env, str) else Camera()
     except ValueError:  # the environment file is not here any more

@@ -135,3 +135,30 @@ def test_a_cut_recording_exports_what_is_readable_and_bad_outputs_are_refused(re
                              timeout=60)
     assert missing.returncode == 1 and "nope.mcap" in missing.stderr
     assert not (tmp_path / "b2").exists() and not (tmp_path / "b2.part").exists()
+
+
+def test_a_run_on_another_body_exports_that_bodys_camera(tmp_path):
+    """`up --world-sim-args "--env FILE"` with a [body] in FILE: world_sim renders through
+    that camera (the frames differ from today's body's), and the export's CameraInfo is that
+    camera's, read back by rosbags."""
+    env = tmp_path / "body.toml"
+    env.write_text('name = "empty-body"\n[body]\nfocal_px = 230\ncamera_tilt_deg = 34\n')
+    runs = {}
+    for name, extra in (("body", ["--world-sim-args", f"--env {env}"]), ("nominal", [])):
+        path = str(tmp_path / f"{name}.mcap")
+        with Up("--record", path, "--frames", "30", "--seed", "4", *extra) as up:
+            assert up.proc.wait(timeout=180) == 0
+        runs[name] = path
+    assert not np.array_equal(_first(runs["body"], "camera/frame").image,
+                              _first(runs["nominal"], "camera/frame").image)
+    bag = tmp_path / "bag"
+    r = subprocess.run(CLI + ["export", "ros2", runs["body"], "-o", str(bag)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(bag) as reader:
+        conn = next(c for c in reader.connections if c.topic == "/r0/camera/camera_info")
+        _, _, raw = next(reader.messages(connections=[conn]))
+        info = ts.deserialize_cdr(raw, conn.msgtype)
+    k = np.asarray(info.k).reshape(3, 3)
+    assert k[0, 0] == k[1, 1] == 230.0

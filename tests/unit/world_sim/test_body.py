@@ -77,7 +77,8 @@ def test_a_wrong_key_or_kind_is_refused(tmp_path):
 def test_the_ros2_exports_camera_info_is_the_recorded_bodys(tmp_path):
     env = env_file(tmp_path, {"focal_px": 230.0})
     rec = str(tmp_path / "run.mcap")
-    run = {"up": ["roboinfant", "up"], "services": {"world_sim": ["--env", env, "--seed", "0"]}}
+    run = {"up": ["roboinfant", "up"],  # the graph's --env, then up's --world-sim-args one
+           "services": {"world_sim": ["--env", "empty", "--seed", "0", "--env", env]}}
     w = record.RecordingWriter(rec, {"run": json.dumps(run)})
     w.close()
     cam = recorded_camera(rec)
