@@ -141,18 +141,24 @@ def babyhood(run: Run) -> dict:
 
 def learned_beside_truth(run: Run, lag_gain: float) -> dict:
     """What babyhood learned of the body (egomotion's fit of the model: the camera's tilt and
-    focal length; ``lag_gain``, the wheels' lag per frame) beside the body world_sim rendered
-    (evaluation only: the robot is never told the truth)."""
+    focal length; ``lag_gain``, the wheels' lag per frame; the largest error of an action's
+    step and turn in the trainers' self-model worlds, as a share) beside the body world_sim
+    rendered (evaluation only: the robot is never told the truth)."""
+    from roboinfant.lab import childhood, self_model
     from roboinfant.science import egomotion
     from roboinfant.world_sim import physics
+    from roboinfant.world_sim.geometric import WorldBody
     from roboinfant.world_sim.settings import WorldSimConfig
     geometry = egomotion.from_model(run.path("sensorimotor.npz"))
     truth = run.body or Body()
+    step, turn = self_model.motion_error(  # the trainers' worlds beside the body's motion
+        self_model.learned(geometry), WorldBody.truth(truth, childhood.wheel_table(), "run"))
     return {"learned_tilt_deg": float(np.degrees(geometry.tilt)),
             "true_tilt_deg": truth.camera_tilt_deg,
             "learned_focal_px": float(geometry.focal), "true_focal_px": truth.focal_px,
             "learned_lag_gain": float(lag_gain),
-            "true_lag_gain": float(physics.lag_gain(truth.params(), 1 / WorldSimConfig().rate))}
+            "true_lag_gain": float(physics.lag_gain(truth.params(), 1 / WorldSimConfig().rate)),
+            "self_model_step_error": step, "self_model_turn_error": turn}
 
 
 def childhood(run: Run) -> dict:
@@ -162,12 +168,13 @@ def childhood(run: Run) -> dict:
     s, say = run.sizes, _say(run)
     cfg = PursuitConfig(total_steps=s.pursuit_steps, seed=run.seed)
     cfg.validate()
+    model = run.path("sensorimotor.npz")  # it trains moving as babyhood learned it moves
     train = cr.train_pursuit(cfg, "target", run.path("pursuit.npz"),
-                             run.path("figures/childhood_curves.png"), True, say)
+                             run.path("figures/childhood_curves.png"), True, say, model=model)
     _did(run, "train pursuit", train)
     study_cfg = PursuitConfig(total_steps=s.study_budget, seed=run.seed)
     study = cr.study_lem(study_cfg, "target", list(range(run.seed, run.seed + s.study_seeds)),
-                         run.path("figures/lem_study.png"), say)
+                         run.path("figures/lem_study.png"), say, model=model)
     _did(run, "LEM study: hardest size's speed-up", study.speedup_hardest)
     seed = 100 + run.seed
     px = cr.evaluate_pursuit(run.path("pursuit.npz"), s.pixel_episodes, run.env("target"),
@@ -219,7 +226,7 @@ def youth(run: Run) -> dict:
                             baseline=False,
                             listen=run.listen, log=run.log, record=run.path("youth.mcap"))
     _did(run, "eval youth (bus)", bus.numbers())
-    geo = yr.evaluate_youth(policy, s.geometric_rooms, "youth", seed, "geometric", model,
+    geo = yr.evaluate_youth(policy, s.geometric_rooms, run.env("youth"), seed, "geometric", model,
                             planner=True)
     _did(run, "eval youth (geometric)", geo.numbers())
     out = {k: v for k, v in px.numbers().items() if not k.startswith("learned_")}
@@ -263,7 +270,8 @@ def _inputs_ok(stage: Stage, run: Run) -> None:
 
 STAGES = (
     Stage("babyhood", ("babyhood.mcap", "sensorimotor.npz"), {}, babyhood, 25),
-    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {}, childhood, 30),
+    Stage("childhood", ("pursuit.npz", "childhood.mcap"), {"sensorimotor.npz": "babyhood"},
+          childhood, 30),
     Stage("avoid", ("youth.npz",), {"sensorimotor.npz": "babyhood", "pursuit.npz": "childhood"},
           avoid, 170),
     Stage("youth", ("youth.mcap",), {"sensorimotor.npz": "babyhood", "youth.npz": "avoid"},

@@ -15,7 +15,7 @@ from roboinfant.learner import pursuit
 from roboinfant.learner.pursuit import PursuitConfig
 from roboinfant.motor.core import MotorConfig, wheel_velocities
 from roboinfant.world_sim import envs
-from roboinfant.world_sim.geometric import GeometricWorld
+from roboinfant.world_sim.geometric import GeometricWorld, WorldBody
 
 
 def wheel_table(motor: MotorConfig | None = None) -> np.ndarray:
@@ -25,15 +25,18 @@ def wheel_table(motor: MotorConfig | None = None) -> np.ndarray:
 
 
 def geometric_maker(cfg: PursuitConfig, env: str = "target", noise: float | None = None,
-                    seed: int = 0) -> Callable[[int], GeometricWorld]:
-    """A factory of geometric worlds with the environment's ball."""
-    spec = envs.load(env).target_spec()
+                    seed: int = 0, body: WorldBody | None = None
+                    ) -> Callable[[int], GeometricWorld]:
+    """A factory of geometric worlds with the environment's ball, moving and seeing by ``body``:
+    a trainer's is the robot's model of itself (``self_model``); None, an evaluation's, is the
+    environment's true body."""
+    environment = envs.load(env)
+    spec = environment.target_spec()
     if spec is None:
         raise ValueError(f"environment {env!r} has no target")
-    table = wheel_table()
-    return lambda n: GeometricWorld(n, table, target=spec,
-                                    noise_px=cfg.noise_px if noise is None else noise,
-                                    seed=seed)
+    moves = body or WorldBody.truth(environment.body, wheel_table(), f"environment {env}")
+    return lambda n: moves.world(n, target=spec,
+                                 noise_px=cfg.noise_px if noise is None else noise, seed=seed)
 
 
 def pixel_maker(env: str, seed: int) -> Callable[[int], object]:

@@ -34,15 +34,18 @@ class PursuitTraining:
 
 
 def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None = None,
-                  compare_uniform: bool = False, say: Say = quiet) -> PursuitTraining:
-    """Q-learn pursuit in the geometric world (§4.2, LEM), write the policy and its learning
-    curve; ValueError on a bad configuration or world."""
-    from roboinfant.lab import childhood
+                  compare_uniform: bool = False, say: Say = quiet,
+                  model: str | None = None) -> PursuitTraining:
+    """Q-learn pursuit in the geometric world (§4.2, LEM), moving by the robot's model of itself
+    (``model``: babyhood's file, else the drawing), write the policy and its learning curve;
+    ValueError on a bad configuration, world or model."""
+    from roboinfant.lab import childhood, self_model
     from roboinfant.lab.pursuit_training import timed_train
     from roboinfant.learner import policy_file
-    make = childhood.geometric_maker(cfg, env, seed=cfg.seed)
+    body = _body_of(model)
+    make = childhood.geometric_maker(cfg, env, seed=cfg.seed, body=body)
     say(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
-        f"steps in {cfg.envs} geometric worlds ({env})")
+        f"steps in {cfg.envs} geometric worlds ({env}), moving as {self_model.describe(body)}")
     q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
     policy_file.save_policy(output, q, cfg, curve)
     curves = {"LEM" if cfg.lem else "uniform": curve}
@@ -63,6 +66,16 @@ def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None 
                            curve.steps_to(0.9), figure)
 
 
+def _body_of(model: str | None):
+    """The body a pursuit trainer moves by (``self_model.of_model``); ValueError naming
+    --model."""
+    from roboinfant.lab import self_model
+    try:
+        return self_model.of_model(model)
+    except ValueError as exc:
+        raise ValueError(f"--model {exc}") from None
+
+
 @dataclass(frozen=True)
 class LemStudy:
     """What the LEM study measured: its rows (one per task size) and the hardest size's
@@ -76,14 +89,17 @@ class LemStudy:
 
 
 def study_lem(cfg: PursuitConfig, env: str, seeds: list[int], figure: str,
-              say: Say = quiet) -> LemStudy:
+              say: Say = quiet, model: str | None = None) -> LemStudy:
     """Steps to 80 % with LEM and with uniform starts per task size (§4.2's claim), each run
-    up to ``cfg.total_steps``; the figure."""
+    up to ``cfg.total_steps`` in worlds moving by the robot's model of itself (``model``, as
+    ``train_pursuit``); the figure."""
     from roboinfant.lab import childhood, lem_study
+    body = _body_of(model)
     budget = cfg.total_steps
     say(f"LEM study: {len(lem_study.SIZES)} task sizes x {len(seeds)} seeds x (LEM, uniform), "
         f"up to {budget} steps each, to 80 % greedy success on each task's hard starts")
-    rows = lem_study.study(cfg, lambda c: childhood.geometric_maker(c, env, seed=c.seed),
+    rows = lem_study.study(cfg, lambda c: childhood.geometric_maker(c, env, seed=c.seed,
+                                                             body=body),
                            seeds, budget, progress=lambda text: say("  " + text))
     hard = rows[-1]
     speed = lem_study.Row.typical(hard.uniform, budget) / lem_study.Row.typical(hard.lem, budget)

@@ -7,24 +7,27 @@ import numpy as np
 
 from roboinfant.science.obstacle_memory import MemoryConfig, ObstacleMemory, sighting
 from roboinfant.world_sim import envs, physics
+from roboinfant.world_sim.geometric import GeometricWorld, WorldBody
 
 
-def geometric_youth(env: str, wheel_table: np.ndarray, noise_px: float = 0.0):
+def geometric_youth(env: str, body: WorldBody | None = None, noise_px: float = 0.0):
     """A factory of geometric worlds placed in ``env``'s rooms, one per seed (or, given a
-    grade, in the parents' graded youth rooms of that grade, ``layouts.graded``)."""
+    grade, in the parents' graded youth rooms of that grade, ``layouts.graded``), moving and
+    seeing by ``body``: a trainer's is the robot's model of itself (``self_model``); None, an
+    evaluation's and the planner's, is the environment's true body."""
+    from roboinfant.lab.childhood import wheel_table
     from roboinfant.world_sim import layouts
-    from roboinfant.world_sim.geometric import GeometricWorld
     environment = envs.load(env)
     spec = environment.target_spec()
     if spec is None:
         raise ValueError(f"environment {env!r} has no target")
+    moves = body or WorldBody.truth(environment.body, wheel_table(), f"environment {env}")
 
     def make(seeds: list[int], grade: int | None = None) -> GeometricWorld:
         rooms = [layouts.draw(environment, s) if grade is None
                  else layouts.graded(environment, s, grade) for s in seeds]
         slots = max([len(r.obstacles) for r in rooms] + [1])
-        world = GeometricWorld(len(seeds), wheel_table, target=spec, noise_px=noise_px,
-                               max_obstacles=slots)
+        world = moves.world(len(seeds), target=spec, noise_px=noise_px, max_obstacles=slots)
         for i, room in enumerate(rooms):
             world.place(i, room.ball, room.obstacles)
         return world

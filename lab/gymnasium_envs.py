@@ -254,7 +254,7 @@ class YouthEnv(gym.Env):
         from roboinfant.learner import avoid
         self.cfg = _config(max_steps, frames_per_action)
         self.track_cfg = avoid.tracking_config(frames_per_action=frames_per_action)
-        self.make = geometric_youth(env, childhood.wheel_table())
+        self.make = geometric_youth(env)
         self.observation_space = spaces.MultiDiscrete([N_STATES, N_STATES])
         self.action_space = spaces.Discrete(N_ACTIONS)
         self.render_mode = render_mode

@@ -39,6 +39,11 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
      "way to a new command gone in one frame, from the flow right after each change", ""),
     ("babyhood", "true_lag_gain", "the body's lag as that share (1 - exp(-dt / motor_lag))",
      ""),
+    ("babyhood", "self_model_step_error", "the trainers' worlds move as babyhood learned the "
+     "body moves (each action's step and turn per frame, the lag, the camera; the drawing's "
+     "wheels and camera height): the largest error of an action's step, as a share of the "
+     "fastest", "<= 0.05"),
+    ("babyhood", "self_model_turn_error", "the same for an action's turn", "<= 0.05"),
     ("childhood", "pixels_success", "the robot pursues the target (§4.2.3, Fig. 9)",
      "well above random"),
     ("childhood", "random_success", "a random policy, same starts", ""),

@@ -53,36 +53,38 @@ def train_avoid(t_cfg: PursuitConfig, model: str, pursuit_file: str, output: str
     """Q-learn obstacle tracking in the geometric world as pursuit is learned (§4.3(b)), derive
     avoidance from babyhood's four action categories, write the youth policy file; ValueError
     naming a bad input file (``--model``, ``--pursuit``)."""
-    from roboinfant.lab import avoid_training, childhood, pursuit_training, youth_figures
+    from roboinfant.lab import (
+        avoid_training,
+        childhood,
+        pursuit_training,
+        self_model,
+        youth_figures,
+    )
     from roboinfant.learner import avoid, policy_file, pursuit, youth
-    from roboinfant.world_sim.geometric import GeometricWorld
     try:
         coeffs, _ = load_babyhood(model)
+        geometry = egomotion.from_model(model)
     except ValueError as exc:
         raise ValueError(f"--model {exc}") from None
     try:
         q_p, p_cfg = policy_file.load_policy(pursuit_file)
     except ValueError as exc:
         raise ValueError(f"--pursuit {exc}") from None
-    table = childhood.wheel_table()
+    body = self_model.learned(geometry, where=f"babyhood's model {model}")
 
     def make(n: int) -> avoid_training.ObstacleTask:
-        return avoid_training.ObstacleTask(GeometricWorld(n, table, noise_px=t_cfg.noise_px,
-                                                          seed=t_cfg.seed + n),
+        return avoid_training.ObstacleTask(body.world(n, noise_px=t_cfg.noise_px,
+                                                      seed=t_cfg.seed + n),
                                            seed=t_cfg.seed + n)
 
     say(f"training obstacle tracking (as pursuit, §4.3(b)) for {t_cfg.total_steps} steps in "
-        f"{t_cfg.envs} geometric worlds")
+        f"{t_cfg.envs} geometric worlds, moving as {self_model.describe(body)}")
     t0 = time.perf_counter()
     visits = np.zeros((pursuit.N_STATES, 25), np.int64)
     q_t, curve = pursuit_training.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps),
                                         visits)
     secs = time.perf_counter() - t0
     ycfg = youth.YouthConfig() if switch_px is None else youth.YouthConfig(switch_px=switch_px)
-    try:
-        geometry = egomotion.from_model(model)
-    except ValueError as exc:
-        raise ValueError(f"--model {exc}") from None
     say(f"floor geometry from babyhood's pmvfs: focal {geometry.focal:.0f} px, tilt "
         f"{np.degrees(geometry.tilt):.1f} deg, fit rms {geometry.rms:.2f} px")
     policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits, geometry)
@@ -115,7 +117,7 @@ def train_detour(output: str, episodes: int, envs_at_once: int | None, seed: int
     to the youth policy file ``output``; ValueError on a bad file, room or setting."""
     from tqdm import tqdm
 
-    from roboinfant.lab import childhood, detour_training
+    from roboinfant.lab import detour_training, self_model
     from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
     from roboinfant.learner import youth
     from roboinfant.learner.detour_learning import DetourLearningConfig
@@ -132,7 +134,8 @@ def train_detour(output: str, episodes: int, envs_at_once: int | None, seed: int
     if env.target_spec() is None or env.layout != "youth":
         raise ValueError(f"--env {env.name}: the parents grade youth rooms (youth, "
                          "youth-moving)")
-    rooms = geometric_youth(env_name, childhood.wheel_table())
+    body = self_model.learned(policy.geometry, where=f"the floor geometry of {output}")
+    rooms = geometric_youth(env_name, body)  # the rooms, moving as the robot learned it moves
 
     def make(seeds: list[int], grade: int) -> GeometricYouth:
         return GeometricYouth(rooms(seeds, grade), policy.geometry, seed=seeds[0])
@@ -250,7 +253,7 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
         def make(s: list[int]) -> PixelYouth:
             return PixelYouth(s, table, env_name, model)
     else:
-        rooms = geometric_youth(env_name, table)
+        rooms = geometric_youth(env_name)
 
         def make(s: list[int]) -> GeometricYouth:
             return GeometricYouth(rooms(s), policy.geometry)
@@ -276,7 +279,7 @@ def evaluate_youth(policy_file: str, episodes: int, env_name: str, seed: int,
                                   seed)
     if planner:
         from roboinfant.world_sim import planner as truth
-        ok, hit, frames = truth.run(geometric_youth(env_name, table)(seeds),
+        ok, hit, frames = truth.run(geometric_youth(env_name)(seeds),
                                     policy.cfg.max_steps, policy.pursuit_cfg.frames_per_action)
         result.planner = youth.Outcome(ok, hit, frames, float("nan"), [])
     result.seconds = time.perf_counter() - t0
@@ -312,14 +315,14 @@ def _figures(d: str, env, env_name: str, seeds: list[int], out: dict, policy,
     paths = [os.path.join(d, "fig13_coordinated.png"), os.path.join(d, "fig12b_avoidance.png")]
     # pursuit alone as the baseline ran it, or on the drawn rooms (--no-baseline ran none)
     alone = out["pursuit"] if "pursuit" in out else youth.run(
-        GeometricYouth(geometric_youth(env_name, table)(seeds[:4]), policy.geometry), policy,
+        GeometricYouth(geometric_youth(env_name)(seeds[:4]), policy.geometry), policy,
         "pursuit", policy.cfg.max_steps, seed=seed)
     youth_figures.top_views(paths[0], "Fig. 13: coordinated (thick: the detour; rings: the "
                             "memory) vs pursuit alone", drawn,
                             {"youth": y4.paths[:4], "pursuit only": alone.paths[:4]},
                             held={"youth": (y4.active or [])[:4]},
                             remembered=(y4.remembered or [])[:4])
-    avoiding = youth.run(GeometricYouth(geometric_youth(env_name, table)(seeds[:4]),
+    avoiding = youth.run(GeometricYouth(geometric_youth(env_name)(seeds[:4]),
                                         policy.geometry), policy, "avoid",
                          policy.cfg.max_steps, seed=seed)
     youth_figures.top_views(paths[1], "Fig. 12(b): §4.3(b)'s avoidance whenever an obstacle "

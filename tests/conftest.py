@@ -39,21 +39,21 @@ def sensorimotor_file(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def youth_policy_file(tmp_path_factory, sensorimotor_file):
-    """A youth policy: pursuit and obstacle tracking trained briefly in the geometric world."""
+    """A youth policy: pursuit and obstacle tracking trained briefly in the geometric world,
+    moving as the babyhood model says the robot moves (as the bring-up trains them)."""
     def make(path: str) -> None:
         import numpy as np
 
-        from roboinfant.lab import avoid_training, childhood, pursuit_training
+        from roboinfant.lab import avoid_training, childhood, pursuit_training, self_model
         from roboinfant.learner import avoid, pursuit, youth
         from roboinfant.science import egomotion
-        from roboinfant.world_sim.geometric import GeometricWorld
+        body = self_model.of_model(sensorimotor_file)
         pcfg = pursuit.PursuitConfig(seed=0, total_steps=1_500_000)
-        qp, _ = pursuit_training.train(pcfg, childhood.geometric_maker(pcfg))
+        qp, _ = pursuit_training.train(pcfg, childhood.geometric_maker(pcfg, body=body))
         tcfg = avoid.tracking_config(total_steps=400_000, eval_every=200_000)
-        table = childhood.wheel_table()
         visits = np.zeros((pursuit.N_STATES, 25), np.int64)
         qt, _ = pursuit_training.train(tcfg, lambda n: avoid_training.ObstacleTask(
-            GeometricWorld(n, table, noise_px=tcfg.noise_px, seed=n), seed=n), visits=visits)
+            body.world(n, noise_px=tcfg.noise_px, seed=n), seed=n), visits=visits)
         with np.load(sensorimotor_file) as z:
             coeffs = z["coeffs"]
         youth.save(path, youth.YouthPolicy.build(qp, pcfg, qt, tcfg, coeffs, youth.YouthConfig(),

@@ -35,6 +35,30 @@ class ObstacleSensor:
     miss: float = 0.12
 
 
+@dataclass(frozen=True)
+class WorldBody:
+    """What a geometric world moves and sees by: each action's wheel speeds (25, 2) rad/s, the
+    wheels and motors eq. (1) and the lag take, and the camera; ``source`` says whose they are
+    (a room's true body, or the robot's model of itself: ``lab.self_model``)."""
+
+    wheel_table: np.ndarray
+    params: TrueParams
+    camera: Camera
+    source: str
+
+    @classmethod
+    def truth(cls, body, wheel_table: np.ndarray, where: str) -> WorldBody:
+        """The body world_sim renders and moves (``world_sim.body.Body``), as it moves by the
+        motor's ``wheel_table``: an evaluation's world and the planner's, never a trainer's."""
+        return cls(np.asarray(wheel_table, float), body.params(), body.camera(),
+                   f"the true body of {where}")
+
+    def world(self, n: int, **kw) -> GeometricWorld:
+        """``n`` geometric worlds that move and see by this body (``kw``: the world's other
+        fields)."""
+        return GeometricWorld(n, self.wheel_table, params=self.params, camera=self.camera, **kw)
+
+
 @dataclass
 class Observation:
     """What a routine sees per robot: found, x (px), size (px), and y (px, the centre's row;

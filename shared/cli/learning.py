@@ -19,8 +19,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         from roboinfant.cli.youth import cmd_train_detour
         args.output = args.output or "youth.npz"
         return cmd_train_detour(args)
-    for flag, value in (("--model", args.model), ("--pursuit", args.pursuit),
-                        ("--switch-px", args.switch_px)):
+    for flag, value in (("--pursuit", args.pursuit), ("--switch-px", args.switch_px)):
         if value is not None:
             raise CliError(f"{flag}: a flag of `train avoid`, not of `train pursuit`")
     args.output = args.output or "pursuit.npz"
@@ -33,7 +32,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         if args.study:
             return lem_study_cmd(args, cfg)
         t = childhood_runs.train_pursuit(cfg, args.env, args.output, args.figure,
-                                         args.compare_uniform, say)
+                                         args.compare_uniform, say, model=args.model)
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc)) from None
     print(f"policy written to {args.output}; learning curve {t.figure}")
@@ -48,7 +47,8 @@ def lem_study_cmd(args: argparse.Namespace, cfg) -> int:
     """`train pursuit --study lem`: steps to 80 % with LEM and uniform starts per task size."""
     from roboinfant.lab import childhood_runs, lem_study
     seeds = list(range(cfg.seed, cfg.seed + args.study_seeds))
-    st = childhood_runs.study_lem(cfg, args.env, seeds, args.figure or "lem_study.png", say)
+    st = childhood_runs.study_lem(cfg, args.env, seeds, args.figure or "lem_study.png", say,
+                                  model=args.model)
     for r in st.rows:
         print(f"LEMSTUDY size={r.size} far={r.far} wide={r.wide} "
               f"lem_steps={lem_study.Row.typical(r.lem, st.budget):.0f} "

@@ -160,8 +160,9 @@ def add_parsers(train: argparse.ArgumentParser, evaluate: argparse.ArgumentParse
     """The youth flags of `train` and `eval` (their task argument selects them)."""
     from roboinfant.learner.settings import YouthConfig
     train.add_argument("--model", default=None,
-                       help="avoid: babyhood's model (its (a1, a2) give the categories; "
-                            "default sensorimotor.npz)")
+                       help="babyhood's model: the trainer's worlds move and see as it learned "
+                            "(pursuit: without it, as the designer drew the robot); avoid: its "
+                            "(a1, a2) give the categories too (default sensorimotor.npz)")
     train.add_argument("--pursuit", default=None,
                        help="avoid: the pursuit policy the youth policy file carries "
                             "(default pursuit.npz)")

@@ -12,13 +12,18 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Drawing:
-    """Both wheels' nominal radius and the wheel base (m), the bumper's radius (m) and the
-    camera's height as drawn (m)."""
+    """Both wheels' nominal radius and the wheel base (m), the bumper's radius (m), the
+    camera's height as drawn (m), its lens and mount as specified (focal length, px; tilt below
+    the horizon, degrees) and the motors' lag as the share of the gap to a new speed closed per
+    frame at 30 frames a second (the data sheet's; babyhood learns each of the last three)."""
 
     wheel_radius: float = 0.03
     wheel_base: float = 0.40
     bumper_radius: float = 0.21
     camera_height: float = 0.25
+    focal_px: float = 200.0
+    camera_tilt_deg: float = 40.0
+    lag_share: float = 0.45
 
     @property
     def footprint(self) -> float:

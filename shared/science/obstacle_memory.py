@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from roboinfant.runtime.config import doc
+from roboinfant.science.drawing import DRAWING
 from roboinfant.science.egomotion import FloorGeometry, carry
 
 # the drawing's lag as a share per frame: where no flow measures it and babyhood learned none
-LAG_GAIN = 0.45
+LAG_GAIN = DRAWING.lag_share
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,12 @@ CLI = [sys.executable, "-m", "roboinfant.cli"]
 
 
 @pytest.fixture(scope="module")
-def policy(tmp_path_factory):
+def policy(tmp_path_factory, sensorimotor_file):
+    """Pursuit trained as the bring-up trains it: moving as babyhood's model says the robot
+    moves (the evaluations below run on the true body)."""
     path = str(tmp_path_factory.mktemp("pol") / "pursuit.npz")
-    r = subprocess.run(CLI + ["train", "pursuit", "-o", path], capture_output=True, text=True,
-                       timeout=300)
+    r = subprocess.run(CLI + ["train", "pursuit", "-o", path, "--model", sensorimotor_file],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     last = r.stdout.strip().splitlines()[-1]
     assert last.startswith("TRAIN steps=")
@@ -117,11 +119,12 @@ def test_pursuit_on_the_realtime_clock(policy):
 
 
 def test_restarts_keep_their_flags_and_pursuit_goes_on(policy):
-    """kill -9 of each service under `up childhood --policy` (with a --learner-args flag): each
-    comes back with exactly the command line it first had, and pursuit proposes moves again."""
+    """kill -9 of pursuit's learner under `up childhood --policy` (with a --learner-args flag):
+    it comes back with exactly the command line it first had, and proposes moves again (every
+    other service's restart under a policy is test_youth.py's)."""
     from tests.integration.harness import kill_each_and_see_it_back
 
     with Up("childhood", "--policy", policy, "--duration", "600", "--learner-args",
             "--epsilon 0.05") as up:
-        kill_each_and_see_it_back(up, ("learner", "tracker", "arbiter", "motor", "world_sim"))
+        kill_each_and_see_it_back(up, ("learner",))
         assert up.stop() == 0

@@ -124,7 +124,7 @@ def test_replay_replace_recomputes_the_users_stream(added_services, tmp_path,
     with Up(part, "--record", again, "--duration", "600") as up:
         assert any("ready: 3 services alive" in ln for ln in up.lines)
         r = subprocess.run(CLI + ["--graph", part, "replay", first, "--replace", "tracker",
-                                  "--replace", "bumper", "--streams", "camera/frame",
+                                  "--replace", "bumper", "--streams", "camera/frame", "--rate", "4",
                                   "--connect", up.endpoint],
                            capture_output=True, text=True, timeout=180)
         assert r.returncode == 0, r.stderr

@@ -1,5 +1,8 @@
-"""Youth on the bus: five processes, obstacle detection in the tracker, avoidance subsuming
-pursuit in the arbiter, collisions and contacts reported by world_sim."""
+"""Youth through the command line and on the bus: its eval line and errors, the learned detour's
+training, and restarts under `up youth`. The coordination itself (obstacle detection in the
+tracker, avoidance subsuming pursuit in the arbiter, the learner counting world_sim's events) runs
+on the local bus, tests/unit/lab/test_youth_local.py; its episodes through the five processes
+equal to the pixels' in test_youth_eval.py."""
 
 import shutil
 import subprocess
@@ -7,41 +10,9 @@ import sys
 
 import numpy as np
 
-from tests.integration.harness import Collector, Up
+from tests.integration.harness import Up
 
 CLI = [sys.executable, "-m", "roboinfant.cli"]
-
-
-def test_youth_deployed_on_the_bus(youth_policy_file, sensorimotor_file):
-    with Up("youth", "--policy", youth_policy_file, "--model", sensorimotor_file,
-            "--duration", "600") as up:
-        col = Collector(up.session(), ["sim/event", "tracker/obstacles", "behavior/avoid",
-                                       "arbiter/action", "sim/truth", "learner/state"])
-        up.wait_line(r"learner: episode 2 ", timeout=240)
-        events = col.snapshot("sim/event")
-        cands = col.snapshot("tracker/obstacles")
-        avoid = col.snapshot("behavior/avoid")
-        actions = col.snapshot("arbiter/action")
-        truth = col.snapshot("sim/truth")
-        states = col.snapshot("learner/state")
-        col.close()
-        assert up.stop() == 0
-    assert sum(e.kind == "reset" for e in events) >= 1  # a new seeded room after episode 1
-    assert len(cands) > 100 and sum(len(c.boxes) > 0 for c in cands) > 10
-    assert len(avoid) > 100 and {a.source for a in actions} <= {"avoid", "pursuit", "none"}
-    assert any(a.source == "pursuit" for a in actions)
-    assert any(a.source == "avoid" for a in actions)  # the coordination really steers
-    assert len(states) > 20 and {s.behavior for s in states} <= {"pursuit", "avoid"}
-    by_frame = {a.frame_seq: a for a in actions}  # the tuple's action is the one that won
-    assert all(by_frame[s.frame_seq].action == s.action for s in states
-               if s.state >= 0 and s.frame_seq in by_frame)
-    # every frame was decided by the arbiter from both proposals (lockstep chain unbroken)
-    assert max(a.frame_seq for a in actions) >= max(t.frame_seq for t in truth) - 2
-    ends = [line for line in up.lines if "learner: episode" in line]
-    assert len(ends) >= 2 and all("collisions" in line for line in ends)
-    first_two = sum(int(line.split(" collisions")[0].split()[-1]) for line in ends[:2])
-    in_first_two = sum(e.kind == "collision" and e.episode <= 1 for e in events)
-    assert first_two == in_first_two  # the learner counts world_sim's collision events
 
 
 def test_eval_youth_line_and_errors(youth_policy_file, sensorimotor_file, tmp_path):

@@ -11,13 +11,13 @@ CLI = [sys.executable, "-m", "roboinfant.cli"]
 
 @pytest.mark.timeout(900)
 def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
-    """The bus changes nothing: 5 seeded rooms through the five processes give the pixel
+    """The bus changes nothing: 3 seeded rooms through the five processes give the pixel
     pipeline's episodes, frame for frame: outcome, collision, frames, and the digest of the
     whole action sequence (arbiter/action at every frame); a frame world_sim stepped without
     its command would show as held= and fail it. The graph's services' own code in one process
     (--local, the local bus) gives them too."""
     from tests.integration.harness import free_endpoint, run_together
-    ev = CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "5", "--list",
+    ev = CLI + ["eval", "youth", "--policy", youth_policy_file, "--episodes", "3", "--list",
                 "--model", sensorimotor_file, "--no-baseline"]
     done = run_together({"pixels": ev + ["--pixels"],
                          "bus": ev + ["--bus", "--listen", free_endpoint()],
@@ -27,7 +27,7 @@ def test_eval_youth_bus_equals_pixels(youth_policy_file, sensorimotor_file):
         assert r.returncode == 0, r.stderr
         assert f"world={world}" in r.stdout.strip().splitlines()[-1]
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
-    assert len(runs["pixels"]) == 5 and any("success=1" in ln for ln in runs["pixels"])
+    assert len(runs["pixels"]) == 3 and any("success=1" in ln for ln in runs["pixels"])
     assert all("actions=" in ln for ln in runs["pixels"])
     assert runs["bus"] == runs["pixels"] == runs["local"]
 

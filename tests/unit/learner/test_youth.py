@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from roboinfant.lab import childhood
 from roboinfant.lab.geometric_youth import GeometricYouth, geometric_youth
 from roboinfant.learner import youth
 from roboinfant.science import egomotion
@@ -23,7 +22,7 @@ def test_a_success_is_a_contact_in_an_episode_with_no_collision():
 def outcomes(youth_policy_file, sensorimotor_file):
     policy = youth.load(youth_policy_file)
     geometry = egomotion.from_model(sensorimotor_file)
-    rooms = geometric_youth("youth", childhood.wheel_table())
+    rooms = geometric_youth("youth")
     seeds = list(range(100, 116))
     return {mode: youth.run(GeometricYouth(rooms(seeds), geometry), policy, mode, 900, 0)
             for mode in ("youth", "pursuit", "paper")}

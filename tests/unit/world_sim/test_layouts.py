@@ -3,7 +3,6 @@ straight drive would hit, with room to go round on either side."""
 
 import numpy as np
 
-from roboinfant.lab import childhood
 from roboinfant.lab.geometric_youth import geometric_youth
 from roboinfant.world_sim import envs, layouts
 
@@ -14,7 +13,7 @@ def test_passing_rooms_show_the_ball_and_block_the_straight_way():
     rooms = [layouts.draw(env, s) for s in seeds]
     assert all(len(r.obstacles) == 1 for r in rooms)
     assert rooms[0] == layouts.draw(env, 0) and rooms[0] != rooms[1]  # seeded
-    world = geometric_youth("youth-passing", childhood.wheel_table())(seeds)
+    world = geometric_youth("youth-passing")(seeds)
     assert world.observe().found.all()  # the ball shows past the obstacle at the start
     hit = np.zeros(len(seeds), bool)
     for _ in range(400):  # drive straight at the ball's bearing: the obstacle is in the way

@@ -4,13 +4,12 @@ contact with no collision, frames to it within the limit)."""
 
 import numpy as np
 
-from roboinfant.lab import childhood
 from roboinfant.lab.geometric_youth import geometric_youth
 from roboinfant.world_sim import planner
 
 
 def test_the_planner_solves_the_youth_rooms_it_is_the_yardstick_for():
-    rooms = geometric_youth("youth", childhood.wheel_table())
+    rooms = geometric_youth("youth")
     ok, hit, frames = planner.run(rooms(list(range(100, 112))), 600, 4)
     assert ok.mean() >= 0.9 and not (ok & hit).any()  # a success has no collision
     assert (frames[ok] > 0).all() and (frames <= 600).all()

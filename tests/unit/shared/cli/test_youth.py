@@ -34,13 +34,20 @@ def test_train_avoid_applies_every_learning_flag_and_refuses_the_other_tasks(
     refused = {("train", "avoid", "--gamma", "2"): "--gamma",
                ("train", "avoid", "--env", "moving-target"): "--env",
                ("train", "avoid", "--compare-uniform"): "--compare-uniform",
-               ("train", "pursuit", "--model", sensorimotor_file): "--model",
+               ("train", "pursuit", "--model", str(curve)): "--model",  # not a model
                ("train", "pursuit", "--switch-px", "40"): "--switch-px"}
     for argv, flag in refused.items():
         assert cli.main([*argv, "-o", str(tmp_path / "never.npz")]) == 1
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and flag in err, (argv, err)
     assert not (tmp_path / "never.npz").exists()
+    # pursuit with babyhood's model trains moving as it learned the robot moves; without it,
+    # as the designer drew it
+    assert cli.main(["train", "pursuit", "-o", pursuit_npz, "--model", sensorimotor_file,
+                     *quick]) == 0
+    assert f"moving as babyhood's model {sensorimotor_file}:" in capsys.readouterr().out
+    assert cli.main(["train", "pursuit", "-o", pursuit_npz, *quick]) == 0
+    assert "moving as the designer's drawing:" in capsys.readouterr().out
 
 
 def test_the_planner_runs_only_in_the_geometric_world(capsys, youth_policy_file,
