@@ -1,25 +1,24 @@
 """Camera adapter: no input; camera/frame out at the source's rate (the realtime clock), as
 world_sim's stand-in (its identity, token and stream: the tracker cannot tell them apart).
 
-A worker thread reads the source (``source.Source``) and publishes under the node's lock. A
-source that cannot be opened, or that ends, gives one line; ``--on-end stop`` then stops the
-service (exit 0 when a file ends, a configuration error when it never opened), ``wait`` tries
-again every second.
+The camera's step (``step.CameraStep``) on the step contract, its source pulled by the runner's
+thread once the services it waits for are alive. A source that cannot be opened, or that ends,
+gives one line; ``--on-end stop`` then stops the service (exit 0 when a file ends, a
+configuration error when it never opened), ``wait`` tries again every second.
 """
 
 from __future__ import annotations
 
-import threading
-
 from roboinfant.camera.core import CameraConfig, is_device
 from roboinfant.camera.source import Source, open_source
+from roboinfant.camera.step import CameraStep
 from roboinfant.runtime import bus
+from roboinfant.runtime.step import run_step
 
 
 def setup(node: bus.Node, cfg: CameraConfig) -> None:
-    """Open the source (ValueError naming it if it cannot be, with --on-end stop) and start the
-    thread that publishes its frames."""
-    pub = node.publisher("camera/frame")
+    """Open the source (ValueError naming it if it cannot be, with --on-end stop) and put the
+    camera's step on the node."""
     cap = open_source(cfg.source)
     if not cap.isOpened():
         cap.release()
@@ -29,24 +28,5 @@ def setup(node: bus.Node, cfg: CameraConfig) -> None:
         node.log.warning("--source %s: cannot open it; trying again every second", cfg.source)
         cap = None
     source = Source(cfg, cap, node.log)
-    live = node.watch_liveliness()
-
-    def run() -> None:
-        # frame 0 carries the pointing: its readers first (woken by their tokens)
-        missing = live.wait(cfg.wait_for, timeout=60.0, stop=node.stop_event)
-        if node.stop_event.is_set():
-            return
-        if missing:
-            node.log.warning("starting without %s", ", ".join(sorted(missing)))
-        if source.run(node.stop_event, lambda f: node.locked(lambda: pub.put(f))):
-            node.finished = True  # the service's exit says so: not to be restarted
-            node.stop_event.set()
-
-    worker = threading.Thread(target=run, daemon=True, name="camera")
-    worker.start()
-
-    def close() -> None:
-        worker.join(timeout=2.0)
-        source.release()
-
-    node.on_close(close)
+    run_step(node, CameraStep(cfg, source))
+    node.on_close(source.release)  # after the runner's thread is joined

@@ -1,18 +1,19 @@
 """The camera's source and its pace: OpenCV's capture of a device, file or URL, opened again
-after it ends or is lost (``--on-end wait``), and each picture as a Frame at the source's rate
-(frame 0 carries the operator's box). I/O, run by the node's worker thread."""
+after it ends or is lost (``--on-end wait``), and its pictures at the source's rate. I/O, pulled
+by the runner's thread (``runtime.step.run_source``) for the camera's step."""
 
 from __future__ import annotations
 
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Iterator
+from dataclasses import dataclass
 
 import cv2
+import numpy as np
 
-from roboinfant.camera.core import CameraConfig, parse_box, to_frame
-from roboinfant.messages import msgs
+from roboinfant.camera.core import CameraConfig
 
 
 def open_source(source: str) -> cv2.VideoCapture:
@@ -20,24 +21,33 @@ def open_source(source: str) -> cv2.VideoCapture:
     return cv2.VideoCapture(int(source) if source.isdigit() else source)
 
 
+@dataclass(frozen=True)
+class Picture:
+    """One picture as the source read it: its number from 0 and its time at the source's rate
+    (s)."""
+
+    k: int
+    t: float
+    image: np.ndarray
+
+
 class Source:
-    """The capture (None while it is not open) and the frames read from it so far."""
+    """The capture (None while it is not open) and the pictures read from it so far."""
 
     def __init__(self, cfg: CameraConfig, cap: cv2.VideoCapture | None,
                  log: logging.Logger) -> None:
         self.cfg, self.cap, self.log = cfg, cap, log
-        self.box = parse_box(cfg.box)
         self.k = 0
 
-    def run(self, stop: threading.Event, put: Callable[[msgs.Frame], None]) -> bool:
-        """Read and ``put`` frames at the source's pace until ``stop`` is set (False) or, with
-        ``--on-end stop``, the source ends (True: the work is done)."""
+    def pictures(self, stop: threading.Event) -> Iterator[Picture]:
+        """Read pictures at the source's pace until ``stop`` is set or, with ``--on-end stop``,
+        the source ends (the generator then ends with ``stop`` unset: the work is done)."""
         cfg, t0 = self.cfg, None
         while not stop.is_set():
             c = self.cap
             if c is None:
                 if stop.wait(1.0):
-                    return False
+                    return
                 c = open_source(cfg.source)
                 if not c.isOpened():
                     c.release()
@@ -52,7 +62,7 @@ class Source:
                 if cfg.on_end == "stop":
                     self.log.info("--source %s: ended after %d frames; stopping", cfg.source,
                                   self.k)
-                    return True
+                    return
                 self.log.warning("--source %s: ended or lost after %d frames; waiting for it",
                                  cfg.source, self.k)
                 continue
@@ -60,14 +70,9 @@ class Source:
                 t0 = time.monotonic() - self.k / fps
             delay = t0 + self.k / fps - time.monotonic()
             if delay > 0 and stop.wait(delay):  # the source's pace, not a readiness
-                return False
-            first = self.k == 0
-            put(msgs.Frame(t=self.k / fps, seq=0, frame_seq=self.k, episode=0,
-                           image=to_frame(picture, cfg.width, cfg.height),
-                           pointed=first and self.box.size == 4,
-                           box=self.box if first else self.box[:0]))
+                return
+            yield Picture(self.k, self.k / fps, picture)
             self.k += 1
-        return False
 
     def release(self) -> None:
         """Close the capture."""

@@ -150,3 +150,7 @@ class AllAlive:
 
     def on_return(self, service: str, fn: Any) -> None:
         """Nothing ever restarts here."""
+
+    def wait(self, services: Any, timeout: float, stop: Any = None) -> set[str]:
+        """Everyone is alive already."""
+        return set()

@@ -8,6 +8,8 @@ Pure declarations: no I/O.
 
 from __future__ import annotations
 
+import logging
+import threading
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Protocol, runtime_checkable
@@ -45,6 +47,11 @@ class LivenessWatch(Protocol):
     def on_return(self, service: str, fn: Callable[[], None]) -> None:
         """Call ``fn`` when ``service`` comes back after it was gone."""
 
+    def wait(self, services: Iterable[str], timeout: float,
+             stop: threading.Event | None = None) -> set[str]:
+        """Wait until every one of ``services`` is alive (or ``timeout`` s, or ``stop``); the
+        ones still missing."""
+
 
 class TokenWatch(LivenessWatch, Protocol):
     """A real bus's watcher: also every token key it holds, and every one it ever heard."""
@@ -68,6 +75,9 @@ class ServiceNode(Counted, Protocol):
 
     service: str
     robot: str
+    log: logging.Logger
+    stop_event: threading.Event  # set: the node stops
+    finished: bool  # it stopped because its work is done (a source that ended)
 
     def publisher(self, stream: str) -> PublisherLike:
         """A publisher of a stream of the table."""

@@ -52,6 +52,7 @@ class FakeNode:
         self.rejected: Counter[str] = Counter()
         self.sim_time = 0.0
         self.stop_event = threading.Event()
+        self.finished = False  # a source step's source ended (its work done)
         self.sent: dict[str, list[msgs.Message]] = defaultdict(list)
         self.queries: dict[str, Callable[[bytes], bytes]] = {}
         self.publishers: dict[str, FakePublisher] = {}
