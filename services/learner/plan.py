@@ -9,6 +9,7 @@ from typing import Any
 
 from roboinfant.learner.episodes import reset_request
 from roboinfant.messages import msgs
+from roboinfant.messages.episodes import EpisodeWatch
 
 BEGIN, ASK_FIRST, ASK_MIDWAY = "begin", "ask first", "ask midway"
 
@@ -24,7 +25,7 @@ class Plan:
         self.env, self.todo, self.ask, self.free = env, todo, ask, free
         self.ours = todo is None  # the running episode is one the learner counts
         self.current: Any = None  # the item of the episode asked for last
-        self.heard = -1  # the last episode whose pointing came
+        self.episodes = EpisodeWatch()  # the frames' episodes, as the tracker reads them
         self.asked_midway = False
         self.ask_midway = ask_midway
 
@@ -45,12 +46,12 @@ class Plan:
         ASK_FIRST (world_sim's own first episode: ask for the first of ours), ASK_MIDWAY
         (started within an episode, a restart: no pointing will come, so ask for the next
         rather than idle), or None. ``running``: the agent has an episode running."""
+        self.episodes.see(episode, pointed)
         if pointed:
-            self.heard = max(self.heard, episode)
             if self.ours:
                 return BEGIN
             return ASK_FIRST if self.todo else None
-        if (episode > self.heard and not running and not self.asked_midway
+        if (self.episodes.midway and not running and not self.asked_midway
                 and self.ask_midway):
             self.asked_midway = True
             return ASK_MIDWAY

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roboinfant.messages import msgs
+from roboinfant.messages.episodes import EpisodeWatch
 from roboinfant.runtime.outbox import Outbox
 from roboinfant.runtime.step import Inputs, part
 from roboinfant.science import egomotion
@@ -70,9 +71,8 @@ class TrackerStep:
                 load_model(cfg.model, centers, SIZE) if expected is None else expected,
                 centers, SIZE,
                 geometry=egomotion.from_model(cfg.model) if geometry is None else geometry)
-        self.episode = -1
-        self.pointed = False  # the operator has pointed in this episode (a tracker started
-        # mid-episode never hears it, and reports the target unseen until the next episode)
+        self.episodes = EpisodeWatch()  # a tracker started within an episode never hears its
+        # pointing, and reports the target unseen until the next episode
 
     @property
     def outputs(self) -> tuple[str, ...]:
@@ -83,15 +83,14 @@ class TrackerStep:
     def __call__(self, frame: msgs.Frame) -> Seen:
         """The frame's target observation, flow field and obstacle candidates, each carrying
         the frame's episode and events."""
-        if frame.episode != self.episode:
-            self.episode, self.pointed = frame.episode, False
+        if self.episodes.see(frame.episode, frame.pointed):
             self.target.reference = None  # a new episode: wait for the operator
             if self.detector is not None:
                 self.detector.reset()
         complaints = self._point(frame) if frame.pointed else ()
         events = {"episode": frame.episode, "pointed": frame.pointed,
                   "contact": frame.contact, "collision": frame.collision}
-        seen = self.target.update(frame.image) if self.pointed else None
+        seen = self.target.update(frame.image) if self.episodes.pointed else None
         if seen is None:
             target = msgs.TargetObservation(
                 t=frame.t, seq=0, frame_seq=frame.frame_seq, found=False, lost_side="none",
@@ -123,7 +122,6 @@ class TrackerStep:
 
     def _point(self, frame: msgs.Frame) -> tuple[tuple[str, str], ...]:
         """The operator's one pointing in this episode (an empty box: not in view)."""
-        self.pointed = True
         if frame.box.size == 0:
             return ()
         if frame.box.size != 4:
