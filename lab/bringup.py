@@ -48,6 +48,7 @@ class Sizes:
     youth_rooms: int = 4  # through pixels, each run four ways (youth, paper, pursuit, random)
     bus_rooms: int = 2
     geometric_rooms: int = 100  # the geometric world, with the planner beside it
+    youth_frames: int = 900  # a youth episode's frames before it times out (the policy's)
     study_seeds: int = 1  # the LEM study: seeds per task size and method
     study_budget: int = 2_000_000
 
@@ -55,6 +56,7 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000, detour_episodes=30,
               pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, geometric_rooms=10,
+              youth_frames=450,
               study_seeds=1,
               study_budget=300_000)
 
@@ -203,7 +205,7 @@ def avoid(run: Run) -> dict:
     t_cfg = av.tracking_config(total_steps=run.sizes.avoid_steps, seed=run.seed)
     t_cfg.validate()
     train = yr.train_avoid(t_cfg, run.path("sensorimotor.npz"), run.path("pursuit.npz"),
-                           run.path("youth.npz"), say=say)
+                           run.path("youth.npz"), say=say, max_steps=run.sizes.youth_frames)
     _did(run, "train avoid", train)
     for f in (train.curve, train.categories):
         os.replace(f, run.path(os.path.join("figures", os.path.basename(f))))

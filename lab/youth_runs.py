@@ -49,7 +49,7 @@ class AvoidTraining:
 
 def train_avoid(t_cfg: PursuitConfig, model: str, pursuit_file: str, output: str,
                 figure: str | None = None, switch_px: float | None = None,
-                say: Say = quiet) -> AvoidTraining:
+                say: Say = quiet, max_steps: int | None = None) -> AvoidTraining:
     """Q-learn obstacle tracking in the geometric world as pursuit is learned (§4.3(b)), derive
     avoidance from babyhood's four action categories, write the youth policy file; ValueError
     naming a bad input file (``--model``, ``--pursuit``)."""
@@ -84,7 +84,12 @@ def train_avoid(t_cfg: PursuitConfig, model: str, pursuit_file: str, output: str
     q_t, curve = pursuit_training.train(t_cfg, make, childhood.progress_bar(t_cfg.total_steps),
                                         visits)
     secs = time.perf_counter() - t0
-    ycfg = youth.YouthConfig() if switch_px is None else youth.YouthConfig(switch_px=switch_px)
+    ycfg = youth.YouthConfig()
+    if switch_px is not None:
+        ycfg.switch_px = switch_px
+    if max_steps is not None:  # the youth episodes' length the policy file carries
+        ycfg.max_steps = max_steps
+    ycfg.validate()
     say(f"floor geometry from babyhood's pmvfs: focal {geometry.focal:.0f} px, tilt "
         f"{np.degrees(geometry.tilt):.1f} deg, fit rms {geometry.rms:.2f} px")
     policy = youth.YouthPolicy.build(q_p, p_cfg, q_t, t_cfg, coeffs, ycfg, visits, geometry)

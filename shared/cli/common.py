@@ -106,8 +106,9 @@ def typed(name: str, text: str, cls: type[msgs.Message]) -> msgs.Message:
 
 
 def existing_file(path: str) -> str:
-    if not os.path.isfile(path):
-        raise CliError(f"{path}: no such file")
+    """``path`` if it is a file, or a directory (a split recording's); else CliError."""
+    if not (os.path.isfile(path) or os.path.isdir(path)):
+        raise CliError(f"{path}: no such file or directory")
     return path
 
 

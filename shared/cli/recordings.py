@@ -48,12 +48,18 @@ def cmd_info(args: argparse.Namespace) -> int:
     total = sum(s.count for s in stats.values())
     first = min((s.first_ns for s in stats.values()), default=0)
     last = max((s.last_ns for s in stats.values()), default=0)
-    print(f"file: {args.file}  ({os.path.getsize(args.file)} bytes, "
+    files = record.files_of(args.file)
+    size = sum(os.path.getsize(f) for f in files)
+    print(f"file: {args.file}  ({size} bytes, "
           f"{'indexed' if record.has_index(args.file) else 'no index'})")
+    if record.is_set(args.file):
+        print(f"parts: {len(files)}  " + "  ".join(
+            f"{os.path.basename(f)} ({os.path.getsize(f)} bytes)" for f in files))
     print(f"messages: {total}  streams: {len(stats)}  duration: {(last - first) / 1e9:.2f} s")
-    print(f"{'STREAM':<34} {'TYPE':<18} {'COUNT':>7} {'RATE/s':>8} {'LOST':>5} {'RESTARTS':>8}")
+    print(f"{'STREAM':<34} {'TYPE':<18} {'COUNT':>7} {'RATE/s':>8} {'MB':>8} {'LOST':>5} "
+          f"{'RESTARTS':>8}")
     for key, s in sorted(stats.items()):
-        print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} "
+        print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} {s.size / 1e6:>8.2f} "
               f"{sum(s.seqs.lost.values()):>5} {sum(s.seqs.restarts.values()):>8}")
     for name, meta in sorted(rec.metadata.items()):
         print(f"metadata {name}:")

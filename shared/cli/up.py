@@ -63,6 +63,11 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--compression", default=None, choices=("zstd", "lz4", "none"),
                    help="with --record: the recording's chunk compression (default zstd, "
                    "see `roboinfant record --help`)")
+    p.add_argument("--max-size", type=float, default=None, metavar="MB",
+                   help="with --record: split the recording into parts of about MB each (a "
+                        "directory FILE/ of FILE_0000.mcap, ...)")
+    p.add_argument("--max-duration", type=float, default=None, metavar="S",
+                   help="with --record: split the recording into parts of S seconds each")
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve a live Foxglove view (WebSocket) on 127.0.0.1:PORT "
                         "(default 8765)")
@@ -181,10 +186,17 @@ def cmd_up(args: argparse.Namespace) -> int:
         parent = os.path.dirname(os.path.abspath(args.record))
         if not os.path.isdir(parent):
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
-        if args.compression:
-            extra.setdefault("recorder", []).extend(["--compression", args.compression])
-    elif args.compression:
-        raise CliError("--compression: only with --record FILE.mcap")
+        for flag, value in (("--compression", args.compression),
+                            ("--max-size", args.max_size),
+                            ("--max-duration", args.max_duration)):
+            if value is not None:
+                extra.setdefault("recorder", []).extend([flag, str(value)])
+    else:
+        for flag, value in (("--compression", args.compression),
+                            ("--max-size", args.max_size),
+                            ("--max-duration", args.max_duration)):
+            if value is not None:
+                raise CliError(f"{flag}: only with --record FILE.mcap")
     mode = getattr(args, "service_mode", None)
     try:
         launcher = Launcher(g, endpoint, robot=args.robot, seed=args.seed,

@@ -26,6 +26,7 @@ from mcap.writer import CompressionType, Writer
 
 from roboinfant.messages import msgs, topics
 from roboinfant.recording import mcap_salvage as salvage
+from roboinfant.recording import parts
 
 PROFILE = "roboinfant"
 CHUNK_BYTES = 4 << 20
@@ -99,7 +100,8 @@ class RecordingWriter:
     """
 
     def __init__(self, path: str, metadata: dict[str, str] | None = None,
-                 compression: str = DEFAULT_COMPRESSION) -> None:
+                 compression: str = DEFAULT_COMPRESSION,
+                 extra: dict[str, dict[str, str]] | None = None) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression {compression!r}: choose {', '.join(COMPRESSIONS)}")
         self.path = path
@@ -118,7 +120,13 @@ class RecordingWriter:
         self._frame_channels: set[int] = set()
         if metadata:
             self._w.add_metadata("roboinfant.run", metadata)
+        for name, values in (extra or {}).items():  # a part's place in its set, say
+            self._w.add_metadata(name, values)
         self._w.flush()
+
+    def size(self) -> int:
+        """Bytes in the file so far (what the flushes wrote)."""
+        return self._fh.tell()
 
     def _channel(self, key: str, type_name: str | None) -> int:
         cid = self._channels.get(key)
@@ -193,6 +201,8 @@ class Recording:
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     indexed: bool = False
     damage: list[salvage.Damage] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)  # a split set's lines (``parts``)
+    parts: list[Recording] = field(default_factory=list)  # a split set's files, as read
 
     def damaged(self, offset: int, exc: BaseException) -> None:
         """Note that the record at ``offset`` could not be read, and why."""
@@ -200,9 +210,31 @@ class Recording:
 
     @property
     def problem(self) -> str | None:
-        """One line naming the file and its damage, or None when it was read whole."""
+        """One line naming the file and its damage (a split set: each part's, and the parts
+        left out or missing), or None when it was read whole."""
         text = salvage.describe(self.damage)
-        return f"{self.path}: {text}" if text else None
+        lines = ([f"{self.path}: {text}"] if text else []) + self.notes
+        return "; ".join(lines) if lines else None
+
+
+def _set_of(path: str) -> parts.Parts | None:
+    """The split set ``path`` names (its directory or a part), None for a file of no set;
+    RecordingError for a path that is neither."""
+    if not os.path.exists(path):
+        raise RecordingError(f"{path}: no such file or directory")
+    try:
+        return parts.parts_of(path)
+    except ValueError as exc:
+        raise RecordingError(str(exc)) from None
+
+
+def is_set(path: str) -> bool:
+    """Whether ``path`` names a split recording (its directory or its first part; a later
+    part given alone is read as the file it is)."""
+    if os.path.isdir(path):
+        return True
+    meta = parts.split_meta(path) if os.path.isfile(path) else None
+    return meta is not None and meta.get("index") == "0"
 
 
 def _check_magic(path: str) -> None:
@@ -220,8 +252,21 @@ def _mapped(path: str) -> Iterator[mmap.mmap]:
         yield buf
 
 
+def files_of(path: str) -> list[str]:
+    """The files a recording is read from: a split set's parts in order, or the file."""
+    split = _set_of(path)
+    return [path] if split is None else split.files
+
+
 def has_index(path: str) -> bool:
-    """Whether the file has a readable summary with chunk indexes."""
+    """Whether the file (a split set: every part) has a readable summary with chunk
+    indexes."""
+    if is_set(path):
+        return all(_file_indexed(f) for f in files_of(path))
+    return _file_indexed(path)
+
+
+def _file_indexed(path: str) -> bool:
     summary = _summary(path)
     return summary is not None and bool(summary.chunk_indexes)
 
@@ -243,9 +288,18 @@ def scan(path: str, streams: Iterable[str] | None = None,
          rec: Recording | None = None) -> Iterator[tuple[Channel, Message]]:
     """Every readable message in file order, without the index: a truncated tail, a corrupt
     chunk or a broken record is skipped (``rec.damage`` says where) and reading goes on at the
-    next chunk whose CRC holds (``mcap_salvage.walk``)."""
-    _check_magic(path)
+    next chunk whose CRC holds (``mcap_salvage.walk``). A split set: each part in turn."""
     rec = rec if rec is not None else Recording(path)
+    split = _set_of(path)
+    if split is not None:
+        yield from parts.read(split, rec, _scan_file, Recording, streams=streams)
+        return
+    yield from _scan_file(path, streams, rec)
+
+
+def _scan_file(path: str, streams: Iterable[str] | None, rec: Recording
+               ) -> Iterator[tuple[Channel, Message]]:
+    _check_magic(path)
     wanted = set(streams) if streams is not None else None
     summary = _summary(path)
     if summary is not None:  # every channel, also one whose chunk is damaged
@@ -278,7 +332,26 @@ def indexed_payloads(path: str, streams: Iterable[str], rec: Recording
     """(key, log time, bytes) of some streams, file order, reading only the chunks the index
     says hold them and walking their records with ``struct`` (CRC-checked); a damaged chunk is
     skipped (``rec.damage``). The mcap reader does the same a field at a time in Python; this
-    is the fast path of `babyhood fit`. None when the file has no usable index."""
+    is the fast path of `babyhood fit`. None when the file has no usable index. A split set:
+    each part in turn, through its index or by the scan."""
+    split = _set_of(path)
+    if split is not None:
+        rec.indexed = True
+
+        def part(f: str, streams: list[str], rec: Recording
+                 ) -> Iterator[tuple[str, int, bytes]]:
+            fast = _file_payloads(f, streams, rec)
+            if fast is None:
+                top.indexed = False
+                fast = ((ch.topic, m.log_time, m.data) for ch, m in _scan_file(f, streams, rec))
+            yield from fast
+        top = rec
+        return parts.read(split, rec, part, Recording, streams=list(streams))
+    return _file_payloads(path, streams, rec)
+
+
+def _file_payloads(path: str, streams: Iterable[str], rec: Recording
+                   ) -> Iterator[tuple[str, int, bytes]] | None:
     summary = _summary(path)
     if summary is None or not summary.chunk_indexes:
         return None
@@ -327,12 +400,23 @@ def messages(path: str, streams: Iterable[str] | None = None,
     """Messages of some streams (key expressions) through the index when the file has one,
     else by the tolerant scan; in log-time order unless ``ordered`` is False (then in file
     order, cheaper). Ties in log time go in file order, as the mcap reader orders them. A
-    damaged chunk is skipped and noted in ``rec.damage``; the others are all read."""
-    _check_magic(path)
+    damaged chunk is skipped and noted in ``rec.damage``; the others are all read. A split set
+    (its directory or a part): each part in turn, in the set's order."""
     rec = rec if rec is not None else Recording(path)
+    split = _set_of(path)
+    if split is not None:
+        yield from parts.read(split, rec, _file_messages, Recording, streams=streams,
+                              ordered=ordered)
+        return
+    yield from _file_messages(path, streams, rec, ordered)
+
+
+def _file_messages(path: str, streams: Iterable[str] | None, rec: Recording,
+                   ordered: bool = True) -> Iterator[tuple[Channel, Message]]:
+    _check_magic(path)
     summary = _summary(path)
     if summary is None or not summary.chunk_indexes:
-        yield from scan(path, streams, rec)
+        yield from _scan_file(path, streams, rec)
         return
     rec.indexed = True
     rec.channels.update(summary.channels)
@@ -455,6 +539,7 @@ class StreamInfo:
     first_ns: int = 0
     last_ns: int = 0
     seqs: SeqCheck = field(default_factory=SeqCheck)
+    size: int = 0  # bytes of its messages (uncompressed)
 
     @property
     def rate(self) -> float:
@@ -473,6 +558,7 @@ def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
             s = stats[ch.topic] = StreamInfo(ch.topic, ch.metadata.get("type", "?"),
                                              first_ns=m.log_time)
         s.count += 1
+        s.size += len(m.data)
         s.first_ns = min(s.first_ns, m.log_time)
         s.last_ns = max(s.last_ns, m.log_time)
         s.seqs.see(ch.topic, m.sequence)

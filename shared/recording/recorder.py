@@ -8,6 +8,7 @@ what it has received but not yet written: it warns when that backlog exceeds a f
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import os
 import platform
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 from roboinfant.messages import topics
 from roboinfant.recording.record import RecordingWriter, stream_key
+from roboinfant.recording.split_writer import SplitWriter, set_directory
 from roboinfant.runtime import bus, config, user_services
 from roboinfant.runtime.config import doc
 from roboinfant.runtime.service import EXIT_CONFIG
@@ -38,6 +40,9 @@ class RecorderConfig:
                            "loop's full output), lz4 or none", "zstd")
     overwrite: bool = doc("replace an existing output file (default: write NAME.1.mcap, ...)",
                           False)
+    max_size: float = doc("split into parts of about this many MB (a directory NAME/ of "
+                          "NAME_0000.mcap, ...; 0: one file)", 0.0)
+    max_duration: float = doc("split into parts of this many seconds (0: one file)", 0.0)
     graph: str = doc("graph name for the run metadata", "")
     seed: int = doc("seed for the run metadata", -1)
     run: str = doc("JSON for the run metadata: the launcher's command line and every "
@@ -49,6 +54,12 @@ class RecorderConfig:
             raise ValueError("--flush-every must be in 0.01..10 s")
         if self.compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"--compression {self.compression!r}: choose zstd, lz4 or none")
+        if not (0 <= self.max_size <= 1e6 and 0 <= self.max_duration <= 1e6):
+            raise ValueError("--max-size (MB) and --max-duration (s) must be in 0..1e6 "
+                             "(0: no split)")
+        if 0 < self.max_size < 0.1 or 0 < self.max_duration < 1:
+            raise ValueError("--max-size is at least 0.1 MB and --max-duration at least 1 s "
+                             "(a part per flush would be all index)")
         parent = os.path.dirname(os.path.abspath(self.output))
         if not os.path.isdir(parent):
             raise ValueError(f"cannot write {self.output}: no directory {parent}")
@@ -63,6 +74,27 @@ def free_path(path: str) -> str:
     while os.path.exists(f"{stem}.{n}{ext}"):
         n += 1
     return f"{stem}.{n}{ext}"
+
+
+def open_writer(cfg: RecorderConfig, metadata: dict[str, str], log
+                ) -> tuple[str, RecordingWriter | SplitWriter]:
+    """The output (a free name unless ``--overwrite``) and its writer: one file, or with
+    ``--max-size``/``--max-duration`` a directory of parts; OSError when it cannot be made."""
+    if not (cfg.max_size or cfg.max_duration):
+        out = cfg.output if cfg.overwrite else free_path(cfg.output)
+        if out != cfg.output:
+            log.warning("%s exists; recording to %s", cfg.output, out)
+        return out, RecordingWriter(out, metadata, cfg.compression)
+    folder, stem = set_directory(cfg.output)
+    if cfg.overwrite:
+        for old in glob.glob(os.path.join(folder, f"{glob.escape(stem)}_*.mcap")):
+            os.unlink(old)
+    elif os.path.exists(folder):
+        free = free_path(folder)
+        log.warning("%s exists; recording to %s", folder, free)
+        folder = free
+    return folder, SplitWriter(folder, stem, metadata, cfg.compression,
+                               int(cfg.max_size * 1e6), cfg.max_duration)
 
 
 def versions() -> dict[str, str]:
@@ -148,14 +180,12 @@ def main(argv: list[str] | None = None) -> int:
         stop.set()
     stop_signals = StopSignals(_on_signal).start()
     node.log.info("config %s", config.describe(cfg))
-    out = cfg.output if cfg.overwrite else free_path(cfg.output)
-    if out != cfg.output:
-        node.log.warning("%s exists; recording to %s", cfg.output, out)
     try:
-        writer = RecordingWriter(out, run_metadata(cfg, bus_cfg.robot), cfg.compression)
+        out, writer = open_writer(cfg, run_metadata(cfg, bus_cfg.robot), node.log)
     except OSError as exc:
         stop_signals.close()
-        print(f"roboinfant record: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"roboinfant record: cannot write {cfg.output}: {exc.strerror or exc}",
+              file=sys.stderr)
         return EXIT_CONFIG
     inbox: queue.SimpleQueue = queue.SimpleQueue()
     last_rx = [time.monotonic()]
@@ -210,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
               f"recording stopped; at least {writer.flushed} messages are in the file (`roboinfant "
               f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
         return EXIT_CONFIG
+    where = out if not isinstance(writer, SplitWriter) else f"{out} ({len(writer.files)} parts)"
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
-          f"{out}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
+          f"{where}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
     return 0
 
 

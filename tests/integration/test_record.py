@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -91,22 +92,49 @@ def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_
     assert d2.returncode == 1 and "DIFFERENT" in d2.stdout
 
 
-def test_an_lz4_recording_of_the_same_run_holds_the_same_messages(recording, tmp_path):
-    """`up --record --compression lz4`: the lockstep run the fixture recorded with the default
-    (zstd), the same seed and flags, read back by `diff` and `info` message for message."""
+def test_an_lz4_recording_split_in_parts_holds_the_same_messages(recording, tmp_path, capsys):
+    """`up --record --compression lz4 --max-size 20`: the lockstep run the fixture recorded
+    with the default (zstd) into one file, the same seed and flags, as a directory of lz4
+    parts of about 20 MB; `diff`, `info`, `cat`, `babyhood fit` and `recover` take the set (its
+    directory or its first part) as one recording, message for message."""
     lz4 = str(tmp_path / "run-lz4.mcap")
-    with Up("--record", lz4, "--compression", "lz4", "--frames", str(FRAMES), "--seed", "2",
-            "--learner-args", "--hold 8") as up:
+    with Up("--record", lz4, "--compression", "lz4", "--max-size", "20", "--frames",
+            str(FRAMES), "--seed", "2", "--learner-args", "--hold 8") as up:
         assert up.proc.wait(timeout=180) == 0
-    with open(lz4, "rb") as fh:
-        assert {c.compression for c in make_reader(fh).get_summary().chunk_indexes} == {"lz4"}
+    folder = str(tmp_path / "run-lz4")
+    assert any(f"to {folder} (" in ln and " parts)" in ln for ln in up.lines), up.lines[-5:]
+    files = record.files_of(folder)
+    assert len(files) >= 3 and files[0].endswith("run-lz4_0000.mcap")
+    for f in files:  # each part whole and indexed, about its size
+        with open(f, "rb") as fh:
+            assert {c.compression for c in make_reader(fh).get_summary().chunk_indexes} == {
+                "lz4"}
+    assert all(os.path.getsize(f) >= 20e6 for f in files[:-1])
     for stream in ("camera/frame", "tracker/flow", "motor/wheels"):
-        d = subprocess.run(CLI + ["diff", recording, lz4, "--streams", stream],
+        d = subprocess.run(CLI + ["diff", recording, folder, "--streams", stream],
                            capture_output=True, text=True, timeout=120)
         assert d.returncode == 0 and f"equal ({FRAMES} messages)" in d.stdout, d.stdout
-    bad = subprocess.run(CLI + ["up", "--compression", "lz4", "--frames", "5"],
+    assert cli.main(["info", files[0]]) == 0
+    out = capsys.readouterr().out
+    assert f"parts: {len(files)}" in out and "graph: babyhood" in out
+    assert re.search(rf"infant/r0/camera/frame\s+Frame\s+{FRAMES}\s", out)
+    assert cli.main(["cat", folder, "--streams", "motor/wheels", "--csv"]) == 0
+    assert len(capsys.readouterr().out.strip().splitlines()) == FRAMES + 1
+    fit = [str(tmp_path / "a.npz"), str(tmp_path / "b.npz")]
+    assert cli.main(["babyhood", "fit", recording, "-o", fit[0]]) == 0
+    assert cli.main(["babyhood", "fit", folder, "-o", fit[1]]) == 0
+    with np.load(fit[0]) as a, np.load(fit[1]) as b:
+        assert np.array_equal(a["pmvf"], b["pmvf"])
+    os.unlink(files[1])  # a middle part lost: the rest is read, and the line says where
+    r = subprocess.run(CLI + ["info", folder], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1
+    assert "run-lz4_0001.mcap missing: time jumps from" in r.stderr
+    whole = str(tmp_path / "whole.mcap")
+    assert cli.main(["recover", folder, "-o", whole]) == 0
+    assert "run-lz4_0001.mcap missing" in capsys.readouterr().out
+    bad = subprocess.run(CLI + ["up", "--max-size", "20", "--frames", "5"],
                          capture_output=True, text=True, timeout=60)
-    assert bad.returncode != 0 and "--compression: only with --record" in bad.stderr
+    assert bad.returncode != 0 and "--max-size: only with --record" in bad.stderr
 
 
 def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(recording):

@@ -190,14 +190,15 @@ def test_bad_graph_is_one_line_error(tmp_path):
     assert r.stderr.strip().count("\n") == 0 and "unknown service 'wheelie'" in r.stderr
 
 
-def test_kill_9_of_each_service_after_thousands_of_frames():
+def test_kill_9_of_each_service_after_hundreds_of_frames():
     """Each in turn: the launcher restarts it; once its token is back world_sim waits for each
     command again and holds none (world_sim's case is the test above)."""
     with Up("--duration", "600", "--seed", "6") as up:
         session = up.session()
         live = liveliness.Liveliness(session, topics.DEFAULT_ROBOT)
         col = Collector(session, ["motor/wheels", "sim/event"])
-        col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
+        # far beyond the join's window of 64 frames: a restarted publisher starts from 0
+        col.wait(lambda m: any(w.frame_seq >= 600 for w in m["motor/wheels"]), timeout=90)
         for victim in ("tracker", "learner", "arbiter", "motor"):
             old = up.pids()[victim][-1]
             start = len(up.lines)

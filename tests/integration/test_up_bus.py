@@ -138,12 +138,13 @@ def test_realtime_clock_and_motor_watchdog():
 
 
 def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
-    """A well-formed Frame from outside the loop, then kill -9 of world_sim after thousands of
-    frames: the lockstep loop goes on at full rate (it used to wait out 0.5 s per frame)."""
+    """A well-formed Frame from outside the loop, then kill -9 of world_sim after hundreds of
+    frames (far beyond the join's window of 64): the lockstep loop goes on at full rate (it
+    used to wait out 0.5 s per frame)."""
     with Up("--duration", "600", "--seed", "4") as up:
         session = up.session()
         col = Collector(session, ["camera/frame", "motor/wheels", "sim/event"])
-        col.wait(lambda m: any(w.frame_seq >= 2000 for w in m["motor/wheels"]), timeout=90)
+        col.wait(lambda m: any(w.frame_seq >= 600 for w in m["motor/wheels"]), timeout=90)
         stray = msgs.Frame(t=1.0, seq=0, frame_seq=10**6, episode=0,
                            image=np.zeros((240, 320), np.uint8))
         session.put(topics.key("camera/frame"), msgs.encode(stray))
@@ -161,10 +162,11 @@ def test_foreign_frame_and_late_world_sim_restart_keep_the_loop_at_full_rate():
         old = up.pids()["world_sim"][-1]
         start = len(up.lines)
         subprocess.run(["kill", "-9", str(old)], check=True)
+        after = len(col.snapshot("motor/wheels"))  # the new world's commands come after these
         up.wait_line(r"\[launcher\] started world_sim pid=(\d+)", 30, start)
         col.wait(lambda m: any(f.frame_seq == 0 for f in m["camera/frame"][-50:]), timeout=30)
         events = len(col.snapshot("sim/event"))
-        col.wait(lambda m: sum(w.frame_seq < 1000 for w in m["motor/wheels"][-400:]) >= 100,
+        col.wait(lambda m: sum(w.frame_seq < 300 for w in m["motor/wheels"][after:]) >= 100,
                  timeout=60)
         # the new world_sim waits for each command: it holds none of the next 100 frames
         assert not [e for e in col.snapshot("sim/event")[events:] if e.kind == "held"], \
