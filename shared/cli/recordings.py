@@ -61,6 +61,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     for key, s in sorted(stats.items()):
         print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} {s.size / 1e6:>8.2f} "
               f"{sum(s.seqs.lost.values()):>5} {sum(s.seqs.restarts.values()):>8}")
+    paused = record.gaps(args.file)
+    if paused:
+        print(f"gaps: {len(paused)} (the recording paused)  " + "  ".join(
+            f"at {(g.paused_ns - first) / 1e9:.2f} s for "
+            + (f"{(g.resumed_ns - g.paused_ns) / 1e9:.2f} s ({g.dropped} messages left out)"
+               if g.resumed_ns is not None else "the rest") for g in paused))
     for name, meta in sorted(rec.metadata.items()):
         print(f"metadata {name}:")
         for k, v in sorted(meta.items()):
@@ -95,16 +101,17 @@ def cmd_replay(args: argparse.Namespace) -> int:
         path=existing_file(args.file), rate=args.rate, fast=args.fast, start=args.start,
         end=args.end,
         streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
-        if args.streams else None, replace=tuple(args.replace), robot=args.robot)
+        if args.streams else None, replace=tuple(args.replace), robot=args.robot,
+        skip_gaps=args.skip_gaps)
     stop = threading.Event()
     session = open_client(args, identity="replay", shared_memory=False)
     stop_signals = interruptible(stop)
-    total = 0
+    total, span = 0, 0.0
     tokens = replay.stand_in(session, plan)
     try:
         while True:
             try:
-                sent, problem = replay.replay(session, plan, stop)
+                sent, problem, span = replay.replay(session, plan, stop)
             except record.RecordingError as exc:
                 raise CliError(str(exc)) from None
             total += sent
@@ -122,7 +129,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
             tok.undeclare()
         session.close()
         stop_signals.close()
-    print(f"replayed {total} messages from {args.file}")
+    skipped = " (its pauses left out)" if args.skip_gaps else ""
+    print(f"replayed {total} messages from {args.file} over {span:.2f} s of its "
+          f"timeline{skipped}")
     return 0
 
 
@@ -300,6 +309,9 @@ def add_parsers(sub) -> None:
     rp.add_argument("--start", type=number, default=0.0, help="seconds into the recording")
     rp.add_argument("--end", type=number, default=None, help="seconds into the recording")
     rp.add_argument("--loop", action="store_true", help="start again at the end")
+    rp.add_argument("--skip-gaps", action="store_true",
+                    help="leave the recording's pauses out of the timeline (default: keep the "
+                         "recorded time, waiting through each pause)")
     rp.add_argument("--replace", action="append", default=[], metavar="SERVICE",
                     help="leave out what SERVICE published (a live one recomputes it)")
     bus.add_bus_arguments(rp)

@@ -289,11 +289,42 @@ class Health(Message):
     rejected: dict = _f("counts", "bad messages rejected per stream")
 
 
+@dataclass(frozen=True)
+class RecorderRequest(Message):
+    """Asked of the recorder (recorder/pause, recorder/resume): nothing but the asking."""
+
+    TYPE: ClassVar[str] = "RecorderRequest"
+
+
+@dataclass(frozen=True)
+class RecorderReply(Message):
+    """The recorder's answer: whether it did what was asked, and where the recording stands."""
+
+    TYPE: ClassVar[str] = "RecorderReply"
+    ok: bool = _f("bool", "done (a pause of a paused recording, a resume of a running one: "
+                  "not ok, nothing changed)")
+    paused: bool = _f("bool", "the recording is paused now")
+    messages: int = _f("int", "messages written so far", lo=0, hi=MAX_INT)
+    error: str = _f("str", "why not; empty when ok")
+
+
+@dataclass(frozen=True)
+class RecorderEvent(Message):
+    """A pause or a resume of the recording (recorder/event), written into the file where it
+    happened: a gap is a pause and the resume after it."""
+
+    TYPE: ClassVar[str] = "RecorderEvent"
+    kind: str = _f("str", "pause or resume", choices=("pause", "resume"))
+    paused_s: float = _f("float", "resume: how long the recording was paused, s", lo=0.0)
+    dropped: int = _f("int", "resume: messages that came while paused (not written)", lo=0,
+                      hi=MAX_INT)
+
+
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.TYPE: cls
     for cls in (Frame, FlowField, TargetObservation, ObstacleCandidates, BehaviorProposal,
                 Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply,
-                StateTuple)
+                StateTuple, RecorderRequest, RecorderReply, RecorderEvent)
 }
 
 

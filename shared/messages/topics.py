@@ -57,13 +57,25 @@ STREAMS: tuple[Stream, ...] = (
            "target box (no service reads it: a frame carries its own events)"),
     Stream("sim/truth", msgs.SimTruth, "world_sim", (), "data",
            "ground truth for evaluation only; no behaviour reads it"),
+    Stream("recorder/event", msgs.RecorderEvent, "recorder", (), "control",
+           "the recording paused or resumed (recorder/pause, recorder/resume), in the file "
+           "where it happened"),
 ) + tuple(
     Stream(f"{svc}/health", msgs.Health, svc, (), "control", "1 Hz heartbeat with counters")
     for svc in SERVICES + TOOLS
 )
 
-QUERYABLES: dict[str, str] = {
+QUERYABLES: dict[str, str] = {  # queryable: the one that answers it
     "sim/reset": "world_sim",
+    "recorder/pause": "recorder",
+    "recorder/resume": "recorder",
+}
+# queryable: who may ask it on a secured bus (the learner runs the episodes; the operator's
+# tools pause and resume a recording)
+ASKERS: dict[str, tuple[str, ...]] = {
+    "sim/reset": ("learner",),
+    "recorder/pause": ("observer", "launcher"),
+    "recorder/resume": ("observer", "launcher"),
 }
 
 BY_NAME: dict[str, Stream] = {s.name: s for s in STREAMS}

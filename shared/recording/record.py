@@ -89,6 +89,11 @@ class SeqCheck:
         if seq >= 0:
             self.last[stream] = seq
 
+    def forget(self) -> None:
+        """Start every stream afresh: the gap a pause made is no loss (the streams stay
+        known)."""
+        self.last = dict.fromkeys(self.last)  # type: ignore[arg-type]
+
 
 class RecordingWriter:
     """Writes bus messages to an MCAP file, buffered until ``flush``.
@@ -548,11 +553,55 @@ class StreamInfo:
         return (self.count - 1) / span if span > 0 and self.count > 1 else 0.0
 
 
+@dataclass(frozen=True)
+class Gap:
+    """A pause of the recording: from its pause to its resume (log times, ns; the resume None
+    when the recording ended paused) and the messages not written meanwhile."""
+
+    paused_ns: int
+    resumed_ns: int | None
+    dropped: int = 0
+
+
+def gaps_of(events: Iterable[tuple[int, msgs.RecorderEvent]]) -> list[Gap]:
+    """The gaps of a recording's recorder/event messages, (log time, event) in order."""
+    out: list[Gap] = []
+    start: int | None = None
+    for t, ev in events:
+        if ev.kind == "pause" and start is None:
+            start = t
+        elif ev.kind == "resume" and start is not None:
+            out.append(Gap(start, t, ev.dropped))
+            start = None
+    if start is not None:
+        out.append(Gap(start, None))
+    return out
+
+
+def gaps(path: str, robot: str = topics.DEFAULT_ROBOT) -> list[Gap]:
+    """Where the recording was paused (its recorder/event stream, read through the index)."""
+    events = []
+    for _ch, m in messages(path, [stream_key("recorder/event", robot)]):
+        try:
+            events.append((m.log_time, msgs.decode(m.data, msgs.RecorderEvent)))
+        except msgs.MessageError:
+            continue  # a damaged event: the gaps the others say
+    return gaps_of(events)
+
+
 def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
-    """Statistics of every stream of a file (a tolerant full scan)."""
+    """Statistics of every stream of a file (a tolerant full scan); a pause's resume starts
+    each stream's sequence afresh (the gap is no loss)."""
     rec = Recording(path)
     stats: dict[str, StreamInfo] = {}
     for ch, m in scan(path, None, rec):
+        if ch.metadata.get("type") == msgs.RecorderEvent.TYPE:
+            try:
+                if msgs.decode(m.data, msgs.RecorderEvent).kind == "resume":
+                    for s in stats.values():
+                        s.seqs.forget()
+            except msgs.MessageError:
+                pass
         s = stats.get(ch.topic)
         if s is None:
             s = stats[ch.topic] = StreamInfo(ch.topic, ch.metadata.get("type", "?"),

@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from roboinfant.messages import topics
+from roboinfant.messages import msgs, topics
 from roboinfant.recording.record import RecordingWriter, stream_key
 from roboinfant.recording.split_writer import SplitWriter, set_directory
 from roboinfant.runtime import bus, config, user_services
@@ -43,6 +43,8 @@ class RecorderConfig:
     max_size: float = doc("split into parts of about this many MB (a directory NAME/ of "
                           "NAME_0000.mcap, ...; 0: one file)", 0.0)
     max_duration: float = doc("split into parts of this many seconds (0: one file)", 0.0)
+    start_paused: bool = doc("start paused: nothing is written until `roboinfant call "
+                             "recorder/resume`", False)
     graph: str = doc("graph name for the run metadata", "")
     seed: int = doc("seed for the run metadata", -1)
     run: str = doc("JSON for the run metadata: the launcher's command line and every "
@@ -119,11 +121,76 @@ def run_metadata(cfg: RecorderConfig, robot: str) -> dict[str, str]:
             "argv": json.dumps(sys.argv), "run": cfg.run}
 
 
+class Pause:
+    """The recording's pause and resume (recorder/pause, recorder/resume, ``--start-paused``):
+    while paused the messages that come are counted, not written; each change is a
+    RecorderEvent written into the file where it happened, and a resume starts the streams'
+    sequence checks afresh (the gap is no loss)."""
+
+    def __init__(self, inbox: queue.SimpleQueue, key: str, writer, paused: bool = False,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.inbox, self.key, self.writer, self.clock = inbox, key, writer, clock
+        self.paused, self.since, self.dropped, self.seq = False, 0.0, 0, 0
+        self.dropped_all = 0  # over every pause
+        self.lock = threading.Lock()
+        self.t0 = clock()
+        if paused:
+            self.pause()
+
+    def drop(self) -> bool:
+        """Whether a message that comes now is left out (paused: counted)."""
+        if self.paused:
+            with self.lock:
+                if self.paused:
+                    self.dropped += 1
+                    self.dropped_all += 1
+                    return True
+        return False
+
+    def _event(self, kind: str, paused_s: float = 0.0, dropped: int = 0) -> None:
+        ev = msgs.RecorderEvent(t=self.clock() - self.t0, seq=0, frame_seq=-1, kind=kind,
+                                paused_s=paused_s, dropped=dropped)
+        self.inbox.put((self.key, msgs.encode(ev, seq=self.seq), time.time_ns()))
+        self.seq += 1
+
+    def pause(self) -> msgs.RecorderReply:
+        """recorder/pause: stop writing (not ok if paused already)."""
+        with self.lock:
+            if self.paused:
+                return self._reply(False, "already paused")
+            self._event("pause")
+            self.paused, self.since, self.dropped = True, self.clock(), 0
+            return self._reply(True)
+
+    def resume(self) -> msgs.RecorderReply:
+        """recorder/resume: write again (not ok if not paused)."""
+        with self.lock:
+            if not self.paused:
+                return self._reply(False, "not paused")
+            self.inbox.put(self.writer.seqs.forget)  # in order: before what comes next
+            self._event("resume", self.clock() - self.since, self.dropped)
+            self.paused = False
+            return self._reply(True)
+
+    def _reply(self, ok: bool, error: str = "") -> msgs.RecorderReply:
+        return msgs.RecorderReply(t=self.clock() - self.t0, seq=0, frame_seq=-1, ok=ok,
+                                  paused=self.paused, messages=self.writer.count, error=error)
+
+    def answer(self, ask: Callable[[], msgs.RecorderReply]) -> Callable[[bytes], bytes]:
+        """A queryable's handler: any request (or none) is the asking."""
+        def handle(payload: bytes) -> bytes:
+            if payload:
+                msgs.decode(payload, msgs.RecorderRequest)  # a malformed one: an error reply
+            return msgs.encode(ask())
+        return handle
+
+
 def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
           clock: Callable[[], float] = time.monotonic) -> OSError | None:
-    """Write what comes into ``inbox`` ((key, data, log time) items; None ends it) and flush a
-    chunk at least every ``flush_every`` s of ``clock``, also while nothing comes: the most a
-    killed recorder loses. Returns the write's error that stopped it, or None."""
+    """Write what comes into ``inbox`` ((key, data, log time) items; a callable is called in
+    its turn; None ends it) and flush a chunk at least every ``flush_every`` s of ``clock``,
+    also while nothing comes: the most a killed recorder loses. Returns the write's error that
+    stopped it, or None."""
     next_flush = clock() + flush_every
     while True:
         try:
@@ -133,7 +200,9 @@ def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
         if item is None:
             return None
         try:
-            if item:
+            if callable(item):
+                item()
+            elif item:
                 writer.write(*item)
             if clock() >= next_flush:
                 writer.flush()
@@ -188,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return EXIT_CONFIG
     inbox: queue.SimpleQueue = queue.SimpleQueue()
+    pause = Pause(inbox, stream_key("recorder/event", bus_cfg.robot), writer, cfg.start_paused)
     last_rx = [time.monotonic()]
     failed: list[OSError] = []  # the write that failed (a full disk), if one did
 
@@ -204,15 +274,21 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with node:
             def on_sample(key: str, data: bytes) -> None:
-                inbox.put((key, data, time.time_ns()))
                 last_rx[0] = time.monotonic()
                 node.received[topics.stream_of(key, node.robot) or key] += 1
+                if not pause.drop():
+                    inbox.put((key, data, time.time_ns()))
 
             for pattern in cfg.streams:
                 node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
+            node.queryable("recorder/pause", pause.answer(pause.pause))
+            node.queryable("recorder/resume", pause.answer(pause.resume))
             node.announce()
-            watch_backlog(stop, lambda: sum(node.received.values()) - writer.count,
-                          cfg.flush_every, node.log)
+            if cfg.start_paused:
+                node.log.info("paused from the start: `roboinfant call recorder/resume` "
+                              "starts writing")
+            watch_backlog(stop, lambda: sum(node.received.values()) - pause.dropped_all
+                          - (writer.count - pause.seq), cfg.flush_every, node.log)
             # drain what is still on its way: until the bus is quiet for a moment (at most 2 s)
             deadline = time.monotonic() + 2.0
             while time.monotonic() < deadline and time.monotonic() - last_rx[0] < 0.2:
@@ -228,7 +304,8 @@ def main(argv: list[str] | None = None) -> int:
         if not failed:
             try:
                 writer.close({"messages": str(writer.count), "lost": str(lost),
-                              "restarts": str(restarts),
+                              "restarts": str(restarts), "pauses": str((pause.seq + 1) // 2),
+                              "left_out_while_paused": str(pause.dropped_all),
                               "lost_by_stream": json.dumps(writer.seqs.lost)})
             except OSError as exc:  # the disk filled up while finishing
                 failed.append(exc)
@@ -241,8 +318,11 @@ def main(argv: list[str] | None = None) -> int:
               f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     where = out if not isinstance(writer, SplitWriter) else f"{out} ({len(writer.files)} parts)"
+    paused = (f"; paused {(pause.seq + 1) // 2} times, {pause.dropped_all} messages left out "
+              "meanwhile") if pause.seq else ""
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
-          f"{where}; lost {lost} (sequence gaps), {restarts} publisher restarts", flush=True)
+          f"{where}; lost {lost} (sequence gaps), {restarts} publisher restarts{paused}",
+          flush=True)
     return 0
 
 

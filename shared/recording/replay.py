@@ -27,6 +27,19 @@ class ReplayPlan:
     start: float = 0.0  # seconds from the first message
     end: float | None = None
     robot: str = topics.DEFAULT_ROBOT
+    skip_gaps: bool = False  # the recording's pauses left out of the timeline
+
+
+def skipped(log_ns: int, gaps: list[record.Gap]) -> int:
+    """How much of the timeline before ``log_ns`` the recording spent paused (ns): what
+    ``--skip-gaps`` leaves out (a gap still open at ``log_ns``: up to it)."""
+    total = 0
+    for g in gaps:
+        if g.paused_ns >= log_ns:
+            break
+        end = log_ns if g.resumed_ns is None else min(g.resumed_ns, log_ns)
+        total += end - g.paused_ns
+    return total
 
 
 def left_out(replace: Iterable[str], robot: str) -> set[str]:
@@ -56,14 +69,17 @@ def stand_in(session: zenoh.Session, plan: ReplayPlan) -> list:
 
 
 def replay(session: zenoh.Session, plan: ReplayPlan,
-           stop: threading.Event) -> tuple[int, str | None]:
-    """Publish the plan's messages once; (messages sent, problem reading the file or None)."""
+           stop: threading.Event) -> tuple[int, str | None, float]:
+    """Publish the plan's messages once; (messages sent, problem reading the file or None,
+    the seconds of the timeline it followed: the recorded time, less the pauses with
+    ``skip_gaps``)."""
     skip = left_out(plan.replace, plan.robot)
     rec = record.Recording(plan.path)
+    gaps = record.gaps(plan.path, plan.robot) if plan.skip_gaps else []
     pubs: dict[str, zenoh.Publisher] = {}
     sent = 0
     t_first: int | None = None
-    wall0 = 0.0
+    wall0, before, span = 0.0, 0, 0.0
     try:
         for ch, m in record.messages(plan.path, plan.streams, rec):
             if stop.is_set():
@@ -72,7 +88,8 @@ def replay(session: zenoh.Session, plan: ReplayPlan,
                 continue
             if t_first is None:
                 t_first, wall0 = m.log_time, time.monotonic()
-            rel = (m.log_time - t_first) / 1e9
+                before = skipped(t_first, gaps)  # a pause before the first message: not ours
+            rel = (m.log_time - t_first - (skipped(m.log_time, gaps) - before)) / 1e9
             if rel < plan.start:
                 continue
             if plan.end is not None and rel > plan.end:
@@ -88,7 +105,8 @@ def replay(session: zenoh.Session, plan: ReplayPlan,
                     ch.topic, congestion_control=zenoh.CongestionControl.BLOCK)
             pub.put(m.data, source_info=zenoh.SourceInfo(pub.id, sent & 0xFFFFFFFF))
             sent += 1
+            span = rel - plan.start
     finally:
         for p in pubs.values():
             p.undeclare()
-    return sent, rec.problem
+    return sent, rec.problem, span

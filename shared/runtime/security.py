@@ -176,9 +176,7 @@ def _service_rules(svc: str) -> list[dict]:
     subs = [f"{ANY}/{s.name}" for s in topics.STREAMS if svc in topics.readers(s.name)]
     answers = [f"{ANY}/control/stop/{svc}/**"] + [
         f"{ANY}/{q}" for q, owner in topics.QUERYABLES.items() if owner == svc]
-    asks = [f"{ANY}/control/stop/{svc}/**"]
-    if svc == "learner":
-        asks += [f"{ANY}/{q}" for q in topics.QUERYABLES]
+    asks = [f"{ANY}/control/stop/{svc}/**"] + _asks(svc)
     rules = [_rule(f"{svc}-put", ["put"], puts),
              _rule(f"{svc}-answer", ["declare_queryable", "reply"], answers),
              _rule(f"{svc}-ask", ["query"], asks),
@@ -188,19 +186,28 @@ def _service_rules(svc: str) -> list[dict]:
     return rules
 
 
+def _asks(who: str) -> list[str]:
+    """The queryables ``who`` may ask (``topics.ASKERS``)."""
+    return [f"{ANY}/{q}" for q, askers in topics.ASKERS.items() if who in askers]
+
+
 def _tool_rules(tool: str) -> list[dict]:
     every = [f"{ANY}/**"]
     if tool == "recorder":  # a node like the services: health, token, stop queryable
+        own = [f"{ANY}/{q}" for q, owner in topics.QUERYABLES.items() if owner == "recorder"]
         return [_rule("recorder-hear", ["declare_subscriber"], every),
-                _rule("recorder-put", ["put"], [f"{ANY}/recorder/health"]),
+                _rule("recorder-put", ["put"], [f"{ANY}/{s.name}" for s in topics.STREAMS
+                                                if s.publisher == "recorder"]),
                 _rule("recorder-token", ["liveliness_token"], [f"{ANY}/alive/recorder/**"]),
                 _rule("recorder-answer", ["declare_queryable", "reply"],
-                      [f"{ANY}/control/stop/recorder/**"])]
-    if tool == "observer":
-        return [_rule("observer-hear", ["declare_subscriber"], every)]
+                      [f"{ANY}/control/stop/recorder/**", *own])]
+    if tool == "observer":  # hears; asks only what ASKERS lets it (a recording's pause)
+        return [_rule("observer-hear", ["declare_subscriber"], every),
+                _rule("observer-ask", ["query"], _asks("observer"))]
     if tool == "launcher":  # its monitor and live Foxglove view hear every stream
         return [_rule("launcher-hear", ["declare_subscriber"], every),
-                _rule("launcher-ask", ["query"], [f"{ANY}/control/stop/**"])]
+                _rule("launcher-ask", ["query"], [f"{ANY}/control/stop/**",
+                                                  *_asks("launcher")])]
     if tool == "replay":
         data = [f"{ANY}/{s.name}" for s in topics.STREAMS if s.kind == "data"]
         return [_rule("replay-put", ["put"], data),

@@ -133,18 +133,20 @@ def test_every_identity_hears_only_what_the_table_gives_it(secured):
             s.undeclare()
 
 
-def test_only_the_learner_may_ask_the_queryables(secured):
+def test_only_the_askers_may_ask_the_queryables(secured):
+    """sim/reset: the learner alone; recorder/pause and resume: the operator's tools."""
+    assert topics.ASKERS["sim/reset"] == ("learner",)
     for q, owner in topics.QUERYABLES.items():
+        asker = topics.ASKERS[q][0]
         k = topics.key(q)
         able = secured(owner, 1).declare_queryable(k, lambda query: query.reply(query.key_expr,
                                                                                 b"ok"))
         try:
-            _until(lambda k=k: any(r.ok is not None for r in secured("learner").get(k,
-                                                                                   timeout=1.0)),
-                   f"the learner never got an answer from {q}")
+            _until(lambda k=k, a=asker: any(r.ok is not None for r in secured(a).get(
+                k, timeout=1.0)), f"{asker} never got an answer from {q}")
             for who in IDENTITIES:
                 answers = [r for r in secured(who).get(k, timeout=1.0) if r.ok is not None]
-                assert bool(answers) == (who == "learner"), f"{who} asking {q}"
+                assert bool(answers) == (who in topics.ASKERS[q]), f"{who} asking {q}"
         finally:
             able.undeclare()
 

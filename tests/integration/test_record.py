@@ -296,6 +296,83 @@ def test_record_options_do_what_they_say(recording, tmp_path):
         router.close()
 
 
+def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path):
+    """`record --start-paused` writes nothing until `call recorder/resume`; `call
+    recorder/pause` stops it again; the file holds only what came while it ran, a RecorderEvent
+    where each pause and resume happened, and no loss; `info` lists the gaps; a pause of a
+    paused recorder is one line and exit 1; `replay --skip-gaps` plays the file."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
+    out = str(tmp_path / "paused.mcap")
+    p = subprocess.Popen(CLI + ["record", "-o", out, "--start-paused", "--streams",
+                                "motor/wheels", "--connect", endpoint],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    def call(name: str) -> subprocess.CompletedProcess:
+        return subprocess.run(CLI + ["call", name, "--connect", endpoint, "--json"],
+                              capture_output=True, text=True, timeout=60)
+
+    def traffic() -> int:
+        r = subprocess.run(CLI + ["replay", recording, "--fast", "--end", "0.5", "--streams",
+                                  "motor/wheels", "--connect", endpoint],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return int(r.stdout.split("replayed ")[1].split()[0])
+    try:
+        deadline = time.monotonic() + 60
+        while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
+                      for k in watch.keys_of("recorder")):
+            assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
+            time.sleep(0.02)
+        traffic()  # paused from the start: none of it
+        r = call("recorder/resume")
+        assert r.returncode == 0 and json.loads(r.stdout)["ok"], r.stdout + r.stderr
+        kept = traffic()
+        assert json.loads(call("recorder/pause").stdout)["paused"] is True
+        again = call("recorder/pause")
+        assert again.returncode == 1 and json.loads(again.stdout)["error"] == "already paused"
+        traffic()  # paused: none of it
+        assert json.loads(call("recorder/resume").stdout)["ok"]
+        kept += traffic()  # after the gap
+        p.send_signal(signal.SIGINT)
+        text, _ = p.communicate(timeout=60)
+        assert p.returncode == 0, text
+        _check_paused_file(out, text, kept, endpoint)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+        watch.close()
+        watch_session.close()
+        router.close()
+
+
+def _check_paused_file(out: str, text: str, kept: int, endpoint: str) -> None:
+    """The file of the pause test: only what came while it ran, the events, the gaps."""
+    assert "paused 2 times" in text and "lost 0 (sequence gaps)" in text, text
+    wheels = [m for _, m in record.messages(out, [topics.key("motor/wheels")])]
+    assert len(wheels) == kept
+    events = [msgs.decode(m.data) for _, m in record.messages(out, [topics.key("recorder/event")])]
+    assert [e.kind for e in events] == ["pause", "resume", "pause", "resume"]
+    assert events[3].dropped == events[1].dropped == kept // 2  # each pause's traffic
+    paused = record.gaps(out)  # from the start (the file's first message is that pause)
+    assert len(paused) == 2
+    gap_s = sum(g.resumed_ns - g.paused_ns for g in paused) / 1e9
+    spans = {}
+    for flags in ((), ("--skip-gaps",)):  # the timeline replayed: with the gap, and without
+        r = subprocess.run(CLI + ["replay", out, "--fast", *flags, "--connect", endpoint],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0 and f"replayed {kept + 4} messages" in r.stdout, r.stderr
+        spans[flags] = float(r.stdout.split(" over ")[1].split(" s ")[0])
+    assert spans[()] - spans[("--skip-gaps",)] == pytest.approx(gap_s, abs=0.02)
+    info = subprocess.run(CLI + ["info", out], capture_output=True, text=True, timeout=60)
+    assert info.returncode == 0 and "gaps: 2 (the recording paused)" in info.stdout, info.stdout
+    lost = re.search(r"infant/r0/motor/wheels\s+WheelCommand\s+(\d+)\s+\S+\s+\S+\s+(\d+)",
+                     info.stdout)
+    assert lost and int(lost.group(1)) == kept and lost.group(2) == "0"
+
+
 @pytest.mark.alone  # the loss it bounds grows with the recorder's backlog under another's load
 def test_killed_recorder_loses_at_most_its_flush_period_and_a_chunk(tmp_path):
     path = str(tmp_path / "killed.mcap")

@@ -38,4 +38,7 @@ def samples() -> list[msgs.Message]:
         msgs.ResetReply(**H, ok=False, episode=3, env="youth", error="bad reset request: x"),
         msgs.StateTuple(**H, behavior="pursuit", state=1234, situation=49, prev_action=9,
                         reward=0.0, action=5),
+        msgs.RecorderRequest(**H),
+        msgs.RecorderReply(**H, ok=False, paused=True, messages=42, error="already paused"),
+        msgs.RecorderEvent(**H, kind="resume", paused_s=2.5, dropped=75),
     ]
