@@ -6,6 +6,7 @@ info, recover, replay, diff, cat, video, export, babyhood fit) and `learning` (t
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 
@@ -87,3 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # Ctrl-C in a command's own work (training, an evaluation)
         print(f"roboinfant {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `roboinfant info run.mcap | head`: the reader has had enough
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's own flush is quiet too
+        return 0

@@ -594,14 +594,11 @@ def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
     each stream's sequence afresh (the gap is no loss)."""
     rec = Recording(path)
     stats: dict[str, StreamInfo] = {}
+    paused = [g.paused_ns for g in gaps(path)]  # the index's recorder/event, or a scan
     for ch, m in scan(path, None, rec):
-        if ch.metadata.get("type") == msgs.RecorderEvent.TYPE:
-            try:
-                if msgs.decode(m.data, msgs.RecorderEvent).kind == "resume":
-                    for s in stats.values():
-                        s.seqs.forget()
-            except msgs.MessageError:
-                pass
+        s = stats.get(ch.topic)
+        if s is not None and any(s.last_ns < t < m.log_time for t in paused):
+            s.seqs.forget()  # a pause between this stream's last message and this one
         s = stats.get(ch.topic)
         if s is None:
             s = stats[ch.topic] = StreamInfo(ch.topic, ch.metadata.get("type", "?"),

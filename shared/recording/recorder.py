@@ -318,7 +318,8 @@ def main(argv: list[str] | None = None) -> int:
               f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     where = out if not isinstance(writer, SplitWriter) else f"{out} ({len(writer.files)} parts)"
-    paused = (f"; paused {(pause.seq + 1) // 2} times, {pause.dropped_all} messages left out "
+    n = (pause.seq + 1) // 2
+    paused = (f"; {n} pause{'s' if n != 1 else ''}, {pause.dropped_all} messages left out "
               "meanwhile") if pause.seq else ""
     print(f"recorded {writer.count} messages on {len(writer.seqs.last)} streams to "
           f"{where}; lost {lost} (sequence gaps), {restarts} publisher restarts{paused}",

@@ -350,7 +350,7 @@ def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path)
 
 def _check_paused_file(out: str, text: str, kept: int, endpoint: str) -> None:
     """The file of the pause test: only what came while it ran, the events, the gaps."""
-    assert "paused 2 times" in text and "lost 0 (sequence gaps)" in text, text
+    assert "; 2 pauses, " in text and "lost 0 (sequence gaps)" in text, text
     wheels = [m for _, m in record.messages(out, [topics.key("motor/wheels")])]
     assert len(wheels) == kept
     events = [msgs.decode(m.data) for _, m in record.messages(out, [topics.key("recorder/event")])]

@@ -6,6 +6,7 @@ queryable is refused, never fatal."""
 import queue
 import time
 
+import numpy as np
 import pytest
 
 from roboinfant.messages import msgs
@@ -13,12 +14,18 @@ from roboinfant.recording import record, replay
 from roboinfant.recording.recorder import Pause, drain
 
 KEY = record.stream_key("motor/wheels")
+FRAMES = record.stream_key("camera/frame")
 EVENTS = record.stream_key("recorder/event")
 
 
 def _wheels(k: int) -> bytes:
     return msgs.encode(msgs.WheelCommand(t=k / 30, seq=k, frame_seq=k, action=0, omega_r=0.0,
                                          omega_l=0.0, reason="action"), seq=k)
+
+
+def _frame(k: int) -> bytes:
+    return msgs.encode(msgs.Frame(t=k / 30, seq=k, frame_seq=k, episode=0,
+                                  image=np.full((24, 32), k, np.uint8)), seq=k)
 
 
 class Clock:
@@ -45,22 +52,24 @@ def test_a_pause_writes_nothing_counts_what_came_and_is_no_loss(tmp_path):
             reply = pause.resume()
             assert reply.ok and not reply.paused
             assert pause.resume().error == "not paused"
-        if not pause.drop():
-            inbox.put((KEY, _wheels(k), time.time_ns()))  # receive time, as the recorder
+        for key, data in ((FRAMES, _frame(k)), (KEY, _wheels(k))):
+            if not pause.drop():
+                inbox.put((key, data, time.time_ns()))  # receive time, as the recorder
     inbox.put(None)
     assert drain(inbox, writer, 0.5) is None
     writer.close()
-    assert pause.dropped_all == 10 and not writer.seqs.lost  # the gap is no loss
+    assert pause.dropped_all == 20 and not writer.seqs.lost  # the gap is no loss
     got = [(ch.topic, m) for ch, m in record.messages(path, None)]
     wheels = [msgs.decode(m.data).frame_seq for t, m in got if t == KEY]
     assert wheels == list(range(10)) + list(range(20, 30))
     events = [msgs.decode(m.data) for t, m in got if t == EVENTS]
     assert [e.kind for e in events] == ["pause", "resume"]
-    assert events[1].paused_s == pytest.approx(2.5) and events[1].dropped == 10
-    rec, stats = record.info(path)
-    assert stats[KEY].count == 20 and not stats[KEY].seqs.lost and rec.problem is None
+    assert events[1].paused_s == pytest.approx(2.5) and events[1].dropped == 20
+    rec, stats = record.info(path)  # frames go in chunks of their own, ahead of the event:
+    for key in (KEY, FRAMES):  # still no loss on either stream
+        assert stats[key].count == 20 and not stats[key].seqs.lost and rec.problem is None
     (gap,) = record.gaps(path)
-    assert gap.dropped == 10 and gap.resumed_ns > gap.paused_ns
+    assert gap.dropped == 20 and gap.resumed_ns > gap.paused_ns
 
 
 def test_start_paused_and_the_queryables_answer_typed_and_refuse_junk(tmp_path):
