@@ -158,7 +158,8 @@ def cmd_call(args: argparse.Namespace) -> int:
     """Ask a queryable (`sim/reset`) with a typed request; print the typed reply."""
     calls = {"sim/reset": (msgs.ResetRequest, msgs.ResetReply),
              "recorder/pause": (msgs.RecorderRequest, msgs.RecorderReply),
-             "recorder/resume": (msgs.RecorderRequest, msgs.RecorderReply)}
+             "recorder/resume": (msgs.RecorderRequest, msgs.RecorderReply),
+             "recorder/snapshot": (msgs.RecorderRequest, msgs.RecorderReply)}
     if args.name not in calls:
         raise CliError(f"unknown queryable {args.name!r}; known: {', '.join(calls)}")
     req_cls, reply_cls = calls[args.name]
@@ -196,9 +197,10 @@ def add_parsers(sub) -> None:
     pb.add_argument("-n", "--count", type=at_least(1), default=1)
     pb.add_argument("-r", "--rate", type=positive, default=10.0, help="Hz between copies")
     cl = sub.add_parser("call", help="ask a queryable with a typed request (sim/reset, "
-                        "recorder/pause, recorder/resume)")
+                        "recorder/pause, recorder/resume, recorder/snapshot)")
     bus.add_bus_arguments(cl)
-    cl.add_argument("name", help="sim/reset, recorder/pause or recorder/resume")
+    cl.add_argument("name", help="sim/reset, recorder/pause, recorder/resume or "
+                    "recorder/snapshot")
     cl.add_argument("request", nargs="?", default="{}",
                     help="JSON of the request's fields, e.g. '{\"env\": \"youth\", \"seed\": 3}'")
     cl.add_argument("--timeout", type=positive, default=5.0)

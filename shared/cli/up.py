@@ -68,6 +68,13 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
                         "directory FILE/ of FILE_0000.mcap, ...)")
     p.add_argument("--max-duration", type=float, default=None, metavar="S",
                    help="with --record: split the recording into parts of S seconds each")
+    p.add_argument("--snapshot", type=float, default=None, metavar="S",
+                   help="with --record: a black box instead: the last S seconds in memory, "
+                        "written as FILE.snapshot-NNNN.mcap on `call recorder/snapshot` or "
+                        "--snapshot-on")
+    p.add_argument("--snapshot-on", nargs="+", default=None, metavar="EVENT",
+                   help="with --snapshot: the world's events that write a snapshot (collision, "
+                        "contact, ...)")
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve a live Foxglove view (WebSocket) on 127.0.0.1:PORT "
                         "(default 8765)")
@@ -188,13 +195,17 @@ def cmd_up(args: argparse.Namespace) -> int:
             raise CliError(f"cannot record to {args.record}: no directory {parent}")
         for flag, value in (("--compression", args.compression),
                             ("--max-size", args.max_size),
-                            ("--max-duration", args.max_duration)):
+                            ("--max-duration", args.max_duration),
+                            ("--snapshot", args.snapshot)):
             if value is not None:
                 extra.setdefault("recorder", []).extend([flag, str(value)])
+        if args.snapshot_on:
+            extra.setdefault("recorder", []).extend(["--snapshot-on", *args.snapshot_on])
     else:
         for flag, value in (("--compression", args.compression),
                             ("--max-size", args.max_size),
-                            ("--max-duration", args.max_duration)):
+                            ("--max-duration", args.max_duration),
+                            ("--snapshot", args.snapshot), ("--snapshot-on", args.snapshot_on)):
             if value is not None:
                 raise CliError(f"{flag}: only with --record FILE.mcap")
     mode = getattr(args, "service_mode", None)

@@ -291,7 +291,8 @@ class Health(Message):
 
 @dataclass(frozen=True)
 class RecorderRequest(Message):
-    """Asked of the recorder (recorder/pause, recorder/resume): nothing but the asking."""
+    """Asked of the recorder (recorder/pause, recorder/resume, recorder/snapshot): nothing but
+    the asking."""
 
     TYPE: ClassVar[str] = "RecorderRequest"
 
@@ -304,8 +305,10 @@ class RecorderReply(Message):
     ok: bool = _f("bool", "done (a pause of a paused recording, a resume of a running one: "
                   "not ok, nothing changed)")
     paused: bool = _f("bool", "the recording is paused now")
-    messages: int = _f("int", "messages written so far", lo=0, hi=MAX_INT)
+    messages: int = _f("int", "messages written so far (the black box: taken into its ring)",
+                       lo=0, hi=MAX_INT)
     error: str = _f("str", "why not; empty when ok")
+    file: str = _f("str", "recorder/snapshot: the snapshot file written", factory=str)
 
 
 @dataclass(frozen=True)

@@ -69,6 +69,7 @@ QUERYABLES: dict[str, str] = {  # queryable: the one that answers it
     "sim/reset": "world_sim",
     "recorder/pause": "recorder",
     "recorder/resume": "recorder",
+    "recorder/snapshot": "recorder",
 }
 # queryable: who may ask it on a secured bus (the learner runs the episodes; the operator's
 # tools pause and resume a recording)
@@ -76,6 +77,7 @@ ASKERS: dict[str, tuple[str, ...]] = {
     "sim/reset": ("learner",),
     "recorder/pause": ("observer", "launcher"),
     "recorder/resume": ("observer", "launcher"),
+    "recorder/snapshot": ("observer", "launcher"),
 }
 
 BY_NAME: dict[str, Stream] = {s.name: s for s in STREAMS}

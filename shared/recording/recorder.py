@@ -8,6 +8,7 @@ what it has received but not yet written: it warns when that backlog exceeds a f
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import glob
 import json
 import os
@@ -21,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from roboinfant.messages import msgs, topics
+from roboinfant.recording.black_box import BlackBox
 from roboinfant.recording.record import RecordingWriter, stream_key
 from roboinfant.recording.split_writer import SplitWriter, set_directory
 from roboinfant.runtime import bus, config, user_services
@@ -45,6 +47,14 @@ class RecorderConfig:
     max_duration: float = doc("split into parts of this many seconds (0: one file)", 0.0)
     start_paused: bool = doc("start paused: nothing is written until `roboinfant call "
                              "recorder/resume`", False)
+    snapshot: float = doc("the black box: keep only the last S seconds in memory and write "
+                          "them as a file of their own on `call recorder/snapshot` or "
+                          "--snapshot-on (0: record everything)", 0.0)
+    snapshot_mb: float = doc("the black box's memory bound: at most this many MB of messages "
+                             "(the oldest go first)", 256.0)
+    snapshot_on: tuple[str, ...] = doc("world events (sim/event kinds) that write a snapshot: "
+                                       "collision, contact, ...", ())
+    snapshot_after: float = doc("seconds after the event a snapshot also keeps", 2.0)
     graph: str = doc("graph name for the run metadata", "")
     seed: int = doc("seed for the run metadata", -1)
     run: str = doc("JSON for the run metadata: the launcher's command line and every "
@@ -62,6 +72,22 @@ class RecorderConfig:
         if 0 < self.max_size < 0.1 or 0 < self.max_duration < 1:
             raise ValueError("--max-size is at least 0.1 MB and --max-duration at least 1 s "
                              "(a part per flush would be all index)")
+        if not 0 <= self.snapshot <= 3600 or not 1 <= self.snapshot_mb <= 65536 \
+                or not 0 <= self.snapshot_after <= 600:
+            raise ValueError("--snapshot must be in 0..3600 s, --snapshot-mb in 1..65536 and "
+                             "--snapshot-after in 0..600 s")
+        if (self.snapshot_on or self.snapshot_after != 2.0
+                or self.snapshot_mb != 256.0) and not self.snapshot:
+            raise ValueError("--snapshot-on, --snapshot-after and --snapshot-mb: only with "
+                             "--snapshot S")
+        kinds = set(msgs.specs(msgs.SimEvent)["kind"].choices or ())
+        bad = sorted(set(self.snapshot_on) - kinds)
+        if bad:
+            raise ValueError(f"--snapshot-on {' '.join(bad)}: not a world event (choose from "
+                             f"{', '.join(sorted(kinds))})")
+        if self.snapshot and (self.max_size or self.max_duration or self.start_paused):
+            raise ValueError("--snapshot keeps a black box in memory: not with --max-size, "
+                             "--max-duration or --start-paused")
         parent = os.path.dirname(os.path.abspath(self.output))
         if not os.path.isdir(parent):
             raise ValueError(f"cannot write {self.output}: no directory {parent}")
@@ -79,9 +105,21 @@ def free_path(path: str) -> str:
 
 
 def open_writer(cfg: RecorderConfig, metadata: dict[str, str], log
-                ) -> tuple[str, RecordingWriter | SplitWriter]:
+                ) -> tuple[str, RecordingWriter | SplitWriter | BlackBox]:
     """The output (a free name unless ``--overwrite``) and its writer: one file, or with
-    ``--max-size``/``--max-duration`` a directory of parts; OSError when it cannot be made."""
+    ``--max-size``/``--max-duration`` a directory of parts, or with ``--snapshot`` the black
+    box; OSError when it cannot be made."""
+    if cfg.snapshot:
+        box = BlackBox(cfg.output, cfg.snapshot, int(cfg.snapshot_mb * 1e6), metadata,
+                       tuple(cfg.snapshot_on), cfg.snapshot_after, cfg.compression,
+                       event_key=stream_key("sim/event", metadata.get("robot",
+                                                                      topics.DEFAULT_ROBOT)),
+                       said=lambda path, why: log.info("snapshot: wrote %s (%s)", path, why))
+        log.info("black box: the last %g s in memory, at most %g MB; a snapshot on `call "
+                 "recorder/snapshot`%s", cfg.snapshot, cfg.snapshot_mb,
+                 f" and on sim/event {', '.join(cfg.snapshot_on)} (with {cfg.snapshot_after:g} "
+                 "s after)" if cfg.snapshot_on else "")
+        return cfg.output, box
     if not (cfg.max_size or cfg.max_duration):
         out = cfg.output if cfg.overwrite else free_path(cfg.output)
         if out != cfg.output:
@@ -185,6 +223,30 @@ class Pause:
         return handle
 
 
+def snapshot(inbox: queue.SimpleQueue, writer, pause: Pause,
+             timeout: float = 60.0) -> msgs.RecorderReply:
+    """recorder/snapshot: the black box's ring written as a file of its own, by the writer
+    thread in its turn (not ok without ``--snapshot``, or when the write fails)."""
+    if not isinstance(writer, BlackBox):
+        return pause._reply(False, "not a black box: start the recorder with --snapshot S")
+    done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def write() -> None:
+        try:
+            done.put(writer.snapshot())
+        except OSError as exc:
+            done.put(exc)
+    inbox.put(write)
+    try:
+        got = done.get(timeout=timeout)
+    except queue.Empty:
+        return pause._reply(False, f"the snapshot was not written within {timeout:g} s")
+    if isinstance(got, OSError):
+        return pause._reply(False, f"cannot write the snapshot: {got.strerror or got}")
+    reply = pause._reply(True)
+    return dataclasses.replace(reply, file=got)
+
+
 def drain(inbox: queue.SimpleQueue, writer, flush_every: float,
           clock: Callable[[], float] = time.monotonic) -> OSError | None:
     """Write what comes into ``inbox`` ((key, data, log time) items; a callable is called in
@@ -283,6 +345,8 @@ def main(argv: list[str] | None = None) -> int:
                 node.subscribe_raw(stream_key(pattern, bus_cfg.robot), on_sample)
             node.queryable("recorder/pause", pause.answer(pause.pause))
             node.queryable("recorder/resume", pause.answer(pause.resume))
+            node.queryable("recorder/snapshot", pause.answer(lambda: snapshot(
+                inbox, writer, pause)))
             node.announce()
             if cfg.start_paused:
                 node.log.info("paused from the start: `roboinfant call recorder/resume` "
@@ -317,6 +381,14 @@ def main(argv: list[str] | None = None) -> int:
               f"recording stopped; at least {writer.flushed} messages are in the file (`roboinfant "
               f"recover {out} -o WHOLE.mcap` makes it whole)", file=sys.stderr, flush=True)
         return EXIT_CONFIG
+    if isinstance(writer, BlackBox):
+        print(f"black box: kept the last {cfg.snapshot:g} s of {writer.count} messages on "
+              f"{len(writer.seqs.last)} streams in memory (at most {writer.peak / 1e6:.1f} of "
+              f"{cfg.snapshot_mb:g} MB); wrote {len(writer.files)} snapshot"
+              f"{'s' if len(writer.files) != 1 else ''}"
+              + (f": {', '.join(writer.files)}" if writer.files else "")
+              + f"; lost {lost} (sequence gaps)", flush=True)
+        return 0
     where = out if not isinstance(writer, SplitWriter) else f"{out} ({len(writer.files)} parts)"
     n = (pause.seq + 1) // 2
     paused = (f"; {n} pause{'s' if n != 1 else ''}, {pause.dropped_all} messages left out "

@@ -495,3 +495,83 @@ def test_a_full_disk_stops_the_recording_by_name_and_keeps_what_was_flushed(tmp_
                               "tcp/127.0.0.1:1"], capture_output=True, text=True, timeout=60)
     assert r.returncode in (1, 2) and "Traceback" not in r.stderr
     assert r.stderr.strip().count("\n") == 0
+
+
+def test_the_black_box_writes_the_seconds_before_a_collision_frame_for_frame(
+        tmp_path, youth_policy_file, sensorimotor_file):
+    """`up youth --record box.mcap --snapshot 0.5 --snapshot-on collision`, with pursuit alone
+    in control (`--arbiter-args "--priority pursuit"`: it drives into the obstacle in front of
+    the ball): the first collision writes box.snapshot-0000.mcap, whole and indexed, holding
+    every frame of the half second before it and the 2 s after (the default), and nothing else
+    is written; `call recorder/snapshot` writes another on demand."""
+    out = str(tmp_path / "box.mcap")
+    with Up("youth", "--policy", youth_policy_file, "--model", sensorimotor_file,
+            "--arbiter-args", "--priority pursuit", "--record", out, "--snapshot", "0.5",
+            "--snapshot-on", "collision", "--duration", "600") as up:
+        first = up.wait_line(r"recorder: snapshot: wrote (\S+) \(sim/event collision\)", 240)
+        r = subprocess.run(CLI + ["call", "recorder/snapshot", "--connect", up.endpoint,
+                                  "--json"], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stdout + r.stderr
+        asked = json.loads(r.stdout)["file"]
+        assert up.stop() == 0
+    path = first.group(1)
+    assert path == str(tmp_path / "box.snapshot-0000.mcap") and not os.path.exists(out)
+    assert asked == str(tmp_path / "box.snapshot-0001.mcap") and record.has_index(asked)
+    rec = record.Recording(path)
+    got = {st: [m for _, m in record.messages(path, [topics.key(st)], rec)]
+           for st in ("camera/frame", "sim/event")}
+    assert rec.problem is None and record.has_index(path)
+    collision = next(m for m in got["sim/event"] if msgs.decode(m.data).kind == "collision")
+    event = msgs.decode(collision.data)
+    frames = [(m.log_time, msgs.decode(m.data).frame_seq) for m in got["camera/frame"]]
+    seqs = [k for _, k in frames]
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))  # frame for frame
+    assert seqs[0] > 0 and event.frame_seq in seqs  # the run was longer than the window
+    before = [t for t, _ in frames if t <= collision.log_time]
+    assert 0.5e9 - 0.1e9 <= collision.log_time - before[0] <= 0.5e9  # half a second before
+    assert 1.9e9 <= frames[-1][0] - collision.log_time  # and the two seconds after
+    assert float(rec.metadata["roboinfant.snapshot"]["seconds_before"]) <= 0.5
+
+
+def test_the_black_box_stays_within_its_megabytes_at_full_rate(recording, tmp_path):
+    """`record --snapshot 60 --snapshot-mb 4` fed a whole recording as fast as the bus takes
+    it (faster than the loop makes it): the ring never holds more than 4 MB, so the snapshot
+    asked for at the end holds the last frames that fit, each once and in order."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
+    out = str(tmp_path / "ring.mcap")
+    p = subprocess.Popen(CLI + ["record", "-o", out, "--snapshot", "60", "--snapshot-mb", "4",
+                                "--connect", endpoint],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
+                      for k in watch.keys_of("recorder")):
+            assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
+            time.sleep(0.02)
+        r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
+                                  "--connect", endpoint], capture_output=True, text=True,
+                           timeout=120)
+        assert r.returncode == 0, r.stderr
+        asked = subprocess.run(  # written in its turn: after every frame taken in
+            CLI + ["call", "recorder/snapshot", "--connect", endpoint, "--json"],
+            capture_output=True, text=True, timeout=60)
+        assert asked.returncode == 0, asked.stdout
+        snap = json.loads(asked.stdout)
+        p.send_signal(signal.SIGINT)
+        text, _ = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+        watch.close()
+        watch_session.close()
+        router.close()
+    assert p.returncode == 0, text
+    peak = float(re.search(r"at most ([\d.]+) of 4 MB", text).group(1))
+    assert 3.0 < peak <= 4.0, text
+    frames = [m for _, m in record.messages(snap["file"], [topics.key("camera/frame")])]
+    assert sum(len(m.data) for m in frames) <= 4e6 and len(frames) >= 40
+    seqs = [msgs.decode(m.data).frame_seq for m in frames]
+    assert seqs == list(range(FRAMES - len(seqs), FRAMES))  # the last ones, each once
