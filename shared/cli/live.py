@@ -159,7 +159,9 @@ def cmd_call(args: argparse.Namespace) -> int:
     calls = {"sim/reset": (msgs.ResetRequest, msgs.ResetReply),
              "recorder/pause": (msgs.RecorderRequest, msgs.RecorderReply),
              "recorder/resume": (msgs.RecorderRequest, msgs.RecorderReply),
-             "recorder/snapshot": (msgs.RecorderRequest, msgs.RecorderReply)}
+             "recorder/snapshot": (msgs.RecorderRequest, msgs.RecorderReply),
+             **{f"replay/{q}": (msgs.ReplayRequest, msgs.ReplayReply)
+                for q in ("pause", "resume", "seek", "rate")}}
     if args.name not in calls:
         raise CliError(f"unknown queryable {args.name!r}; known: {', '.join(calls)}")
     req_cls, reply_cls = calls[args.name]
@@ -197,10 +199,11 @@ def add_parsers(sub) -> None:
     pb.add_argument("-n", "--count", type=at_least(1), default=1)
     pb.add_argument("-r", "--rate", type=positive, default=10.0, help="Hz between copies")
     cl = sub.add_parser("call", help="ask a queryable with a typed request (sim/reset, "
-                        "recorder/pause, recorder/resume, recorder/snapshot)")
+                        "recorder/pause|resume|snapshot, replay/pause|resume|seek|rate)")
     bus.add_bus_arguments(cl)
-    cl.add_argument("name", help="sim/reset, recorder/pause, recorder/resume or "
-                    "recorder/snapshot")
+    cl.add_argument("name", help="sim/reset, recorder/pause, recorder/resume, "
+                    "recorder/snapshot, replay/pause, replay/resume, replay/seek "
+                    "('{\"seconds\": 12}') or replay/rate ('{\"rate\": 2}')")
     cl.add_argument("request", nargs="?", default="{}",
                     help="JSON of the request's fields, e.g. '{\"env\": \"youth\", \"seed\": 3}'")
     cl.add_argument("--timeout", type=positive, default=5.0)

@@ -38,6 +38,18 @@ def check_span(args: argparse.Namespace) -> None:
         raise CliError(f"--end {args.end} must be after --start {args.start}")
 
 
+def _steered(steering, name: str, query) -> bytes:
+    """A replay/* query's reply (a malformed request: an error reply, the replay goes on)."""
+    from roboinfant.recording import steer
+    payload = query.payload.to_bytes() if query.payload is not None else b""
+    try:
+        return steer.answer(steering, name, payload)
+    except msgs.MessageError as exc:
+        return msgs.encode(msgs.ReplayReply(t=0.0, seq=0, frame_seq=-1, ok=False,
+                                            paused=steering.paused, time=steering.now,
+                                            rate=steering.rate, error=f"{name}: {exc}"))
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     """Streams, types, counts, rates, duration, sequence gaps and metadata of a recording."""
     from roboinfant.recording import record
@@ -91,8 +103,9 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    """Republish a recording's bytes on the bus."""
-    from roboinfant.recording import record, replay
+    """Republish a recording's bytes on the bus; steered by the terminal's keys and the bus's
+    replay/* queries."""
+    from roboinfant.recording import record, replay, steer
     check_span(args)
     for svc in args.replace:
         if svc not in services():
@@ -102,16 +115,28 @@ def cmd_replay(args: argparse.Namespace) -> int:
         end=args.end,
         streams=tuple(record.stream_key(s, args.robot) for s in args.streams)
         if args.streams else None, replace=tuple(args.replace), robot=args.robot,
-        skip_gaps=args.skip_gaps)
+        skip_gaps=args.skip_gaps, step_stream=args.step_stream or "")
     stop = threading.Event()
+    keys = sys.stdin.isatty() and not args.no_keys
+    steering = steer.Steering(args.rate, paused=args.paused,
+                              status=sys.stderr if keys else None)
     session = open_client(args, identity="replay", shared_memory=False)
     stop_signals = interruptible(stop)
     total, span = 0, 0.0
+    asked = [session.declare_queryable(
+        topics.key(name, args.robot),
+        lambda q, name=name: q.reply(q.key_expr, _steered(steering, name, q)))
+        for name, owner in topics.QUERYABLES.items() if owner == "replay"]
+    threads = [threading.Thread(target=steer.read_keys, args=(steering, stop), daemon=True),
+               threading.Thread(target=steer.show_every, args=(steering, stop), daemon=True)
+               ] if keys else []
+    for t in threads:
+        t.start()
     tokens = replay.stand_in(session, plan)
     try:
         while True:
             try:
-                sent, problem, span = replay.replay(session, plan, stop)
+                sent, problem, span = replay.replay(session, plan, stop, steering)
             except record.RecordingError as exc:
                 raise CliError(str(exc)) from None
             total += sent
@@ -125,6 +150,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
         if not bus.drain(session, args.robot):
             print("roboinfant replay: the bus did not take the last messages within 30 s; "
                   "some may be lost", file=sys.stderr)
+        stop.set()
+        for t in threads:
+            t.join(timeout=2.0)  # the terminal back as it was
+        if keys:
+            sys.stderr.write("\n")
+        for q in asked:
+            q.undeclare()
         for tok in tokens:
             tok.undeclare()
         session.close()
@@ -309,6 +341,14 @@ def add_parsers(sub) -> None:
     rp.add_argument("--start", type=number, default=0.0, help="seconds into the recording")
     rp.add_argument("--end", type=number, default=None, help="seconds into the recording")
     rp.add_argument("--loop", action="store_true", help="start again at the end")
+    rp.add_argument("--paused", action="store_true",
+                    help="start paused (space, or `call replay/resume`, plays)")
+    rp.add_argument("--step-stream", type=stream_name, default=None, metavar="STREAM",
+                    help="a step (→ while paused) goes up to the next message of this stream "
+                         "(camera/frame: one frame); default: one message")
+    rp.add_argument("--no-keys", action="store_true",
+                    help="on a terminal: no keys and no status line (the bus's replay/* "
+                         "queries still steer it)")
     rp.add_argument("--skip-gaps", action="store_true",
                     help="leave the recording's pauses out of the timeline (default: keep the "
                          "recorded time, waiting through each pause)")

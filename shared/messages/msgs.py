@@ -323,11 +323,37 @@ class RecorderEvent(Message):
                       hi=MAX_INT)
 
 
+@dataclass(frozen=True)
+class ReplayRequest(Message):
+    """Asked of a replay (replay/pause, replay/resume, replay/seek, replay/rate)."""
+
+    TYPE: ClassVar[str] = "ReplayRequest"
+    seconds: float = _f("float", "replay/seek: where to go, s of the replay's timeline",
+                        lo=0.0, factory=lambda: 0.0)
+    rate: float = _f("float", "replay/rate: times recorded speed", lo=0.0, hi=1000.0,
+                     factory=lambda: 1.0)
+
+
+@dataclass(frozen=True)
+class ReplayReply(Message):
+    """A replay's answer: whether it did what was asked, and where it stands."""
+
+    TYPE: ClassVar[str] = "ReplayReply"
+    ok: bool = _f("bool", "done (a pause of a paused replay, a resume of a playing one: not "
+                  "ok, nothing changed)")
+    paused: bool = _f("bool", "the replay is paused now")
+    time: float = _f("float", "the timeline's time of the last message sent, s (a seek: where "
+                     "it goes)", lo=0.0)
+    rate: float = _f("float", "times recorded speed", lo=0.0)
+    error: str = _f("str", "why not; empty when ok")
+
+
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.TYPE: cls
     for cls in (Frame, FlowField, TargetObservation, ObstacleCandidates, BehaviorProposal,
                 Action, WheelCommand, SimEvent, SimTruth, Health, ResetRequest, ResetReply,
-                StateTuple, RecorderRequest, RecorderReply, RecorderEvent)
+                StateTuple, RecorderRequest, RecorderReply, RecorderEvent, ReplayRequest,
+                ReplayReply)
 }
 
 

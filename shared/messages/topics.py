@@ -70,6 +70,10 @@ QUERYABLES: dict[str, str] = {  # queryable: the one that answers it
     "recorder/pause": "recorder",
     "recorder/resume": "recorder",
     "recorder/snapshot": "recorder",
+    "replay/pause": "replay",
+    "replay/resume": "replay",
+    "replay/seek": "replay",
+    "replay/rate": "replay",
 }
 # queryable: who may ask it on a secured bus (the learner runs the episodes; the operator's
 # tools pause and resume a recording)
@@ -78,6 +82,10 @@ ASKERS: dict[str, tuple[str, ...]] = {
     "recorder/pause": ("observer", "launcher"),
     "recorder/resume": ("observer", "launcher"),
     "recorder/snapshot": ("observer", "launcher"),
+    "replay/pause": ("observer", "launcher"),
+    "replay/resume": ("observer", "launcher"),
+    "replay/seek": ("observer", "launcher"),
+    "replay/rate": ("observer", "launcher"),
 }
 
 BY_NAME: dict[str, Stream] = {s.name: s for s in STREAMS}

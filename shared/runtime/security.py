@@ -208,10 +208,12 @@ def _tool_rules(tool: str) -> list[dict]:
         return [_rule("launcher-hear", ["declare_subscriber"], every),
                 _rule("launcher-ask", ["query"], [f"{ANY}/control/stop/**",
                                                   *_asks("launcher")])]
-    if tool == "replay":
+    if tool == "replay":  # and it answers the operator's steering (replay/*)
         data = [f"{ANY}/{s.name}" for s in topics.STREAMS if s.kind == "data"]
+        own = [f"{ANY}/{q}" for q, owner in topics.QUERYABLES.items() if owner == "replay"]
         return [_rule("replay-put", ["put"], data),
-                _rule("replay-token", ["liveliness_token"], [f"{ANY}/alive/**"])]
+                _rule("replay-token", ["liveliness_token"], [f"{ANY}/alive/**"]),
+                _rule("replay-answer", ["declare_queryable", "reply"], own)]
     raise ValueError(f"no rights defined for {tool!r}")
 
 

@@ -575,3 +575,94 @@ def test_the_black_box_stays_within_its_megabytes_at_full_rate(recording, tmp_pa
     assert sum(len(m.data) for m in frames) <= 4e6 and len(frames) >= 40
     seqs = [msgs.decode(m.data).frame_seq for m in frames]
     assert seqs == list(range(FRAMES - len(seqs), FRAMES))  # the last ones, each once
+
+
+def test_a_replay_steered_from_a_terminal_and_over_the_bus(recording):
+    """`replay --paused --step-stream camera/frame` under a pseudo-terminal on a real bus: paused
+    it publishes nothing; → publishes exactly one frame; `call replay/seek` lands on the first
+    frame at or after its time; [ seeks back 5 s (to the start); + doubles the rate and the
+    status line says so; space plays; `call replay/pause` stops it; Ctrl-C ends it and gives
+    the terminal back."""
+    import pty
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    watcher = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    col = Collector(watcher, ["camera/frame"])
+    key = topics.key("camera/frame")
+    times = [m.log_time for _, m in record.messages(recording, [key, topics.key("motor/wheels")])]
+    frames = [(m.log_time, msgs.decode(m.data).frame_seq)
+              for _, m in record.messages(recording, [key])]
+    master, slave = pty.openpty()
+    p = subprocess.Popen(CLI + ["replay", recording, "--paused", "--step-stream", "camera/frame",
+                                "--streams", "camera/frame", "motor/wheels", "--connect",
+                                endpoint], stdin=slave, stdout=slave, stderr=slave)
+    os.close(slave)
+    screen: list[bytes] = []
+
+    def read() -> None:
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:
+                return
+            if not data:
+                return
+            screen.append(data)
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+
+    def shown(text: str, timeout: float = 30.0) -> None:
+        deadline = time.monotonic() + timeout
+        while text not in b"".join(screen).decode(errors="replace"):
+            assert time.monotonic() < deadline and p.poll() is None, (
+                f"never showed {text!r}: {b''.join(screen)[-400:]!r}")
+            time.sleep(0.02)
+
+    def call(name: str, request: str = "{}", ok: bool = True) -> dict:
+        r = subprocess.run(CLI + ["call", name, request, "--connect", endpoint, "--json"],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == (0 if ok else 1), r.stdout + r.stderr
+        return json.loads(r.stdout)
+
+    def seqs() -> list[int]:
+        return [f.frame_seq for f in col.snapshot("camera/frame")]
+    try:
+        shown("rate 1x  paused")
+        time.sleep(1.0)  # paused: nothing goes out (no readiness signal for "nothing")
+        assert seqs() == []
+        os.write(master, b"\x1b[C")  # →: one frame
+        col.wait(lambda m: len(m["camera/frame"]) >= 1, timeout=30)
+        time.sleep(0.5)
+        assert seqs() == [frames[0][1]]
+        reply = call("replay/seek", '{"seconds": 2.0}')
+        assert reply["ok"] and reply["time"] == 2.0 and reply["paused"]
+        os.write(master, b"\x1b[C")
+        col.wait(lambda m: len(m["camera/frame"]) >= 2, timeout=30)
+        first_after = next(k for t, k in frames if (t - times[0]) / 1e9 >= 2.0)
+        assert seqs()[1] == first_after  # within one message of the time asked for
+        os.write(master, b"[")  # back 5 s: to the start
+        os.write(master, b"\x1b[C")
+        col.wait(lambda m: len(m["camera/frame"]) >= 3, timeout=30)
+        assert seqs()[2] == frames[0][1]
+        os.write(master, b"+")
+        shown("rate 2x  paused")
+        assert call("replay/rate", '{"rate": 4}')["rate"] == 4.0
+        os.write(master, b" ")  # play
+        shown("rate 4x  playing")
+        col.wait(lambda m: len(m["camera/frame"]) >= 50, timeout=60)
+        assert call("replay/pause")["paused"]
+        n = len(seqs())
+        time.sleep(0.5)
+        assert len(seqs()) <= n + 1  # at most the one in flight
+        assert call("replay/pause", ok=False)["error"] == "already paused"
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=30) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        os.close(master)
+        reader.join(timeout=5)
+        col.close()
+        watcher.close()
+        router.close()
+    assert b"replayed " in b"".join(screen)

@@ -39,6 +39,9 @@ def samples() -> list[msgs.Message]:
         msgs.StateTuple(**H, behavior="pursuit", state=1234, situation=49, prev_action=9,
                         reward=0.0, action=5),
         msgs.RecorderRequest(**H),
-        msgs.RecorderReply(**H, ok=False, paused=True, messages=42, error="already paused"),
+        msgs.RecorderReply(**H, ok=False, paused=True, messages=42, error="already paused",
+                           file=""),
         msgs.RecorderEvent(**H, kind="resume", paused_s=2.5, dropped=75),
+        msgs.ReplayRequest(**H, seconds=12.5, rate=2.0),
+        msgs.ReplayReply(**H, ok=True, paused=True, time=12.5, rate=2.0, error=""),
     ]
