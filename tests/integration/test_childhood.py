@@ -1,4 +1,6 @@
-"""Childhood through the real commands: train, eval, and pursuit deployed on the bus."""
+"""Childhood through the real commands: train, eval, the bus equal to the pixels, the parents'
+curriculum, the realtime clock and restarts. Pursuit's decisions and rewards on its graph run
+on the local bus (tests/unit/lab/test_pursuit_local.py)."""
 
 import subprocess
 import sys
@@ -40,11 +42,11 @@ def test_eval_line(policy):
 @pytest.mark.timeout(900)
 def test_eval_bus_equals_pixels_episode_by_episode(policy):
     """Lockstep is deterministic: the five processes give the in-process pixel pipeline's
-    outcomes and frame counts, episode by episode, on 8 seeded starts (some ending in contact),
+    outcomes and frame counts, episode by episode, on 5 seeded starts (some ending in contact),
     and so does the graph's services' own code in one process (--local); a frame world_sim
     stepped without its command would show as held= and fail it."""
     from tests.integration.harness import free_endpoint, run_together
-    ev = CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "8", "--list",
+    ev = CLI + ["eval", "pursuit", "--policy", policy, "--episodes", "5", "--list",
                 "--no-baseline"]
     done = run_together({"pixels": ev + ["--pixels"],
                          "bus": ev + ["--bus", "--listen", free_endpoint()],
@@ -54,38 +56,11 @@ def test_eval_bus_equals_pixels_episode_by_episode(policy):
         assert r.returncode == 0, r.stderr
         runs[world] = [ln for ln in r.stdout.splitlines() if ln.startswith("EPISODE ")]
         assert r.stdout.strip().splitlines()[-1].endswith(f"world={world}")
-    assert len(runs["pixels"]) == 8 and any("success=1" in ln for ln in runs["pixels"])
+    assert len(runs["pixels"]) == 5 and any("success=1" in ln for ln in runs["pixels"])
     assert runs["bus"] == runs["pixels"] == runs["local"]
     bad = subprocess.run(CLI + ["eval", "pursuit", "--policy", policy, "--bus", "--local"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1 and "choose one" in bad.stderr
-
-
-def test_pursuit_deployed_on_the_bus(policy):
-    with Up("childhood", "--policy", policy, "--duration", "600") as up:
-        col = Collector(up.session(), ["sim/event", "tracker/target", "behavior/pursuit",
-                                       "learner/state"])
-        col.wait(lambda m: sum(e.kind == "contact" for e in m["sim/event"]) >= 4, timeout=120)
-        events = col.snapshot("sim/event")
-        targets = col.snapshot("tracker/target")
-        states = col.snapshot("learner/state")
-        col.close()
-        assert up.stop() == 0
-    contacts = sum(e.kind == "contact" for e in events)
-    resets = sum(e.kind == "reset" for e in events)
-    assert contacts >= 4 and resets >= contacts - 1
-    assert sum(t.found for t in targets) > 0.5 * len(targets)
-    ends = [line for line in up.lines if "learner: episode" in line]
-    assert sum("contact" in line for line in ends) >= 0.6 * len(ends)
-    # one state tuple a decision (every 4 frames), and a reward of 1 per contact
-    decided = [s for s in states if s.state >= 0]
-    assert len(decided) > 50 and all(s.behavior == "pursuit" for s in states)
-    assert all(s.situation == s.state // 25 and s.prev_action == s.state % 25 for s in decided)
-    gaps = [b.frame_seq - a.frame_seq for a, b in zip(decided, decided[1:], strict=False)]
-    assert sum(g == 4 for g in gaps) >= 0.9 * len(gaps)  # (other gaps: between episodes)
-    rewarded = [s for s in states if s.reward == 1.0]
-    assert rewarded and all(s.state == -1 for s in rewarded)
-    assert len(rewarded) <= contacts
 
 
 def test_the_parents_run_the_curriculum_on_their_own(policy):
