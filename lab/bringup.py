@@ -49,14 +49,19 @@ class Sizes:
     bus_rooms: int = 2
     geometric_rooms: int = 100  # the geometric world, with the planner beside it
     youth_frames: int = 900  # a youth episode's frames before it times out (the policy's)
+    heldout_rooms: int = 12  # youth through pixels on rooms never tuned on (HELDOUT_SEED...)
     study_seeds: int = 1  # the LEM study: seeds per task size and method
     study_budget: int = 2_000_000
 
 
+# youth's held-out rooms: seeds from here on were never looked at while the project was tuned
+# (its development rooms are 100 + seed onwards); they are the README's youth headline
+HELDOUT_SEED = 1000
+
 FULL = Sizes()
 QUICK = Sizes(babble_frames=900, pursuit_steps=300_000, avoid_steps=200_000, detour_episodes=30,
               pixel_episodes=2, bus_episodes=1, youth_rooms=1, bus_rooms=1, geometric_rooms=10,
-              youth_frames=450,
+              youth_frames=450, heldout_rooms=1,
               study_seeds=1,
               study_budget=300_000)
 
@@ -231,12 +236,18 @@ def youth(run: Run) -> dict:
     geo = yr.evaluate_youth(policy, s.geometric_rooms, run.env("youth"), seed, "geometric", model,
                             planner=True)
     _did(run, "eval youth (geometric)", geo.numbers())
+    held = yr.evaluate_youth(policy, s.heldout_rooms, run.env("youth"), HELDOUT_SEED + run.seed,
+                             "pixels", model, baseline=False, learned=False)
+    _did(run, "eval youth (pixels, held-out rooms)", held.numbers())
     out = {k: v for k, v in px.numbers().items() if not k.startswith("learned_")}
     g = geo.numbers()  # the learned detour: the geometric rooms'
     out.update({f"geometric_{k}": g[k]
                 for k in ("success", "collisions", "paper_success", "pursuit_only_success",
                           "learned_success", "learned_collisions")})
     out["planner_success"] = float(geo.planner.success.mean())
+    h = held.numbers()
+    out.update(heldout_success=h["success"], heldout_collisions=h["collisions"],
+               heldout_rooms=s.heldout_rooms)
     b = bus.numbers()
     out.update(bus_success=b["success"], bus_collisions=b["collisions"],
                bus_episodes=s.bus_rooms,

@@ -56,8 +56,11 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("avoid", "tracking_success", "obstacle tracking learned as pursuit (§4.3(b))", ""),
     ("avoid", "detour_top_grade", "the hardest grade of rooms the learned detour reached "
      "(the parents grade by the blocker's offset, 0-4)", ""),
-    ("youth", "success", "through pixels: contact with no collision in the episode, the "
-     "committed detour over the obstacle memory (§5, Fig. 13)", ">= 0.50"),
+    ("youth", "heldout_success", "through pixels on rooms never tuned on (seeds 1000 + the "
+     "run's seed onwards): contact with no collision, the headline", ">= 0.85"),
+    ("youth", "heldout_collisions", "the same rooms: episodes with a collision", "<= 0.05"),
+    ("youth", "success", "through pixels on the development rooms: contact with no collision "
+     "in the episode, the committed detour over the obstacle memory (§5, Fig. 13)", ">= 0.50"),
     ("youth", "contacts", "through pixels: any contact", ""),
     ("youth", "collisions", "through pixels: episodes with a collision", "<= 0.15"),
     ("youth", "paper_success", "the paper's rule (§4.3(b) clusters, §5 box width), same rooms",

@@ -331,7 +331,8 @@ def cmd_bringup(args: argparse.Namespace) -> int:
                         ("childhood", ("pixels_success", "bus_success", "lem_speedup",
                                        "lem_speedup_hardest")),
                         ("avoid", ("tracking_success",)),
-                        ("youth", ("success", "contacts", "collisions", "paper_success",
+                        ("youth", ("heldout_success", "heldout_collisions", "success",
+                                   "contacts", "collisions", "paper_success",
                                    "pursuit_only_success", "geometric_success",
                                    "geometric_collisions", "geometric_learned_success",
                                    "planner_success", "bus_success"))):

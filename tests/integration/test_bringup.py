@@ -47,6 +47,11 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
     # the learned detour was trained into youth.npz and measured beside the designed one
     assert 0 <= numbers["avoid"]["detour_top_grade"] <= 4
     assert 0 <= numbers["youth"]["geometric_learned_success"] <= 1
+    # youth's headline: rooms never tuned on, reported apart from the development rooms
+    assert numbers["youth"]["heldout_rooms"] == 1
+    assert 0 <= numbers["youth"]["heldout_success"] <= numbers["youth"]["heldout_rooms"]
+    youth_line = next(ln for ln in r.stdout.splitlines() if ln.startswith("BRINGUP stage=youth"))
+    assert youth_line.split()[2].startswith("heldout_success=")
     page = (out / "report.html").read_text()
     from roboinfant.lab import report
     for name, _caption in report.FIGURES:
