@@ -119,3 +119,25 @@ def test_the_recorders_flags_make_a_black_box_or_refuse_in_one_line(tmp_path):
                       ({"snapshot": 2.0, "snapshot_mb": 0.5}, "--snapshot-mb in 1..65536")):
         with pytest.raises(ValueError, match=says):
             RecorderConfig(output=str(tmp_path / "x.mcap"), **bad).validate()
+
+
+def test_a_snapshot_is_written_in_the_writers_turn_and_refused_without_a_black_box(tmp_path):
+    import queue
+    import threading
+
+    from roboinfant.recording.recorder import Pause, drain, snapshot
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+    plain = record.RecordingWriter(str(tmp_path / "plain.mcap"))
+    reply = snapshot(inbox, plain, Pause(inbox, EVENTS, plain), timeout=1.0)
+    assert not reply.ok and "--snapshot" in reply.error
+    plain.close()
+    box = BlackBox(str(tmp_path / "w.mcap"), seconds=5.0, max_bytes=10**9)
+    for k in range(10):
+        inbox.put((FRAMES, _frame(k), 10 * S + k * S // FPS))
+    writer = threading.Thread(target=drain, args=(inbox, box, 0.5))
+    writer.start()
+    reply = snapshot(inbox, box, Pause(inbox, EVENTS, box), timeout=10.0)
+    inbox.put(None)
+    writer.join()
+    assert reply.ok and reply.file == str(tmp_path / "w.snapshot-0000.mcap")
+    assert _frames_of(reply.file) == list(range(10))  # everything queued before the question
