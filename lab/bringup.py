@@ -248,6 +248,8 @@ def youth(run: Run) -> dict:
     h = held.numbers()
     out.update(heldout_success=h["success"], heldout_collisions=h["collisions"],
                heldout_rooms=s.heldout_rooms)
+    out.update({f"heldout_failed_{k}": float(v)  # how the held-out rooms that failed failed
+                for k, v in yr.failures(held.outcomes["youth"]).items()})
     b = bus.numbers()
     out.update(bus_success=b["success"], bus_collisions=b["collisions"],
                bus_episodes=s.bus_rooms,

@@ -213,6 +213,35 @@ class YouthEval:
         return d
 
 
+FAILURES = ("collided", "detour_never_ends", "circling", "wandering")
+TAIL = 50  # decisions (200 frames) at an episode's end that say how it failed
+
+
+def failure(o, i: int, tail: int = TAIL, radius: float = 0.3) -> str | None:
+    """How episode ``i`` of an Outcome failed (None: it succeeded): ``collided``; else a
+    timeout whose last ``tail`` decisions had avoidance in control most of the time
+    (``detour_never_ends``), stayed within ``radius`` m of their centre (``circling``: turning
+    in place or round a small loop), or went elsewhere without reaching the ball
+    (``wandering``). Evaluation only: it reads the true path."""
+    if o.contact[i] and not o.collided[i]:
+        return None
+    if o.collided[i]:
+        return "collided"
+    held = list(o.active[i])[-tail:] if o.active is not None else []
+    if held and sum(held) >= 0.6 * len(held):
+        return "detour_never_ends"
+    path = np.asarray(o.paths[i][-tail:], float).reshape(-1, 2)
+    if len(path) and np.hypot(*(path - path.mean(axis=0)).T).max() <= radius:
+        return "circling"
+    return "wandering"
+
+
+def failures(o) -> dict[str, int]:
+    """Each failure class's count over an Outcome's episodes (``failure``)."""
+    found = [failure(o, i) for i in range(len(o.steps))]
+    return {k: sum(f == k for f in found) for k in FAILURES}
+
+
 def counted(o) -> dict[str, float]:
     """One mode's numbers: success (a contact in an episode with no collision), contacts,
     collisions and the median frames of the successes."""

@@ -112,6 +112,10 @@ def cmd_eval_youth(args: argparse.Namespace) -> int:
     seeds = ev.seeds
     print(f"({args.episodes} seeded rooms of {args.env}, seeds {seeds[0]}..{seeds[-1]}, "
           f"{ev.seconds:.0f} s)")
+    youth_o = ev.outcomes["youth"]
+    if youth_o.paths and any(youth_o.paths):  # through pixels or the geometric world
+        print("FAILURES " + " ".join(f"{k}={v}" for k, v in youth_runs.failures(youth_o).items())
+              + f" episodes={args.episodes} world={world}")
     print(f"YOUTH {numbers_line(ev.numbers())} episodes={args.episodes} world={world}")
     if args.reference:
         print(f"YOUTH_REFERENCE {numbers_line(youth_runs.counted(ev.outcomes['reference']))} "

@@ -29,3 +29,25 @@ def test_a_success_is_a_contact_without_a_collision_and_missing_yardsticks_say_n
                                             "median_frames=120")
     none = outcome([0, 0], [1, 0], [400, 400])
     assert numbers_line(counted(none)).endswith("median_frames=nan")
+
+
+def test_each_failure_is_put_in_its_class():
+    """A success has none; a collision is that; a timeout whose last decisions were mostly the
+    detour's is a detour that never ends; one that stayed within 0.3 m circled; else it
+    wandered."""
+    import numpy as np
+
+    from roboinfant.lab.youth_runs import failure, failures
+    from roboinfant.learner.youth import Outcome
+    line = [(0.02 * k, 0.0) for k in range(60)]
+    ring = [(0.1 * np.cos(k), 0.1 * np.sin(k)) for k in range(60)]
+    o = Outcome(contact=np.array([True, True, False, False, False, False]),
+                collided=np.array([False, True, False, False, False, False]),
+                steps=np.full(6, 900), avoid_share=0.0,
+                paths=[line, line, line, ring, line, line],
+                active=[[False] * 60, [False] * 60, [True] * 60, [False] * 60,
+                        [True] * 20 + [False] * 40, [False] * 35 + [True] * 25])
+    assert [failure(o, i) for i in range(6)] == [None, "collided", "detour_never_ends",
+                                                "circling", "wandering", "wandering"]
+    assert failures(o) == {"collided": 1, "detour_never_ends": 1, "circling": 1,
+                           "wandering": 2}
