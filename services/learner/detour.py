@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roboinfant.runtime.config import doc
-from roboinfant.science.actions import N_ACTIONS
+from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.science.drawing import DRAWING
 from roboinfant.science.egomotion import FloorGeometry, carry
 from roboinfant.science.obstacle_memory import LAG_GAIN, sighting
@@ -132,7 +132,18 @@ class Detour:
             self.around = xy[k]
             self.side = -1 if across[k] > 0 else 1  # pass on the side away from its offset
         k = self._find(xy)
-        return self.act(xy[k], float(clear[k]), pred, gap), True
+        action = self.act(xy[k], float(clear[k]), pred, gap)
+        if action == STOP_ACTION and len(xy) > 1:
+            # the way round it is blocked by another remembered obstacle (every action that
+            # moves would touch one): go round the nearest of those first
+            touched = np.flatnonzero((gap < cfg.touch).any(axis=0))
+            others = [j for j in touched if j != k]
+            if others:
+                j = int(min(others, key=lambda j: np.hypot(*xy[j])))
+                self.around = xy[j]
+                self.side = -1 if across[j] > 0 else 1
+                action = self.act(xy[j], float(clear[j]), pred, gap)
+        return action, True
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
         """The action while going round the obstacle at ``around`` (robot frame) with clearance

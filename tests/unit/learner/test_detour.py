@@ -6,6 +6,7 @@ import pytest
 
 from roboinfant.learner.detour import Detour, DetourConfig
 from roboinfant.science import egomotion
+from roboinfant.science.actions import STOP_ACTION
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +43,20 @@ def test_an_obstacle_in_the_way_is_passed_on_the_far_side_and_the_side_is_kept(g
     assert active and d.side == -1
     mem3 = np.array([[-0.3, 1.3, 0.2, 60]], float)  # behind the axle: control goes back
     assert d.decide(mem3, np.zeros(2), False, 0, 0, 0, 10) == (10, False)
+
+
+def test_a_way_round_blocked_by_a_second_obstacle_goes_round_that_one_first(geometry):
+    """Seen in development room 100 through pixels: committed to an obstacle ahead-left, the
+    robot's tangent pointed straight at a second obstacle just ahead, every action that moves
+    would touch it, and it stood still for 800 frames. It now goes round the nearer one."""
+    d = Detour(DetourConfig(), geometry)
+    u, v, size = _ball_px(geometry, 2.47, 1.61)
+    mem = np.array([[1.88, 1.14, 0.11, 0], [1.14, -0.01, 0.14, 0]], float)
+    d.around, d.side = np.array([1.88, 1.14]), -1
+    d.target, d.ball_r = np.array([2.47, 1.61]), 0.16
+    a, active = d.decide(mem, np.zeros(2), True, u, v, size, 15)
+    assert active and a != STOP_ACTION  # it moves
+    assert np.allclose(d.around, [1.14, -0.01])  # round the one in its way first
 
 
 def test_the_ball_itself_is_no_obstacle(geometry):
