@@ -24,6 +24,12 @@ def wheel_table(motor: MotorConfig | None = None) -> np.ndarray:
     return np.array([wheel_velocities(m, a) for a in range(pursuit.N_ACTIONS)])
 
 
+def true_body(environment: envs.Environment) -> WorldBody:
+    """The environment's true body (its ``[body]``, or today's) moving by the motor's map: an
+    evaluation's geometric world and the planner's, never a trainer's."""
+    return WorldBody.truth(environment.body, wheel_table(), f"environment {environment.name}")
+
+
 def geometric_maker(cfg: PursuitConfig, env: str = "target", noise: float | None = None,
                     seed: int = 0, body: WorldBody | None = None
                     ) -> Callable[[int], GeometricWorld]:
@@ -34,7 +40,7 @@ def geometric_maker(cfg: PursuitConfig, env: str = "target", noise: float | None
     spec = environment.target_spec()
     if spec is None:
         raise ValueError(f"environment {env!r} has no target")
-    moves = body or WorldBody.truth(environment.body, wheel_table(), f"environment {env}")
+    moves = body or true_body(environment)
     return lambda n: moves.world(n, target=spec,
                                  noise_px=cfg.noise_px if noise is None else noise, seed=seed)
 

@@ -15,13 +15,13 @@ def geometric_youth(env: str, body: WorldBody | None = None, noise_px: float = 0
     grade, in the parents' graded youth rooms of that grade, ``layouts.graded``), moving and
     seeing by ``body``: a trainer's is the robot's model of itself (``self_model``); None, an
     evaluation's and the planner's, is the environment's true body."""
-    from roboinfant.lab.childhood import wheel_table
+    from roboinfant.lab.childhood import true_body
     from roboinfant.world_sim import layouts
     environment = envs.load(env)
     spec = environment.target_spec()
     if spec is None:
         raise ValueError(f"environment {env!r} has no target")
-    moves = body or WorldBody.truth(environment.body, wheel_table(), f"environment {env}")
+    moves = body or true_body(environment)
 
     def make(seeds: list[int], grade: int | None = None) -> GeometricWorld:
         rooms = [layouts.draw(environment, s) if grade is None

@@ -73,7 +73,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     for key, s in sorted(stats.items()):
         print(f"{key:<34} {s.type:<18} {s.count:>7} {s.rate:>8.1f} {s.size / 1e6:>8.2f} "
               f"{sum(s.seqs.lost.values()):>5} {sum(s.seqs.restarts.values()):>8}")
-    paused = record.gaps(args.file)
+    paused = rec.gaps
     if paused:
         print(f"gaps: {len(paused)} (the recording paused)  " + "  ".join(
             f"at {(g.paused_ns - first) / 1e9:.2f} s for "

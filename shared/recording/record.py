@@ -208,6 +208,7 @@ class Recording:
     damage: list[salvage.Damage] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)  # a split set's lines (``parts``)
     parts: list[Recording] = field(default_factory=list)  # a split set's files, as read
+    gaps: list[Gap] = field(default_factory=list)  # where it was paused (``info`` reads them)
 
     def damaged(self, offset: int, exc: BaseException) -> None:
         """Note that the record at ``offset`` could not be read, and why."""
@@ -594,7 +595,8 @@ def info(path: str) -> tuple[Recording, dict[str, StreamInfo]]:
     each stream's sequence afresh (the gap is no loss)."""
     rec = Recording(path)
     stats: dict[str, StreamInfo] = {}
-    paused = [g.paused_ns for g in gaps(path)]  # the index's recorder/event, or a scan
+    rec.gaps = gaps(path)  # the index's recorder/event, or a scan
+    paused = [g.paused_ns for g in rec.gaps]
     for ch, m in scan(path, None, rec):
         s = stats.get(ch.topic)
         if s is not None and any(s.last_ns < t < m.log_time for t in paused):

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import sys
 import threading
-import time
 from collections.abc import Callable
 from typing import TextIO
 
@@ -200,7 +199,6 @@ def show_every(steering: Steering, stop: threading.Event, period: float = 0.25) 
     """Redraw the status line while the replay runs."""
     while not stop.wait(period):
         steering.show()
-    time.sleep(0)
 
 
 def answer(steering: Steering, name: str, payload: bytes) -> bytes:

@@ -238,6 +238,16 @@ def test_replay_options_do_what_they_say(recording):
         router.close()
 
 
+def _recorder_ready(watch: liveliness.Liveliness, p: subprocess.Popen) -> None:
+    """Wait until the recorder ``p``'s token (its pid in it) is on the bus: it has
+    subscribed."""
+    deadline = time.monotonic() + 60
+    while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
+                  for k in watch.keys_of("recorder")):
+        assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
+        time.sleep(0.02)
+
+
 def test_record_options_do_what_they_say(recording, tmp_path):
     """`record --streams` keeps only those streams; a file already there is never written over
     (the recording goes to NAME.1.mcap) unless `--overwrite`; each time every message the
@@ -253,12 +263,8 @@ def test_record_options_do_what_they_say(recording, tmp_path):
         messages the replay sent)."""
         p = subprocess.Popen(CLI + ["record", "-o", str(out), *flags, "--connect", endpoint],
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        try:  # ready once its token (its pid in it) is on the bus: it has subscribed
-            deadline = time.monotonic() + 60
-            while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
-                          for k in watch.keys_of("recorder")):
-                assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
-                time.sleep(0.02)
+        try:
+            _recorder_ready(watch, p)
             r = subprocess.run(CLI + ["replay", recording, "--fast", "--end", "0.5", "--streams",
                                       "camera/frame", "motor/wheels", "--connect", endpoint],
                                capture_output=True, text=True, timeout=120)
@@ -320,11 +326,7 @@ def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path)
         assert r.returncode == 0, r.stderr
         return int(r.stdout.split("replayed ")[1].split()[0])
     try:
-        deadline = time.monotonic() + 60
-        while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
-                      for k in watch.keys_of("recorder")):
-            assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
-            time.sleep(0.02)
+        _recorder_ready(watch, p)
         traffic()  # paused from the start: none of it
         r = call("recorder/resume")
         assert r.returncode == 0 and json.loads(r.stdout)["ok"], r.stdout + r.stderr
@@ -545,11 +547,7 @@ def test_the_black_box_stays_within_its_megabytes_at_full_rate(recording, tmp_pa
                                 "--connect", endpoint],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        deadline = time.monotonic() + 60
-        while not any((liveliness.token_where(k) or ("", -1))[1] == p.pid
-                      for k in watch.keys_of("recorder")):
-            assert time.monotonic() < deadline and p.poll() is None, "no recorder token"
-            time.sleep(0.02)
+        _recorder_ready(watch, p)
         r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
                                   "--connect", endpoint], capture_output=True, text=True,
                            timeout=120)
