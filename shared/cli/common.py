@@ -4,7 +4,6 @@ messages."""
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import queue
@@ -26,13 +25,24 @@ def interruptible(stop: threading.Event) -> StopSignals:
     return StopSignals(lambda _signum: stop.set()).start()
 
 
-def open_client(args: argparse.Namespace, identity: str = "observer",
-                shared_memory: bool = True):
-    """A zenoh session as the command's flags say; ``shared_memory`` off for a command that
-    exits right after it has sent (``bus.BusConfig.shared_memory``)."""
+def open_client(args: argparse.Namespace, identity: str = "observer"):
+    """A zenoh session as the command's flags say."""
     try:
-        cfg = bus.bus_config_from_args(args, identity=identity)
-        return bus.open_session(dataclasses.replace(cfg, shared_memory=shared_memory))
+        return bus.open_session(bus.bus_config_from_args(args, identity=identity))
+    except (ValueError, ConnectionError) as exc:
+        raise CliError(str(exc)) from None
+
+
+def open_sender(args: argparse.Namespace, identity: str):
+    """A session for a command that sends (``replay``, ``pub``), and its shared-memory pool
+    (``shm.SharedPool``; None: off by --no-shm or the config, or /dev/shm unusable, said in
+    one line on stderr). Before it exits the command waits for ``pool.released``: its
+    buffers die with it."""
+    def warn(text: str) -> None:
+        print(f"roboinfant: {text}", file=sys.stderr)
+    try:
+        cfg, pool = bus.open_pool(bus.bus_config_from_args(args, identity=identity), warn)
+        return bus.open_session(cfg), pool
     except (ValueError, ConnectionError) as exc:
         raise CliError(str(exc)) from None
 

@@ -14,6 +14,7 @@ from roboinfant.cli.common import (
     add_print_flags,
     collect,
     open_client,
+    open_sender,
     stream_key,
     typed,
 )
@@ -139,14 +140,17 @@ def cmd_pub(args: argparse.Namespace) -> int:
         raise CliError(f"unknown stream {args.stream!r}; see `roboinfant topics --all`")
     row = topics.lookup(args.stream)
     msg = typed(args.stream, args.message, row.msg)
-    session = open_client(args, identity="replay", shared_memory=False)
+    session, pool = open_sender(args, identity="replay")
     try:
         pub = session.declare_publisher(topics.key(args.stream, args.robot))
         for i in range(args.count):
-            pub.put(msgs.encode(msg, seq=i))
+            data = msgs.encode(msg, seq=i)
+            pub.put(data if pool is None else pool.payload(data))
             if i + 1 < args.count:
                 time.sleep(1.0 / args.rate)  # the asked-for rate, not a readiness wait
         bus.drain(session, args.robot)
+        if pool is not None:
+            pool.released(30.0)  # its buffers die with it
         pub.undeclare()
     finally:
         session.close()

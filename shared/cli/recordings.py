@@ -15,7 +15,7 @@ from roboinfant.cli.common import (
     add_print_flags,
     existing_file,
     interruptible,
-    open_client,
+    open_sender,
 )
 from roboinfant.cli.errors import at_least, positive, stream_name
 from roboinfant.messages import msgs, topics
@@ -120,7 +120,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     keys = sys.stdin.isatty() and not args.no_keys
     steering = steer.Steering(args.rate, paused=args.paused,
                               status=sys.stderr if keys else None)
-    session = open_client(args, identity="replay", shared_memory=False)
+    session, pool = open_sender(args, identity="replay")
     stop_signals = interruptible(stop)
     total, span = 0, 0.0
     asked = [session.declare_queryable(
@@ -136,7 +136,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     try:
         while True:
             try:
-                sent, problem, span = replay.replay(session, plan, stop, steering)
+                sent, problem, span = replay.replay(session, plan, stop, steering, pool)
             except record.RecordingError as exc:
                 raise CliError(str(exc)) from None
             total += sent
@@ -149,6 +149,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
         # the last puts may still sit in this session's send queue (behind a slow subscriber)
         if not bus.drain(session, args.robot):
             print("roboinfant replay: the bus did not take the last messages within 30 s; "
+                  "some may be lost", file=sys.stderr)
+        # and in a subscriber's queue, in this process's shared memory, which dies with it
+        if pool is not None and not pool.released(30.0):
+            print("roboinfant replay: subscribers still held its last messages after 30 s; "
                   "some may be lost", file=sys.stderr)
         stop.set()
         for t in threads:

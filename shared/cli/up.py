@@ -43,6 +43,9 @@ def add_up_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--certs", default=None, metavar="DIR",
                    help="certificate directory (roboinfant certs): mutual TLS and access "
                         "control (default: the graph's [bus] certs)")
+    p.add_argument("--no-shm", dest="no_shm", action="store_true",
+                   help="send large messages between this host's processes over the network, "
+                        "not through shared memory (/dev/shm)")
     p.add_argument("--insecure", action="store_true",
                    help="listen beyond the loopback without certificates")
     p.add_argument("--service-mode", choices=("peer", "client"), default=None,
@@ -216,7 +219,8 @@ def cmd_up(args: argparse.Namespace) -> int:
                             everyone=tuple(s.name for s in whole.services), host=host,
                             certs=os.path.abspath(certs) if certs else None,
                             peers=None if mode is None else mode == "peer",
-                            standby_after=None if args.no_standby else args.standby_after)
+                            standby_after=None if args.no_standby else args.standby_after,
+                            shared_memory=not args.no_shm)
     except ValueError as exc:
         raise CliError(f"--service-mode peer: {exc}") from None
     monitors: list[Monitor] = []

@@ -8,6 +8,7 @@ import threading
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import zenoh
 
@@ -71,9 +72,10 @@ def stand_in(session: zenoh.Session, plan: ReplayPlan) -> list:
 
 
 def replay(session: zenoh.Session, plan: ReplayPlan, stop: threading.Event,
-           steer: Steering | None = None) -> tuple[int, str | None, float]:
+           steer: Steering | None = None, pool: Any = None) -> tuple[int, str | None, float]:
     """Publish the plan's messages once, as ``steer`` says (paused, a step, a seek, the
-    rate: a terminal's keys or the bus's replay/* queries); (messages sent, problem reading the
+    rate: a terminal's keys or the bus's replay/* queries), large ones from ``pool``'s shared
+    memory (``shm.SharedPool``; None: the network way); (messages sent, problem reading the
     file or None, the seconds of the timeline it followed: the recorded time, less the pauses
     with ``skip_gaps``)."""
     skip = left_out(plan.replace, plan.robot)
@@ -119,7 +121,8 @@ def replay(session: zenoh.Session, plan: ReplayPlan, stop: threading.Event,
                 if pub is None:
                     pub = pubs[ch.topic] = session.declare_publisher(
                         ch.topic, congestion_control=zenoh.CongestionControl.BLOCK)
-                pub.put(m.data, source_info=zenoh.SourceInfo(pub.id, sent & 0xFFFFFFFF))
+                pub.put(m.data if pool is None else pool.payload(m.data),
+                        source_info=zenoh.SourceInfo(pub.id, sent & 0xFFFFFFFF))
                 sent += 1
                 span = rel - plan.start
                 steer.at(rel)

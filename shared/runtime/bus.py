@@ -53,9 +53,9 @@ class BusConfig:
     multicast: bool = False
     certs: str | None = None  # certificate directory: mutual TLS (and ACL at the router)
     identity: str = ""  # whose certificate (a service's name, router, or a tool's)
-    # zenoh's shared memory for large payloads: off for a process that exits right after its
-    # last put (a replay), whose messages die with it where they still wait in a subscriber's
-    # queue (the buffers are the sender's)
+    # large payloads through shared memory on one host (``shm``): off with --no-shm, with a
+    # zenoh config file whose transport/shared_memory/enabled is false, or where /dev/shm
+    # cannot hold a pool
     shared_memory: bool = True
 
     def validate(self) -> None:
@@ -93,6 +93,9 @@ def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("-c", "--zenoh-config", default=None,
                    help="zenoh JSON5 config file (default: $ZENOH_CONFIG if set)")
     g.add_argument("--multicast", action="store_true", help="enable multicast scouting")
+    g.add_argument("--no-shm", dest="no_shm", action="store_true",
+                   help="send large messages over the network, not through shared memory "
+                        "(default: through /dev/shm on one host)")
     g.add_argument("--certs", default=None, metavar="DIR",
                    help="certificate directory (roboinfant certs): mutual TLS on tls/ "
                         "endpoints (default: $ROBOINFANT_CERTS if set)")
@@ -111,7 +114,7 @@ def bus_config_from_args(args: argparse.Namespace, identity: str = "") -> BusCon
         connect = ("tls/" + DEFAULT_ENDPOINT.split("/", 1)[1],)
     cfg = BusConfig(robot=args.robot, mode=mode, connect=connect, listen=tuple(args.listen),
                     zenoh_config=zconf, multicast=args.multicast, certs=certs,
-                    identity=identity)
+                    identity=identity, shared_memory=not getattr(args, "no_shm", False))
     cfg.validate()
     return cfg
 
@@ -129,6 +132,8 @@ def config_settings(cfg: BusConfig) -> list[tuple[str, Any]]:
         out.append(("scouting/multicast/enabled", False))
     if not cfg.shared_memory:
         out.append(("transport/shared_memory/enabled", False))
+    else:  # the node's own pool carries large payloads (``shm``), not a second one of zenoh's
+        out.append(("transport/shared_memory/transport_optimization/enabled", False))
     if cfg.certs:
         from roboinfant.runtime import security
         ident = cfg.identity or "observer"
@@ -171,6 +176,33 @@ def zenoh_config(cfg: BusConfig) -> zenoh.Config:
     for path, value in config_settings(cfg):
         conf.insert_json5(path, json.dumps(value))
     return conf
+
+
+def shared_memory_wanted(cfg: BusConfig) -> bool:
+    """Whether ``cfg`` asks for shared memory: not turned off by --no-shm nor by its zenoh
+    config file (``transport/shared_memory/enabled: false``)."""
+    if not cfg.shared_memory:
+        return False
+    if cfg.zenoh_config:
+        try:
+            on = read_config_file(cfg.zenoh_config).get_json("transport/shared_memory/enabled")
+        except (ValueError, zenoh.ZError):
+            return True  # validate() names what is wrong with the file
+        return json.loads(on) is not False
+    return True
+
+
+def open_pool(cfg: BusConfig, warn: Callable[[str], None]) -> tuple[BusConfig, Any]:
+    """``cfg`` and its sender's shared-memory pool (``shm.SharedPool``; None: the network
+    way). Where the pool cannot be had (``/dev/shm`` missing or too small) ``warn`` gets one
+    line and the session is opened without shared memory."""
+    from roboinfant.runtime import shm
+    pool, problem = shm.open_pool(shared_memory_wanted(cfg))
+    if problem is not None:
+        warn(f"shared memory off: {problem}; large messages go over the network")
+    if pool is None and cfg.shared_memory:
+        cfg = dataclasses.replace(cfg, shared_memory=False)
+    return cfg, pool
 
 
 def open_session(cfg: BusConfig) -> zenoh.Session:
@@ -257,13 +289,15 @@ class Publisher:
         self._pub = node.session.declare_publisher(topics.key(stream.name, node.robot),
                                                    congestion_control=cc)
         self._id = self._pub.id  # what its messages' source info names
+        self._pool = node.pool
         self.seq = 0
 
     def put(self, msg: msgs.Message) -> msgs.Message:
         """Publish a message, its ``seq`` on the wire replaced by this publisher's counter."""
         if not isinstance(msg, self.stream.msg):
             raise TypeError(f"{self.stream.name} carries {self.stream.msg.TYPE}, not {msg.TYPE}")
-        self._pub.put(msgs.encode(msg, seq=self.seq),
+        data = msgs.encode(msg, seq=self.seq)
+        self._pub.put(data if self._pool is None else self._pool.payload(data),
                       source_info=zenoh.SourceInfo(self._id, self.seq & 0xFFFFFFFF))
         self.seq += 1
         self.node.published[self.stream.name] += 1
@@ -277,6 +311,7 @@ class Node:
     """One service on the bus: session, subscriptions handled on one thread, token, health."""
 
     CLOSE_WAIT = 2.0  # seconds close waits for a handler that is running
+    RELEASE_WAIT = 0.5  # seconds close waits for subscribers to let go of its buffers
 
     def __init__(self, service: str, cfg: BusConfig, health_period: float = 1.0) -> None:
         self.service, self.cfg, self.robot = service, cfg, cfg.robot
@@ -286,6 +321,7 @@ class Node:
         self.received: Counter[str] = Counter()
         self.published: Counter[str] = Counter()
         self.rejected: Counter[str] = Counter()
+        self.shared: Counter[str] = Counter()  # of received: those that came in shared memory
         self.sim_time = 0.0
         self.stop_event = threading.Event()
         self._lock = threading.RLock()
@@ -293,6 +329,7 @@ class Node:
         self._entities: list[Any] = []
         self._started = time.monotonic()
         self.session: zenoh.Session | None = None
+        self.pool: Any = None  # its shared-memory pool (``shm.SharedPool``), once open
         self.where = (socket.gethostname(), os.getpid())  # this instance, in its token
         self.replaced = False  # stopped because another instance took over
         self.finished = False  # stopped because its work is done (service.EXIT_FINISHED)
@@ -311,6 +348,7 @@ class Node:
     def __enter__(self) -> Node:
         if not self.cfg.identity:  # on a secured bus a service shows its own certificate
             self.cfg = dataclasses.replace(self.cfg, identity=self.service)
+        self.cfg, self.pool = open_pool(self.cfg, self.log.warning)
         self.session = open_session(self.cfg)
         self.zid = str(self.session.zid())
         self._live = Liveliness(self.session, self.robot)
@@ -335,6 +373,11 @@ class Node:
         # not keep the node from closing); later ones see the stop and return
         if self._lock.acquire(timeout=self.CLOSE_WAIT):
             self._lock.release()
+        if self.pool is not None and self.pool.sent:
+            # what it sent last may still wait in a subscriber's queue: its buffers die with
+            # this process (up to RELEASE_WAIT: a reader that was killed holds on until
+            # zenoh's watchdog lets go, and `up` gives a service 2.5 s to stop)
+            self.pool.released(self.RELEASE_WAIT)
         if self.session is not None:
             for ent in reversed(self._entities):
                 try:
@@ -344,6 +387,7 @@ class Node:
             self._entities.clear()
             self.session.close()
             self.session = None
+        self.pool = None
         if self._signals is not None:
             self._signals.close()
             self._signals = None
@@ -397,7 +441,7 @@ class Node:
         self._handlers[stream] = (row.msg, handler)
         # what every sample touches, bound once: this runs once per message, on a thread that
         # has just woken, so each look-up saved is one less cache miss (see README, speed)
-        lock, stop, live = self._lock, self.stop_event, self._live
+        lock, stop, live, shared = self._lock, self.stop_event, self._live, self.shared
 
         def _on_sample(sample: zenoh.Sample, _s: str = stream, _by: str = row.publisher,
                        _cls: type[msgs.Message] = row.msg, _h: Handler = handler) -> None:
@@ -412,6 +456,8 @@ class Node:
                     return
                 if self._repeated((zid, sid.eid), sn, _s):
                     return
+                if sample.payload.as_shm() is not None:
+                    shared[_s] += 1
                 if ((self._parked and self._waits(zid, _by))
                         or not live.speaks_for(_by, zid)):
                     self._park(zid, _s, sample.payload.to_bytes())

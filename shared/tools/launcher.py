@@ -26,7 +26,7 @@ from typing import IO
 import zenoh
 
 from roboinfant.messages import topics
-from roboinfant.runtime import bus, liveliness
+from roboinfant.runtime import bus, liveliness, shm
 from roboinfant.runtime.service import (
     EXIT_CONFIG,
     EXIT_DISMISSED,
@@ -100,7 +100,8 @@ class Launcher:
                  record: str | None = None, router: bool = True,
                  everyone: tuple[str, ...] | None = None, host: str | None = None,
                  zenoh_config: str | None = None, certs: str | None = None,
-                 peers: bool | None = None, standby_after: float | None = None) -> None:
+                 peers: bool | None = None, standby_after: float | None = None,
+                 shared_memory: bool = True) -> None:
         """``graph`` is this host's share; ``router``: run the embedded router listening on
         ``endpoint`` (else join the router there); ``everyone``: the services of the whole
         graph, on every host (a recording's world_sim waits for them all); ``peers``: the
@@ -108,8 +109,10 @@ class Launcher:
         runs the router and the bus is neither secured nor configured by a file);
         ``standby_after``: seconds after ready (and after a standby took over) before each
         service gets a warm standby to restart from (None: none; a short run never pays for
-        them)."""
+        them); ``shared_memory``: large messages through /dev/shm between this host's
+        processes (False: ``--no-shm`` for every one of them)."""
         self.graph, self.endpoint, self.robot = graph, endpoint, robot
+        self.shared_memory = shared_memory
         self.router, self.host, self.zenoh_config = router, host, zenoh_config
         self.certs = certs  # a secured bus: mutual TLS, the router enforcing access control
         if peers is None:
@@ -159,6 +162,8 @@ class Launcher:
             argv += ["--zenoh-config", self.zenoh_config]
         if self.certs:
             argv += ["--certs", self.certs]
+        if not self.shared_memory:
+            argv += ["--no-shm"]
         return argv + service_flags(self.graph, spec, seed, extra)
 
     @property
@@ -455,11 +460,11 @@ class Launcher:
         if self.router:
             cfg = bus.BusConfig(robot=self.robot, mode="router", listen=(self.endpoint,),
                                 zenoh_config=self.zenoh_config, certs=self.certs,
-                                identity="router")
+                                identity="router", shared_memory=self.shared_memory)
         else:
             cfg = bus.BusConfig(robot=self.robot, mode="client", connect=(self.endpoint,),
                                 zenoh_config=self.zenoh_config, certs=self.certs,
-                                identity="launcher")
+                                identity="launcher", shared_memory=self.shared_memory)
         where = f" on host {self.host}" if self.host else ""
         stop_signals = StopSignals(_stop).start()  # closed by the finally below
         try:
@@ -484,6 +489,11 @@ class Launcher:
             self.stop_children()
             if self.session is not None:
                 self.session.close()
+            # what a killed child held in /dev/shm (zenoh frees it only when the next process
+            # on this host starts its shared memory)
+            swept = shm.sweep()
+            if swept:
+                self.say(f"freed {len(swept)} shared-memory segments its processes left")
             stop_signals.close()
 
     def _run(self, duration: float | None, on_ready: Callable[[object], None] | None) -> int:
