@@ -287,6 +287,8 @@ class Health(Message):
     received: dict = _f("counts", "messages received per stream")
     published: dict = _f("counts", "messages published per stream")
     rejected: dict = _f("counts", "bad messages rejected per stream")
+    shared: dict = _f("counts", "of received, those that came through shared memory, per "
+                      "stream", factory=dict)
 
 
 @dataclass(frozen=True)

@@ -581,7 +581,7 @@ class Node:
         return msgs.Health(t=self.sim_time, seq=0, frame_seq=-1, service=self.service,
                            pid=os.getpid(), uptime=time.monotonic() - self._started,
                            received=dict(self.received), published=dict(self.published),
-                           rejected=dict(self.rejected))
+                           rejected=dict(self.rejected), shared=dict(self.shared))
 
     def _health_loop(self) -> None:
         while not self.stop_event.wait(self.health_period):

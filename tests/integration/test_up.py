@@ -12,7 +12,7 @@ import pytest
 
 from roboinfant.messages import topics
 from roboinfant.runtime import liveliness
-from tests.integration.harness import Collector, Up, alive, health_of
+from tests.integration.harness import Collector, Up, alive, cmdline, health_of
 
 SERVICES = topics.SERVICES
 
@@ -125,6 +125,9 @@ def test_robot_duration_monitor_and_no_standby_do_what_they_say():
         other = Collector(up.session(), ["camera/frame"], robot="r0")
         mine.wait(lambda m: len(m["motor/wheels"]) >= 20, timeout=60)
         health_of(up, "motor", lambda h: h.uptime > 3.0, timeout=60, robot="r7")
+        # on one host the frames reach the tracker through shared memory, by default
+        health_of(up, "tracker", lambda h: h.shared.get("camera/frame", 0) > 0, timeout=30,
+                  robot="r7")
         pids = {p for ps in up.pids().values() for p in ps}
         assert set(up.children()) == pids and len(pids) == len(SERVICES)
         assert up.proc.wait(timeout=60) == 0
@@ -136,6 +139,19 @@ def test_robot_duration_monitor_and_no_standby_do_what_they_say():
     assert ran >= 5.95, ran
     status = [ln for ln in up.lines if ln.startswith("── sim t=")]
     assert any(re.search(r"camera/frame [1-9]\d*/s", ln) for ln in status), status[-3:]
+
+
+def test_no_shm_reaches_every_service():
+    """``up --no-shm``: every service is started with it, and the frames reach the tracker
+    over the network, none through shared memory."""
+    with Up("--no-shm", "--duration", "30") as up:
+        h = health_of(up, "tracker", lambda h: h.received.get("camera/frame", 0) >= 100,
+                      timeout=60)
+        assert not h.shared, h.shared
+        for name, pids in up.pids().items():
+            for pid in pids:
+                assert b"--no-shm" in cmdline(pid), name
+        assert up.stop() == 0
 
 
 def test_ready_timeout_gives_up_on_services_not_alive_in_time():
