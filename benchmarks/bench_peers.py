@@ -1,18 +1,21 @@
-"""peer-dora-frame, peer-dora-64, bus-hop: ping-pong round trips between two processes.
+"""peer-dora-frame, peer-dora-vga, peer-dora-64, bus-hop: ping-pong round trips between two
+processes.
 
-Three ways, in one run, interleaved repeat by repeat:
+In one run, interleaved repeat by repeat:
 - roboinfant's bus as ``up`` runs it: an embedded router, two nodes that meet as zenoh peers
-  (world_sim's ``camera/frame`` out, tracker's ``tracker/flow`` back), typed and checked;
-- dora-rs: two Python nodes under ``dora run`` (no daemon to start), pyarrow uint8 arrays;
-- raw zenoh: the same Frame bytes through two plain peer sessions on the same router (bus-hop
-  compares like with like: the bus's own cost).
+  (world_sim's ``camera/frame`` out, tracker's ``tracker/flow`` back), typed and checked, with
+  shared memory (each node's pool, the default) and without it (``--no-shm``);
+- dora-rs: two Python nodes under ``dora run`` (no daemon to start), pyarrow uint8 arrays (dora
+  sends every message over 4 KB through shared memory);
+- raw zenoh: the same Frame bytes through two plain peer sessions on the same router, with a
+  shared-memory pool of their own and without shared memory (bus-hop compares like with like:
+  the bus's own cost; both are printed).
+Sizes: a 320x240 frame (76,800 B), a colour VGA frame's bytes (640x480x3 = 921,600 B) and 64 B.
 The ping sends each next ping from the handler of the last answer, as a service answers what it
-receives and as dora's ping node answers its pong in its event loop. Both bus ways also run as
-clients of the router (how ``up`` ran them before) and with the ping's main thread waiting for
-each answer (how this benchmark timed before: one more thread wake a trip), printed beside
-them. Each repeat times ROUNDS round trips after a warm-up and keeps the median; the line reports
-the median of the repeats. If dora-rs is not installed (``pip install -e '.[bench]'``, which
-``make bench`` does), its lines say so and are skipped.
+receives and as dora's ping node answers its pong in its event loop. Each repeat times ROUNDS
+round trips after a warm-up and keeps the median; the line reports the median of the repeats.
+If dora-rs is not installed (``pip install -e '.[bench]'``, which ``make bench`` does), its
+lines say so and are skipped.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from roboinfant.runtime import bus
 from tests.integration.harness import free_endpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SIZES = {"frame": 76_800, "64": 64}
+SIZES = {"frame": 76_800, "vga": 921_600, "64": 64}
 NODE = [sys.executable, "-m", "benchmarks.peers.ping_pong"]
 
 
@@ -41,15 +44,17 @@ def env() -> dict[str, str]:
             "PYTHONPATH": ROOT + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
-def bus_pair(kind: str, endpoint: str, size: int, rounds: int, mode: str = "peer",
-             wait: str = "chain") -> float:
+def bus_pair(kind: str, endpoint: str, size: int, rounds: int, transport: str = "shm",
+             mode: str = "peer", wait: str = "chain") -> float:
     """Median round trip, µs, of ``kind`` (ours or raw) between two processes, zenoh peers
     (as ``up`` runs its services) or clients of the router; each next ping sent from the
-    handler of the last answer (``wait`` ``main``: from the ping's main thread)."""
-    pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0", mode], env=env(),
-                            cwd=ROOT, stdout=subprocess.DEVNULL)
+    handler of the last answer (``wait`` ``main``: from the ping's main thread);
+    ``transport`` shm (large payloads from shared memory) or net (none)."""
+    pong = subprocess.Popen(NODE + [kind, "pong", endpoint, str(size), "0", mode, wait,
+                                    transport], env=env(), cwd=ROOT, stdout=subprocess.DEVNULL)
     try:
-        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds), mode, wait],
+        out = subprocess.run(NODE + [kind, "ping", endpoint, str(size), str(rounds), mode, wait,
+                                     transport],
                              env=env(), cwd=ROOT, capture_output=True, text=True, timeout=300,
                              check=True)
     finally:
@@ -110,35 +115,40 @@ def main(repeats: int = 5, rounds: int = 500) -> int:
     try:
         for _ in range(repeats):
             for name, size in SIZES.items():
-                res.setdefault(("ours", name), []).append(
-                    bus_pair("ours", endpoint, size, rounds))
-                res.setdefault(("raw", name), []).append(bus_pair("raw", endpoint, size, rounds))
-                for kind in ("ours", "raw"):  # through the router: how `up` ran them before
-                    res.setdefault((kind + "-client", name), []).append(
-                        bus_pair(kind, endpoint, size, rounds, "client"))
-                    # the main thread waiting for each answer: how this benchmark timed before
-                    res.setdefault((kind + "-main", name), []).append(
-                        bus_pair(kind, endpoint, size, rounds, "peer", "main"))
+                for kind in ("ours", "raw"):
+                    for transport in ("shm", "net"):
+                        res.setdefault((f"{kind}-{transport}", name), []).append(
+                            bus_pair(kind, endpoint, size, rounds, transport))
                 if dora:
                     res.setdefault(("dora", name), []).append(dora_pair(dora, size, rounds))
     finally:
         router.close()
     med = {k: statistics.median(v) for k, v in res.items()}
     for name in SIZES:
-        print(f"peers {name}: ours {med['ours', name]:.0f} us, raw zenoh "
-              f"{med['raw', name]:.0f} us" + (f", dora {med['dora', name]:.0f} us" if dora
-                                               else "") + f"; as router clients: ours "
-              f"{med['ours-client', name]:.0f} us, raw zenoh {med['raw-client', name]:.0f} us"
-              f"; the main thread waiting for each answer: ours {med['ours-main', name]:.0f} us,"
-              f" raw zenoh {med['raw-main', name]:.0f} us (median of {repeats} x {rounds})")
+        print(f"peers {name}: ours {med['ours-shm', name]:.0f} us with shared memory, "
+              f"{med['ours-net', name]:.0f} us without; raw zenoh {med['raw-shm', name]:.0f} us "
+              f"with, {med['raw-net', name]:.0f} us without"
+              + (f"; dora {med['dora', name]:.0f} us" if dora else "")
+              + f" (median of {repeats} x {rounds})")
     for name in SIZES:
         if dora:
-            report(f"peer-dora-{name}", res["ours", name], res["dora", name], "us",
+            report(f"peer-dora-{name}", res["ours-shm", name], res["dora", name], "us",
+                   higher_is_better=False)
+            report(f"peer-dora-{name}-no-shm", res["ours-net", name], res["dora", name], "us",
                    higher_is_better=False)
         else:
             print(f"peer-dora-{name}: skipped (dora-rs is not installed: "
                   "pip install -e '.[bench]')")
-    report("bus-hop", res["ours", "frame"], res["raw", "frame"], "us", higher_is_better=False)
+    for name in ("frame", "vga"):
+        sfx = "" if name == "frame" else "-vga"
+        report(f"bus-hop{sfx}", res["ours-shm", name], res["raw-shm", name], "us",
+               higher_is_better=False)
+        report(f"bus-hop{sfx}-vs-raw-no-shm", res["ours-shm", name], res["raw-net", name], "us",
+               higher_is_better=False)
+        report(f"bus-hop{sfx}-no-shm", res["ours-net", name], res["raw-net", name], "us",
+               higher_is_better=False)
+        report(f"shm-gain{sfx}", res["ours-shm", name], res["ours-net", name], "us",
+               higher_is_better=False)
     return 0
 
 

@@ -1,6 +1,7 @@
 """One side of a ping-pong between two processes, through roboinfant's bus or raw zenoh.
 
-``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE [WAIT]]``
+``python -m benchmarks.peers.ping_pong {ours|raw} {ping|pong} ENDPOINT BYTES ROUNDS [MODE [WAIT
+[TRANSPORT]]]``
 
 ours: the ping is a world_sim node publishing ``camera/frame`` (a Frame whose image is BYTES),
 the pong a tracker node answering each with ``tracker/flow`` (a FlowField of the same size, to
@@ -8,7 +9,9 @@ within 20 bytes: its four grids one row of cells),
 both zenoh peers connected to the router at ENDPOINT, as ``up`` runs them (MODE ``client``:
 through the router). raw: two zenoh sessions of the same mode echo the ping's encoded Frame
 bytes on two keys. The ping prints the round-trip times, µs, as one JSON list after the
-warm-up.
+warm-up. TRANSPORT ``shm`` (the default) sends payloads of 4 KB and more from shared memory,
+ours through each node's pool, raw through a pool of its own the same way; ``net`` turns shared
+memory off in both sessions (``--no-shm``): every byte crosses the loopback.
 
 The ping sends each next ping from the handler of the last answer, as a service answers a
 message in its handler (world_sim steps on the wheel command it receives) and as dora's ping
@@ -29,14 +32,16 @@ import numpy as np
 import zenoh
 
 from roboinfant.messages import msgs, topics
-from roboinfant.runtime import bus
+from roboinfant.runtime import bus, shm
 
 WARMUP = 50
 
 
 def image_of(size: int) -> np.ndarray:
-    """A uint8 image of ``size`` bytes: 240x320 for a frame, else one row."""
-    return np.zeros((240, 320), np.uint8) if size == 76_800 else np.zeros((1, size), np.uint8)
+    """A uint8 image of ``size`` bytes: 240x320 for a frame, a colour VGA frame's bytes as
+    480 rows of 1920 (Frame is grayscale), else one row."""
+    shapes = {76_800: (240, 320), 921_600: (480, 1920)}
+    return np.zeros(shapes.get(size, (1, size)), np.uint8)
 
 
 def flow_grids(size: int) -> dict[str, np.ndarray]:
@@ -75,11 +80,15 @@ def raw(role: str, cfg: bus.BusConfig, size: int, rounds: int,
         wait: str = "chain") -> list[float]:
     """Ping-pong of the same Frame bytes through plain zenoh sessions."""
     session = bus.open_session(cfg)
+    pool = shm.SharedPool() if cfg.shared_memory else None
+
+    def put(pub: zenoh.Publisher, data: bytes | bytearray) -> None:
+        pub.put(data if pool is None else pool.payload(data))
     try:
         if role == "pong":
             out = session.declare_publisher(topics.key("bench/pong"))
             session.declare_subscriber(topics.key("bench/ping"),
-                                       lambda s: out.put(s.payload.to_bytes()))
+                                       lambda s: put(out, s.payload.to_bytes()))
             threading.Event().wait()  # until SIGTERM
         out = session.declare_publisher(topics.key("bench/ping"))
         data = bytearray(msgs.encode(msgs.Frame(t=0.0, seq=0, frame_seq=0, episode=0,
@@ -87,7 +96,7 @@ def raw(role: str, cfg: bus.BusConfig, size: int, rounds: int,
 
         def send(k: int) -> None:
             data[-8:] = k.to_bytes(8, "little")  # within the image's bytes: its number
-            out.put(data)
+            put(out, data)
         trips = Trips(send, rounds, wait)
         session.declare_subscriber(topics.key("bench/pong"), lambda s: trips.answer(
             int.from_bytes(s.payload.to_bytes()[-8:], "little")))
@@ -159,7 +168,8 @@ def main(argv: list[str]) -> int:
     kind, role, endpoint, size, rounds = argv[0], argv[1], argv[2], int(argv[3]), int(argv[4])
     mode = argv[5] if len(argv) > 5 else "peer"  # as `up` runs its services on its own host
     wait = argv[6] if len(argv) > 6 else "chain"
-    cfg = bus.BusConfig(mode=mode, connect=(endpoint,))
+    transport = argv[7] if len(argv) > 7 else "shm"
+    cfg = bus.BusConfig(mode=mode, connect=(endpoint,), shared_memory=transport == "shm")
     times = (ours if kind == "ours" else raw)(role, cfg, size, rounds, wait)
     if role == "ping":
         print(json.dumps(times), flush=True)

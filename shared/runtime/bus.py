@@ -29,7 +29,7 @@ from typing import Any
 import zenoh
 
 from roboinfant.messages import msgs, topics
-from roboinfant.runtime import asking, claim
+from roboinfant.runtime import asking, claim, heap
 from roboinfant.runtime.dedupe import SequenceCheck
 from roboinfant.runtime.join import Join, subscribe_joined
 from roboinfant.runtime.liveliness import Liveliness
@@ -349,6 +349,7 @@ class Node:
         if not self.cfg.identity:  # on a secured bus a service shows its own certificate
             self.cfg = dataclasses.replace(self.cfg, identity=self.service)
         self.cfg, self.pool = open_pool(self.cfg, self.log.warning)
+        heap.keep_large_buffers()  # a large message's buffers from the heap (``heap``)
         self.session = open_session(self.cfg)
         self.zid = str(self.session.zid())
         self._live = Liveliness(self.session, self.robot)
