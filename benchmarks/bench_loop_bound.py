@@ -1,8 +1,11 @@
 """loop-bound: the lockstep loop over the bus against its transport limit, measured in the same
-run. The limit is 1 / (one-process step time + 5 x the raw zenoh hop): five sequential hops
-(frame, flow, proposal, action, wheels), each costing at least raw zenoh's own. The raw hop is
-half the round trip of a 64 B raw zenoh ping-pong between two processes on one router, as `up`
-connects them. Each repeat measures the three, interleaved; the line is their medians.
+run, with shared memory (the default) and without it (``--no-shm``). The limit is
+1 / (one-process step time + the raw frame hop + 4 x the raw small hop): five sequential hops
+(frame, flow, proposal, action, wheels), each costing at least raw zenoh's own on the same
+transport. A raw hop is half the round trip of a raw zenoh ping-pong between two peer processes
+on one router, as `up` runs its services (``bench_peers.bus_pair``): the frame's 76,800 B from
+a shared-memory pool (or over the loopback, for the line without it), the others 64 B. Each
+repeat measures them all, interleaved; the line is their medians.
 
 After it, where each hop's time goes beyond raw zenoh: the codec's share (encoding and decoding
 that hop's message, timed in this process) and the rest (the handler's thread hand-off, the
@@ -13,14 +16,12 @@ step).
 from __future__ import annotations
 
 import statistics
-import subprocess
 import sys
-import threading
-import time
 
 import numpy as np
 
 from benchmarks.bench_loop import in_process, over_bus
+from benchmarks.bench_peers import bus_pair
 from benchmarks.common import REPEATS, best_time, report
 from roboinfant.messages import msgs
 from roboinfant.runtime import bus
@@ -29,42 +30,15 @@ from tests.integration.harness import free_endpoint
 HOPS = 5  # world_sim -> tracker -> learner -> arbiter -> motor -> world_sim
 
 
-def raw_hop(pings: int = 400) -> float:
-    """Seconds of one raw zenoh hop between two processes on one router: half the median
-    round trip of a 64 B ping-pong."""
+def raw_hops(transport: str, rounds: int = 400) -> tuple[float, float]:
+    """Seconds of one raw zenoh hop between two peer processes on one router, for a frame and
+    for 64 B, on ``transport`` (shm or net): half the median round trip of each ping-pong."""
     ep = free_endpoint()
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
-    pong = subprocess.Popen([sys.executable, "-m", "benchmarks.pong", ep],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    session = None
     try:
-        if pong.stdout is None or pong.stdout.readline().strip() != "ready":
-            raise RuntimeError("the pong process did not start")
-        session = bus.open_session(bus.BusConfig(connect=(ep,)))
-        got = threading.Event()
-        sub = session.declare_subscriber("bench/pong", lambda s: got.set())
-        pub = session.declare_publisher("bench/ping")
-        payload = bytes(64)
-        while not got.is_set():  # ready when a ping comes back (the routes are in place)
-            pub.put(payload)
-            got.wait(0.05)
-        rtts = []
-        for _ in range(pings):
-            got.clear()
-            t0 = time.perf_counter()
-            pub.put(payload)
-            if not got.wait(5.0):
-                raise RuntimeError("a ping was lost")
-            rtts.append(time.perf_counter() - t0)
-        sub.undeclare()
-        pub.undeclare()
-        return statistics.median(rtts) / 2
+        return tuple(bus_pair("raw", ep, size, rounds, transport) / 2e6
+                     for size in (76_800, 64))
     finally:
-        if session is not None:
-            session.close()
-        if pong.stdin is not None:
-            pong.stdin.close()
-        pong.wait(timeout=10)
         router.close()
 
 
@@ -93,21 +67,31 @@ def codec_per_hop() -> dict[str, float]:
 
 
 def main(seconds: float = 4.0, repeats: int = REPEATS) -> int:
-    loop, limit, hops, steps = [], [], [], []
+    loop: dict[str, list[float]] = {"shm": [], "net": []}
+    limit: dict[str, list[float]] = {"shm": [], "net": []}
+    steps, frame_hops, small_hops = [], [], []
     for _ in range(repeats):
-        loop.append(over_bus(seconds))
         step = 1.0 / in_process(seconds)
-        hop = raw_hop()
         steps.append(step)
-        hops.append(hop)
-        limit.append(1.0 / (step + HOPS * hop))
-    report("loop-bound", loop, limit, "steps/s", higher_is_better=True)
-    step, hop, rate = statistics.median(steps), statistics.median(hops), statistics.median(loop)
+        for transport, flags in (("shm", ()), ("net", ("--no-shm",))):
+            loop[transport].append(over_bus(seconds, *flags))
+            frame, small = raw_hops(transport)
+            if transport == "shm":
+                frame_hops.append(frame)
+                small_hops.append(small)
+            limit[transport].append(1.0 / (step + frame + (HOPS - 1) * small))
+    report("loop-bound", loop["shm"], limit["shm"], "steps/s", higher_is_better=True)
+    report("loop-bound-no-shm", loop["net"], limit["net"], "steps/s", higher_is_better=True)
+    report("loop-shm-gain", loop["shm"], loop["net"], "steps/s", higher_is_better=True)
+    step, rate = statistics.median(steps), statistics.median(loop["shm"])
+    frame, small = statistics.median(frame_hops), statistics.median(small_hops)
+    hop = (frame + (HOPS - 1) * small) / HOPS
     extra = (1.0 / rate - step) / HOPS - hop  # each hop's time beyond raw zenoh's
     codec = codec_per_hop()
     print(f"loop-bound: {rate:.0f} steps/s over the bus against a limit of "
-          f"{statistics.median(limit):.0f} (one-process step {1e6 * step:.0f} us, raw hop "
-          f"{1e6 * hop:.0f} us, target ratio >= 0.8)", flush=True)
+          f"{statistics.median(limit['shm']):.0f} (one-process step {1e6 * step:.0f} us, raw "
+          f"hops {1e6 * frame:.0f} us for the frame, {1e6 * small:.0f} us for 64 B, shared "
+          "memory; target ratio >= 0.8)", flush=True)
     print(f"loop-bound: per hop, {1e6 * extra:.0f} us beyond raw zenoh's {1e6 * hop:.0f} us; "
           "the codec's share of it: " + ", ".join(f"{k} {1e6 * v:.0f} us"
                                                   for k, v in codec.items())

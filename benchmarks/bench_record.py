@@ -8,7 +8,10 @@ record-mbps: the highest rate in MB/s of that mix (every frame a different, inco
 image) that the recorder process keeps without loss over the bus, against the mcap library's
 plain writer (its defaults: zstd chunks) writing the same bytes to a file, no bus; once for each
 of the recorder's compressions (`record-mbps` is the default's, zstd; then `record-mbps-lz4` and
-`record-mbps-none`).
+`record-mbps-none`). The mix is offered by a peer process's session on one router, as `up`'s
+services offer theirs to the recorder (a peer too), its large messages from a shared-memory pool
+as theirs are; `record-mbps-no-shm` offers the same with shared memory off on both sides
+(``--no-shm``), interleaved with the default's repeats.
 
 fit-indexed: `babyhood fit`'s reading of its streams through the MCAP index against the mcap
 library's own indexed read of the same streams (`iter_messages(topics=...)`) of the same file
@@ -36,7 +39,7 @@ from benchmarks.common import REPEATS, report
 from roboinfant.lab import offline
 from roboinfant.messages import msgs, topics
 from roboinfant.recording import record
-from roboinfant.runtime import bus, liveliness
+from roboinfant.runtime import bus, liveliness, shm
 from tests.integration.harness import free_endpoint
 
 
@@ -80,18 +83,23 @@ def step_mix(images: list[np.ndarray]) -> list[list[tuple[str, bytes]]]:
 
 def keeps_up(steps_per_s: float, seconds: float, tmp: str,
              mix: list[list[tuple[str, bytes]]] | None = None,
-             compression: str = "zstd") -> tuple[bool, float, float]:
+             compression: str = "zstd", transport: str = "shm") -> tuple[bool, float, float]:
     """Publish the mix at a rate to a recorder process (one step's messages encoded per step
-    with one image, or ``mix``'s steps in turn); (no loss, messages per second offered, MB per
-    second written: the bytes over the time from the first message to the recorder's exit
-    with everything on disk)."""
+    with one image, or ``mix``'s steps in turn), both zenoh peers on one router, the large
+    messages from a shared-memory pool (``transport`` shm) or not (net: --no-shm on both);
+    (no loss, messages per second offered, MB per second written: the bytes over the time from
+    the first message to the recorder's exit with everything on disk)."""
     ep = free_endpoint()
     path = os.path.join(tmp, f"rate{int(steps_per_s)}.mcap")
     router = bus.open_session(bus.BusConfig(mode="router", listen=(ep,)))
+    shared = transport == "shm"
     rec = subprocess.Popen([sys.executable, "-m", "roboinfant.recording.recorder", "-o", path,
-                            "--overwrite", "--compression", compression, "--connect", ep],
+                            "--overwrite", "--compression", compression, "--connect", ep,
+                            "--zenoh-mode", "peer", *([] if shared else ["--no-shm"])],
                            stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
+    offer = bus.open_session(bus.BusConfig(mode="peer", connect=(ep,), shared_memory=shared))
+    pool = shm.SharedPool() if shared else None
     try:
         live = liveliness.Liveliness(router, topics.DEFAULT_ROBOT)
         missing = live.wait(["recorder"], 60)
@@ -101,7 +109,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
         image = np.random.default_rng(0).integers(0, 256, (240, 320), np.uint8)
         nbytes = 0
         block = zenoh.CongestionControl.BLOCK  # as the services publish data streams
-        pubs = {s: router.declare_publisher(topics.key(s), congestion_control=block) for s in
+        pubs = {s: offer.declare_publisher(topics.key(s), congestion_control=block) for s in
                 ("camera/frame", "sim/truth", "tracker/flow", "behavior/babble",
                  "arbiter/action", "motor/wheels")}
         n_steps = int(steps_per_s * seconds)
@@ -111,10 +119,11 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
             if delay > 0:
                 time.sleep(delay)  # pacing the offered rate (not waiting for readiness)
             for stream, data in (mix[k % len(mix)] if mix else step_messages(k, image)):
-                pubs[stream].put(data)
+                pubs[stream].put(data if pool is None else pool.payload(data))
                 nbytes += len(data)
         elapsed = time.perf_counter() - t0
-        rec.send_signal(signal.SIGTERM)  # the recorder drains until the bus is quiet
+        bus.drain(offer)  # all of it routed: then the recorder drains until the bus is quiet
+        rec.send_signal(signal.SIGTERM)
         rec.wait(timeout=60)
         written = time.perf_counter() - t0
         for p in pubs.values():
@@ -123,6 +132,7 @@ def keeps_up(steps_per_s: float, seconds: float, tmp: str,
         if rec.poll() is None:
             rec.kill()
             rec.wait()
+        offer.close()
         router.close()
     _, stats = record.info(path)
     got = sum(stats[topics.key(s)].count for s in pubs if topics.key(s) in stats)
@@ -165,15 +175,22 @@ def record_mbps(compression: str = "zstd") -> None:
                 break
             best = max(best, mbps)
             top = steps
-        # then the highest lossless rate again, beside the plain writer, repeat by repeat
-        ours, plain = [], []
+        # then the highest lossless rate again, beside the plain writer, repeat by repeat (and,
+        # for the default compression, without shared memory too)
+        net = compression == "zstd"
+        ours, ours_net, plain = [], [], []
         for _ in range(REPEATS):
             ok, _, mbps = keeps_up(top, 4.0, tmp, mix, compression)
             ours.append(mbps if ok else 0.0)
+            if net:
+                ok, _, mbps = keeps_up(top, 4.0, tmp, mix, compression, "net")
+                ours_net.append(mbps if ok else 0.0)
             plain.append(plain_writer_mbps(mix))
     print(f"{name}: the search's best {best:.0f} MB/s at {top} steps/s; the plain mcap "
           f"writer {baseline:.0f} MB/s before it", flush=True)
     report(name, ours, plain, "MB/s", higher_is_better=True)
+    if net:
+        report(f"{name}-no-shm", ours_net, plain, "MB/s", higher_is_better=True)
 
 
 def record_rate() -> None:
