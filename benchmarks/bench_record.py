@@ -167,14 +167,19 @@ def record_mbps(compression: str = "zstd") -> None:
     baseline = plain_writer_mbps(mix)
     best, top = 0.0, 300
     with tempfile.TemporaryDirectory() as tmp:
-        for steps in (300, 600, 900, 1200, 1600, 2000, 2500, 3000, 4000):
-            ok, _, mbps = keeps_up(steps, 4.0, tmp, mix, compression)
-            print(f"{name}: {steps} steps/s offered -> {mbps:.0f} MB/s written, "
-                  f"{'no loss' if ok else 'LOSS'}", flush=True)
+        for steps in (300, 600, 900, 1200, 1600, 2000, 2500, 3000, 4000, 6000, 8000):
+            ok, rate, mbps = keeps_up(steps, 4.0, tmp, mix, compression)
+            short = rate < 0.95 * 6 * steps  # the offering process's own limit, not the recorder's
+            print(f"{name}: {steps} steps/s asked, {rate / 6:.0f} offered -> {mbps:.0f} MB/s "
+                  f"written, {'no loss' if ok else 'LOSS'}"
+                  + (" (the offer's own limit: the recorder's is higher)" if short else ""),
+                  flush=True)
             if not ok:
                 break
-            best = max(best, mbps)
-            top = steps
+            if mbps > best:
+                best, top = mbps, steps
+            if short:
+                break
         # then the highest lossless rate again, beside the plain writer, repeat by repeat (and,
         # for the default compression, without shared memory too)
         net = compression == "zstd"

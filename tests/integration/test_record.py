@@ -139,9 +139,10 @@ def test_an_lz4_recording_split_in_parts_holds_the_same_messages(recording, tmp_
 
 def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(recording):
     """A replay exits right after its last put; what a slow subscriber has not read yet must
-    still reach it. (With zenoh's shared memory the frames are the sender's buffers and died
-    with it; without it, closing the session dropped what was still in its own send queue behind
-    the blocked router: the tail of a replay went missing behind a busy tracker.)"""
+    still reach it. (Its frames are buffers of its shared-memory pool, which die with it: it
+    waits until they are all back; and closing the session dropped what was still in its own
+    send queue behind the blocked router: the tail of a replay went missing behind a busy
+    tracker.)"""
     router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
     sub_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
     got: list[int] = []
