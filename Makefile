@@ -18,11 +18,14 @@ demo: $(STAMP)
 	$(BIN)/roboinfant bringup -o runs/demo
 
 # two workers, a test file each at a time (a file's tests share their module fixtures and, for
-# the network namespaces, their addresses); then, by themselves, the tests marked `alone`
+# the network namespaces, their addresses); then, by themselves, the tests marked `alone`; and
+# nothing left in /dev/shm that no process holds
 test: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/python -m tests.shm_left --save .shm-before.json
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not alone" tests
 	$(BIN)/python -m pytest -q -m alone tests
+	$(BIN)/python -m tests.shm_left --since .shm-before.json
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "bench: dora-rs could not be installed; its lines will be skipped"

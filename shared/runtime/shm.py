@@ -119,15 +119,27 @@ def open_pool(enabled: bool, size: int = POOL_BYTES, threshold: int = THRESHOLD,
     return None, problem
 
 
+def stale(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
+    """Names of zenoh's segments in ``directory`` that no live process holds (a shared
+    ``flock``, as zenoh's holders keep), but those younger than ``min_age`` seconds (one being
+    made is locked by its maker within microseconds)."""
+    return [name for name, _ in _unheld(directory, min_age, remove=False)]
+
+
 def sweep(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
-    """Remove zenoh's segments in ``directory`` that no live process holds (as zenoh itself
-    does when a process starts its shared memory), leaving any younger than ``min_age``
-    seconds (one being made is locked by its maker within microseconds); the names removed."""
-    removed = []
+    """Remove the ``stale`` segments (as zenoh itself does when a process starts or stops its
+    shared memory); the names removed."""
+    return [name for name, removed in _unheld(directory, min_age, remove=True) if removed]
+
+
+def _unheld(directory: str, min_age: float, remove: bool) -> list[tuple[str, bool]]:
+    """(name, removed) of each unheld segment old enough; removed only with ``remove``, and
+    only while this process holds its exclusive lock."""
+    out: list[tuple[str, bool]] = []
     try:
-        names = [n for n in os.listdir(directory) if n.endswith(SUFFIX)]
+        names = sorted(n for n in os.listdir(directory) if n.endswith(SUFFIX))
     except OSError:
-        return removed
+        return out
     now = time.time()
     for name in names:
         path = os.path.join(directory, name)
@@ -142,13 +154,14 @@ def sweep(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 continue  # a live process holds it
-            os.unlink(path)
-            removed.append(name)
+            if remove:
+                os.unlink(path)
+            out.append((name, remove))
         except OSError:
             pass
         finally:
             os.close(fd)
-    return removed
+    return out
 
 
 def segments(directory: str = DIRECTORY) -> set[str]:

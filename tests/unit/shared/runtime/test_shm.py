@@ -100,3 +100,18 @@ def test_sweep_removes_only_segments_nobody_holds(tmp_path):
         fcntl.flock(f, fcntl.LOCK_SH)
         _old(young)
         assert shm.sweep(str(tmp_path)) == []
+
+
+def test_make_tests_check_names_what_the_tests_left(tmp_path, capsys):
+    from tests import shm_left
+    d, note = tmp_path / "shm", str(tmp_path / "before.json")
+    d.mkdir()
+    (d / "old.zenoh").write_bytes(b"\0")
+    _old(d / "old.zenoh")
+    assert shm_left.main(["--save", note, "--dir", str(d)]) == 0
+    assert shm_left.main(["--since", note, "--dir", str(d)]) == 0  # there before: not ours
+    (d / "new.zenoh").write_bytes(b"\0")
+    _old(d / "new.zenoh")
+    assert shm_left.main(["--since", note, "--dir", str(d)]) == 1
+    assert "left 1 zenoh segments" in capsys.readouterr().err
+    assert shm_left.main(["--since", str(tmp_path / "none.json"), "--dir", str(d)]) == 2
