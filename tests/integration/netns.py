@@ -1,5 +1,6 @@
 """Network namespaces for multi-host tests and benchmarks: hosts A, B, C joined by veth links,
-addresses the caller's own, all removed at exit (needs root)."""
+addresses the caller's own, each host with a /dev/shm of its own, all removed at exit (needs
+root)."""
 
 import os
 import subprocess
@@ -25,7 +26,12 @@ class Hosts:
         self.ifs = {k: f"ri{tag}{k}" for k in ("r0", "ra", "ab", "ba", "ac", "ca")}
 
     def run(self, host: str) -> tuple[str, ...]:
-        return ("ip", "netns", "exec", self.ns[host])
+        """The prefix that runs a command on ``host``: in its network namespace, with a
+        /dev/shm of its own as a machine has (so shared memory stops at the host's edge and
+        zenoh sends the bytes over the links)."""
+        return ("ip", "netns", "exec", self.ns[host], "unshare", "-m", "--propagation",
+                "private", "sh", "-c", 'mount -t tmpfs -o size=256m tmpfs /dev/shm && exec "$@"',
+                "sh")
 
     def __enter__(self) -> "Hosts":
         try:
