@@ -236,9 +236,15 @@ def youth(run: Run) -> dict:
     geo = yr.evaluate_youth(policy, s.geometric_rooms, run.env("youth"), seed, "geometric", model,
                             planner=True)
     _did(run, "eval youth (geometric)", geo.numbers())
+    # the held-out rooms with their yardsticks beside them: the paper's rule, pursuit alone and
+    # random through pixels, and the room-knowing planner on the same rooms, geometric
     held = yr.evaluate_youth(policy, s.heldout_rooms, run.env("youth"), HELDOUT_SEED + run.seed,
-                             "pixels", model, baseline=False, learned=False)
+                             "pixels", model, learned=False)
     _did(run, "eval youth (pixels, held-out rooms)", held.numbers())
+    held_geo = yr.evaluate_youth(policy, s.heldout_rooms, run.env("youth"),
+                                 HELDOUT_SEED + run.seed, "geometric", model, planner=True,
+                                 learned=False)
+    _did(run, "eval youth (geometric, held-out rooms)", held_geo.numbers())
     out = {k: v for k, v in px.numbers().items() if not k.startswith("learned_")}
     g = geo.numbers()  # the learned detour: the geometric rooms'
     out.update({f"geometric_{k}": g[k]
@@ -247,7 +253,11 @@ def youth(run: Run) -> dict:
     out["planner_success"] = float(geo.planner.success.mean())
     h = held.numbers()
     out.update(heldout_success=h["success"], heldout_collisions=h["collisions"],
-               heldout_rooms=s.heldout_rooms)
+               heldout_rooms=s.heldout_rooms,
+               **{f"heldout_{k}": h[k] for k in ("paper_success", "pursuit_only_success",
+                                                 "pursuit_only_collisions", "random_success")},
+               heldout_geometric_success=held_geo.numbers()["success"],
+               heldout_planner_success=float(held_geo.planner.success.mean()))
     out.update({f"heldout_failed_{k}": float(v)  # how the held-out rooms that failed failed
                 for k, v in yr.failures(held.outcomes["youth"]).items()})
     b = bus.numbers()

@@ -59,6 +59,15 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("youth", "heldout_success", "through pixels on rooms never tuned on (seeds 1000 + the "
      "run's seed onwards): contact with no collision, the headline", ">= 0.85"),
     ("youth", "heldout_collisions", "the same rooms: episodes with a collision", "<= 0.05"),
+    ("youth", "heldout_paper_success", "the held-out rooms: the paper's rule, through pixels", ""),
+    ("youth", "heldout_pursuit_only_success", "the held-out rooms: pursuit alone", ""),
+    ("youth", "heldout_pursuit_only_collisions", "the held-out rooms: pursuit alone, episodes "
+     "with a collision", ""),
+    ("youth", "heldout_random_success", "the held-out rooms: random actions", ""),
+    ("youth", "heldout_geometric_success", "the held-out rooms in the geometric world (the same "
+     "seeds' rooms, the true obstacles seen)", ""),
+    ("youth", "heldout_planner_success", "the held-out rooms: a planner that knows the room "
+     "(how solvable they are, not a behaviour)", ""),
     ("youth", "success", "through pixels on the development rooms: contact with no collision "
      "in the episode, the committed detour over the obstacle memory (§5, Fig. 13)", ">= 0.50"),
     ("youth", "contacts", "through pixels: any contact", ""),

@@ -50,6 +50,9 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
     # youth's headline: rooms never tuned on, reported apart from the development rooms
     assert numbers["youth"]["heldout_rooms"] == 1
     assert 0 <= numbers["youth"]["heldout_success"] <= numbers["youth"]["heldout_rooms"]
+    for k in ("paper_success", "pursuit_only_success", "random_success", "geometric_success",
+              "planner_success"):  # the yardsticks beside it, on the same held-out rooms
+        assert 0 <= numbers["youth"][f"heldout_{k}"] <= 1, k
     youth_line = next(ln for ln in r.stdout.splitlines() if ln.startswith("BRINGUP stage=youth"))
     assert youth_line.split()[2].startswith("heldout_success=")
     page = (out / "report.html").read_text()
