@@ -174,6 +174,39 @@ def test_a_slow_subscriber_gets_a_replays_last_messages_after_it_has_exited(reco
         router.close()
 
 
+def test_replay_sends_frames_from_shared_memory_and_no_shm_over_the_network(recording):
+    """A replay's frames reach a subscriber on the same host as buffers of its shared-memory
+    pool; with --no-shm every one comes over the network, and every one comes either way."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    sub_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    seen: list[bool] = []  # per frame: came in shared memory
+    lock = threading.Condition()
+
+    def on(sample) -> None:
+        with lock:
+            seen.append(sample.payload.as_shm() is not None)
+            lock.notify_all()
+    try:
+        sub = sub_session.declare_subscriber(topics.key("camera/frame"), on)
+        for flags, shared in (((), True), (("--no-shm",), False)):
+            with lock:
+                seen.clear()
+            r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
+                                      "--end", "0.5", "--connect", endpoint, *flags],
+                               capture_output=True, text=True, timeout=120)
+            assert r.returncode == 0, r.stderr
+            sent = int(r.stdout.split("replayed ")[1].split()[0])
+            assert sent > 10
+            with lock:  # the replay waited for its buffers: every frame is here or on its way
+                lock.wait_for(lambda n=sent: len(seen) >= n, timeout=30)
+                assert len(seen) == sent, (flags, len(seen), sent)
+                assert all(seen) if shared else not any(seen), (flags, sum(seen), sent)
+        sub.undeclare()
+    finally:
+        sub_session.close()
+        router.close()
+
+
 def _recorded(path: str, stream: str, start: float, end: float) -> list[tuple[float, int]]:
     """(seconds from the stream's first message, seq) of a recording's window of one stream."""
     got = [(m.log_time, m.sequence) for _, m in record.messages(path, [topics.key(stream)])]
