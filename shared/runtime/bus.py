@@ -507,13 +507,17 @@ class Node:
                              f"the robot's {publisher} (source {zid})")
 
     def subscribe_raw(self, key_expr: str, handler: Callable[[str, bytes], None]) -> None:
-        """Call ``handler(key, bytes)`` (under the node lock) for every sample on ``key_expr``."""
+        """Call ``handler(key, bytes)`` (under the node lock) for every sample on ``key_expr``
+        (those that came in shared memory counted in ``shared``, by stream)."""
         assert self.session is not None
 
         def _on_sample(sample: zenoh.Sample) -> None:
             with self._lock:
                 if not self.stop_event.is_set():  # as _dispatch: none once closing
-                    handler(str(sample.key_expr), sample.payload.to_bytes())
+                    key = str(sample.key_expr)
+                    if sample.payload.as_shm() is not None:
+                        self.shared[topics.stream_of(key, self.robot) or key] += 1
+                    handler(key, sample.payload.to_bytes())
 
         self._entities.append(self.session.declare_subscriber(key_expr, _on_sample))
 

@@ -82,6 +82,8 @@ def test_replay_with_replace_tracker_recomputes_flow_bit_for_bit(recording, tmp_
         assert f"replayed {FRAMES} messages" in r.stdout
         health_of(up, "recorder", lambda h: h.received.get("tracker/flow", 0) >= FRAMES,
                   timeout=60)
+        # the replayed frames reached the recorder through shared memory (`up --no-shm`: none)
+        health_of(up, "recorder", lambda h: h.shared.get("camera/frame", 0) > 0, timeout=30)
         assert up.stop() == 0
     d = subprocess.run(CLI + ["diff", recording, again, "--streams", "tracker/flow"],
                        capture_output=True, text=True, timeout=120)

@@ -141,13 +141,14 @@ def test_robot_duration_monitor_and_no_standby_do_what_they_say():
     assert any(re.search(r"camera/frame [1-9]\d*/s", ln) for ln in status), status[-3:]
 
 
-def test_no_shm_reaches_every_service():
-    """``up --no-shm``: every service is started with it, and the frames reach the tracker
-    over the network, none through shared memory."""
-    with Up("--no-shm", "--duration", "30") as up:
-        h = health_of(up, "tracker", lambda h: h.received.get("camera/frame", 0) >= 100,
-                      timeout=60)
-        assert not h.shared, h.shared
+def test_no_shm_reaches_every_service(tmp_path):
+    """``up --no-shm``: every service is started with it, the recorder too, and the frames
+    reach the tracker and the recorder over the network, none through shared memory."""
+    with Up("--no-shm", "--duration", "30", "--record", str(tmp_path / "r.mcap")) as up:
+        for svc in ("tracker", "recorder"):
+            h = health_of(up, svc, lambda h: h.received.get("camera/frame", 0) >= 100,
+                          timeout=60)
+            assert not h.shared, (svc, h.shared)
         for name, pids in up.pids().items():
             for pid in pids:
                 assert b"--no-shm" in cmdline(pid), name
