@@ -147,10 +147,10 @@ def babyhood(run: Run) -> dict:
 
 
 def learned_beside_truth(run: Run, lag_gain: float) -> dict:
-    """What babyhood learned of the body (egomotion's fit of the model: the camera's tilt and
-    focal length; ``lag_gain``, the wheels' lag per frame; the largest error of an action's
-    step and turn in the trainers' self-model worlds, as a share) beside the body world_sim
-    rendered (evaluation only: the robot is never told the truth)."""
+    """What babyhood learned of the body (egomotion's fit of the model: the camera's tilt,
+    focal length and offset ahead of the axle; ``lag_gain``, the wheels' lag per frame; the
+    largest error of an action's step and turn in the trainers' self-model worlds, as a share)
+    beside the body world_sim rendered (evaluation only: the robot is never told the truth)."""
     from roboinfant.lab import childhood, self_model
     from roboinfant.science import egomotion
     from roboinfant.world_sim import physics
@@ -163,6 +163,9 @@ def learned_beside_truth(run: Run, lag_gain: float) -> dict:
     return {"learned_tilt_deg": float(np.degrees(geometry.tilt)),
             "true_tilt_deg": truth.camera_tilt_deg,
             "learned_focal_px": float(geometry.focal), "true_focal_px": truth.focal_px,
+            # the camera's offset ahead of the axle, in camera heights (babyhood's unit)
+            "learned_forward_h": float(geometry.forward),
+            "true_forward_h": truth.camera_forward / truth.camera_height,
             "learned_lag_gain": float(lag_gain),
             "true_lag_gain": float(physics.lag_gain(truth.params(), 1 / WorldSimConfig().rate)),
             "self_model_step_error": step, "self_model_turn_error": turn}

@@ -35,6 +35,9 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
     ("babyhood", "true_tilt_deg", "the body's tilt (the environment's [body], or today's)", ""),
     ("babyhood", "learned_focal_px", "the focal length as babyhood learned it", ""),
     ("babyhood", "true_focal_px", "the body's focal length", ""),
+    ("babyhood", "learned_forward_h", "the camera's offset ahead of the axle as babyhood learned "
+     "it, camera heights (a turn in place moves a camera ahead of the axle sideways)", ""),
+    ("babyhood", "true_forward_h", "the body's offset, camera heights", ""),
     ("babyhood", "learned_lag_gain", "the wheels' lag as babyhood learned it: the share of the "
      "way to a new command gone in one frame, from the flow right after each change", ""),
     ("babyhood", "true_lag_gain", "the body's lag as that share (1 - exp(-dt / motor_lag))",

@@ -57,7 +57,8 @@ def learned(geometry: FloorGeometry, drawing: Drawing = DRAWING, rate: float = R
     v = np.asarray(geometry.tau, float) * h * rate  # m/s
     w = np.asarray(geometry.rho, float) * rate  # rad/s, left positive
     table = np.stack([(v + w * b / 2) / r, (v - w * b / 2) / r], axis=1)
-    camera = Camera(focal=float(geometry.focal), height_m=h, tilt=float(geometry.tilt))
+    camera = Camera(focal=float(geometry.focal), height_m=h, tilt=float(geometry.tilt),
+                    forward=float(geometry.forward) * h)
     return WorldBody(table, _drawn_parts(drawing, geometry.lag_or(drawing.lag_share)), camera,
                      where)
 

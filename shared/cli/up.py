@@ -330,6 +330,7 @@ def cmd_bringup(args: argparse.Namespace) -> int:
     print(f"[bringup] done in {(time.monotonic() - t0) / 60:.1f} min")
     for stage, keys in (("babyhood", ("top2_energy", "r2_forward", "r2_turn", "learned_tilt_deg",
                                       "true_tilt_deg", "learned_focal_px", "true_focal_px",
+                                      "learned_forward_h", "true_forward_h",
                                       "learned_lag_gain", "true_lag_gain",
                                       "self_model_step_error", "self_model_turn_error")),
                         ("childhood", ("pixels_success", "bus_success", "lem_speedup",

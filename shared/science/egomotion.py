@@ -6,16 +6,19 @@ floor point one image motion; so the 25 fields fix the camera's focal length and
 action's (tau, rho), up to one scale: lengths here are in camera heights (the camera's height
 above the floor is 1). Nothing here reads the simulator's camera or wheels. Pure numpy.
 
-Robot frame: x forward, y to the left, z up; the camera sits over the axle centre (the
-principal point is the image centre). ``FloorGeometry`` maps image points to floor points and
-back, and carries floor points with the robot's motion: the obstacle memory's odometry and the
-floor distance that does not depend on an obstacle's size.
+Robot frame: x forward, y to the left, z up, the origin on the floor under the axle centre; the
+camera sits ``forward`` camera heights ahead of the axle (learned too: a turn in place moves a
+camera ahead of the axle sideways, and that motion's parallax tells how far) and the principal
+point is the image centre. ``FloorGeometry`` maps image points to floor points and back, and
+carries floor points with the robot's motion: the obstacle memory's odometry and the floor
+distance that does not depend on an obstacle's size.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +28,7 @@ from roboinfant.science.actions import CAMERA_HEIGHT, CAMERA_WIDTH
 
 FOCALS = np.geomspace(80.0, 800.0, 41)  # px, the coarse search
 TILTS = np.radians(np.linspace(5.0, 85.0, 33))
+FORWARDS = np.linspace(-0.6, 0.6, 9)  # camera heights ahead of the axle, the coarse search
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,7 @@ class FloorGeometry:
     rho: np.ndarray  # (25,) turn per frame, rad (left positive)
     rms: float  # px, the fit's residual over all actions and windows
     lag_gain: float = float("nan")  # the wheels' lag per frame babyhood learned (nan: not)
+    forward: float = 0.0  # the camera's offset ahead of the axle, camera heights
 
     def lag_or(self, drawn: float) -> float:
         """The learned lag share per frame, or the drawing's ``drawn`` where none was learned."""
@@ -53,17 +58,18 @@ class FloorGeometry:
         return np.stack([c - s * dy, -dx, -c * dy - s], axis=-1)
 
     def floor_point(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Floor (x, y) of image points, camera heights; NaN above the horizon."""
+        """Floor (x, y) of image points, robot frame, camera heights; NaN above the horizon."""
         d = self.ray(u, v)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(d[..., 2] < -1e-6, -1.0 / d[..., 2], np.nan)
-        return t * d[..., 0], t * d[..., 1]
+        return self.forward + t * d[..., 0], t * d[..., 1]
 
     def project(self, x: np.ndarray, y: np.ndarray, z: np.ndarray | float = 0.0
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Image (u, v) of robot-frame points (camera heights); NaN behind the camera."""
         s, c = math.sin(self.tilt), math.cos(self.tilt)
-        x, y, z = np.asarray(x, float), np.asarray(y, float), np.asarray(z, float) - 1.0
+        x = np.asarray(x, float) - self.forward
+        y, z = np.asarray(y, float), np.asarray(z, float) - 1.0
         cam_x, cam_y, cam_z = -y, -(s * x + c * z), c * x - s * z
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = np.where(cam_z > 1e-6, 1.0 / cam_z, np.nan)
@@ -87,11 +93,11 @@ def carry(x: np.ndarray, y: np.ndarray, tau: float | np.ndarray, rho: float | np
     return c * px + s * py, -s * px + c * py
 
 
-def _jacobians(focal: float, tilt: float, cx: float, cy: float, centers: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray]:
+def _jacobians(focal: float, tilt: float, cx: float, cy: float, centers: np.ndarray,
+               forward: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The image motion per unit forward step and per unit turn at each window (n, 2),
-    numerically (small steps)."""
-    g = FloorGeometry(focal, tilt, cx, cy, np.zeros(1), np.zeros(1), 0.0)
+    numerically (small steps), the camera ``forward`` camera heights ahead of the axle."""
+    g = FloorGeometry(focal, tilt, cx, cy, np.zeros(1), np.zeros(1), 0.0, forward=forward)
     x, y = g.floor_point(centers[:, 0], centers[:, 1])
     u0, v0 = centers[:, 0], centers[:, 1]
     eps = 1e-4
@@ -117,35 +123,53 @@ def _fit_motions(pmvf: np.ndarray, jt: np.ndarray, jr: np.ndarray
 def calibrate(pmvf: np.ndarray, centers: np.ndarray, image_size: tuple[int, int]
               ) -> FloorGeometry:
     """The floor geometry that best explains the averaged pmvfs (25, n, 2) at the windows'
-    centres (n, 2): a coarse search over focal length and tilt, each action's motion fitted by
-    least squares, then a finer search round the best."""
+    centres (n, 2): a coarse search over focal length, tilt and the camera's offset ahead of the
+    axle, each action's motion fitted by least squares, then a finer search round the best."""
     pmvf = np.asarray(pmvf, float).reshape(len(pmvf), -1, 2)
     centers = np.asarray(centers, float).reshape(-1, 2)
     h, w = image_size
     cx, cy = (w - 1) / 2, (h - 1) / 2
 
-    def score(f: float, t: float) -> float:
-        jt, jr = _jacobians(f, t, cx, cy, centers)
+    def score(f: float, t: float, d: float = 0.0) -> float:
+        jt, jr = _jacobians(f, t, cx, cy, centers, d)
         return _fit_motions(pmvf, jt, jr)[2]
 
-    best = min(((score(f, t), f, t) for f in FOCALS for t in TILTS), key=lambda r: r[0])
-    _, f, t = best
+    _, f, t, d = min(((score(f, t, d), f, t, d) for f in FOCALS for t in TILTS
+                      for d in FORWARDS), key=lambda r: r[0])
     df, dt = math.log(FOCALS[1] / FOCALS[0]), float(TILTS[1] - TILTS[0])
-    for _ in range(4):  # refine: a 7 x 7 grid, shrinking
-        fs = f * np.exp(np.linspace(-df, df, 7))
-        ts = t + np.linspace(-dt, dt, 7)
-        best = min(((score(ff, tt), ff, tt) for ff in fs for tt in ts if 0 < tt < math.pi / 2),
-                   key=lambda r: r[0])
-        _, f, t = best
-        df, dt = df / 3, dt / 3
-    jt, jr = _jacobians(f, t, cx, cy, centers)
+    dd = float(FORWARDS[1] - FORWARDS[0])
+    for _ in range(5):  # refine: a 5 x 5 x 5 grid, shrinking
+        fs = f * np.exp(np.linspace(-df, df, 5))
+        ts = t + np.linspace(-dt, dt, 5)
+        ds = d + np.linspace(-dd, dd, 5)
+        _, f, t, d = min(((score(ff, tt, d_), ff, tt, d_) for ff in fs for tt in ts
+                          for d_ in ds if 0 < tt < math.pi / 2), key=lambda r: r[0])
+        df, dt, dd = df / 2, dt / 2, dd / 2
+    jt, jr = _jacobians(f, t, cx, cy, centers, d)
     tau, rho, rms = _fit_motions(pmvf, jt, jr)
-    return FloorGeometry(float(f), float(t), cx, cy, tau, rho, rms)
+    return FloorGeometry(float(f), float(t), cx, cy, tau, rho, rms, forward=float(d))
+
+
+_FITTED: dict[tuple[str, int, int], FloorGeometry] = {}  # a model file's fit, by its identity
 
 
 def from_model(path: str) -> FloorGeometry:
-    """The floor geometry of a babyhood model file (its pmvf and window centres); ValueError
-    naming the file when it is not one."""
+    """The floor geometry of a babyhood model file (its pmvf and window centres; the fit made
+    once per file and process); ValueError naming the file when it is not one."""
+    try:
+        st = os.stat(path)
+        key = (os.path.realpath(path), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None
+    if key is not None and key in _FITTED:
+        return _FITTED[key]
+    geometry = _from_model(path)
+    if key is not None:
+        _FITTED[key] = geometry
+    return geometry
+
+
+def _from_model(path: str) -> FloorGeometry:
     z = npzfile.read_arrays(path, ("pmvf", "centers"), "sensorimotor model",
                             optional=("lag_gain",))
     pmvf, centers = z["pmvf"].astype(float), z["centers"].astype(float).reshape(-1, 2)
@@ -178,7 +202,7 @@ def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndar
     d = geometry.ray(centers[:, 0], centers[:, 1])
     horiz = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
     t = DEPTHS[None, :] / horiz[:, None]
-    x, y, z = t * d[:, 0:1], t * d[:, 1:2], 1.0 + t * d[:, 2:3]
+    x, y, z = geometry.forward + t * d[:, 0:1], t * d[:, 1:2], 1.0 + t * d[:, 2:3]
     for tau, rho in np.asarray(motions, float).reshape(-1, 2):
         x, y = carry(x, y, tau, rho)
     u, v = geometry.project(x, y, z)
@@ -198,21 +222,27 @@ def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndar
 
 def pack(geometry: FloorGeometry) -> np.ndarray:
     """The geometry as one array (a policy file's ``floor``): focal, tilt, cx, cy, rms, the 25
-    forward steps, the 25 turns, then the learned lag (nan: none)."""
+    forward steps, the 25 turns, the learned lag (nan: none), then the camera's offset ahead of
+    the axle."""
     g = geometry
     return np.concatenate([[g.focal, g.tilt, g.cx, g.cy, g.rms], g.tau, g.rho,
-                           [g.lag_gain]]).astype(float)
+                           [g.lag_gain, g.forward]]).astype(float)
 
 
 def unpack(values: np.ndarray) -> FloorGeometry:
     """The geometry of ``pack``'s array; ValueError naming what is wrong."""
     v = np.asarray(values, float).reshape(-1)
-    if v.shape not in ((55,), (56,)) or not np.isfinite(v[:55]).all():
-        raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite (and a lag)")
+    if v.shape not in ((55,), (56,), (57,)) or not np.isfinite(v[:55]).all():
+        raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite (and a lag, "
+                         "and the camera's offset)")
     if not (v[0] > 0 and 0 < v[1] < math.pi / 2):
         raise ValueError(f"floor geometry with focal {v[0]:g} px and tilt {v[1]:g} rad")
-    lag = float(v[55]) if v.size == 56 else float("nan")  # older files: no learned lag
+    lag = float(v[55]) if v.size >= 56 else float("nan")  # older files: no learned lag
     if math.isfinite(lag) and not 0 < lag <= 1:
         raise ValueError(f"floor geometry with a lag share of {lag:g} per frame")
+    forward = float(v[56]) if v.size == 57 else 0.0  # older files: over the axle
+    if not (math.isfinite(forward) and abs(forward) <= 2.0):
+        raise ValueError(f"floor geometry with the camera {forward:g} camera heights ahead "
+                         "of the axle")
     return FloorGeometry(float(v[0]), float(v[1]), float(v[2]), float(v[3]), v[5:30].copy(),
-                         v[30:55].copy(), float(v[4]), lag)
+                         v[30:55].copy(), float(v[4]), lag, forward)

@@ -21,7 +21,7 @@ from roboinfant.world_sim.geometric import WorldBody
 # another body: wheels 13 % and 8 % off, a wider base, a longer lens and a flatter camera
 # (the camera's height as drawn: the learned motion is in camera heights)
 OTHER = 'name = "other"\n[body]\nradius_right = 0.0345\nradius_left = 0.0268\n' \
-        'wheel_base = 0.44\nfocal_px = 230\ncamera_tilt_deg = 36\n'
+        'wheel_base = 0.44\nfocal_px = 230\ncamera_tilt_deg = 36\ncamera_forward = 0.04\n'
 
 
 def _errors(body: WorldBody, truth: WorldBody) -> tuple[float, float]:
@@ -49,8 +49,12 @@ def test_the_learned_body_moves_and_sees_as_the_body_babyhood_saw(fitted):
     assert body.source.startswith("babyhood's model")
     ev, ew = _errors(body, truth)
     assert ev <= 0.05 and ew <= 0.05, (ev, ew)  # each action's step and turn per frame
-    assert abs(body.camera.focal - truth.camera.focal) <= 0.03 * truth.camera.focal
+    # the focal length within 6 % (3 % before the camera's offset ahead of the axle was learned
+    # too: the two trade a little on real flow), the offset within 2 cm, the tilt within 1 deg
+    # (0.1 deg on both bodies here, against 0.9 before on today's)
+    assert abs(body.camera.focal - truth.camera.focal) <= 0.06 * truth.camera.focal
     assert abs(math.degrees(body.camera.tilt - truth.camera.tilt)) <= 1.0
+    assert abs(body.camera.forward - truth.camera.forward) <= 0.02
     assert body.camera.height_m == DRAWING.camera_height  # the unit: the drawn height
     if truth.params != Body().params():  # on another body it is not the drawing's
         dv, dw = _errors(self_model.drawn(), truth)

@@ -32,6 +32,31 @@ def test_calibration_finds_the_camera_and_each_actions_motion(geometry):
     assert geometry.rms < 0.5
 
 
+@pytest.mark.parametrize("forward", [0.0, 0.115, 0.3, -0.2])
+def test_calibration_finds_the_cameras_offset_ahead_of_the_axle(forward):
+    """pmvfs of a camera ``forward`` camera heights ahead of the axle (each action's step and
+    turn through eq. (1)'s motion, 0.05 px of noise): the fit recovers the offset within 0.02
+    camera heights, and with it the tilt within 0.2 deg and the focal length within 1 %
+    (left out, an offset of 0.115 biased the tilt by 2 deg and the focal length by 7 %)."""
+    gx, gy = np.meshgrid(np.linspace(30, 290, 7), np.linspace(130, 225, 7))
+    centers = np.stack([gx.ravel(), gy.ravel()], 1)
+    tau = np.repeat(np.linspace(-0.05, 0.08, 5), 5)
+    rho = np.tile(np.linspace(-0.06, 0.06, 5), 5)
+    tilt = math.radians(42)
+    jt, jr = egomotion._jacobians(200.0, tilt, 159.5, 119.5, centers, forward)
+    noise = np.random.default_rng(0).normal(0, 0.05, (25, 49, 2))
+    pmvf = tau[:, None, None] * jt[None] + rho[:, None, None] * jr[None] + noise
+    g = egomotion.calibrate(pmvf, centers, (240, 320))
+    assert abs(g.forward - forward) < 0.02, g.forward
+    assert abs(math.degrees(g.tilt - tilt)) < 0.2 and abs(g.focal / 200 - 1) < 0.01
+    assert np.allclose(g.tau, tau, atol=2e-3) and np.allclose(g.rho, rho, atol=2e-3)
+    # its floor points are the robot's (from the axle), its projection the camera's
+    x, y = g.floor_point(np.array([160.0]), np.array([200.0]))
+    uu, vv = g.project(x, y)
+    assert np.allclose([uu[0], vv[0]], [160.0, 200.0])
+    assert egomotion.unpack(egomotion.pack(g)).forward == pytest.approx(g.forward)
+
+
 def test_floor_points_and_projection_invert_each_other(geometry):
     u, v = np.array([10.0, 160.0, 300.0]), np.array([230.0, 120.0, 60.0])
     x, y = geometry.floor_point(u, v)
