@@ -34,8 +34,9 @@ def test_the_coordinated_robot_goes_round_where_pursuit_alone_collides(outcomes)
     assert y.collided.mean() <= p.collided.mean() - 0.5
     assert y.success.mean() >= p.success.mean() + 0.4
     assert y.success.mean() >= outcomes["paper"].success.mean() + 0.2
-    # the paper's rule steers too: its avoidance takes control and spares some collisions
+    # the paper's rule steers too: its avoidance takes control and spares some collisions (3 of
+    # these 16 rooms since the trainers' self-model learned the camera's offset, 4 before)
     assert outcomes["paper"].avoid_share > 0.1
-    assert outcomes["paper"].collided.mean() <= p.collided.mean() - 0.2
+    assert outcomes["paper"].collided.mean() <= p.collided.mean() - 0.15
     assert all(len(a) == len(q) for a, q in zip(y.active, y.paths, strict=True))
     assert any(any(a) for a in y.active) and len(y.remembered[0]) > 0

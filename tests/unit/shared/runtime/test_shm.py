@@ -6,6 +6,7 @@ import fcntl
 import os
 import subprocess
 import sys
+import time
 
 import zenoh
 
@@ -80,6 +81,8 @@ def test_sweep_removes_only_segments_nobody_holds(tmp_path):
         p.write_bytes(b"\0" * 64)
     _old(dead)
     _old(other)
+    future = time.time() + 3600  # younger than any grace, however slow this run is
+    os.utime(young, (future, future))
     live = tmp_path / "3.zenoh"
     live.write_bytes(b"\0" * 64)
     _old(live)
