@@ -19,7 +19,7 @@ demo: $(STAMP)
 
 # two workers, a test file each at a time (a file's tests share their module fixtures and, for
 # the network namespaces, their addresses); then, by themselves, the tests marked `alone`; and
-# nothing left in /dev/shm that no process holds
+# /dev/shm: what exited processes left freed, and nothing a leftover process holds
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m tests.shm_left --save .shm-before.json

@@ -1,8 +1,11 @@
-"""What `make test` leaves in /dev/shm: zenoh segments no live process holds.
+"""What `make test` leaves in /dev/shm.
 
-``python -m tests.shm_left --save FILE`` notes the ones there before the tests;
-``python -m tests.shm_left --since FILE`` fails, naming them, if the tests left any others
-(a process killed holding shared memory whose segments nobody freed).
+``python -m tests.shm_left --save FILE`` notes the zenoh segments there before the tests;
+``python -m tests.shm_left --since FILE`` then frees the new ones no live process holds, as `up`
+does at the end of a run and as zenoh does when the next process on the host starts its shared
+memory (zenoh itself leaves a 1.3 MB bookkeeping segment behind every process that allocated,
+until then), says how many, and fails, naming them, if new segments are still held: a process
+the tests left running.
 """
 
 from __future__ import annotations
@@ -31,12 +34,14 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"shm_left: cannot read {args.since}: {exc}", file=sys.stderr)
         return 2
-    left = sorted(set(shm.stale(args.dir)) - before)
+    freed = shm.sweep(args.dir, min_age=0.0, only=shm.segments(args.dir) - before)
+    left = sorted(shm.segments(args.dir) - before)
     if left:
-        print(f"make test left {len(left)} zenoh segments in {args.dir} that no process "
+        print(f"make test left {len(left)} zenoh segments in {args.dir} that a process still "
               f"holds: {', '.join(left)}", file=sys.stderr)
         return 1
-    print(f"{args.dir}: nothing left behind")
+    print(f"{args.dir}: nothing left behind"
+          + (f" (freed {len(freed)} segments of processes that had exited)" if freed else ""))
     return 0
 
 

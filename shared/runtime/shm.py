@@ -126,18 +126,22 @@ def stale(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
     return [name for name, _ in _unheld(directory, min_age, remove=False)]
 
 
-def sweep(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
+def sweep(directory: str = DIRECTORY, min_age: float = 0.05,
+          only: set[str] | None = None) -> list[str]:
     """Remove the ``stale`` segments (as zenoh itself does when a process starts or stops its
-    shared memory); the names removed."""
-    return [name for name, removed in _unheld(directory, min_age, remove=True) if removed]
+    shared memory), of ``only`` these names if given; the names removed."""
+    return [name for name, removed in _unheld(directory, min_age, remove=True, only=only)
+            if removed]
 
 
-def _unheld(directory: str, min_age: float, remove: bool) -> list[tuple[str, bool]]:
-    """(name, removed) of each unheld segment old enough; removed only with ``remove``, and
-    only while this process holds its exclusive lock."""
+def _unheld(directory: str, min_age: float, remove: bool, only: set[str] | None = None
+            ) -> list[tuple[str, bool]]:
+    """(name, removed) of each unheld segment old enough (of ``only`` these names if given);
+    removed only with ``remove``, and only while this process holds its exclusive lock."""
     out: list[tuple[str, bool]] = []
     try:
-        names = sorted(n for n in os.listdir(directory) if n.endswith(SUFFIX))
+        names = sorted(n for n in os.listdir(directory) if n.endswith(SUFFIX)
+                       and (only is None or n in only))
     except OSError:
         return out
     now = time.time()

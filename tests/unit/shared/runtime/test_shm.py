@@ -105,16 +105,21 @@ def test_sweep_removes_only_segments_nobody_holds(tmp_path):
         assert shm.sweep(str(tmp_path)) == []
 
 
-def test_make_tests_check_names_what_the_tests_left(tmp_path, capsys):
+def test_make_tests_check_frees_what_no_process_holds_and_names_what_one_does(tmp_path, capsys):
     from tests import shm_left
     d, note = tmp_path / "shm", str(tmp_path / "before.json")
     d.mkdir()
     (d / "old.zenoh").write_bytes(b"\0")
     _old(d / "old.zenoh")
     assert shm_left.main(["--save", note, "--dir", str(d)]) == 0
-    assert shm_left.main(["--since", note, "--dir", str(d)]) == 0  # there before: not ours
-    (d / "new.zenoh").write_bytes(b"\0")
-    _old(d / "new.zenoh")
-    assert shm_left.main(["--since", note, "--dir", str(d)]) == 1
-    assert "left 1 zenoh segments" in capsys.readouterr().err
+    (d / "dead.zenoh").write_bytes(b"\0")  # a process's that exited: freed, and said
+    assert shm_left.main(["--since", note, "--dir", str(d)]) == 0
+    assert "freed 1 segments" in capsys.readouterr().out
+    assert sorted(p.name for p in d.iterdir()) == ["old.zenoh"]  # there before: not touched
+    held = d / "held.zenoh"  # one a live process holds: the tests left it running
+    held.write_bytes(b"\0")
+    with open(held) as f:
+        fcntl.flock(f, fcntl.LOCK_SH)
+        assert shm_left.main(["--since", note, "--dir", str(d)]) == 1
+    assert "still holds: held.zenoh" in capsys.readouterr().err
     assert shm_left.main(["--since", str(tmp_path / "none.json"), "--dir", str(d)]) == 2
