@@ -192,6 +192,13 @@ class LocalBus:
         """Call ``fn`` with each message on ``stream``, decoded (as ``bus.watch`` does)."""
         self.watchers[stream].append(fn)
 
+    def keep(self, *streams: str) -> dict[str, list[msgs.Message]]:
+        """Every message from now on on each of ``streams``, in lists that fill as it runs."""
+        kept: dict[str, list[msgs.Message]] = {s: [] for s in streams}
+        for stream, got in kept.items():
+            self.watch(stream, got.append)
+        return kept
+
     def pump(self, until: Callable[[], bool] = lambda: False) -> int:
         """Deliver what is in flight, and what that publishes, until nothing is or ``until()``
         (lockstep's loop feeds itself: a frame's command brings the next frame); how many."""

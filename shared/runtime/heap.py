@@ -13,29 +13,24 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 
 M_TRIM_THRESHOLD = -1  # glibc's mallopt parameters (malloc.h)
 M_MMAP_THRESHOLD = -3
 MMAP_THRESHOLD = 32 << 20  # glibc's ceiling on 64-bit (DEFAULT_MMAP_THRESHOLD_MAX)
 TRIM_THRESHOLD = 256 << 20  # free heap kept before it is given back to the system
 
-_done: list[bool] = []
 
-
+@functools.cache
 def keep_large_buffers() -> bool:
     """Tune this process's malloc (once) so that buffers up to 32 MiB come from the heap and
     the heap is not trimmed below 256 MiB of free space; False where the C library is not
     glibc (nothing changed)."""
-    if _done:
-        return _done[0]
-    ok = False
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
         mallopt = libc.mallopt
         mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-        ok = bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(
+        return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(
             mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
     except (OSError, AttributeError):
-        ok = False
-    _done.append(ok)
-    return ok
+        return False

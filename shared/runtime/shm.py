@@ -19,14 +19,11 @@ end of a run, so nothing a killed process held outlives the run.
 from __future__ import annotations
 
 import fcntl
-import logging
 import os
 import time
 from typing import Any
 
 import zenoh
-
-log = logging.getLogger("roboinfant.runtime.shm")
 
 DIRECTORY = "/dev/shm"
 THRESHOLD = 4096  # bytes: a message this long or longer goes through shared memory
@@ -56,7 +53,6 @@ class SharedPool:
 
     def __init__(self, size: int = POOL_BYTES, threshold: int = THRESHOLD) -> None:
         from zenoh import shm
-        self._shm = shm
         self.size, self.threshold = size, threshold
         self.provider = shm.ShmProvider.default_backend(size)
         self._policy = shm.GarbageCollect()
@@ -119,33 +115,16 @@ def open_pool(enabled: bool, size: int = POOL_BYTES, threshold: int = THRESHOLD,
     return None, problem
 
 
-def stale(directory: str = DIRECTORY, min_age: float = 0.05) -> list[str]:
-    """Names of zenoh's segments in ``directory`` that no live process holds (a shared
-    ``flock``, as zenoh's holders keep), but those younger than ``min_age`` seconds (one being
-    made is locked by its maker within microseconds)."""
-    return [name for name, _ in _unheld(directory, min_age, remove=False)]
-
-
 def sweep(directory: str = DIRECTORY, min_age: float = 0.05,
           only: set[str] | None = None) -> list[str]:
-    """Remove the ``stale`` segments (as zenoh itself does when a process starts or stops its
-    shared memory), of ``only`` these names if given; the names removed."""
-    return [name for name, removed in _unheld(directory, min_age, remove=True, only=only)
-            if removed]
-
-
-def _unheld(directory: str, min_age: float, remove: bool, only: set[str] | None = None
-            ) -> list[tuple[str, bool]]:
-    """(name, removed) of each unheld segment old enough (of ``only`` these names if given);
-    removed only with ``remove``, and only while this process holds its exclusive lock."""
-    out: list[tuple[str, bool]] = []
-    try:
-        names = sorted(n for n in os.listdir(directory) if n.endswith(SUFFIX)
-                       and (only is None or n in only))
-    except OSError:
-        return out
+    """Remove zenoh's segments in ``directory`` (of ``only`` these names if given) that no live
+    process holds (a shared ``flock``, as zenoh's holders keep), as zenoh itself does when a
+    process starts or stops its shared memory; those younger than ``min_age`` seconds stay (one
+    being made is locked by its maker within microseconds). The names removed."""
+    names = segments(directory)
+    removed = []
     now = time.time()
-    for name in names:
+    for name in sorted(names if only is None else names & only):
         path = os.path.join(directory, name)
         try:
             fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
@@ -158,14 +137,13 @@ def _unheld(directory: str, min_age: float, remove: bool, only: set[str] | None 
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 continue  # a live process holds it
-            if remove:
-                os.unlink(path)
-            out.append((name, remove))
+            os.unlink(path)  # while this process holds its exclusive lock
+            removed.append(name)
         except OSError:
             pass
         finally:
             os.close(fd)
-    return out
+    return removed
 
 
 def segments(directory: str = DIRECTORY) -> set[str]:

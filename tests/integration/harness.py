@@ -45,6 +45,13 @@ def run_together(commands: dict[str, list[str]], timeout: float
     return out
 
 
+def own_mounts(mount: str) -> tuple[str, ...]:
+    """The prefix that runs a command in a mount namespace of its own where ``mount`` (sh) is
+    done first (a /dev/shm of its own, say); needs root and unshare(1)."""
+    return ("unshare", "-m", "--propagation", "private", "sh", "-c", f'{mount} && exec "$@"',
+            "sh")
+
+
 def alive(pid: int) -> bool:
     """True while a process exists and is not a zombie."""
     try:

@@ -5,7 +5,7 @@ root)."""
 import os
 import subprocess
 
-from tests.integration.harness import Up
+from tests.integration.harness import Up, own_mounts
 
 NET = "10.201"  # addresses exist only on the test's own veth links
 ROOT_IP, A_ROOT, A_B, B_IP, A_C, C_IP = (f"{NET}.0.1", f"{NET}.0.2", f"{NET}.1.1",
@@ -29,9 +29,8 @@ class Hosts:
         """The prefix that runs a command on ``host``: in its network namespace, with a
         /dev/shm of its own as a machine has (so shared memory stops at the host's edge and
         zenoh sends the bytes over the links)."""
-        return ("ip", "netns", "exec", self.ns[host], "unshare", "-m", "--propagation",
-                "private", "sh", "-c", 'mount -t tmpfs -o size=256m tmpfs /dev/shm && exec "$@"',
-                "sh")
+        return ("ip", "netns", "exec", self.ns[host],
+                *own_mounts("mount -t tmpfs -o size=256m tmpfs /dev/shm"))
 
     def __enter__(self) -> "Hosts":
         try:

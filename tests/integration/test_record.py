@@ -1,5 +1,6 @@
 """Record, inspect, replay, diff, recover and fit through real processes and real files."""
 
+import contextlib
 import json
 import os
 import re
@@ -284,36 +285,61 @@ def _recorder_ready(watch: liveliness.Liveliness, p: subprocess.Popen) -> None:
         time.sleep(0.02)
 
 
+@contextlib.contextmanager
+def _watched_bus():
+    """A router on a free loopback port and a session watching its tokens: (endpoint, watch),
+    all closed after."""
+    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
+    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
+    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
+    try:
+        yield endpoint, watch
+    finally:
+        watch.close()
+        watch_session.close()
+        router.close()
+
+
+@contextlib.contextmanager
+def _recorder(endpoint: str, watch: liveliness.Liveliness, *flags: str):
+    """`roboinfant record FLAGS` on the bus at ``endpoint``, once it has subscribed; killed
+    after if it still runs."""
+    p = subprocess.Popen(CLI + ["record", *flags, "--connect", endpoint],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        _recorder_ready(watch, p)
+        yield p
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+
+
+def _stopped(p: subprocess.Popen) -> str:
+    """Ctrl-C to the recorder ``p``: its output once it has closed its file and exited."""
+    p.send_signal(signal.SIGINT)
+    return p.communicate(timeout=60)[0]
+
+
 def test_record_options_do_what_they_say(recording, tmp_path):
     """`record --streams` keeps only those streams; a file already there is never written over
     (the recording goes to NAME.1.mcap) unless `--overwrite`; each time every message the
     recorder heard is in the file."""
-    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
-    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
-    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
     out = tmp_path / "r.mcap"
     out.write_bytes(b"a file of the user's")
 
     def recorder(*flags: str) -> tuple[str, int]:
         """A recorder with ``flags`` during one replay of half a second: (its summary line, the
         messages the replay sent)."""
-        p = subprocess.Popen(CLI + ["record", "-o", str(out), *flags, "--connect", endpoint],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        try:
-            _recorder_ready(watch, p)
+        with _recorder(endpoint, watch, "-o", str(out), *flags) as p:
             r = subprocess.run(CLI + ["replay", recording, "--fast", "--end", "0.5", "--streams",
                                       "camera/frame", "motor/wheels", "--connect", endpoint],
                                capture_output=True, text=True, timeout=120)
             assert r.returncode == 0, r.stderr
-            p.send_signal(signal.SIGINT)
-            text, _ = p.communicate(timeout=60)
-        finally:
-            if p.poll() is None:
-                p.kill()
-                p.communicate()
+            text = _stopped(p)
         assert p.returncode == 0, text
         return text.strip().splitlines()[-1], int(r.stdout.split("replayed ")[1].split()[0])
-    try:
+    with _watched_bus() as (endpoint, watch):
         # the replay's window: half a second from the first of the two streams' messages
         times = {st: [m.log_time for _, m in record.messages(recording, [topics.key(st)])]
                  for st in ("camera/frame", "motor/wheels")}
@@ -332,10 +358,6 @@ def test_record_options_do_what_they_say(recording, tmp_path):
         assert {"infant/r0/motor/wheels", "infant/r0/camera/frame"} <= set(stats)
         assert sum(stats[k].count for k in ("infant/r0/motor/wheels",
                                             "infant/r0/camera/frame")) == sent
-    finally:
-        watch.close()
-        watch_session.close()
-        router.close()
 
 
 def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path):
@@ -343,13 +365,7 @@ def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path)
     recorder/pause` stops it again; the file holds only what came while it ran, a RecorderEvent
     where each pause and resume happened, and no loss; `info` lists the gaps; a pause of a
     paused recorder is one line and exit 1; `replay --skip-gaps` plays the file."""
-    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
-    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
-    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
     out = str(tmp_path / "paused.mcap")
-    p = subprocess.Popen(CLI + ["record", "-o", out, "--start-paused", "--streams",
-                                "motor/wheels", "--connect", endpoint],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
     def call(name: str) -> subprocess.CompletedProcess:
         return subprocess.run(CLI + ["call", name, "--connect", endpoint, "--json"],
@@ -361,8 +377,8 @@ def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path)
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         return int(r.stdout.split("replayed ")[1].split()[0])
-    try:
-        _recorder_ready(watch, p)
+    with _watched_bus() as (endpoint, watch), _recorder(
+            endpoint, watch, "-o", out, "--start-paused", "--streams", "motor/wheels") as p:
         traffic()  # paused from the start: none of it
         r = call("recorder/resume")
         assert r.returncode == 0 and json.loads(r.stdout)["ok"], r.stdout + r.stderr
@@ -373,17 +389,9 @@ def test_pause_and_resume_leave_gaps_the_file_and_info_name(recording, tmp_path)
         traffic()  # paused: none of it
         assert json.loads(call("recorder/resume").stdout)["ok"]
         kept += traffic()  # after the gap
-        p.send_signal(signal.SIGINT)
-        text, _ = p.communicate(timeout=60)
+        text = _stopped(p)
         assert p.returncode == 0, text
         _check_paused_file(out, text, kept, endpoint)
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.communicate()
-        watch.close()
-        watch_session.close()
-        router.close()
 
 
 def _check_paused_file(out: str, text: str, kept: int, endpoint: str) -> None:
@@ -575,15 +583,9 @@ def test_the_black_box_stays_within_its_megabytes_at_full_rate(recording, tmp_pa
     """`record --snapshot 60 --snapshot-mb 4` fed a whole recording as fast as the bus takes
     it (faster than the loop makes it): the ring never holds more than 4 MB, so the snapshot
     asked for at the end holds the last frames that fit, each once and in order."""
-    router = bus.open_session(bus.BusConfig(mode="router", listen=(endpoint := free_endpoint(),)))
-    watch_session = bus.open_session(bus.BusConfig(connect=(endpoint,)))
-    watch = liveliness.Liveliness(watch_session, topics.DEFAULT_ROBOT)
     out = str(tmp_path / "ring.mcap")
-    p = subprocess.Popen(CLI + ["record", "-o", out, "--snapshot", "60", "--snapshot-mb", "4",
-                                "--connect", endpoint],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        _recorder_ready(watch, p)
+    with _watched_bus() as (endpoint, watch), _recorder(
+            endpoint, watch, "-o", out, "--snapshot", "60", "--snapshot-mb", "4") as p:
         r = subprocess.run(CLI + ["replay", recording, "--fast", "--streams", "camera/frame",
                                   "--connect", endpoint], capture_output=True, text=True,
                            timeout=120)
@@ -593,15 +595,7 @@ def test_the_black_box_stays_within_its_megabytes_at_full_rate(recording, tmp_pa
             capture_output=True, text=True, timeout=60)
         assert asked.returncode == 0, asked.stdout
         snap = json.loads(asked.stdout)
-        p.send_signal(signal.SIGINT)
-        text, _ = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.communicate()
-        watch.close()
-        watch_session.close()
-        router.close()
+        text = _stopped(p)
     assert p.returncode == 0, text
     peak = float(re.search(r"at most ([\d.]+) of 4 MB", text).group(1))
     assert 3.0 < peak <= 4.0, text

@@ -15,7 +15,7 @@ import pytest
 
 from roboinfant.messages import msgs
 from roboinfant.runtime import bus
-from tests.integration.harness import free_endpoint
+from tests.integration.harness import free_endpoint, own_mounts
 from tests.integration.shm_sender import image
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -91,12 +91,6 @@ def test_no_shm_sends_every_frame_over_the_network():
     assert "shared memory off" not in err  # turned off, not refused: nothing to warn about
 
 
-def unshared(mount: str) -> tuple[str, ...]:
-    """Run a command in a mount namespace of its own where ``mount`` (sh) is done first."""
-    return ("unshare", "-m", "--propagation", "private", "sh", "-c", f'{mount} && exec "$@"',
-            "sh")
-
-
 needs_root = pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare"),
                                 reason="mount namespaces need root and unshare(1)")
 
@@ -105,7 +99,7 @@ needs_root = pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare")
 def test_a_dev_shm_too_small_warns_once_and_sends_over_the_network():
     # the sender's /dev/shm a 1 MiB tmpfs: a 32 MiB pool there would die of SIGBUS on first use
     kept, shared, said, err = receive(
-        prefix=unshared("mount -t tmpfs -o size=1m tmpfs /dev/shm"))
+        prefix=own_mounts("mount -t tmpfs -o size=1m tmpfs /dev/shm"))
     assert len(kept) == FRAMES and shared == 0
     warnings = [ln for ln in err.splitlines() if "shared memory off" in ln]
     assert len(warnings) == 1, err
@@ -138,7 +132,7 @@ def test_a_subscriber_killed_holding_buffers_leaves_nothing_after_the_run(tmp_pa
     script = tmp_path / "run.py"
     script.write_text(RUN.format(holder=HOLDER))
     proc = subprocess.Popen(
-        [*unshared(f"mount --bind {own} /dev/shm"), sys.executable, str(script), free_endpoint()],
+        [*own_mounts(f"mount --bind {own} /dev/shm"), sys.executable, str(script), free_endpoint()],
         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         env={**os.environ, "PYTHONPATH": ROOT}, start_new_session=True)
     try:

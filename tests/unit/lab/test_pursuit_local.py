@@ -3,7 +3,6 @@ pursuit reaches the target again and again, one state tuple a decision and a rew
 contact. Its episodes through the five processes equal to these: test_childhood.py."""
 
 from roboinfant.lab.local_bus import LocalBus
-from roboinfant.messages import msgs
 from roboinfant.tools import graph
 
 
@@ -14,11 +13,8 @@ def test_pursuit_decides_every_4_frames_and_is_rewarded_per_contact(tmp_path):
     q, curve = pursuit_training.train(cfg, childhood.geometric_maker(cfg))
     policy = str(tmp_path / "pursuit.npz")
     policy_file.save_policy(policy, q, cfg, curve)
-    seen: dict[str, list[msgs.Message]] = {s: [] for s in (
-        "sim/event", "tracker/target", "learner/state")}
     with LocalBus(graph.load_graph("childhood"), extra={"learner": ["--policy", policy]}) as local:
-        for stream, got in seen.items():
-            local.watch(stream, got.append)
+        seen = local.keep("sim/event", "tracker/target", "learner/state")
         contacts = lambda: sum(e.kind == "contact" for e in seen["sim/event"])  # noqa: E731
         local.run(lambda: contacts() >= 4, timeout=240)
         log = local.log.getvalue()

@@ -4,19 +4,15 @@ world_sim's collisions and contacts. What it promises about processes (youth's e
 five of them equal to these) is tested in ``tests/integration/test_youth_eval.py``."""
 
 from roboinfant.lab.local_bus import LocalBus
-from roboinfant.messages import msgs
 from roboinfant.tools import graph
 
 
 def test_youth_coordinates_on_the_local_bus(youth_policy_file, sensorimotor_file):
-    seen: dict[str, list[msgs.Message]] = {s: [] for s in (
-        "sim/event", "tracker/obstacles", "behavior/avoid", "arbiter/action", "sim/truth",
-        "learner/state")}
     extra = {"learner": ["--policy", youth_policy_file], "tracker": ["--model",
                                                                     sensorimotor_file]}
     with LocalBus(graph.load_graph("youth"), extra=extra) as local:
-        for stream, got in seen.items():
-            local.watch(stream, got.append)
+        seen = local.keep("sim/event", "tracker/obstacles", "behavior/avoid", "arbiter/action",
+                          "sim/truth", "learner/state")
         ends = lambda: sum(e.kind == "episode_end" for e in seen["sim/event"])  # noqa: E731
         local.run(lambda: ends() >= 2, timeout=240)
         log = local.log.getvalue()
