@@ -179,7 +179,7 @@ def childhood(run: Run) -> dict:
     cfg = PursuitConfig(total_steps=s.pursuit_steps, seed=run.seed)
     cfg.validate()
     model = run.path("sensorimotor.npz")  # it trains moving as babyhood learned it moves
-    train = cr.train_pursuit(cfg, "target", run.path("pursuit.npz"),
+    train = cr.train_pursuit(cfg, run.env("target"), run.path("pursuit.npz"),
                              run.path("figures/childhood_curves.png"), True, say, model=model)
     _did(run, "train pursuit", train)
     study_cfg = PursuitConfig(total_steps=s.study_budget, seed=run.seed)
@@ -195,7 +195,12 @@ def childhood(run: Run) -> dict:
                               baseline=False, listen=run.listen, log=run.log,
                               record=run.path("childhood.mcap"))
     _did(run, "eval pursuit (bus)", bus)
+    from roboinfant.world_sim import physics
+    truth = run.body or Body()
     return {"train_success": train.success,
+            # the bumper's radius in camera heights, learned from contacts, beside the truth
+            "learned_reach_h": train.reach, "reach_contacts": train.reach_contacts,
+            "true_reach_h": physics.ROBOT_RADIUS / truth.camera_height,
             "lem_speedup": train.lem_speedup,
             "lem_speedup_hardest": study.speedup_hardest,
             "pixels_success": px.success,

@@ -31,6 +31,8 @@ class PursuitTraining:
     lem_speedup: float  # steps to 80 %, uniform over LEM (nan: no comparison run)
     reached_90: int | None  # steps to 90 % greedy success
     figure: str
+    reach: float = float("nan")  # the bumper's radius learned from contacts (camera heights)
+    reach_contacts: int = 0  # the contacts it was learned from
 
 
 def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None = None,
@@ -47,7 +49,12 @@ def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None 
     say(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
         f"steps in {cfg.envs} geometric worlds ({env}), moving as {self_model.describe(body)}")
     q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
-    policy_file.save_policy(output, q, cfg, curve)
+    reach, contacts = (learn_reach(q, cfg, model, env, REACH_EPISODES, REACH_SEED + cfg.seed)
+                       if model else (float("nan"), 0))
+    if model:
+        say(f"the bumper's reach from {contacts} contacts with the ball through the camera: "
+            + (f"{reach:.3f} camera heights" if reach == reach else "too few; the drawing's"))
+    policy_file.save_policy(output, q, cfg, curve, reach)
     curves = {"LEM" if cfg.lem else "uniform": curve}
     speedup = float("nan")
     if compare_uniform:
@@ -63,7 +70,35 @@ def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None 
     childhood.curve_figure(figure, curves)
     final = max(curve.success) if cfg.keep_best else curve.success[-1]
     return PursuitTraining(int(curve.steps[-1]), secs, float(final), speedup,
-                           curve.steps_to(0.9), figure)
+                           curve.steps_to(0.9), figure, reach, contacts)
+
+
+REACH_EPISODES = 8  # childhood's play with the ball through its camera, after training
+REACH_SEED = 7000  # its rooms' seeds: apart from every evaluation's (100 on) and held-out's
+
+
+def learn_reach(q, cfg: PursuitConfig, model: str, env: str, episodes: int, seed: int
+                ) -> tuple[float, int]:
+    """(reach, contacts): the bumper's radius in camera heights, learned from the ball's image
+    at each contact (``science.reach``) while the trained policy pursues it through the camera
+    in ``episodes`` rendered rooms of ``env`` (its body), from hard in-view starts."""
+    import numpy as np
+
+    from roboinfant.lab import childhood
+    from roboinfant.lab.pixel_pursuit import PixelPursuit
+    from roboinfant.learner import pursuit
+    from roboinfant.science import egomotion
+    from roboinfant.science import reach as bumper
+    starts = childhood.eval_starts(cfg, episodes, env, seed)
+    played: list[PixelPursuit] = []
+
+    def make(n: int) -> PixelPursuit:
+        played.append(PixelPursuit(n, childhood.wheel_table(), env=env, seed=seed))
+        return played[-1]
+    pursuit.run_episodes(cfg, make, lambda s, r: pursuit.greedy(q, s, None),
+                         np.array([s[1] for s in starts]), np.array([s[2] for s in starts]),
+                         seed)
+    return bumper.bumper_reach(egomotion.from_model(model), np.array(played[0].contacts))
 
 
 def _body_of(model: str | None):

@@ -25,6 +25,9 @@ class PixelPursuit:
         self.trackers = [TargetTracker(tracker or TargetConfig()) for _ in range(n)]
         self.seen = [None] * n
         self.n = n
+        # the target routine's view (x, y, size) of each contact frame the ball was seen in:
+        # what the bumper's reach is learned from (science.reach)
+        self.contacts: list[tuple[float, float, float]] = []
 
     def reset(self, idx: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
         """Restart worlds ``idx``: robot at the origin, ball at (distance, bearing); the
@@ -52,5 +55,8 @@ class PixelPursuit:
     def step(self, actions: np.ndarray) -> None:
         """One frame everywhere: the motor map, the world step, render, track."""
         for i, w in enumerate(self.worlds):
+            before = w.state.touched
             w.step(*self.wheel_table[int(actions[i])])
-            self.seen[i] = self.trackers[i].update(w.render())
+            seen = self.seen[i] = self.trackers[i].update(w.render())
+            if w.state.touched and not before and seen.found:
+                self.contacts.append((float(seen.x), float(seen.y), float(seen.size)))

@@ -51,6 +51,11 @@ CLAIMS = (  # stage, number, what the paper says (or the project's target), how 
      "well above random"),
     ("childhood", "random_success", "a random policy, same starts", ""),
     ("childhood", "bus_success", "the same policy through the five processes", ""),
+    ("childhood", "learned_reach_h", "the bumper's radius in camera heights as childhood learned "
+     "it: the ball's distance less its radius in each contact frame (the ball seen as a sphere "
+     "on the floor), the median over its contacts; the detour's footprint", "within 10 % of "
+     "the truth"),
+    ("childhood", "true_reach_h", "the body's bumper radius over its camera height", ""),
     ("childhood", "bus_equal_pixels", "bus episodes equal to the same pixel episodes "
      "(outcome and frames)", "1"),
     ("childhood", "lem_speedup", "Learning from Easy Missions shortens learning (§4.1)", "> 1"),

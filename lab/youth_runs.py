@@ -4,6 +4,7 @@ beside its yardsticks. The command line prints their results; the bring-up reads
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import os
 import sys
@@ -68,6 +69,8 @@ def train_avoid(t_cfg: PursuitConfig, model: str, pursuit_file: str, output: str
         raise ValueError(f"--model {exc}") from None
     try:
         q_p, p_cfg = policy_file.load_policy(pursuit_file)
+        # the bumper's reach childhood learned travels with the geometry (nan: the drawing's)
+        geometry = dataclasses.replace(geometry, reach=policy_file.load_reach(pursuit_file))
     except ValueError as exc:
         raise ValueError(f"--pursuit {exc}") from None
     body = self_model.learned(geometry, where=f"babyhood's model {model}")

@@ -21,15 +21,17 @@ from roboinfant.runtime.config import doc
 from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
 from roboinfant.science.drawing import DRAWING
 from roboinfant.science.egomotion import FloorGeometry, carry
-from roboinfant.science.obstacle_memory import LAG_GAIN, sighting
+from roboinfant.science.obstacle_memory import LAG_GAIN
+from roboinfant.science.reach import ball_sighting
 
 
 @dataclass(frozen=True)
 class DetourConfig:
     """The detour's settings (lengths in camera heights)."""
 
-    footprint: float = doc("the bumper's radius in camera heights (the designer's drawing: "
-                           "science.drawing)", DRAWING.footprint)
+    footprint: float = doc("the bumper's radius in camera heights where childhood learned none "
+                           "(the designer's drawing: science.drawing; the learned reach is "
+                           "the geometry's, science.reach)", DRAWING.footprint)
     margin: float = doc("clearance kept beyond the footprint and the obstacle's radius", 0.3)
     lookahead: float = doc("an obstacle farther along the way than this is not yet in it", 3.5)
     horizon: int = doc("frames an action's predicted path is followed", 16)
@@ -65,6 +67,8 @@ class Detour:
     geometry: FloorGeometry
 
     def __post_init__(self) -> None:
+        # the bumper's radius: as childhood learned it from its contacts, else the drawing's
+        self.footprint = self.geometry.reach_or(self.cfg.footprint)
         self.reset()
 
     def reset(self) -> None:
@@ -84,10 +88,9 @@ class Detour:
             self.target = np.array([x, y], float)
 
     def _see_target(self, x: float, y: float, size: float) -> None:
-        """The ball's floor centre and radius from where its image meets the floor (its lowest
-        row) and its width there, as an obstacle's sighting."""
-        centre, r = sighting(self.geometry, np.array([x - size / 2, y - size / 2, size, size]),
-                             base_v=y + size / 2)
+        """The ball's floor centre and radius from its image, as a sphere on the floor
+        (``science.reach.ball_sighting``)."""
+        centre, r = ball_sighting(self.geometry, x, y, size)
         if np.isfinite(centre).all():
             self.target, self.ball_r = centre, r
 
@@ -110,7 +113,7 @@ class Detour:
             ball = np.hypot(*(mem[:, :2] - self.target).T) < self.ball_r + mem[:, 2] + 0.3
             mem = mem[~ball]
         xy, r = mem[:, :2], mem[:, 2]
-        clear = cfg.footprint + r + cfg.margin
+        clear = self.footprint + r + cfg.margin
         cb, sb = np.cos(bearing), np.sin(bearing)
         along = xy[:, 0] * cb + xy[:, 1] * sb
         across = -xy[:, 0] * sb + xy[:, 1] * cb
@@ -189,5 +192,5 @@ class Detour:
             return np.full((N_ACTIONS, 0), np.inf)
         d = np.hypot(pred[:, :, None, 0] - xy[None, None, :, 0],
                      pred[:, :, None, 1] - xy[None, None, :, 1])
-        return d.min(axis=1) - self.cfg.footprint - r[None]
+        return d.min(axis=1) - self.footprint - r[None]
 

@@ -207,14 +207,17 @@ def run(world, policy: YouthPolicy | None, mode: str, max_steps: int, seed: int,
     far = np.zeros(n)
     dcfg = detour or DetourConfig()
     detours: list[Detour] = []
+    # the detour reads the policy's geometry, as the youth service does (with the bumper's
+    # reach childhood learned); the world's where the policy holds none
+    geometry = getattr(policy, "geometry", None) or getattr(world, "geometry", None)
     if mode == "youth":
-        detours = [Detour(dcfg, world.geometry) for _ in range(n)]
+        detours = [Detour(dcfg, geometry) for _ in range(n)]
     elif mode == "learned":
         q = learner.q if learner is not None else policy.detour_q
         if q is None:
             raise ValueError("the youth policy holds no learned detour (train it with "
                              "`roboinfant train detour`)")
-        detours = [LearnedDetour(dcfg, world.geometry, q=q, epsilon=epsilon, rng=rng)
+        detours = [LearnedDetour(dcfg, geometry, q=q, epsilon=epsilon, rng=rng)
                    for _ in range(n)]
     t = 0
     while not done.all():

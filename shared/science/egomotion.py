@@ -45,10 +45,16 @@ class FloorGeometry:
     rms: float  # px, the fit's residual over all actions and windows
     lag_gain: float = float("nan")  # the wheels' lag per frame babyhood learned (nan: not)
     forward: float = 0.0  # the camera's offset ahead of the axle, camera heights
+    reach: float = float("nan")  # the bumper's radius childhood learned, camera heights (nan: not)
 
     def lag_or(self, drawn: float) -> float:
         """The learned lag share per frame, or the drawing's ``drawn`` where none was learned."""
         return self.lag_gain if math.isfinite(self.lag_gain) else drawn
+
+    def reach_or(self, drawn: float) -> float:
+        """The bumper's radius childhood learned (``science.reach``), or the drawing's
+        ``drawn`` where none was learned; camera heights."""
+        return self.reach if math.isfinite(self.reach) else drawn
 
     def ray(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Robot-frame directions (..., 3) of the rays through image points."""
@@ -222,27 +228,30 @@ def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndar
 
 def pack(geometry: FloorGeometry) -> np.ndarray:
     """The geometry as one array (a policy file's ``floor``): focal, tilt, cx, cy, rms, the 25
-    forward steps, the 25 turns, the learned lag (nan: none), then the camera's offset ahead of
-    the axle."""
+    forward steps, the 25 turns, the learned lag (nan: none), the camera's offset ahead of the
+    axle, then the bumper's learned reach (nan: none)."""
     g = geometry
     return np.concatenate([[g.focal, g.tilt, g.cx, g.cy, g.rms], g.tau, g.rho,
-                           [g.lag_gain, g.forward]]).astype(float)
+                           [g.lag_gain, g.forward, g.reach]]).astype(float)
 
 
 def unpack(values: np.ndarray) -> FloorGeometry:
     """The geometry of ``pack``'s array; ValueError naming what is wrong."""
     v = np.asarray(values, float).reshape(-1)
-    if v.shape not in ((55,), (56,), (57,)) or not np.isfinite(v[:55]).all():
+    if v.shape not in ((55,), (56,), (57,), (58,)) or not np.isfinite(v[:55]).all():
         raise ValueError(f"floor geometry of {v.size} numbers, wants 55 finite (and a lag, "
-                         "and the camera's offset)")
+                         "the camera's offset and the bumper's reach)")
     if not (v[0] > 0 and 0 < v[1] < math.pi / 2):
         raise ValueError(f"floor geometry with focal {v[0]:g} px and tilt {v[1]:g} rad")
     lag = float(v[55]) if v.size >= 56 else float("nan")  # older files: no learned lag
     if math.isfinite(lag) and not 0 < lag <= 1:
         raise ValueError(f"floor geometry with a lag share of {lag:g} per frame")
-    forward = float(v[56]) if v.size == 57 else 0.0  # older files: over the axle
+    forward = float(v[56]) if v.size >= 57 else 0.0  # older files: over the axle
     if not (math.isfinite(forward) and abs(forward) <= 2.0):
         raise ValueError(f"floor geometry with the camera {forward:g} camera heights ahead "
                          "of the axle")
+    reach = float(v[57]) if v.size == 58 else float("nan")  # older files: the drawing's
+    if math.isfinite(reach) and not 0 < reach <= 5.0:
+        raise ValueError(f"floor geometry with a bumper reaching {reach:g} camera heights")
     return FloorGeometry(float(v[0]), float(v[1]), float(v[2]), float(v[3]), v[5:30].copy(),
-                         v[30:55].copy(), float(v[4]), lag, forward)
+                         v[30:55].copy(), float(v[4]), lag, forward, reach)

@@ -44,6 +44,13 @@ def test_quick_bringup_stages_report_skip_and_a_bad_model(quick_run, tmp_path):
     numbers = json.loads((out / "numbers.json").read_text())["stages"]
     for stage in ("childhood", "youth"):  # the bus episodes are the pixel episodes
         assert numbers[stage]["bus_equal_pixels"] == 1.0, numbers[stage]
+    # childhood learned the bumper's reach from its contacts; youth's policy carries it
+    child = numbers["childhood"]
+    assert child["reach_contacts"] >= 3
+    assert abs(child["learned_reach_h"] / child["true_reach_h"] - 1) <= 0.15, child
+    from roboinfant.learner import policy_file, youth
+    assert youth.load(str(out / "youth.npz")).geometry.reach == policy_file.load_reach(
+        str(out / "pursuit.npz")) == child["learned_reach_h"]
     # the learned detour was trained into youth.npz and measured beside the designed one
     assert 0 <= numbers["avoid"]["detour_top_grade"] <= 4
     assert 0 <= numbers["youth"]["geometric_learned_success"] <= 1

@@ -119,3 +119,18 @@ def test_the_learned_lag_rides_with_the_geometry(sensorimotor_file, tmp_path):
     assert np.isnan(egomotion.unpack(egomotion.pack(g)[:55]).lag_gain)
     with pytest.raises(ValueError, match="lag share of 1.5"):
         egomotion.unpack(egomotion.pack(dataclasses.replace(g, lag_gain=1.5)))
+
+
+def test_the_bumpers_learned_reach_rides_with_the_geometry(geometry):
+    """A packed floor keeps childhood's reach (58 numbers); an older one (57) has none, and the
+    drawing's stands; a reach outside (0, 5] camera heights is refused."""
+    import dataclasses
+    g = dataclasses.replace(geometry, reach=0.79)
+    back = egomotion.unpack(egomotion.pack(g))
+    assert back.reach == 0.79 and back.reach_or(0.84) == 0.79
+    old = egomotion.unpack(egomotion.pack(g)[:57])
+    assert np.isnan(old.reach) and old.reach_or(0.84) == 0.84 and old.forward == g.forward
+    bad = egomotion.pack(g)
+    bad[57] = 7.0
+    with pytest.raises(ValueError, match="bumper reaching 7"):
+        egomotion.unpack(bad)
