@@ -39,6 +39,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     print(f"reached 90 % greedy success after {t.reached_90} steps" if t.reached_90 else
           "did not reach 90 % greedy success", flush=True)
     extra = f" lem_speedup={t.lem_speedup:.2f}" if args.compare_uniform else ""
+    if args.model:  # the bumper's reach, learned from contacts through the camera
+        extra += f" reach_h={t.reach:.3f} reach_contacts={t.reach_contacts}"
     print(f"TRAIN steps={t.steps} seconds={t.seconds:.2f} success={t.success:.3f}" + extra)
     return 0
 

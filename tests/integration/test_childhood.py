@@ -24,6 +24,11 @@ def policy(tmp_path_factory, sensorimotor_file):
     assert last.startswith("TRAIN steps=")
     vals = dict(kv.split("=") for kv in last.split()[1:])
     assert float(vals["success"]) >= 0.9
+    # it learned the bumper's reach through the camera, and the file holds what it printed
+    from roboinfant.learner.policy_file import load_reach
+    assert int(vals["reach_contacts"]) >= 3
+    assert abs(float(vals["reach_h"]) - 0.84) <= 0.1 * 0.84  # today's 0.21 m over 0.25 m
+    assert round(load_reach(path), 3) == float(vals["reach_h"])
     return path
 
 
