@@ -23,7 +23,7 @@ import numpy as np
 from roboinfant.messages import npzfile
 from roboinfant.runtime.config import doc
 from roboinfant.science.actions import N_ACTIONS, STOP_ACTION
-from roboinfant.science.egomotion import FloorGeometry, parallax_points
+from roboinfant.science.egomotion import FloorGeometry, floor_motion, parallax_points
 from roboinfant.science.obstacle_memory import MemoryConfig, ObstacleMemory
 from roboinfant.tracker.core import TrackerConfig, compute_flow, flow_at, grid
 from roboinfant.tracker.sad import BLOCK
@@ -368,6 +368,16 @@ class ObstacleDetector:
             diff = np.linalg.norm(vec - expected, axis=1)
             limit = self.cfg.threshold + self.cfg.relative * np.linalg.norm(expected, axis=1)
             flagged = flow.valid.reshape(-1) & (diff > limit)
+            if self.geometry is not None:
+                # and unlike the floor: a window whose motion is the floor's under the robot's
+                # own motion through the learned camera is floor, whatever the quadratic
+                # carried from the 7x7 pmvf says there (it strays at the image's corners when
+                # the floor's flow is large: a steep camera or a wide lens)
+                motions = np.array([m for _, _, m in list(self.ring)[1:]])
+                floor = floor_motion(self.geometry, self.centers, motions)
+                off = np.linalg.norm(vec - floor, axis=1)
+                near_floor = np.isfinite(off) & (off <= limit)
+                flagged &= ~near_floor
             moved = vec
             if exclude is not None:
                 bx, by, bw, bh = exclude

@@ -193,6 +193,19 @@ def _from_model(path: str) -> FloorGeometry:
 DEPTHS = np.geomspace(0.3, 12.0, 80)  # camera heights along the floor, the parallax search
 
 
+def floor_motion(geometry: FloorGeometry, centers: np.ndarray, motions: np.ndarray
+                 ) -> np.ndarray:
+    """(n, 2) px: how far floor points seen at image ``centers`` (n, 2) move while the robot
+    makes ``motions`` ((k, 2) tau, rho per frame), through the learned camera; NaN where the
+    ray meets no floor (at or above the horizon, or out of view after)."""
+    centers = np.asarray(centers, float).reshape(-1, 2)
+    x, y = geometry.floor_point(centers[:, 0], centers[:, 1])
+    for tau, rho in np.asarray(motions, float).reshape(-1, 2):
+        x, y = carry(x, y, tau, rho)
+    u, v = geometry.project(x, y)
+    return np.stack([u, v], axis=1) - centers
+
+
 def parallax_points(geometry: FloorGeometry, centers: np.ndarray, moved: np.ndarray,
                     motions: np.ndarray, min_parallax: float = 0.8, max_error: float = 1.2
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

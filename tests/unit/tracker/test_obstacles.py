@@ -201,3 +201,27 @@ def test_a_frame_of_another_size_starts_detection_over(sensorimotor_file):
                        np.zeros((7, 7), bool), 0)
     assert len(small.boxes) == 0 and len(det.ring) == 0
     assert len(det.update(img, np.zeros((7, 7, 2)), np.ones((7, 7), bool), 0).boxes) == 0
+
+
+def test_a_steep_wide_camera_sees_no_obstacle_on_an_empty_floor(tmp_path_factory):
+    """On a camera tilted 46° with a 180 px lens (heavy's), the floor's flow in the image's
+    corners is large and the quadratic carried from the 7x7 pmvf strays there; a window whose
+    motion is the floor's under the learned camera is floor, so an empty room has next to no
+    flagged windows and no sightings (before the floor check: 188 flagged windows and 12
+    sightings on these three seeds; with it 2 and 0)."""
+    import dataclasses
+
+    from roboinfant.lab.babble_model import babble_model
+    from roboinfant.learner import babyhood
+    from roboinfant.world_sim import envs
+    from roboinfant.world_sim.body import Body
+    d = tmp_path_factory.mktemp("steep")
+    env = str(d / "steep.toml")
+    body = Body(camera_height=0.27, camera_tilt_deg=46.0, focal_px=180.0, motor_lag=0.12)
+    open(env, "w").write(envs.to_toml(dataclasses.replace(envs.load("empty"), name="steep",
+                                                          body=body)))
+    model, centers, shape = babble_model(2500, seed=1, env=env)
+    path = str(d / "sensorimotor.npz")
+    babyhood.save(model, path, centers, shape)
+    res = detection_study(path, [7, 8, 9], frames=150, env=env, actions=(0, 2, 4, 8, 10, 14, 1, 3))
+    assert res["phantom_sightings"] <= 2 and res["flagged"] <= 20, res

@@ -134,3 +134,16 @@ def test_the_bumpers_learned_reach_rides_with_the_geometry(geometry):
     bad[57] = 7.0
     with pytest.raises(ValueError, match="bumper reaching 7"):
         egomotion.unpack(bad)
+
+
+def test_the_floors_motion_is_where_parallax_puts_the_floor(geometry):
+    """floor_motion: a floor point's image motion under the robot's own motion; parallax on
+    that motion puts the point back on the floor (height 0), and a ray above the horizon has
+    none."""
+    centers = np.array([[60.0, 200.0], [160.0, 150.0], [260.0, 120.0], [160.0, -300.0]])
+    motions = np.array([[0.012, 0.004]] * 6)
+    moved = egomotion.floor_motion(geometry, centers, motions)
+    assert np.isnan(moved[3]).all()  # above the horizon: no floor
+    assert np.isfinite(moved[:3]).all() and (moved[:3, 1] > 0).all()  # ahead: it moves down
+    _, z, ok = egomotion.parallax_points(geometry, centers[:3], moved[:3], motions)
+    assert np.abs(z[ok]).max() < 0.05 and ok.any()
