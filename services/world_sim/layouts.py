@@ -1,6 +1,7 @@
 """The parents arrange the room: each episode's ball and obstacles, drawn from its seed.
 
-``youth`` (§5): the ball ahead, 0.6–0.8 m away, with one obstacle standing in the straight path
+``youth`` (§5): the ball ahead, 0.6–0.8 m away and wholly in the camera's view (the body's
+camera: ``ball_in_view``), with one obstacle standing in the straight path
 to it (offset sideways so the ball stays in view at the start, but not far enough for the robot's
 footprint to pass) and one or two more beside or behind the ball. ``passing`` (as the paper's
 Fig. 13): the ball 0.6–0.8 m ahead and one obstacle on the way to it, with room to pass on
@@ -17,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from roboinfant.world_sim.envs import Environment, Obstacle, check_layout
-from roboinfant.world_sim.physics import ROBOT_RADIUS
+from roboinfant.world_sim.physics import ROBOT_RADIUS, ball_image
 
 BALL_DISTANCE = (0.6, 0.8)  # youth: robot to ball, m
 BALL_BEARING = 0.3  # youth: rad either side of straight ahead
@@ -35,6 +36,15 @@ class Layout:
     start: tuple[float, float, float]
     ball: tuple[float, float] | None
     obstacles: tuple[Obstacle, ...]
+
+
+def ball_in_view(env: Environment, ball: tuple[float, float]) -> bool:
+    """Whether the whole ball stands in the image of the environment's camera (its body's)
+    from the start: where the operator can point at it (§4.2.1). The parents draw every room
+    so, on every body: a steeper or narrower camera than today's sees less far."""
+    _u, _v, _d, seen = ball_image(env.body.camera(), np.zeros((1, 3)),
+                                  np.array([ball], float), env.target_radius)
+    return bool(seen[0])
 
 
 def _clear(obs: list[Obstacle], cand: Obstacle, gap: float = 0.05) -> bool:
@@ -81,6 +91,8 @@ def _youth(env: Environment, rng: np.random.Generator,
                          None if spec is None else (spec.motion, spec.speed, spec.path_radius))
         except ValueError:
             continue
+        if not ball_in_view(env, ball):
+            continue
         return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
 
 
@@ -104,6 +116,8 @@ def _passing(env: Environment, rng: np.random.Generator) -> Layout:
             check_layout(env.name, (ob,), (0.0, 0.0), ball, env.target_radius,
                          None if spec is None else (spec.motion, spec.speed, spec.path_radius))
         except ValueError:
+            continue
+        if not ball_in_view(env, ball):
             continue
         return Layout((0.0, 0.0, 0.0), ball, (ob,))
 
