@@ -58,6 +58,10 @@ def receive(flags: tuple[str, ...] = (), prefix: tuple[str, ...] = ()
             proc = sender(ep, *flags, prefix=prefix)
             try:
                 assert proc.stdout.readline().strip() == "ready", stop(proc)
+                # the sender's token heard here first, as a service waits for those it
+                # watches: a frame ahead of its sender's token waits at most a second (and 256
+                # deep), and a loaded machine can take longer to hear it
+                assert not node.watch_liveliness().wait(("world_sim",), 30.0), stop(proc)
                 proc.stdin.write("go\n")
                 proc.stdin.flush()
                 said = proc.stdout.readline().strip()
