@@ -90,6 +90,12 @@ class Run:
     log: io.TextIOBase | None = None  # the running stage's log file
     body: Body | None = None  # --body: the robot world_sim renders and moves (None: today's)
 
+    @property
+    def truth(self) -> Body:
+        """The body world_sim renders and moves (today's without ``--body``): what the learned
+        values are printed beside, evaluation only."""
+        return self.body or Body()
+
     def env(self, name: str) -> str:
         """The environment a stage's worlds run in: the preset ``name``, or with ``--body`` the
         preset on that body (a file of the run, ``envs/NAME.toml``)."""
@@ -157,7 +163,7 @@ def learned_beside_truth(run: Run, lag_gain: float) -> dict:
     from roboinfant.world_sim.geometric import WorldBody
     from roboinfant.world_sim.settings import WorldSimConfig
     geometry = egomotion.from_model(run.path("sensorimotor.npz"))
-    truth = run.body or Body()
+    truth = run.truth
     step, turn = self_model.motion_error(  # the trainers' worlds beside the body's motion
         self_model.learned(geometry), WorldBody.truth(truth, childhood.wheel_table(), "run"))
     return {"learned_tilt_deg": float(np.degrees(geometry.tilt)),
@@ -196,7 +202,7 @@ def childhood(run: Run) -> dict:
                               record=run.path("childhood.mcap"))
     _did(run, "eval pursuit (bus)", bus)
     from roboinfant.world_sim import physics
-    truth = run.body or Body()
+    truth = run.truth
     return {"train_success": train.success,
             # the bumper's radius in camera heights, learned from contacts, beside the truth
             "learned_reach_h": train.reach, "reach_contacts": train.reach_contacts,

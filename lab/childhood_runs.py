@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,11 +50,12 @@ def train_pursuit(cfg: PursuitConfig, env: str, output: str, figure: str | None 
     say(f"training pursuit ({'LEM' if cfg.lem else 'uniform starts'}) for {cfg.total_steps} "
         f"steps in {cfg.envs} geometric worlds ({env}), moving as {self_model.describe(body)}")
     q, curve, secs = timed_train(cfg, make, childhood.progress_bar(cfg.total_steps))
-    reach, contacts = (learn_reach(q, cfg, model, env, REACH_EPISODES, REACH_SEED + cfg.seed)
-                       if model else (float("nan"), 0))
-    if model:
+    reach, contacts = float("nan"), 0
+    if model:  # the robot's own body: it learns how far its bumper reaches
+        reach, contacts = learn_reach(q, cfg, model, env, REACH_EPISODES, REACH_SEED + cfg.seed)
         say(f"the bumper's reach from {contacts} contacts with the ball through the camera: "
-            + (f"{reach:.3f} camera heights" if reach == reach else "too few; the drawing's"))
+            + (f"{reach:.3f} camera heights" if math.isfinite(reach) else
+               "too few; the drawing's"))
     policy_file.save_policy(output, q, cfg, curve, reach)
     curves = {"LEM" if cfg.lem else "uniform": curve}
     speedup = float("nan")

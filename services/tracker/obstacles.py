@@ -373,8 +373,7 @@ class ObstacleDetector:
                 # own motion through the learned camera is floor, whatever the quadratic
                 # carried from the 7x7 pmvf says there (it strays at the image's corners when
                 # the floor's flow is large: a steep camera or a wide lens)
-                motions = np.array([m for _, _, m in list(self.ring)[1:]])
-                floor = floor_motion(self.geometry, self.centers, motions)
+                floor = floor_motion(self.geometry, self.centers, self._motions())
                 off = np.linalg.norm(vec - floor, axis=1)
                 near_floor = np.isfinite(off) & (off <= limit)
                 flagged &= ~near_floor
@@ -393,6 +392,10 @@ class ObstacleDetector:
         return Candidates(boxes=boxes, scores=scores, flagged=flagged, memory=memory, base=base,
                           motion=motion.astype(np.float32))
 
+    def _motions(self) -> np.ndarray:
+        """(baseline, 2) the robot's own motion (tau, rho) over each frame of the baseline."""
+        return np.array([m for _, _, m in list(self.ring)[1:]])
+
     def _sight(self, boxes: np.ndarray, groups: list[np.ndarray], moved: np.ndarray
                ) -> np.ndarray:
         """Each candidate's place on the floor by motion parallax: its windows' points, where
@@ -404,7 +407,7 @@ class ObstacleDetector:
         if not groups or len(self.ring) < self.ring.maxlen:
             return base
         g = self.geometry
-        motions = np.array([m for _, _, m in list(self.ring)[1:]])
+        motions = self._motions()
         if float(motions[:, 0].sum()) < 0.02:  # too little forward motion: no parallax
             return base
         everyone = np.concatenate(groups)
