@@ -3,10 +3,14 @@
 The switching condition reads the memory and the floor distance: avoidance takes control when a
 remembered obstacle lies in the way to the target (within ``lookahead`` camera heights along the
 target's bearing and nearer to that line than the footprint, the obstacle's radius and a margin),
-or when pursuit's own action would carry the footprint into one. It then picks a side, away from
-the obstacle's offset, and keeps it until that obstacle is behind the axle: each decision it
-takes the action whose predicted path (each action's learned motion, babyhood) ends nearest a
-waypoint beside the obstacle on that side without touching any remembered obstacle. A designed
+or when pursuit's own action would carry the footprint into one. Obstacles whose gap is
+narrower than the robot's width (twice the footprint) are one wall (``walls``), gone round as
+one. It then picks a side, the one whose outermost tangent turns least from the target's
+bearing (for one obstacle: away from its offset), and keeps it until no member of the wall is
+ahead of the axle and in the way; the same wall met again soon after keeps that side. Each
+decision it takes the action whose predicted path (each action's learned motion, babyhood) ends
+nearest the tangent beside the wall's outermost member on that side without touching any
+remembered obstacle. A designed
 behaviour on learned perception and motion; the paper's learned rule stays beside it as
 ``youth.YouthPolicy``. Pure numpy.
 """
@@ -37,8 +41,48 @@ class DetourConfig:
     horizon: int = doc("frames an action's predicted path is followed", 16)
     touch: float = doc("a predicted path nearer than this beyond footprint and radius touches",
                        0.12)
+    squeeze: float = doc("a gap between two remembered obstacles narrower than the robot's "
+                         "width (twice the footprint) and this is no way through: they are "
+                         "gone round as one wall", 0.0)
+    keep_side: int = doc("decisions after a detour ends within which meeting the same wall "
+                         "again goes round it on the same side", 10)
     lag_gain: float = doc("the wheels' lag in the prediction, share per frame, where babyhood "
                           "did not learn it (the drawing's)", LAG_GAIN)
+
+
+def walls(xy: np.ndarray, r: np.ndarray, footprint: float, squeeze: float) -> np.ndarray:
+    """(m,) a label per remembered obstacle: obstacles joined (directly or through others) by
+    a gap narrower than the robot's width and ``squeeze`` share one label, a wall to be gone
+    round as one."""
+    label = np.arange(len(xy))
+    if len(xy) < 2:
+        return label
+    d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    near = d - r[:, None] - r[None, :] < 2 * footprint + squeeze
+    for _ in range(len(xy)):  # spread the smallest label over each joined set
+        spread = np.where(near, label[None, :], len(xy)).min(axis=1)
+        if (spread == label).all():
+            break
+        label = spread
+    return label
+
+
+def _reaching(members: np.ndarray, xy: np.ndarray, clear: np.ndarray) -> np.ndarray:
+    """The indices of a wall's members whose clearance circles reach ahead of the axle (all
+    of them where none does): those passed already no longer bound the way round."""
+    reach = members & (xy[:, 0] + clear > 0.0)
+    return np.flatnonzero(reach if reach.any() else members)
+
+
+def _tangents(xy: np.ndarray, clear: np.ndarray, bearing: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Each obstacle's bearing relative to ``bearing`` and the half-angle its clearance circle
+    spans from the robot (a right angle and more from inside it)."""
+    dist = np.hypot(xy[:, 0], xy[:, 1])
+    rel = np.angle(np.exp(1j * (np.arctan2(xy[:, 1], xy[:, 0]) - bearing)))
+    off = np.where(dist > clear, np.arcsin(np.clip(clear / np.maximum(dist, 1e-6), 0, 1)),
+                   np.pi / 2 + 0.5 * (clear - dist) / np.maximum(clear, 1e-6))
+    return rel, off
 
 
 def paths(geometry: FloorGeometry, motion: np.ndarray, frames: int, lag_gain: float
@@ -77,6 +121,8 @@ class Detour:
         self.side = 0
         self.target: np.ndarray | None = None  # the ball's floor centre, camera heights
         self.ball_r = 0.0
+        self.passed: np.ndarray | None = None  # the last detour's obstacle when it ended
+        self.passed_side, self.passed_age = 0, 0  # its side; decisions since
 
     def moved(self, action: int, frames: int) -> None:
         """The robot held ``action`` for ``frames``: the ball's remembered floor point moves
@@ -86,6 +132,12 @@ class Detour:
             for _ in range(frames):
                 x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
             self.target = np.array([x, y], float)
+        if self.passed is not None:
+            x, y = self.passed
+            for _ in range(frames):
+                x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
+            self.passed = np.array([x, y], float)
+            self.passed_age += 1
 
     def _see_target(self, x: float, y: float, size: float) -> None:
         """The ball's floor centre and radius from its image, as a sphere on the floor
@@ -120,20 +172,26 @@ class Detour:
         blocked = (along > -0.2) & (along < reach) & (np.abs(across) < clear)
         pred = paths(self.geometry, motion, cfg.horizon, self.geometry.lag_or(cfg.lag_gain))
         gap = self._gaps(pred, xy, r)  # (25, m) closest approach beyond the footprint
-        if self.around is not None:  # follow the committed obstacle in the memory
+        hits = gap[pursuit_action] < cfg.touch
+        in_way = (xy[:, 0] >= 0.0) & (blocked | hits)  # ahead of the axle and in the way
+        wall = walls(xy, r, self.footprint, cfg.squeeze)
+        if self.around is not None:  # follow the committed obstacle's wall in the memory
             k = self._find(xy)
-            if k < 0 or xy[k, 0] < 0.0 or not (blocked[k] or gap[pursuit_action, k] < cfg.touch):
+            if k < 0 or not in_way[wall == wall[k]].any():
+                if k >= 0:  # the wall left behind, and its side, to be kept if met again
+                    self.passed, self.passed_side, self.passed_age = xy[k].copy(), self.side, 0
                 self.around, self.side = None, 0  # forgotten, behind the axle, or out of the way
             else:
-                self.around = xy[k]
+                self.around = xy[self._outermost(wall == wall[k], xy, clear, bearing)]
         if self.around is None:
-            hits = gap[pursuit_action] < cfg.touch if len(xy) else np.zeros(0, bool)
             blocking = np.flatnonzero(blocked | hits)
             if not len(blocking):
                 return pursuit_action, False
             k = int(blocking[np.argmin(np.hypot(*xy[blocking].T))])
-            self.around = xy[k]
-            self.side = -1 if across[k] > 0 else 1  # pass on the side away from its offset
+            self.side = self._side(wall == wall[k], xy, clear, bearing)
+            if self._passed_lately(xy[wall == wall[k]]):
+                self.side = self.passed_side  # the same wall again: the same side
+            self.around = xy[self._outermost(wall == wall[k], xy, clear, bearing)]
         k = self._find(xy)
         action = self.act(xy[k], float(clear[k]), pred, gap)
         if action == STOP_ACTION and len(xy) > 1:
@@ -147,6 +205,30 @@ class Detour:
                 self.side = -1 if across[j] > 0 else 1
                 action = self.act(xy[j], float(clear[j]), pred, gap)
         return action, True
+
+    def _passed_lately(self, members_xy: np.ndarray) -> bool:
+        """Whether a wall (its members' centres) is the one the last detour went round, met
+        again within ``keep_side`` decisions of its end."""
+        if self.passed is None or self.passed_age >= self.cfg.keep_side:
+            return False
+        return bool(np.hypot(*(members_xy - self.passed).T).min() < 0.6)
+
+    def _side(self, members: np.ndarray, xy: np.ndarray, clear: np.ndarray, bearing: float
+              ) -> int:
+        """The side to pass a wall of obstacles (``members``) on: the one whose outermost
+        tangent turns least from the target's bearing (+1 left of it, -1 right; for one
+        obstacle, away from its offset)."""
+        idx = _reaching(members, xy, clear)
+        rel, off = _tangents(xy[idx], clear[idx], bearing)
+        return 1 if (rel + off).max() < -(rel - off).min() else -1
+
+    def _outermost(self, members: np.ndarray, xy: np.ndarray, clear: np.ndarray,
+                   bearing: float) -> int:
+        """The member of a wall whose tangent on the committed side lies outermost: the one
+        to go round."""
+        idx = _reaching(members, xy, clear)
+        rel, off = _tangents(xy[idx], clear[idx], bearing)
+        return int(idx[np.argmax(self.side * rel + off)])
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
         """The action while going round the obstacle at ``around`` (robot frame) with clearance
