@@ -1,6 +1,8 @@
 """The committed detour: it takes control when a remembered obstacle is in the way, keeps its
 side while the obstacle is beside, and gives control back once it is behind."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -83,3 +85,70 @@ def test_the_prediction_takes_the_lag_babyhood_learned_else_the_drawings(geometr
     Detour(DetourConfig(lag_gain=0.45), dataclasses.replace(geometry, lag_gain=float("nan"))
            ).decide(mem, np.zeros(2), True, u, v, size, 0)
     assert seen == [0.28, 0.45]
+
+
+def test_obstacles_closer_than_the_robots_width_are_one_wall():
+    from roboinfant.learner.detour import walls
+    fp = 0.84
+    xy = np.array([[1.5, 0.9], [1.7, -0.6], [1.7, -2.1], [4.0, 3.0]])
+    r = np.full(4, 0.2)
+    # gaps: 0-1 1.11 and 1-2 1.10 (< 1.68, the robot's width), 3 far from all
+    assert walls(xy, r, fp, 0.0).tolist() == [0, 0, 0, 3]  # 0 and 2 joined through 1
+    assert walls(xy, r, 0.5, 0.0).tolist() == [0, 1, 2, 3]  # a narrower robot fits through
+    assert walls(xy, r, 0.5, 0.2).tolist() == [0, 0, 0, 3]  # squeeze widens what is no way
+    assert walls(xy[:1], r[:1], fp, 0.0).tolist() == [0]
+
+
+def _gate(d: Detour, geometry, a_xy, b_xy, ball=(3.0, 0.2)):
+    u, v, size = _ball_px(geometry, *ball)
+    mem = np.array([[*a_xy, 0.2, 0], [*b_xy, 0.2, 0]], float)
+    return mem, d.decide(mem, np.zeros(2), True, u, v, size, 0)
+
+
+def test_a_gate_narrower_than_the_robot_is_gone_round_outside(geometry):
+    """Seen in development rooms 101 and 153 of today's body: the blocker and a second
+    obstacle left a gap narrower than the robot. The detour went round the blocker on the side
+    away from its offset, into the gap, where the second one blocked it, and it stood there
+    to the end of the room. It now goes round both, outside the one whose tangent turns
+    least (here the right one), and keeps that side while either is in the way."""
+    d = Detour(DetourConfig(), geometry)
+    _, (a, active) = _gate(d, geometry, (1.5, 0.9), (1.7, -0.6))
+    assert active and d.side == -1
+    assert np.allclose(d.around, [1.7, -0.6])  # outside the right one, not between them
+    assert geometry.rho[a] < 0
+    # mirrored, it goes outside the left one
+    d = Detour(DetourConfig(), geometry)
+    _, (a, active) = _gate(d, geometry, (1.7, 0.6), (1.5, -0.9), ball=(3.0, -0.2))
+    assert active and d.side == 1 and np.allclose(d.around, [1.7, 0.6])
+    # a gap the robot fits through: the nearer obstacle is gone round on its far side, into
+    # the gap, as before
+    d = Detour(DetourConfig(footprint=0.3), dataclasses.replace(geometry, reach=0.3))
+    _, (a, active) = _gate(d, geometry, (1.5, 0.9), (1.7, -0.6))
+    assert active and d.side == -1 and np.allclose(d.around, [1.5, 0.9])
+
+
+def test_the_same_wall_met_again_soon_keeps_its_side(geometry):
+    """A detour ends once no member of its wall is ahead of the axle and in the way; pursuit
+    then turns back to the ball and meets the wall again. Within keep_side decisions the
+    detour goes round it on the side it had (before, it chose afresh from where it stood and
+    turned back into the gap); after them it chooses afresh."""
+    cfg = DetourConfig()
+    for age, side in ((0, 1), (cfg.keep_side - 1, 1), (cfg.keep_side, -1)):
+        d = Detour(cfg, geometry)
+        d.passed, d.passed_side, d.passed_age = np.array([1.7, -0.5]), 1, age
+        _gate(d, geometry, (1.5, 0.9), (1.7, -0.6))
+        assert d.side == side, age
+    # the side and the wall it belongs to are carried with the robot's motion, decision by
+    # decision, and the age counts decisions
+    d = Detour(cfg, geometry)
+    d.passed, d.passed_side, d.passed_age = np.array([1.0, 0.0]), 1, 0
+    d.moved(0, 4)
+    assert d.passed_age == 1 and d.passed[0] < 1.0 - 3 * geometry.tau[0]
+    # a detour that ends leaves its wall behind as passed
+    d = Detour(cfg, geometry)
+    _gate(d, geometry, (1.5, 0.9), (1.7, -0.6))
+    assert d.passed is None and d.side == -1
+    gone = np.array([[-0.5, 1.4, 0.2, 9], [-0.3, -1.2, 0.2, 9]], float)  # behind the axle
+    d.around = np.array([-0.2, -1.1])  # where the committed one was carried to
+    assert d.decide(gone, np.zeros(2), False, 0, 0, 0, 10) == (10, False)
+    assert d.passed is not None and d.passed_side == -1 and d.passed_age == 0

@@ -40,3 +40,23 @@ def test_the_coordinated_robot_goes_round_where_pursuit_alone_collides(outcomes)
     assert outcomes["paper"].collided.mean() <= p.collided.mean() - 0.15
     assert all(len(a) == len(q) for a, q in zip(y.active, y.paths, strict=True))
     assert any(any(a) for a in y.active) and len(y.remembered[0]) > 0
+
+
+def test_gates_narrower_than_the_robot_are_gone_round(youth_policy_file, sensorimotor_file):
+    """Development rooms of today's body where the blocker and a second obstacle leave a gap
+    narrower than the robot (0.20-0.40 m against its 0.42 m; ``detour.walls``): the robot went
+    round the blocker into the gap and stood there to the room's end, in all four with this
+    policy. It now goes round both, in every one of them, without a collision."""
+    from roboinfant.world_sim import envs, layouts
+    policy = youth.load(youth_policy_file)
+    geometry = egomotion.from_model(sensorimotor_file)
+    seeds = [101, 158, 188, 193]
+    env = envs.load("youth")
+    for s in seeds:  # each a gate: two obstacles less than the robot's width apart
+        obs = layouts.draw(env, s).obstacles
+        gaps = [np.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius
+                for i, a in enumerate(obs) for b in obs[i + 1:]]
+        assert min(gaps) < 0.42, s
+    o = youth.run(GeometricYouth(geometric_youth("youth")(seeds), geometry), policy, "youth",
+                  900, 0)
+    assert o.success.all(), (o.steps, o.contact, o.collided)
