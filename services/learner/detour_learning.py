@@ -5,7 +5,10 @@ The switch and the obstacle gone round are the designed detour's (``detour.Detou
 takes control when a remembered obstacle is in the way to the ball's floor point. While it has
 control the action is argmax_a Q(s, a) over the forward actions (``forward_actions``), where s
 is the memory state: the committed obstacle's bearing, its gap beyond the clearance circle, and
-the ball's remembered bearing, an action kept while that state stays the same. Learning is SMDP
+the ball's remembered bearing, an action kept while that state stays the same. What the
+designed detour knows vetoes the table: an action whose predicted path (babyhood's motion)
+touches a remembered obstacle is not chosen, and where every forward action would, the designed
+detour's own action is taken (and nothing is learned from it). Learning is SMDP
 Q-learning between avoidance's choices: decisions in between count as time (discounted), each
 choice costs ``step_cost`` (going round should end), and the episode's end pays +1 for a clean
 contact and -1 for a collision (the parents stop the robot there) or for running out of time.
@@ -107,19 +110,29 @@ class LearnedDetour(Detour):
                               pursuit_action)
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
-        """argmax_a Q(s, a) over the forward actions for the memory state s (ties by the action
-        order; pursuit's action in a state never learned), or a random forward action with
-        probability ``epsilon``."""
+        """argmax_a Q(s, a) over the forward actions whose predicted path touches no remembered
+        obstacle, for the memory state s (ties by the action order; pursuit's action in a state
+        never learned), or a random one of them with probability ``epsilon``; the designed
+        detour's action where every forward action touches."""
         s = state(around, clear, self.target)
-        if self._held is not None and self._held[0] == s and self._held[2] < self.hold:
+        # the veto: what the designed detour knows, each action's predicted touch (its path
+        # under babyhood's motion nearer a remembered obstacle than ``touch``), refuses it
+        touching = (gap.min(axis=1) < self.cfg.touch if gap.shape[1]
+                    else np.zeros(N_ACTIONS, bool))
+        safe = self.allowed[~touching[self.allowed]]
+        if not len(safe):  # every forward action touches: the designed detour's way out
+            self._held = None
+            return super().act(around, clear, pred, gap)
+        if (self._held is not None and self._held[0] == s and self._held[2] < self.hold
+                and self._held[1] in safe):
             self._held = (s, self._held[1], self._held[2] + 1)  # the same state: keep on
             return self._held[1]
         if self.rng is not None and self.rng.random() < self.epsilon:
-            a = int(self.rng.choice(self.allowed))
-        elif not self.q[s, self.allowed].any():
-            a = int(self._chase)
+            a = int(self.rng.choice(safe))
+        elif not self.q[s, safe].any():
+            a = int(self._chase) if self._chase in safe else int(safe[0])
         else:
-            a = int(self.allowed[np.argmax(self.q[s, self.allowed])])
+            a = int(safe[np.argmax(self.q[s, safe])])
         far = 0.0 if self.target is None else float(np.hypot(*self.target))
         self.chose = (s, a, far)
         self._held = (s, a, 1)

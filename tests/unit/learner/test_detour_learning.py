@@ -90,8 +90,40 @@ def test_an_action_is_kept_while_the_memory_state_stays_the_same(geometry):
         assert d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)[0] == first and d.chose is None
     d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)  # held long enough: chosen anew
     assert d.chose is not None
-    d.decide(np.array([[1.0, 0.2, 0.2, 0]], float), np.zeros(2), False, 0, 0, 0, 7)
+    d.decide(np.array([[1.2, 0.6, 0.2, 0]], float), np.zeros(2), False, 0, 0, 0, 7)
     assert d.chose is not None  # another state: chosen anew at once
+
+
+def test_an_action_whose_path_touches_is_vetoed(geometry):
+    """What the designed detour knows, each action's predicted touch, vetoes the table: the
+    best-valued forward action that would touch a remembered obstacle is refused for the best
+    one that would not; where every forward action touches, the designed detour's own way out
+    is taken, and no choice is left to learn from."""
+    from roboinfant.learner.detour import Detour, paths
+    mem = np.array([[1.3, 0.2, 0.2, 0]], float)  # a little left of straight ahead, near
+    d = dl.LearnedDetour(DetourConfig(), geometry)
+    pred = paths(geometry, np.zeros(2), d.cfg.horizon, d.geometry.lag_or(d.cfg.lag_gain))
+    touch = d._gaps(pred, mem[:, :2], mem[:, 2]).min(axis=1) < d.cfg.touch
+    forward = dl.forward_actions(geometry)
+    bad, good = forward[touch[forward]], forward[~touch[forward]]
+    assert len(bad) and len(good)  # straight on touches it, turning away does not
+    q = np.zeros((dl.N_STATES, 25))
+    d = dl.LearnedDetour(DetourConfig(), geometry, q=q)
+    d.decide(mem, np.zeros(2), False, 0, 0, 0, 7)
+    s = d.chose[0]
+    q[s, bad[0]], q[s, good[0]] = 5.0, 1.0
+    d = dl.LearnedDetour(DetourConfig(), geometry, q=q)
+    assert d.decide(mem, np.zeros(2), False, 0, 0, 0, 7) == (good[0], True)
+    explore = dl.LearnedDetour(DetourConfig(), geometry, q=q, epsilon=1.0,
+                               rng=np.random.default_rng(0), hold=1)
+    picks = {explore.decide(mem, np.zeros(2), False, 0, 0, 0, 7)[0] for _ in range(60)}
+    assert picks == set(good.tolist())  # exploring, too, only among those that do not touch
+    close = np.array([[1.0, 0.2, 0.2, 0]], float)  # every forward action touches it
+    d = dl.LearnedDetour(DetourConfig(), geometry, q=q)
+    designed = Detour(DetourConfig(), geometry)
+    assert d.decide(close, np.zeros(2), False, 0, 0, 0, 7) == designed.decide(
+        close, np.zeros(2), False, 0, 0, 0, 7)
+    assert d.chose is None
 
 
 def test_the_parents_grade_the_blockers_offset_from_the_line_to_the_ball():
