@@ -10,9 +10,8 @@ bearing (for one obstacle: away from its offset), and keeps it until no member o
 ahead of the axle and in the way; the same wall met again soon after keeps that side. Each
 decision it takes the action whose predicted path (each action's learned motion, babyhood) ends
 nearest the tangent beside the wall's outermost member on that side without touching any
-remembered obstacle. A designed
-behaviour on learned perception and motion; the paper's learned rule stays beside it as
-``youth.YouthPolicy``. Pure numpy.
+remembered obstacle. A designed behaviour on learned perception and motion; the paper's learned
+rule stays beside it as ``youth.YouthPolicy``. Pure numpy.
 """
 
 from __future__ import annotations
@@ -27,6 +26,10 @@ from roboinfant.science.drawing import DRAWING
 from roboinfant.science.egomotion import FloorGeometry, carry
 from roboinfant.science.obstacle_memory import LAG_GAIN
 from roboinfant.science.reach import ball_sighting
+
+# a remembered obstacle this near (camera heights) where one was at the last decision is that
+# one: the obstacle gone round, or the wall last gone round
+SAME_PLACE = 0.6
 
 
 @dataclass(frozen=True)
@@ -128,16 +131,17 @@ class Detour:
         """The robot held ``action`` for ``frames``: the ball's remembered floor point moves
         with it (each action's own motion; the ball may move, so a sighting replaces it)."""
         if self.target is not None:
-            x, y = self.target
-            for _ in range(frames):
-                x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
-            self.target = np.array([x, y], float)
-        if self.passed is not None:
-            x, y = self.passed
-            for _ in range(frames):
-                x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
-            self.passed = np.array([x, y], float)
+            self.target = self._carried(self.target, action, frames)
+        if self.passed is not None:  # the wall last gone round, too
+            self.passed = self._carried(self.passed, action, frames)
             self.passed_age += 1
+
+    def _carried(self, point: np.ndarray, action: int, frames: int) -> np.ndarray:
+        """A floor point of the robot frame after ``frames`` of ``action``'s own motion."""
+        x, y = point
+        for _ in range(frames):
+            x, y = carry(x, y, self.geometry.tau[action], self.geometry.rho[action])
+        return np.array([x, y], float)
 
     def _see_target(self, x: float, y: float, size: float) -> None:
         """The ball's floor centre and radius from its image, as a sphere on the floor
@@ -211,7 +215,7 @@ class Detour:
         again within ``keep_side`` decisions of its end."""
         if self.passed is None or self.passed_age >= self.cfg.keep_side:
             return False
-        return bool(np.hypot(*(members_xy - self.passed).T).min() < 0.6)
+        return bool(np.hypot(*(members_xy - self.passed).T).min() < SAME_PLACE)
 
     def _side(self, members: np.ndarray, xy: np.ndarray, clear: np.ndarray, bearing: float
               ) -> int:
@@ -266,7 +270,7 @@ class Detour:
             return -1
         d = np.hypot(*(xy - self.around).T)
         k = int(np.argmin(d))
-        return k if d[k] < 0.6 else -1
+        return k if d[k] < SAME_PLACE else -1
 
     def _gaps(self, pred: np.ndarray, xy: np.ndarray, r: np.ndarray) -> np.ndarray:
         """(25, m) each action's closest approach to each obstacle, beyond footprint + radius."""

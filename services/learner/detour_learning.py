@@ -111,9 +111,10 @@ class LearnedDetour(Detour):
 
     def act(self, around: np.ndarray, clear: float, pred: np.ndarray, gap: np.ndarray) -> int:
         """argmax_a Q(s, a) over the forward actions whose predicted path touches no remembered
-        obstacle, for the memory state s (ties by the action order; pursuit's action in a state
-        never learned), or a random one of them with probability ``epsilon``; the designed
-        detour's action where every forward action touches."""
+        obstacle, for the memory state s (ties by the action order; in a state never learned,
+        pursuit's action where it touches none, else the first that does not), or a random one
+        of them with probability ``epsilon``; the designed detour's action where every forward
+        action touches."""
         s = state(around, clear, self.target)
         # the veto: what the designed detour knows, each action's predicted touch (its path
         # under babyhood's motion nearer a remembered obstacle than ``touch``), refuses it
