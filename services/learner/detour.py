@@ -260,10 +260,16 @@ class Detour:
         spun = self.geometry.rho * self.cfg.horizon
         err = np.where(spin, np.abs(np.angle(np.exp(1j * (spun - want)))), err)
         ahead = end @ np.array([np.cos(want), np.sin(want)])
-        touch = gap.min(axis=1) < self.cfg.touch if gap.shape[1] else np.zeros(N_ACTIONS, bool)
+        touch = self.touching(gap)
         back = self.geometry.tau < -0.2 * np.abs(self.geometry.tau).max()
         cost = err - 1.0 * ahead + 100.0 * touch + 0.5 * back
         return int(np.argmin(cost))
+
+    def touching(self, gap: np.ndarray) -> np.ndarray:
+        """(25,) the actions whose predicted path comes nearer a remembered obstacle than
+        ``touch`` beyond footprint and radius (``gap``: ``_gaps``)."""
+        return (gap.min(axis=1) < self.cfg.touch if gap.shape[1]
+                else np.zeros(N_ACTIONS, bool))
 
     def _find(self, xy: np.ndarray) -> int:
         if self.around is None or not len(xy):

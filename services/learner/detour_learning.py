@@ -118,9 +118,7 @@ class LearnedDetour(Detour):
         s = state(around, clear, self.target)
         # the veto: what the designed detour knows, each action's predicted touch (its path
         # under babyhood's motion nearer a remembered obstacle than ``touch``), refuses it
-        touching = (gap.min(axis=1) < self.cfg.touch if gap.shape[1]
-                    else np.zeros(N_ACTIONS, bool))
-        safe = self.allowed[~touching[self.allowed]]
+        safe = self.allowed[~self.touching(gap)[self.allowed]]
         if not len(safe):  # every forward action touches: the designed detour's way out
             self._held = None
             return super().act(around, clear, pred, gap)

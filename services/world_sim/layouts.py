@@ -47,6 +47,19 @@ def ball_in_view(env: Environment, ball: tuple[float, float]) -> bool:
     return bool(seen[0])
 
 
+def _acceptable(env: Environment, obs: tuple[Obstacle, ...], ball: tuple[float, float]
+                ) -> bool:
+    """Whether a drawn room is one the parents keep: possible (``envs.check_layout``) and its
+    ball wholly in view at the start (``ball_in_view``)."""
+    spec = env.target_spec()
+    try:
+        check_layout(env.name, obs, (0.0, 0.0), ball, env.target_radius,
+                     None if spec is None else (spec.motion, spec.speed, spec.path_radius))
+    except ValueError:
+        return False
+    return ball_in_view(env, ball)
+
+
 def _clear(obs: list[Obstacle], cand: Obstacle, gap: float = 0.05) -> bool:
     return all(math.hypot(o.x - cand.x, o.y - cand.y) >= o.radius + cand.radius + gap
                for o in obs)
@@ -85,15 +98,8 @@ def _youth(env: Environment, rng: np.random.Generator,
                     break
         if math.hypot(px, py) - r - ROBOT_RADIUS < 0.08:
             continue
-        try:
-            spec = env.target_spec()
-            check_layout(env.name, tuple(obs), (0.0, 0.0), ball, env.target_radius,
-                         None if spec is None else (spec.motion, spec.speed, spec.path_radius))
-        except ValueError:
-            continue
-        if not ball_in_view(env, ball):
-            continue
-        return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
+        if _acceptable(env, tuple(obs), ball):
+            return Layout((0.0, 0.0, 0.0), ball, tuple(obs))
 
 
 def _passing(env: Environment, rng: np.random.Generator) -> Layout:
@@ -111,15 +117,8 @@ def _passing(env: Environment, rng: np.random.Generator) -> Layout:
         ob = _moving(env, rng, Obstacle(px, py, r, float(rng.uniform(0.1, 0.4))))
         if math.hypot(px, py) - r - ROBOT_RADIUS < 0.1:
             continue
-        try:
-            spec = env.target_spec()
-            check_layout(env.name, (ob,), (0.0, 0.0), ball, env.target_radius,
-                         None if spec is None else (spec.motion, spec.speed, spec.path_radius))
-        except ValueError:
-            continue
-        if not ball_in_view(env, ball):
-            continue
-        return Layout((0.0, 0.0, 0.0), ball, (ob,))
+        if _acceptable(env, (ob,), ball):
+            return Layout((0.0, 0.0, 0.0), ball, (ob,))
 
 
 def _clutter(env: Environment, rng: np.random.Generator) -> Layout:
